@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.25)
+project(hapticsim VERSION 0.1.0 LANGUAGES C CXX ASM)
+
+# Which build this is: "host" (native: host simulator, firmware core on the host, tests, benchmarks)
+# or a firmware board ("qemu-mps2-an386", "stm32g474"), selected by the presets.
+set(HAPTICSIM_TARGET "host" CACHE STRING "host | qemu-mps2-an386 | stm32g474")
+option(HAPTICSIM_WERROR "Treat warnings as errors" ON)
+option(HAPTICSIM_BENCHMARKS "Build the benchmark targets" ON)
+option(HAPTICSIM_FUZZ "Build libFuzzer targets (clang only)" OFF)
+# Restrict the build to some components (paths relative to the project root, e.g. "protocol;host/mesh").
+# Empty means all. Lets one part be built and tested while another is half-written.
+set(HAPTICSIM_COMPONENTS "" CACHE STRING "Components to build (empty: all)")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# Warnings every target of the project links to (third-party headers come in as SYSTEM).
+add_library(hapticsim_warnings INTERFACE)
+target_compile_options(hapticsim_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wdouble-promotion
+  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference -Wimplicit-fallthrough
+  $<$<BOOL:${HAPTICSIM_WERROR}>:-Werror>)
+
+# Directories of components. Each has its own CMakeLists.txt; a component that is not there yet is skipped.
+function(hapticsim_add_component dir)
+  if(NOT EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
+    return()
+  endif()
+  file(RELATIVE_PATH rel "${PROJECT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/${dir}")
+  if(HAPTICSIM_COMPONENTS)
+    set(wanted FALSE)
+    foreach(c IN LISTS HAPTICSIM_COMPONENTS)
+      # A listed component brings its parents' dispatch files and everything below it.
+      string(FIND "${c}/" "${rel}/" at_parent)
+      string(FIND "${rel}/" "${c}/" at_child)
+      if(at_parent EQUAL 0 OR at_child EQUAL 0)
+        set(wanted TRUE)
+      endif()
+    endforeach()
+    if(NOT wanted)
+      return()
+    endif()
+  endif()
+  add_subdirectory(${dir})
+endfunction()
+
+if(HAPTICSIM_TARGET STREQUAL "host")
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  if(HAPTICSIM_BENCHMARKS)
+    find_package(benchmark REQUIRED)
+  endif()
+  hapticsim_add_component(protocol)
+  hapticsim_add_component(firmware)
+  hapticsim_add_component(host)
+else()
+  # Cross builds carry only the firmware (and the protocol headers it includes).
+  hapticsim_add_component(protocol)
+  hapticsim_add_component(firmware)
+endif()
