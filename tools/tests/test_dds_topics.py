@@ -63,3 +63,30 @@ def test_python_binding_reads_every_published_topic() -> None:
     status = logs["hapticsim_device_status"].samples
     assert status and status[-1].identity == "synthetic" and status[-1].link_up
     assert "published" in out
+
+
+@pytest.mark.skipif(not PUBLISHER.exists(), reason=f"C++ publisher not built at {PUBLISHER} (run the host build)")
+def test_recorder_report_and_headless_viewer(tmp_path: Path) -> None:
+    from hapticsim.dds import recorder, report, viewer
+    from hapticsim.dds.record_format import RecordingError
+
+    proc = subprocess.Popen([str(PUBLISHER), "--domain", "77", "--seconds", "5", "--rate", "50"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        rec = tmp_path / "run.jsonl"
+        counts = recorder.record(rec, 77, seconds=1.5, progress=False)
+        frames = viewer.run(77, seconds=1.5, fps=4, out_dir=tmp_path / "view", window=False)
+    finally:
+        proc.communicate(timeout=20)
+    assert counts["hapticsim_mesh_topology"] == 1 and counts["hapticsim_force"] > 10
+    figures = report.summarise(rec, tmp_path / "report")
+    assert (tmp_path / "report" / "force_deformation.png").stat().st_size > 10_000
+    # The synthetic dent is at most 3 mm deep and renders at most 0.6 N.
+    assert 0 < figures["peak_displacement_m"] <= 0.003 + 1e-6
+    assert 0 < figures["peak_force_n"] <= 0.6 + 1e-5
+    assert len(frames) >= 2 and (tmp_path / "view" / "animation.gif").exists()
+
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text('{"topic": "x", "wall_s": 0, "sample": {}}\nnot json\n', encoding="utf-8")
+    with pytest.raises(RecordingError, match="bad.jsonl:2"):
+        list(report.read_records(bad))
