@@ -1,0 +1,242 @@
+// Scene loading: every shipped scene loads and validates; every crafted bad scene in bad_scenes/
+// fails with an error naming its file, line and key path (the Python validator runs the same files).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "hapticsim/mesh/invariants.hpp"
+#include "hapticsim/mesh/scene.hpp"
+#include "hapticsim/mesh/stability.hpp"
+
+namespace fs = std::filesystem;
+namespace hm = hapticsim::mesh;
+
+namespace {
+
+std::vector<fs::path> toml_files(const fs::path& dir) {
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".toml") out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+struct Expectation {
+  std::string key, text;
+  unsigned line = 0;
+};
+
+Expectation read_expectation(const fs::path& p) {
+  std::ifstream in(p);
+  Expectation e;
+  std::string l;
+  while (std::getline(in, l) && l.rfind("# ", 0) == 0) {
+    const auto value = [&](const char* tag) { return l.substr(std::string(tag).size()); };
+    if (l.rfind("# expect-key: ", 0) == 0) e.key = value("# expect-key: ");
+    if (l.rfind("# expect-key:", 0) == 0 && l.size() == 13) e.key.clear();
+    if (l.rfind("# expect-line: ", 0) == 0) e.line = static_cast<unsigned>(std::stoul(value("# expect-line: ")));
+    if (l.rfind("# expect-text: ", 0) == 0) e.text = value("# expect-text: ");
+  }
+  return e;
+}
+
+TEST(Scenes, EveryShippedSceneLoadsValidatesAndPassesStability) {
+  const std::vector<fs::path> files = toml_files(HAPTICSIM_SCENES_DIR);
+  ASSERT_GE(files.size(), 3u);
+  for (const fs::path& f : files) {
+    SCOPED_TRACE(f.string());
+    const hm::Scene sc = hm::load_scene(f);
+    EXPECT_FALSE(sc.name.empty());
+    ASSERT_FALSE(sc.objects.empty());
+    for (const hm::SceneObject& o : sc.objects) EXPECT_TRUE(hm::check_invariants(o.mesh).empty()) << o.name;
+    for (const hm::ConnectorSpring& c : sc.connector_springs) {
+      ASSERT_LT(c.object_a, sc.objects.size());
+      ASSERT_LT(c.object_b, sc.objects.size());
+      EXPECT_NE(c.object_a, c.object_b);
+      EXPECT_LT(c.node_a, sc.objects[c.object_a].mesh.node_count());
+      EXPECT_LT(c.node_b, sc.objects[c.object_b].mesh.node_count());
+      EXPECT_GT(c.rest_length, 0.0);
+    }
+    EXPECT_TRUE(hm::check_stability(sc).passes) << "shipped scenes must run without substepping surprises";
+  }
+}
+
+TEST(Scenes, DefaultIsTheDiscOfFig1A) {
+  const hm::Scene sc = hm::load_scene(fs::path(HAPTICSIM_SCENES_DIR) / "default.toml");
+  ASSERT_EQ(sc.objects.size(), 1u);
+  EXPECT_NE(sc.objects[0].source.find("disc"), std::string::npos);
+  // Two tools, a grasper and a cautery ([0014]).
+  ASSERT_EQ(sc.tools.size(), 2u);
+  EXPECT_EQ(sc.tools[0].kind, "grasper");
+  EXPECT_TRUE(sc.tools[1].cuts());
+  EXPECT_TRUE(sc.has_feature("cutting"));
+  EXPECT_GT(sc.objects[0].material.cut_force_threshold, 0.0);
+}
+
+TEST(Scenes, LayeredOrganHasTwoSurfacesAndOneSpringPerNode) {
+  const hm::Scene sc = hm::load_scene(fs::path(HAPTICSIM_SCENES_DIR) / "layered_organ.toml");
+  ASSERT_EQ(sc.objects.size(), 2u);
+  const hm::Index outer = sc.object_index("liver/outer"), inner = sc.object_index("liver/inner");
+  ASSERT_NE(outer, hm::kNone);
+  ASSERT_NE(inner, hm::kNone);
+  EXPECT_EQ(sc.connector_springs.size(), sc.objects[outer].mesh.node_count());
+  // Radial: the inner node is the outer node scaled by 0.7, and rest length = kr * distance.
+  for (const hm::ConnectorSpring& c : sc.connector_springs) {
+    const hm::Vec3d a = sc.objects[c.object_a].mesh.home[c.node_a], b = sc.objects[c.object_b].mesh.home[c.node_b];
+    EXPECT_NEAR(b.x, 0.7 * a.x, 1e-12);
+    EXPECT_NEAR(c.rest_length, 1.0 * norm(a - b), 1e-12);
+  }
+}
+
+TEST(Scenes, ConnectorNearestPairsEachNodeWithItsNearest) {
+  const hm::Scene sc = hm::load_scene(fs::path(HAPTICSIM_SCENES_DIR) / "tetrahedron.toml");
+  ASSERT_EQ(sc.connector_springs.size(), 4u);  // one per tetrahedron node
+  const hm::Mesh& core = sc.objects[sc.object_index("core")].mesh;
+  for (const hm::ConnectorSpring& c : sc.connector_springs) {
+    const hm::Vec3d p = sc.objects[c.object_a].mesh.home[c.node_a];
+    const double chosen = norm(p - core.home[c.node_b]);
+    for (const hm::Vec3d& q : core.home) EXPECT_LE(chosen, norm(p - q) + 1e-15);
+    EXPECT_NEAR(c.rest_length, 0.9 * chosen, 1e-15);
+  }
+}
+
+class BadScene : public ::testing::TestWithParam<fs::path> {};
+
+TEST_P(BadScene, FailsNamingFileLineAndKey) {
+  const fs::path& f = GetParam();
+  const Expectation want = read_expectation(f);
+  ASSERT_FALSE(want.text.empty()) << "bad scene without # expect-text: " << f;
+  try {
+    (void)hm::load_scene(f);
+    FAIL() << "loaded without error: " << f;
+  } catch (const hm::SceneError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(e.file(), f.string());
+    EXPECT_EQ(e.line(), want.line) << msg;
+    EXPECT_EQ(e.key_path(), want.key) << msg;
+    EXPECT_NE(msg.find(f.string() + ":" + std::to_string(want.line) + ":"), std::string::npos) << msg;
+    EXPECT_NE(msg.find(want.text), std::string::npos) << msg;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Crafted, BadScene, ::testing::ValuesIn(toml_files(HAPTICSIM_BAD_SCENES_DIR)),
+                         [](const auto& param_info) { return param_info.param.stem().string(); });
+
+constexpr const char* kStiff = R"(
+[scene]
+name = "stiff"
+features = ["deformation"]
+[solver]
+dt = 1e-3
+substeps = 1
+policy = "substep"
+[[object]]
+name = "grid"
+mesh = { generator = "grid", nx = 3, ny = 3, width = 0.01, height = 0.01 }
+[object.material]
+node_mass = 1e-6
+ks = 1e6
+kd = 0.0
+kr = 1.0
+home_ks = 1e5
+home_kd = 0.0
+)";
+
+// A very stiff, very light object: the explicit bound fails and the substep count that is reported is
+// the smallest that passes.
+TEST(Stability, StiffSceneFailsAndReportsTheSmallestPassingSubsteps) {
+  const hm::Scene sc = hm::parse_scene(kStiff, "stiff.toml", ".");
+  const hm::StabilityReport r = hm::check_stability(sc, 3);
+  EXPECT_FALSE(r.passes);
+  ASSERT_EQ(r.worst.size(), 3u);
+  EXPECT_LE(r.worst[0].dt_crit, r.worst[1].dt_crit);
+  EXPECT_DOUBLE_EQ(r.worst[0].dt_crit, r.dt_crit);
+  // dt_crit = 2 sqrt(m / K) with K the largest node stiffness of the grid.
+  const std::vector<double> k = hm::node_stiffness(sc.objects[0].mesh);
+  const double kmax = *std::max_element(k.begin(), k.end());
+  EXPECT_DOUBLE_EQ(r.dt_crit, 2.0 * std::sqrt(1e-6 / kmax));
+  EXPECT_LT(sc.solver.dt / r.substeps_needed, r.dt_crit);
+  EXPECT_GE(sc.solver.dt / (r.substeps_needed - 1), r.dt_crit);
+  // With that many substeps it passes.
+  hm::Scene fixed = sc;
+  fixed.solver.substeps = r.substeps_needed;
+  EXPECT_TRUE(hm::check_stability(fixed).passes);
+  // An implicit integrator is not bound by it.
+  fixed = sc;
+  fixed.solver.integrator = hm::Integrator::kImplicitEuler;
+  EXPECT_TRUE(hm::check_stability(fixed).passes);
+}
+
+TEST(Stability, ConnectorSpringsAddToTheNodeStiffness) {
+  const hm::Scene sc = hm::load_scene(fs::path(HAPTICSIM_SCENES_DIR) / "tetrahedron.toml");
+  hm::Scene without = sc;
+  without.connector_springs.clear();
+  const hm::StabilityReport a = hm::check_stability(sc, 1000), b = hm::check_stability(without, 1000);
+  // Tetrahedron node 0 is connected: its stiffness grows by the connector ks.
+  const auto find = [](const hm::StabilityReport& r, hm::Index obj, hm::Index node) {
+    for (const hm::NodeStability& n : r.worst)
+      if (n.object == obj && n.node == node) return n.stiffness;
+    return -1.0;
+  };
+  const hm::ConnectorSpring& c = sc.connector_springs[0];
+  EXPECT_DOUBLE_EQ(find(a, c.object_a, c.node_a), find(b, c.object_a, c.node_a) + c.ks);
+}
+
+TEST(SceneText, ParseErrorNamesLine) {
+  try {
+    (void)hm::parse_scene("[scene]\nname = \"x\"\nfeatures = [\n", "inline.toml", ".");
+    FAIL();
+  } catch (const hm::SceneError& e) {
+    EXPECT_EQ(e.file(), "inline.toml");
+    EXPECT_GE(e.line(), 3u);
+    EXPECT_NE(std::string(e.what()).find("TOML syntax error"), std::string::npos);
+  }
+}
+
+// Robustness: mutated scene text (characters deleted or replaced by TOML punctuation) must either load
+// or fail with a SceneError, never crash or throw anything else. Run under ASan/UBSan too.
+TEST(SceneText, MutatedScenesLoadOrFailCleanly) {
+  std::mt19937 rng(99);
+  const std::string punct = "[]{}=#,.\"'\n 0-";
+  int failures = 0, loads = 0;
+  for (const fs::path& f : toml_files(HAPTICSIM_SCENES_DIR)) {
+    std::ifstream in(f);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    const std::string text = ss.str();
+    for (int i = 0; i < 60; ++i) {
+      std::string t = text;
+      const int edits = 1 + static_cast<int>(rng() % 3);
+      for (int k = 0; k < edits && !t.empty(); ++k) {
+        const std::size_t at = rng() % t.size();
+        if (rng() % 2 == 0) {
+          t.erase(at, 1);
+        } else {
+          t[at] = punct[rng() % punct.size()];
+        }
+      }
+      try {
+        (void)hm::parse_scene(t, f.filename().string(), f.parent_path());
+        ++loads;
+      } catch (const hm::SceneError& e) {
+        ++failures;
+        EXPECT_EQ(std::string(e.what()).rfind(f.filename().string(), 0), 0u) << e.what();
+      }
+    }
+  }
+  EXPECT_GT(failures, 0);
+  EXPECT_EQ(failures + loads, 60 * static_cast<int>(toml_files(HAPTICSIM_SCENES_DIR).size()));
+}
+
+TEST(SceneText, MissingFileIsAnError) {
+  EXPECT_THROW((void)hm::load_scene("no/such/scene.toml"), hm::SceneError);
+}
+
+}  // namespace

@@ -1,0 +1,248 @@
+"""Tests of the Python scene validator (tools/hapticsim/scene_check.py) and of its agreement with the
+C++ loader (hapticsim-scene-info) on the shipped scenes and on the crafted bad scenes."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from hapticsim import scene_check
+from hapticsim.scene_check import SceneError, check_file, check_text, key_lines
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENES = sorted((ROOT / "host" / "scenes").glob("*.toml"))
+BAD = sorted((ROOT / "host" / "mesh" / "tests" / "bad_scenes").glob("*.toml"))
+
+
+def expectation(path: Path) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for line in path.read_text().splitlines():
+        if not line.startswith("# "):
+            break
+        for tag in ("expect-key", "expect-line", "expect-text"):
+            if line.startswith(f"# {tag}:"):
+                out[tag] = line.split(":", 1)[1].strip()
+        if line.startswith("# cpp-only"):
+            out["cpp-only"] = "1"
+    return out
+
+
+def scene_info() -> Path | None:
+    build = Path(os.environ.get("HAPTICSIM_BUILD_DIR", ROOT / "build" / "host"))
+    if not build.is_absolute():
+        build = ROOT / build
+    exe = build / "host" / "mesh" / "hapticsim-scene-info"
+    return exe if exe.is_file() else None
+
+
+def test_there_are_scenes_and_bad_scenes() -> None:
+    assert (ROOT / "host" / "scenes" / "default.toml") in SCENES
+    assert len(SCENES) >= 3
+    assert len(BAD) >= 20
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
+def test_shipped_scene_validates_in_python(path: Path) -> None:
+    s = check_file(path)
+    assert s.name
+    assert s.objects
+
+
+@pytest.mark.parametrize("path", [p for p in BAD if "cpp-only" not in expectation(p)], ids=lambda p: p.stem)
+def test_bad_scene_error_names_file_line_and_key(path: Path) -> None:
+    want = expectation(path)
+    with pytest.raises(SceneError) as info:
+        check_file(path)
+    e = info.value
+    assert e.file == str(path)
+    assert e.line == int(want["expect-line"]), str(e)
+    assert e.key == want.get("expect-key", ""), str(e)
+    assert f"{path}:{want['expect-line']}: " in str(e)
+    assert want["expect-text"] in str(e)
+
+
+def run_cpp(exe: Path, scene: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(exe), str(scene)], capture_output=True, text=True, timeout=60, check=False)
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
+def test_shipped_scene_validates_in_cpp(path: Path) -> None:
+    exe = scene_info()
+    if exe is None:
+        pytest.skip("hapticsim-scene-info is not built (set HAPTICSIM_BUILD_DIR or build the host preset)")
+    r = run_cpp(exe, path)
+    assert r.returncode == 0, r.stderr
+    assert "PASS" in r.stdout
+    # The C++ side reports the same objects as the Python side.
+    for name in check_file(path).objects:
+        assert f"object '{name}'" in r.stdout
+
+
+@pytest.mark.parametrize("path", BAD, ids=lambda p: p.stem)
+def test_bad_scene_fails_in_cpp_with_the_same_line_and_key(path: Path) -> None:
+    exe = scene_info()
+    if exe is None:
+        pytest.skip("hapticsim-scene-info is not built (set HAPTICSIM_BUILD_DIR or build the host preset)")
+    want = expectation(path)
+    r = run_cpp(exe, path)
+    assert r.returncode == 2, r.stdout + r.stderr
+    prefix = f"{path}:{want['expect-line']}: "
+    if want.get("expect-key"):
+        prefix += want["expect-key"] + ": "
+    assert prefix in r.stderr, r.stderr
+    assert want["expect-text"] in r.stderr
+
+
+def test_refuse_policy_failing_dt_exits_3_in_cpp(tmp_path: Path) -> None:
+    exe = scene_info()
+    if exe is None:
+        pytest.skip("hapticsim-scene-info is not built (set HAPTICSIM_BUILD_DIR or build the host preset)")
+    text = (ROOT / "host" / "scenes" / "grid.toml").read_text().replace("node_mass = 5e-4", "node_mass = 1e-7")
+    p = tmp_path / "stiff.toml"
+    p.write_text(text)
+    check_file(p)  # still a valid scene for the schema
+    r = run_cpp(exe, p)
+    assert r.returncode == 3, r.stdout + r.stderr
+    assert "solver.dt" in r.stderr and "substeps >=" in r.stderr
+
+
+def test_main_exit_codes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert scene_check.main([str(SCENES[0])]) == 0
+    bad = next(p for p in BAD if p.stem == "negative_ks")
+    assert scene_check.main([str(SCENES[0]), str(bad)]) == 2
+    assert "object[0].material.ks" in capsys.readouterr().err
+    assert scene_check.main([]) == 1
+    missing = tmp_path / "nope.toml"
+    assert scene_check.main([str(missing)]) == 2
+    assert "cannot read the scene file" in capsys.readouterr().err
+
+
+def test_key_lines_handles_toml_layouts() -> None:
+    text = (
+        "# comment with [brackets] and = signs\n"
+        "[scene]\n"
+        'name = "a # not a comment [x]"\n'
+        "features = [\n"
+        '  "deformation",  # first\n'
+        '  "contact",\n'
+        "]\n"
+        "[[object]]\n"
+        'mesh = { generator = "grid", nx = 2, translate = [1, 2, 3] }\n'
+        "[object.material]\n"
+        "ks = 1\n"
+        "[[object]]\n"
+        '"quoted key" = 5\n'
+        "physics.gravity = 9.81\n"
+        "[object.material]\n"
+        "kd = 2\n"
+    )
+    lines = key_lines(text)
+    assert lines["scene"] == 2
+    assert lines["scene.name"] == 3
+    assert lines["scene.features"] == 4
+    assert lines["scene.features[0]"] == 5
+    assert lines["scene.features[1]"] == 6
+    assert lines["object[0]"] == 8
+    assert lines["object[0].mesh"] == 9
+    assert lines["object[0].mesh.nx"] == 9
+    assert lines["object[0].mesh.translate[2]"] == 9
+    assert lines["object[0].material"] == 10
+    assert lines["object[0].material.ks"] == 11
+    assert lines["object[1]"] == 12
+    assert lines["object[1].quoted key"] == 13
+    assert lines["object[1].physics.gravity"] == 14
+    assert lines["object[1].material.kd"] == 16
+
+
+BASE = (ROOT / "host" / "scenes" / "grid.toml").read_text()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(allow_nan=True, allow_infinity=True, width=64))
+def test_ks_accepted_iff_positive_and_finite(ks: float) -> None:
+    text = BASE.replace("ks = 80.0", f"ks = {_toml_float(ks)}", 1)
+    ok = math.isfinite(ks) and ks > 0
+    if ok:
+        check_text(text, "g.toml", ROOT / "host" / "scenes")
+    else:
+        with pytest.raises(SceneError, match=r"object\[0\]\.material\.ks"):
+            check_text(text, "g.toml", ROOT / "host" / "scenes")
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(min_value=-2.0, max_value=3.0))
+def test_kr_accepted_iff_in_half_open_unit_interval(kr: float) -> None:
+    text = BASE.replace("kr = 1.0", f"kr = {_toml_float(kr)}", 1)
+    if 0 < kr <= 1:
+        check_text(text, "g.toml", ROOT / "host" / "scenes")
+    else:
+        with pytest.raises(SceneError, match=r"object\[0\]\.material\.kr"):
+            check_text(text, "g.toml", ROOT / "host" / "scenes")
+
+
+def _toml_float(x: float) -> str:
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return repr(x)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from(SCENES), st.lists(st.tuples(st.integers(0, 10**6), st.sampled_from(list("[]{}=#,.\"'\n 0-") + [""])),
+                                         min_size=1, max_size=3))
+def test_mutated_scenes_validate_or_fail_cleanly(path: Path, edits: list[tuple[int, str]]) -> None:
+    text = path.read_text()
+    for at, ch in edits:
+        i = at % len(text)
+        text = text[:i] + ch + text[i + 1 :]
+    try:
+        check_text(text, path.name, path.parent)
+    except SceneError as e:
+        assert str(e).startswith(path.name)
+
+
+def test_python_and_cpp_agree_on_mutated_scenes(tmp_path: Path) -> None:
+    """Random edits of the shipped scenes: both validators accept or both reject, and a schema error
+    names the same line and key path in both. (Syntax errors come from two different TOML parsers,
+    tomllib and toml++, so only their verdict is compared, not their line.)"""
+    exe = scene_info()
+    if exe is None:
+        pytest.skip("hapticsim-scene-info is not built (set HAPTICSIM_BUILD_DIR or build the host preset)")
+    import random
+    import re
+    import shutil
+
+    shutil.copytree(ROOT / "host" / "scenes" / "meshes", tmp_path / "meshes")
+    rng = random.Random(20261214)
+    punct = list("[]{}=#,.\"'\n 0-") + [""]
+    f = tmp_path / "mutated.toml"
+    for _ in range(150):
+        text = rng.choice(SCENES).read_text()
+        for _ in range(rng.randint(1, 3)):
+            i = rng.randrange(len(text))
+            text = text[:i] + rng.choice(punct) + text[i + 1 :]
+        f.write_text(text)
+        try:
+            check_file(f)
+            py: tuple[str, int, str] | None = None
+        except SceneError as e:
+            py = ("syntax" if "TOML syntax error" in e.message else "schema", e.line, e.key)
+        r = run_cpp(exe, f)
+        if r.returncode in (0, 3):
+            assert py is None, f"C++ accepted, Python: {py}\n{text}"
+            continue
+        assert r.returncode == 2, r.stderr
+        assert py is not None, f"Python accepted, C++: {r.stderr}\n{text}"
+        m = re.match(r"error: .*?:(\d+): (?:(\S+): )?", r.stderr)
+        assert m, r.stderr
+        if "TOML syntax error" in r.stderr:
+            assert py[0] == "syntax", f"{py} vs {r.stderr}"
+        else:
+            assert (py[1], py[2]) == (int(m.group(1)), m.group(2) or ""), f"{py} vs {r.stderr}\n{text}"
