@@ -1,0 +1,185 @@
+"""Command line: run the emulated board on a CAN bus.
+
+    python -m hapticsim.emulator --bus socketcand://127.0.0.1:PORT/can0 --scenario press-slide
+    python -m hapticsim.emulator --interface socketcan --channel can0 --profile fd --scenario cut
+    python -m hapticsim.emulator --bus virtual://demo --self-host --scenario press --duration 3 --clock virtual
+
+--bus URL forms: socketcand://HOST:PORT/CHANNEL (the project's virtual bus or a real socketcand; CAN FD
+through the hapticsim_vbus python-can plugin when --profile fd, classic frames through python-can's
+socketcand interface when --profile classic), virtual://CHANNEL (python-can's in-process bus, for
+--self-host demos). Only loopback hosts are accepted (project rule) unless --allow-remote.
+--self-host adds the small host stub on a second connection to the same channel: handshake, heartbeat,
+and a patch under the scenario's contact point, so the emulator can be watched without the host.
+The status line goes to stderr; --log writes the CSV described in emulator.py.
+"""
+from __future__ import annotations
+
+import argparse
+import ipaddress
+import logging
+import os
+import sys
+import threading
+import time
+from urllib.parse import urlparse
+
+import can
+import numpy as np
+
+from .device import DeviceConfig
+from .emulator import Emulator, open_log
+from .hand import HandImpedance
+from .patch_loop import Combine
+from .scenarios import SCENARIOS, make_scenario
+
+
+def parse_bus(url: str, profile: str, allow_remote: bool = False) -> can.BusABC:
+    u = urlparse(url)
+    if u.scheme == "virtual":
+        return can.Bus(interface="virtual", channel=u.netloc or u.path.strip("/") or "hapticsim")
+    if u.scheme != "socketcand":
+        raise SystemExit(f"--bus {url!r}: expected socketcand://HOST:PORT/CHANNEL or virtual://CHANNEL")
+    host, port, channel = u.hostname, u.port, u.path.strip("/")
+    if not host or not port or not channel:
+        raise SystemExit(f"--bus {url!r}: expected socketcand://HOST:PORT/CHANNEL (host, port and channel)")
+    if not allow_remote:
+        try:
+            loop = ipaddress.ip_address(host).is_loopback
+        except ValueError:
+            loop = host == "localhost"
+        if not loop:
+            raise SystemExit(f"--bus host {host!r}: only loopback hosts unless --allow-remote")
+    if profile == "fd":
+        return can.Bus(interface="hapticsim_vbus", host=host, port=port, channel=channel)
+    return can.Bus(interface="socketcand", host=host, port=port, channel=channel)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="emulator", description="Emulated haptic actuator board on a CAN bus.")
+    ap.add_argument("--bus", help="socketcand://HOST:PORT/CHANNEL or virtual://CHANNEL")
+    ap.add_argument("--interface", help="any python-can interface (with --channel), e.g. socketcan")
+    ap.add_argument("--channel", help="python-can channel for --interface")
+    ap.add_argument("--profile", choices=("fd", "classic"), default="fd")
+    ap.add_argument("--scenario", choices=sorted(SCENARIOS), default="press-slide")
+    ap.add_argument("--contact-point", default="0.02,0.02,0.0",
+                    help="x,y,z (m) of the tissue surface point the scenario presses (default 0.02,0.02,0)")
+    ap.add_argument("--tool", choices=("hand", "script"), default="hand",
+                    help="hand: scripted hand + mechanism in closed loop; script: ideal tool on the path")
+    ap.add_argument("--hand-stiffness", type=float, default=400.0, help="N/m")
+    ap.add_argument("--hand-damping", type=float, default=4.0, help="N s/m")
+    ap.add_argument("--clock", choices=("real", "virtual", "bus"), default="real")
+    ap.add_argument("--loop-rate", type=int, default=1000, help="fast-loop rate (Hz)")
+    ap.add_argument("--duration", type=float, default=None, help="emulator seconds (default: the scenario's)")
+    ap.add_argument("--repeat", action="store_true", help="run until interrupted (scenario restarts are not modelled)")
+    ap.add_argument("--combine", choices=[c.name.lower() for c in Combine], help="force weighting of 3 nodes")
+    ap.add_argument("--log", help="CSV log file ('-' for stdout)")
+    ap.add_argument("--log-level", default="WARNING")
+    ap.add_argument("--self-host", action="store_true", help="also run the small host stub on the same channel")
+    ap.add_argument("--allow-remote", action="store_true")
+    ap.add_argument("--no-status", action="store_true", help="no live status line")
+    return ap
+
+
+def _self_host(bus: can.BusABC, profile: str, contact: np.ndarray, stop: threading.Event, rate_hz: float) -> None:
+    from .host_stub import HostStub
+    from .patch import grid_patch
+
+    host = HostStub(bus, profile)
+    patch = grid_patch()
+    origin = contact - patch.homes[patch.faces[patch.contact_face]].mean(axis=0)
+    host.identity_request()
+    host.heartbeat()
+    host.download(patch, origin)
+    period = 1.0 / rate_hz
+    while not stop.is_set():
+        host.heartbeat()
+        host.poll()
+        host.received.clear()
+        stop.wait(period)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=getattr(logging, args.log_level.upper(), logging.WARNING),
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    try:
+        contact = np.array([float(v) for v in args.contact_point.split(",")], dtype=np.float64)
+        if contact.shape != (3,) or not np.all(np.isfinite(contact)):
+            raise ValueError
+    except ValueError:
+        print(f"--contact-point {args.contact_point!r}: expected three finite numbers x,y,z", file=sys.stderr)
+        return 2
+    if args.bus:
+        bus = parse_bus(args.bus, args.profile, args.allow_remote)
+    elif args.interface:
+        bus = can.Bus(interface=args.interface, channel=args.channel, fd=args.profile == "fd")
+    else:
+        print("give --bus URL or --interface NAME --channel CH", file=sys.stderr)
+        return 2
+    trajectory = make_scenario(args.scenario, contact)
+    cfg = DeviceConfig(loop_rate_hz=args.loop_rate,
+                       combine=Combine[args.combine.upper()] if args.combine else None)
+    log_file = open_log(args.log)
+    emu = Emulator(bus, trajectory, cfg, tool=args.tool, profile=args.profile,
+                   impedance=HandImpedance(args.hand_stiffness, args.hand_damping), log_file=log_file)
+    stop = threading.Event()
+    helper = None
+    host_bus = None
+    if args.self_host:
+        host_bus = parse_bus(args.bus, args.profile, args.allow_remote) if args.bus else \
+            can.Bus(interface=args.interface, channel=args.channel)
+        if args.clock == "real":
+            helper = threading.Thread(target=_self_host, args=(host_bus, args.profile, contact, stop, 20.0),
+                                      daemon=True)
+            helper.start()
+            time.sleep(0.05)
+    duration = None if args.repeat else (args.duration if args.duration is not None else trajectory.end_time)
+    status = None if args.no_status else sys.stderr
+    try:
+        if args.self_host and args.clock != "real":
+            # Lock-step: the stub speaks between ticks, in emulator time (50 ms heartbeat).
+            from .host_stub import HostStub
+            from .patch import grid_patch
+            assert host_bus is not None
+            host = HostStub(host_bus, args.profile)
+            patch = grid_patch()
+            origin = contact - patch.homes[patch.faces[patch.contact_face]].mean(axis=0)
+            host.identity_request()
+            host.heartbeat()
+            host.download(patch, origin)
+            ticks = int(round((duration or trajectory.end_time) / emu.dt))
+            t0 = time.perf_counter()
+            for k in range(ticks):
+                if k % max(1, int(0.05 / emu.dt)) == 0:
+                    host.heartbeat()
+                    host.poll()
+                    host.received.clear()
+                emu.step()
+                if status is not None and k % 100 == 0:
+                    status.write("\r" + emu.device.status_line() + "   ")
+            wall = time.perf_counter() - t0
+            result = {"ticks": float(ticks), "wall_s": wall, "rate_hz": ticks / wall if wall > 0 else 0.0}
+            if status is not None:
+                status.write("\n")
+        else:
+            result = emu.run(duration, args.clock, status)
+    finally:
+        stop.set()
+        if helper is not None:
+            helper.join(timeout=1.0)
+        if log_file is not None and log_file is not sys.stdout:
+            log_file.flush()
+            if args.log != "-":
+                log_file.close()
+        bus.shutdown()
+        if host_bus is not None:
+            host_bus.shutdown()
+    summary = " ".join(f"{k}={v:.4g}" for k, v in result.items())
+    print(f"emulator done: {summary} state={emu.device.state.name.lower()} faults=0x{int(emu.device.faults):04X}",
+          file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    sys.exit(main())

@@ -1,0 +1,111 @@
+// Replay program for the emulator cross-check: runs the C++ firmware core (firmware/core, method 600 and
+// face tracking) on a patch and tool trajectory read from stdin, in the text format documented in
+// hapticsim/emulator/crosscheck.py, and prints one line per tick: fx fy fz fn in_contact face.
+// Built on the fly by tools/tests/test_emulator_crosscheck.py (g++ -std=c++20 -I firmware); it is a test
+// harness on the host, not firmware, so it may use iostreams.
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include "core/contact_technique.hpp"
+#include "core/face_tracking.hpp"
+#include "core/patch.hpp"
+
+namespace core = hapticsim::core;
+using T = double;
+using PatchT = core::Patch<T, 64, 256, 128>;
+
+static bool expect(std::istream& in, const char* key, long& n) {
+  std::string k;
+  in >> k >> n;
+  if (!in || k != key) {
+    std::fprintf(stderr, "replay input: expected '%s <n>', got '%s'\n", key, k.c_str());
+    return false;
+  }
+  return true;
+}
+
+int main() {
+  static PatchT p;  // large: keep it off the stack
+  long n = 0;
+  if (!expect(std::cin, "nodes", n)) return 2;
+  for (long i = 0; i < n; ++i) {
+    core::NodeInit<T> ni;
+    int ring = 0;
+    std::cin >> ni.position.x >> ni.position.y >> ni.position.z >> ni.home.x >> ni.home.y >> ni.home.z >> ni.mass >>
+        ni.home_spring.ks >> ni.home_spring.kd >> ring;
+    ni.fixed = ring != 0;
+    const core::Status s = p.add_node(ni);
+    if (!std::cin || !s.ok()) {
+      std::fprintf(stderr, "node %ld: %s (%s)\n", i, core::to_string(s.code), core::to_string(s.field));
+      return 2;
+    }
+  }
+  if (!expect(std::cin, "springs", n)) return 2;
+  for (long k = 0; k < n; ++k) {
+    int a = 0, b = 0;
+    core::SpringParams<T> sp;
+    std::cin >> a >> b >> sp.ks >> sp.kd >> sp.rest;
+    const core::Status s = p.add_spring(a, b, sp);
+    if (!std::cin || !s.ok()) {
+      std::fprintf(stderr, "spring %ld: %s\n", k, core::to_string(s.code));
+      return 2;
+    }
+  }
+  if (!expect(std::cin, "faces", n)) return 2;
+  for (long f = 0; f < n; ++f) {
+    int a = 0, b = 0, c = 0;
+    std::cin >> a >> b >> c;
+    if (!std::cin || !p.add_face(a, b, c).ok()) {
+      std::fprintf(stderr, "face %ld rejected\n", f);
+      return 2;
+    }
+  }
+  p.finalize();
+  long contact_face = 0, technique = 0, combine = 0, iterations = 1, ticks = 0;
+  T dt = T(1e-3);
+  std::string key;
+  if (!expect(std::cin, "contact_face", contact_face) || !expect(std::cin, "technique", technique) ||
+      !expect(std::cin, "combine", combine) || !expect(std::cin, "iterations", iterations)) {
+    return 2;
+  }
+  std::cin >> key >> dt;
+  if (key != "dt" || !expect(std::cin, "ticks", ticks)) return 2;
+
+  core::TechniqueParams<T> prm;
+  prm.technique = static_cast<core::Technique>(technique);
+  prm.combine = combine == 0 ? core::ForceCombine::kAverage : core::ForceCombine::kBarycentric;
+  prm.dt = dt;
+  prm.propagation = core::Propagation::kFullLoop;  // converged every tick: compared in holds
+  static core::ContactState<T, 64> st;
+  int face = -1;
+  for (long t = 0; t < ticks; ++t) {
+    core::Vec3<T> tool{}, axis{};
+    std::cin >> tool.x >> tool.y >> tool.z >> axis.x >> axis.y >> axis.z;
+    if (!std::cin) {
+      std::fprintf(stderr, "tick %ld: bad tool line\n", t);
+      return 2;
+    }
+    const bool on_current = prm.technique == core::Technique::kPushFace;
+    const core::ContactTrack<T> tr = core::track_contact(p, face, tool, axis, on_current, T(1));
+    if (!tr.in_contact) {
+      st.release();
+      face = -1;
+      std::printf("0 0 0 0 0 -1\n");
+      continue;
+    }
+    face = tr.face;
+    core::ContactInput<T> in;
+    in.face = tr.face;
+    for (int k = 0; k < 3; ++k) in.bary[k] = tr.bary[k];
+    in.tool_point = tool;
+    const core::ContactOutput<T> out = core::method600(p, st, in, prm);
+    if (!out.status.ok()) {
+      std::fprintf(stderr, "tick %ld: method600 %s\n", t, core::to_string(out.status.code));
+      return 3;
+    }
+    const core::Vec3<T> f = out.unit_normal * out.normal;
+    std::printf("%.12g %.12g %.12g %.12g 1 %d\n", f.x, f.y, f.z, out.normal, face);
+  }
+  return 0;
+}

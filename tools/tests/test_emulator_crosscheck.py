@@ -1,0 +1,145 @@
+"""Cross-check: the emulator's numpy patch loop (written from the patent) and the C++ firmware core,
+fed the same patch and tool trajectory, agree on the haptic force and the contact face.
+
+The C++ side is hapticsim/emulator/replay/core_replay.cpp, compiled here against firmware/core (or
+$HAPTICSIM_CORE_REPLAY). Both are compared where both have converged: in the holds after a press and
+after a slide (the core runs its propagation loop to convergence every tick, the emulator one bounded
+number of passes a tick, so they differ while the tool moves and meet when it stops).
+"""
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hapticsim.emulator.crosscheck import build_replay, parse_output, run_numpy, write_replay
+from hapticsim.emulator.patch import grid_patch
+from hapticsim.emulator.patch_loop import Combine, LoopConfig, Technique
+
+UP = np.array([0.0, 0.0, 1.0])
+# Stated tolerance in the holds: 0.1 % of the force + 10 uN.
+REL, ABS = 1e-3, 1e-5
+HOLDS = ((370, 400), (770, 800))
+
+
+@pytest.fixture(scope="module")
+def replay(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    exe, why = build_replay(tmp_path_factory.mktemp("replay"))
+    if exe is None:
+        pytest.skip(why)
+    return exe
+
+
+def press_hold_slide_hold(c: np.ndarray) -> np.ndarray:
+    pts = [c + 0.001 * UP - min(1.0, k / 100) * 0.005 * UP for k in range(150)]
+    pts += [pts[-1]] * 250
+    base = pts[-1]
+    pts += [base + np.array([0.003 * k / 150, 0.001 * k / 150, 0.0]) for k in range(1, 151)]
+    pts += [pts[-1]] * 250
+    return np.array(pts)
+
+
+def both(replay: Path, technique: Technique, combine: Combine) -> tuple[np.ndarray, np.ndarray]:
+    patch = grid_patch(rows=6, cols=6)
+    pts = press_hold_slide_hold(patch.homes[patch.faces[patch.contact_face]].mean(axis=0))
+    axes = np.tile(UP, (len(pts), 1))
+    cfg = LoopConfig(technique=technique, combine=combine, iterations=8)
+    ours = run_numpy(patch, cfg, pts, axes)
+    r = subprocess.run([str(replay)], input=write_replay(patch, cfg, pts, axes), capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    theirs = parse_output(r.stdout)
+    assert theirs.shape == ours.shape
+    return ours, theirs
+
+
+def test_replay_writer_covers_the_patch() -> None:
+    patch = grid_patch(rows=6, cols=6)
+    pts = press_hold_slide_hold(patch.homes[patch.faces[patch.contact_face]].mean(axis=0))
+    text = write_replay(patch, LoopConfig(), pts, np.tile(UP, (len(pts), 1)))
+    assert text.count("\n") == 1 + 36 + 1 + len(patch.springs) + 1 + len(patch.faces) + 6 + len(pts)
+    assert "np." not in text  # plain numbers a C++ stream can read
+
+
+@pytest.mark.parametrize("technique,combine", [(Technique.STICKY_NODE, Combine.MEAN),
+                                               (Technique.SHRINK_FACE, Combine.MEAN),
+                                               (Technique.SHRINK_FACE, Combine.WEIGHTED)])
+def test_emulator_and_firmware_core_agree(replay: Path, technique: Technique, combine: Combine) -> None:
+    ours, theirs = both(replay, technique, combine)
+    assert np.array_equal(ours[:, 4], theirs[:, 4])  # in contact on the same ticks
+    assert np.array_equal(ours[:, 5], theirs[:, 5])  # on the same face, through the slide
+    for a, b in HOLDS:
+        f = np.abs(theirs[a:b, 3]).max()
+        diff = np.abs(ours[a:b, :4] - theirs[a:b, :4]).max()
+        assert diff <= REL * f + ABS, f"ticks {a}-{b}: force differs by {diff:.3g} N of {f:.3g} N"
+        assert f > 0.1
+
+
+@pytest.mark.xfail(strict=True, reason="known divergence: the 'desired push face node locations' of [0100] are "
+                   "the smallest geometric move along the tool axis in the emulator, a stiffness-weighted move "
+                   "in the core; the held forces differ by 3-25 %")
+@pytest.mark.parametrize("combine", [Combine.MEAN, Combine.WEIGHTED])
+def test_push_face_agrees(replay: Path, combine: Combine) -> None:
+    ours, theirs = both(replay, Technique.PUSH_FACE, combine)
+    assert np.array_equal(ours[:, 5], theirs[:, 5])
+    for a, b in HOLDS:
+        f = np.abs(theirs[a:b, 3]).max()
+        assert np.abs(ours[a:b, :4] - theirs[a:b, :4]).max() <= REL * f + ABS
+
+
+def test_through_the_protocol_the_device_matches_the_core(replay: Path) -> None:
+    """The same comparison end to end: the patch goes to the emulated board as a patch_download over a
+    (virtual) CAN bus, quantised to the wire's 10 um positions and float32 constants; the board's force
+    comes back in its own state. The core replays the patch the board decoded, in the patch frame."""
+    import uuid
+
+    import can
+
+    from hapticsim import protocol as P
+    from hapticsim.emulator.device import Device, DeviceConfig
+    from hapticsim.emulator.host_stub import HostStub
+    from hapticsim.emulator.link import BusLink
+
+    origin = np.array([0.12, -0.03, 0.05])
+    patch = grid_patch(rows=6, cols=6)
+    ch = f"xc-{uuid.uuid4().hex}"
+    hb, eb = can.Bus(interface="virtual", channel=ch), can.Bus(interface="virtual", channel=ch)
+    try:
+        dev = Device(DeviceConfig(iterations=8))
+        link = BusLink(eb, dev)
+        host = HostStub(hb)
+        host.identity_request()
+        host.heartbeat()
+        host.download(patch, origin)
+        pts = press_hold_slide_hold(origin + patch.homes[patch.faces[patch.contact_face]].mean(axis=0))
+        normals = []
+        for k, p in enumerate(pts):
+            if k % 50 == 0:
+                host.heartbeat()
+            link.poll()
+            dev.tick(p)
+            link.flush()
+            normals.append(dev.last_normal)
+            if k == 0:
+                decoded = dev.loop.patch.copy()  # what the board made of the download
+                decoded.positions = decoded.homes.copy()
+        while hb.recv(timeout=0.0) is not None:
+            pass
+        assert dev.state.name == "IN_CONTACT" and not dev.rx_errors
+        assert dev.regs["technique"] == int(P.Technique.STICKY_NODE)
+        cfg = dev.loop.config
+        axes = np.tile(UP, (len(pts), 1))
+        r = subprocess.run([str(replay)], input=write_replay(decoded, cfg, pts - origin, axes), capture_output=True,
+                           text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        theirs = parse_output(r.stdout)
+        ours = np.array(normals)
+        for a, b in HOLDS:
+            f = np.abs(theirs[a:b, 3]).max()
+            diff = np.abs(ours[a:b] - theirs[a:b, 3]).max()
+            assert diff <= REL * f + ABS, f"ticks {a}-{b}: board {ours[b - 1]:.5g} N, core {theirs[b - 1, 3]:.5g} N"
+    finally:
+        hb.shutdown()
+        eb.shutdown()
