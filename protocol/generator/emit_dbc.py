@@ -1,0 +1,91 @@
+"""Writes protocol/generated/hapticsim.dbc: every single-frame message of the CAN FD profile with its signals
+(arrays expanded to their capacity), so cantools and bus analysers decode the streams without our code.
+Multi-frame messages (patch_download) are listed without signals: their bytes span frames."""
+
+from __future__ import annotations
+
+from spec_model import INT_RANGE, SCALAR_SIZE, Field, Spec
+
+FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
+
+
+def fd_round_up(n: int) -> int:
+    for x in FD_LENGTHS:
+        if x >= n:
+            return x
+    raise ValueError(n)
+
+
+def _num(x: float) -> str:
+    if float(x).is_integer():
+        return str(int(x))
+    return repr(float(x))
+
+
+def _signals(spec: Spec, f: Field, prefix: str, offset: int, out: list[tuple[str, int, Field]]) -> int:
+    """Appends (signal name, byte offset, field) and returns the next offset."""
+    if f.type == "array":
+        st = spec.structs[f.of]
+        for i in range(f.max):
+            for sf in st.fields:
+                offset = _signals(spec, sf, f"{prefix}{f.name}_{i}_", offset, out)
+        return offset
+    size = SCALAR_SIZE[f.base]
+    for c in range(f.count):
+        name = f"{prefix}{f.name}" + (f"_{c}" if f.count > 1 else "")
+        out.append((name, offset, f))
+        offset += size
+    return offset
+
+
+def emit(spec: Spec) -> str:
+    o = ['VERSION "hapticsim protocol %d.%d (generated from protocol/spec/messages.yaml)"' % spec.version, "",
+         "NS_ :", "", "BS_:", "", "BU_: board host", ""]
+    valtypes: list[str] = []
+    vals: list[str] = []
+    comments: list[str] = []
+    fd_attr: list[str] = []
+    for m in spec.messages:
+        tx = "board" if m.dir == "b2h" else "host"
+        length = 64 if m.multi_frame else fd_round_up(m.max_size)
+        o.append(f"BO_ {m.id} {m.name}: {length} {tx}")
+        fd_attr.append(f'BA_ "VFrameFormat" BO_ {m.id} 14;')
+        if m.doc:
+            comments.append(f'CM_ BO_ {m.id} "{m.doc}";')
+        if m.multi_frame:
+            o.append("")
+            continue
+        sigs: list[tuple[str, int, Field]] = []
+        off = 0
+        for f in m.fields:
+            off = _signals(spec, f, "", off, sigs)
+        rx = "host" if tx == "board" else "board"
+        for name, byte, f in sigs:
+            bits = SCALAR_SIZE[f.base] * 8
+            signed = f.base.startswith("i")
+            if f.base == "f32":
+                lo, hi, factor = -3.4e38, 3.4e38, 1.0
+                valtypes.append(f"SIG_VALTYPE_ {m.id} {name} : 1;")
+                signed = True
+            else:
+                lo_i, hi_i = INT_RANGE[f.base]
+                factor = f.scale if f.type == "fixed" else 1.0
+                lo, hi = lo_i * factor, hi_i * factor
+            o.append(f' SG_ {name} : {byte * 8}|{bits}@1{"-" if signed else "+"} ({_num(factor)},0) '
+                     f'[{_num(lo)}|{_num(hi)}] "{f.unit if f.type != "array" else ""}" {rx}')
+            if f.type == "enum":
+                e = spec.enums[f.of]
+                vals.append(f"VAL_ {m.id} {name} " + " ".join(f'{v} "{n}"' for n, v in e.values.items()) + " ;")
+        o.append("")
+    o += comments
+    o.append('BA_DEF_ BO_ "VFrameFormat" ENUM "StandardCAN","ExtendedCAN","reserved","reserved","reserved",'
+             '"reserved","reserved","reserved","reserved","reserved","reserved","reserved","reserved","reserved",'
+             '"StandardCAN_FD","ExtendedCAN_FD";')
+    o.append('BA_DEF_  "BusType" STRING ;')
+    o.append('BA_DEF_DEF_ "VFrameFormat" "StandardCAN_FD";')
+    o.append('BA_DEF_DEF_  "BusType" "CAN FD";')
+    o.append('BA_ "BusType" "CAN FD";')
+    o += fd_attr
+    o += vals
+    o += valtypes
+    return "\n".join(o) + "\n"

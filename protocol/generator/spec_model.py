@@ -1,0 +1,314 @@
+"""Loads and checks protocol/spec/messages.yaml into a small typed model the emitters walk.
+
+Every check names the spec file, the message/struct, the field index and name, the bad value and what was
+expected, so a typo in the spec stops the generator with a sentence instead of a stack trace.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+SCALAR_SIZE = {"u8": 1, "i8": 1, "u16": 2, "i16": 2, "u32": 4, "i32": 4, "u64": 8, "f32": 4}
+INT_RANGE = {
+    "u8": (0, 0xFF),
+    "i8": (-0x80, 0x7F),
+    "u16": (0, 0xFFFF),
+    "i16": (-0x8000, 0x7FFF),
+    "u32": (0, 0xFFFFFFFF),
+    "i32": (-0x80000000, 0x7FFFFFFF),
+    "u64": (0, 0xFFFFFFFFFFFFFFFF),
+}
+FD_FRAME = 64
+CLASSIC_FRAME = 8
+# Bytes of the multi-frame header in every frame (transfer id, frame index) and extra in frame 0 (length).
+MF_HEADER = 3
+MF_START_EXTRA = 2
+MF_CRC = 2
+
+
+class SpecError(Exception):
+    pass
+
+
+@dataclass
+class Enum:
+    name: str
+    doc: str
+    values: dict[str, int]
+
+
+@dataclass
+class Flags:
+    name: str
+    doc: str
+    base: str
+    bits: dict[str, int]
+
+    @property
+    def mask(self) -> int:
+        m = 0
+        for b in self.bits.values():
+            m |= 1 << b
+        return m
+
+
+@dataclass
+class Field:
+    name: str
+    type: str  # scalar name, "fixed", "enum", "flags", "array"
+    base: str  # wire scalar
+    count: int = 1  # fixed-size vector length
+    scale: float = 1.0
+    unit: str = ""
+    doc: str = ""
+    of: str = ""  # enum/flags/struct name
+    count_field: str = ""
+    max: int = 0
+    if_feature: str = ""
+    is_count: bool = False
+
+    @property
+    def wire_size(self) -> int:
+        return SCALAR_SIZE[self.base] * self.count
+
+
+@dataclass
+class Struct:
+    name: str
+    doc: str
+    fields: list[Field]
+
+    @property
+    def size(self) -> int:
+        return sum(f.wire_size for f in self.fields)
+
+
+@dataclass
+class Message:
+    name: str
+    id: int
+    dir: str
+    doc: str
+    fields: list[Field]
+    multi_frame: bool = False
+    features_field: str = ""
+    saturation_field: str = ""
+    saturation_bit: str = ""
+    min_size: int = 0
+    max_size: int = 0
+    saturation_offset: int = -1
+
+
+@dataclass
+class Register:
+    id: int
+    name: str
+    type: str
+    unit: str
+    min: float
+    max: float
+    default: float
+    access: str
+    doc: str
+
+
+@dataclass
+class Profile:
+    name: str
+    doc: str
+    fd: bool
+    nominal_bitrate: int
+    data_bitrate: int
+    load_limit: float
+    rates: dict[str, float]
+    nodes: dict[str, int]
+
+    @property
+    def frame_capacity(self) -> int:
+        return FD_FRAME if self.fd else CLASSIC_FRAME
+
+
+@dataclass
+class Spec:
+    path: str
+    version: tuple[int, int]
+    capacities: dict[str, int]
+    enums: dict[str, Enum]
+    flags: dict[str, Flags]
+    registers: list[Register]
+    structs: dict[str, Struct]
+    messages: list[Message]
+    profiles: dict[str, Profile] = field(default_factory=dict)
+
+    def message(self, name: str) -> Message:
+        for m in self.messages:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+
+_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+def _need(cond: bool, where: str, msg: str) -> None:
+    if not cond:
+        raise SpecError(f"{where}: {msg}")
+
+
+def _parse_field(raw: Any, where: str, spec: Spec) -> Field:
+    _need(isinstance(raw, dict), where, f"expected a mapping, got {raw!r}")
+    name = raw.get("name")
+    _need(isinstance(name, str) and bool(_NAME.match(name)), where, f"name {name!r} is not a lower_snake identifier")
+    where = f"{where} ({name})"
+    t = raw.get("type")
+    count = int(raw.get("count", 1))
+    _need(1 <= count <= 8, where, f"count {count} expected 1..8")
+    f = Field(name=name, type=str(t), base="", count=count, unit=str(raw.get("unit", "")), doc=str(raw.get("doc", "")))
+    f.if_feature = str(raw.get("if_feature", ""))
+    if t in SCALAR_SIZE:
+        f.base = t
+    elif t == "fixed":
+        f.base = str(raw.get("base"))
+        _need(f.base in ("i8", "u8", "i16", "u16"), where, f"fixed base {f.base!r} expected i8/u8/i16/u16")
+        f.scale = float(raw.get("scale", 0.0))
+        _need(f.scale > 0.0, where, f"scale {f.scale} expected > 0")
+    elif t == "enum":
+        f.of = str(raw.get("of"))
+        _need(f.of in spec.enums, where, f"enum {f.of!r} is not defined (have {sorted(spec.enums)})")
+        f.base = "u8"
+    elif t == "flags":
+        f.of = str(raw.get("of"))
+        _need(f.of in spec.flags, where, f"flags {f.of!r} is not defined (have {sorted(spec.flags)})")
+        f.base = spec.flags[f.of].base
+    elif t == "array":
+        f.of = str(raw.get("of"))
+        _need(f.of in spec.structs, where, f"struct {f.of!r} is not defined (have {sorted(spec.structs)})")
+        f.count_field = str(raw.get("count_field"))
+        mx = raw.get("max")
+        if isinstance(mx, str):
+            _need(mx in spec.capacities, where, f"max {mx!r} is not a capacity (have {sorted(spec.capacities)})")
+            mx = spec.capacities[mx]
+        f.max = int(mx)
+        _need(1 <= f.max <= 255, where, f"max {f.max} expected 1..255")
+        f.base = "u8"
+    else:
+        raise SpecError(f"{where}: type {t!r} expected one of {sorted(SCALAR_SIZE)} fixed enum flags array")
+    return f
+
+
+def load(path: Path) -> Spec:
+    text = path.read_text(encoding="utf-8")
+    raw = yaml.safe_load(text)
+    p = str(path.name)
+    _need(isinstance(raw, dict), p, "top level must be a mapping")
+    v = raw.get("protocol_version", {})
+    spec = Spec(
+        path=p,
+        version=(int(v.get("major", 0)), int(v.get("minor", 0))),
+        capacities={k: int(x) for k, x in raw.get("capacities", {}).items()},
+        enums={},
+        flags={},
+        registers=[],
+        structs={},
+        messages=[],
+    )
+    for name, e in raw.get("enums", {}).items():
+        vals = {str(k): int(x) for k, x in e["values"].items()}
+        _need(len(set(vals.values())) == len(vals), f"{p}: enums.{name}", "duplicate values")
+        _need(all(0 <= x <= 255 for x in vals.values()), f"{p}: enums.{name}", "values expected 0..255")
+        spec.enums[name] = Enum(name, str(e.get("doc", "")), vals)
+    for name, fl in raw.get("flags", {}).items():
+        bits = {str(k): int(x) for k, x in fl["bits"].items()}
+        base = str(fl["base"])
+        _need(base in ("u8", "u16", "u32"), f"{p}: flags.{name}", f"base {base!r} expected u8/u16/u32")
+        width = SCALAR_SIZE[base] * 8
+        for bname, b in bits.items():
+            _need(0 <= b < width, f"{p}: flags.{name}.{bname}", f"bit {b} expected 0..{width - 1}")
+        _need(len(set(bits.values())) == len(bits), f"{p}: flags.{name}", "duplicate bit")
+        spec.flags[name] = Flags(name, str(fl.get("doc", "")), base, bits)
+    seen_reg: set[int] = set()
+    for i, r in enumerate(raw.get("registers", [])):
+        where = f"{p}: registers[{i}]"
+        reg = Register(int(r["id"]), str(r["name"]), str(r["type"]), str(r.get("unit", "")), float(r["min"]),
+                       float(r["max"]), float(r["default"]), str(r["access"]), str(r.get("doc", "")))
+        _need(reg.type in ("u32", "f32"), where, f"type {reg.type!r} expected u32 or f32")
+        _need(reg.access in ("rw", "ro"), where, f"access {reg.access!r} expected rw or ro")
+        _need(reg.id not in seen_reg and 0 < reg.id < 256, where, f"id {reg.id} duplicate or outside 1..255")
+        _need(reg.min <= reg.default <= reg.max, where, f"default {reg.default} outside [{reg.min}, {reg.max}]")
+        seen_reg.add(reg.id)
+        spec.registers.append(reg)
+    # The register ids double as an enumeration on the wire.
+    spec.enums["register"] = Enum("register", "Register identifiers (see the register table).",
+                                  {r.name: r.id for r in spec.registers})
+    for name, s in raw.get("structs", {}).items():
+        fields = [_parse_field(fr, f"{p}: structs.{name}.fields[{i}]", spec) for i, fr in enumerate(s["fields"])]
+        for f in fields:
+            _need(f.type != "array", f"{p}: structs.{name}", "arrays inside structs are not supported")
+        spec.structs[name] = Struct(name, str(s.get("doc", "")), fields)
+    ids: set[int] = set()
+    for mi, m in enumerate(raw.get("messages", [])):
+        where = f"{p}: messages[{mi}]"
+        msg = Message(name=str(m["name"]), id=int(m["id"]), dir=str(m["dir"]), doc=str(m.get("doc", "")),
+                      fields=[], multi_frame=bool(m.get("multi_frame", False)),
+                      features_field=str(m.get("features_field", "")))
+        where = f"{where} ({msg.name})"
+        _need(0 <= msg.id < 0x800, where, f"id 0x{msg.id:X} is not an 11-bit identifier")
+        _need(msg.id not in ids, where, f"id 0x{msg.id:X} is used twice")
+        _need(msg.dir in ("b2h", "h2b"), where, f"dir {msg.dir!r} expected b2h or h2b")
+        ids.add(msg.id)
+        msg.fields = [_parse_field(fr, f"{where}.fields[{i}]", spec) for i, fr in enumerate(m["fields"])]
+        names = [f.name for f in msg.fields]
+        _need(len(set(names)) == len(names), where, "duplicate field name")
+        for i, f in enumerate(msg.fields):
+            if f.type == "array":
+                _need(f.count_field in names[:i], f"{where}.fields[{i}]",
+                      f"count_field {f.count_field!r} must be an earlier field")
+                cf = msg.fields[names.index(f.count_field)]
+                _need(cf.type == "u8" and cf.count == 1, f"{where}.fields[{i}]", "count_field must be a u8")
+                cf.is_count = True
+            if f.if_feature:
+                _need(bool(msg.features_field), f"{where}.fields[{i}]", "if_feature needs features_field")
+                fl = msg.fields[names.index(msg.features_field)]
+                _need(f.if_feature in spec.flags[fl.of].bits, f"{where}.fields[{i}]",
+                      f"if_feature {f.if_feature!r} is not a bit of {fl.of}")
+        sat = m.get("saturation_flag")
+        if sat:
+            msg.saturation_field = str(sat["field"])
+            msg.saturation_bit = str(sat["bit"])
+            _need(msg.saturation_field in names, where, f"saturation field {msg.saturation_field!r} not found")
+            off = 0
+            for f in msg.fields:
+                if f.name == msg.saturation_field:
+                    break
+                _need(f.type != "array" and not f.if_feature, where, "saturation flag must sit at a fixed offset")
+                off += f.wire_size
+            sf = msg.fields[names.index(msg.saturation_field)]
+            _need(sf.type == "flags" and msg.saturation_bit in spec.flags[sf.of].bits, where,
+                  f"saturation bit {msg.saturation_bit!r} is not a bit of the field's flags")
+            bit = spec.flags[sf.of].bits[msg.saturation_bit]
+            msg.saturation_offset = off + bit // 8
+        fixed = sum(f.wire_size for f in msg.fields if f.type != "array" and not f.if_feature)
+        optional = sum(f.wire_size for f in msg.fields if f.if_feature)
+        arrays = sum(spec.structs[f.of].size * f.max for f in msg.fields if f.type == "array")
+        msg.min_size = fixed
+        msg.max_size = fixed + optional + arrays
+        if not msg.multi_frame:
+            _need(msg.max_size <= FD_FRAME, where,
+                  f"max size {msg.max_size} B does not fit one CAN FD frame (64 B); mark it multi_frame")
+        _need(msg.max_size <= 0xFFFF, where, f"max size {msg.max_size} exceeds the 16-bit transfer length")
+        spec.messages.append(msg)
+    spec.messages.sort(key=lambda x: x.id)
+    for name, pr in raw.get("profiles", {}).items():
+        prof = Profile(name, str(pr.get("doc", "")), bool(pr["fd"]), int(pr["nominal_bitrate"]),
+                       int(pr["data_bitrate"]), float(pr["load_limit"]),
+                       {str(k): float(x) for k, x in pr["rates"].items()},
+                       {str(k): int(x) for k, x in pr.get("nodes", {}).items()})
+        for k in list(prof.rates) + list(prof.nodes):
+            _need(any(m.name == k for m in spec.messages), f"{p}: profiles.{name}", f"unknown message {k!r}")
+        spec.profiles[name] = prof
+    return spec

@@ -1,0 +1,319 @@
+# The CAN message set of the haptic simulator: the single source of truth.
+# protocol/generator/generate.py turns this file into the C++ header codec (protocol/include/protocol/spec_*.hpp),
+# the Python codec (tools/hapticsim/protocol/_spec.py), the DBC (protocol/generated/hapticsim.dbc) and the
+# generated tables of protocol/README.md. Edit here, run the generator, commit both.
+#
+# Wire rules (see README): little-endian, packed, no alignment. Fixed-point fields carry `scale` (the resolution,
+# one LSB in `unit`) and saturate at their base type's range, setting the message's saturation flag when it has
+# one. float32 fields must be finite. Enumerations and flag sets are closed: a decoder rejects unknown values
+# and unknown bits. Arrays are preceded by their count field. Fields with `if_feature` are present only when
+# that bit is set in the message's `features` field ("a patch without cutting carries no cut fields").
+
+protocol_version: {major: 1, minor: 0}
+
+capacities:
+  patch_nodes: 32      # board-simulated nodes of the local patch (contact face + level-one nodes)
+  patch_springs: 128
+  patch_faces: 64
+  patch_ring: 32       # level-two ring nodes, held where the host last said
+  stream_nodes: 19     # node deltas per patch_state / ring_update message: 7 + 19*3 = 64 bytes, one CAN FD frame
+
+enums:
+  board_state:
+    doc: State machine of the actuator board; the host uses the same values.
+    values: {boot: 0, idle: 1, ready: 2, in_contact: 3, fault: 4, timeout: 5}
+  host_state:
+    doc: State of the host simulator, carried in its heartbeat.
+    values: {starting: 0, running: 1, paused: 2, stopping: 3}
+  technique:
+    doc: Contact technique run by the board inside the patch ([0087]-[0101]).
+    values: {sticky_node: 0, shrink_face: 1, push_face: 2}
+  register_status:
+    doc: Result of a register read or write.
+    values: {ok: 0, unknown_register: 1, read_only: 2, out_of_range: 3, unsupported_feature: 4, wrong_state: 5}
+  contact_kind:
+    doc: What a contact event reports.
+    values: {contact_made: 0, face_changed: 1, leaving_patch: 2, contact_lost: 3}
+  cut_kind:
+    doc: What a cut event reports ([0112] cutting force threshold).
+    values: {threshold_crossed: 0, cut_start: 1, cut_stop: 2, face_transition: 3}
+
+flags:
+  fault_bits:
+    doc: Latched board faults; any bit forces the board into `fault` and zero motor force.
+    base: u16
+    bits: {watchdog_expired: 0, force_limit: 1, slew_limit: 2, non_finite: 3, encoder_fault: 4, bus_off: 5,
+           rx_overrun: 6, patch_invalid: 7, saturation: 8, over_temperature: 9, under_voltage: 10, config_invalid: 11}
+  feature_bits:
+    doc: Features built into a board (identity) and enabled for a scene (register features_enabled, patch features).
+    base: u16
+    bits: {sticky_node: 0, shrink_face: 1, push_face: 2, cutting: 3, friction: 4, second_tool: 5, jaw: 6, buttons: 7}
+  tool_flags:
+    doc: Per-tool status bits in the tool state and force report.
+    base: u8
+    bits: {button_0: 0, button_1: 1, button_2: 2, button_3: 3, in_contact: 4, cutting: 5, saturated: 6}
+  material_flags:
+    doc: Material of a patch.
+    base: u8
+    bits: {cuttable: 0, layered: 1, fixed_boundary: 2}
+
+registers:
+  # type: u32 or f32 (the value travels as the 32-bit pattern). access: rw or ro.
+  - {id: 0x01, name: features_enabled, type: u32, unit: "", min: 0, max: 65535, default: 0, access: rw,
+     doc: "feature_bits the scene uses; bits the board lacks are rejected (unsupported_feature)"}
+  - {id: 0x02, name: technique, type: u32, unit: "", min: 0, max: 2, default: 0, access: rw, doc: "technique enum"}
+  - {id: 0x03, name: stiffness_gain, type: f32, unit: "1", min: 0.0, max: 4.0, default: 1.0, access: rw,
+     doc: "scale on the patch spring force before the force limit"}
+  - {id: 0x04, name: damping_gain, type: f32, unit: "1", min: 0.0, max: 4.0, default: 1.0, access: rw, doc: "scale on k_d"}
+  - {id: 0x05, name: force_limit, type: f32, unit: N, min: 0.0, max: 20.0, default: 8.0, access: rw,
+     doc: "magnitude limit of the commanded force"}
+  - {id: 0x06, name: slew_limit, type: f32, unit: N/s, min: 0.0, max: 20000.0, default: 2000.0, access: rw,
+     doc: "rate limit of the commanded force"}
+  - {id: 0x07, name: tool_state_rate, type: u32, unit: Hz, min: 0, max: 1000, default: 1000, access: rw, doc: "0 stops the stream"}
+  - {id: 0x08, name: patch_state_rate, type: u32, unit: Hz, min: 0, max: 1000, default: 1000, access: rw, doc: "0 stops the stream"}
+  - {id: 0x09, name: force_report_rate, type: u32, unit: Hz, min: 0, max: 1000, default: 50, access: rw, doc: "0 stops the stream"}
+  - {id: 0x0A, name: heartbeat_rate, type: u32, unit: Hz, min: 1, max: 100, default: 10, access: rw, doc: "board heartbeat"}
+  - {id: 0x0B, name: watchdog_timeout, type: u32, unit: ms, min: 10, max: 5000, default: 200, access: rw,
+     doc: "no valid host frame for this long latches watchdog_expired"}
+  - {id: 0x0C, name: nodes_per_update, type: u32, unit: "", min: 1, max: 32, default: 32, access: rw,
+     doc: "patch nodes per patch_state update (classic profile streams fewer, round-robin)"}
+  - {id: 0x0D, name: cut_threshold, type: f32, unit: N, min: 0.0, max: 50.0, default: 3.0, access: rw,
+     doc: "cutting force threshold [0112]"}
+  - {id: 0x0E, name: loop_rate, type: u32, unit: Hz, min: 0, max: 100000, default: 10000, access: ro, doc: "fast loop rate"}
+  - {id: 0x0F, name: uptime, type: u32, unit: ms, min: 0, max: 4294967295, default: 0, access: ro, doc: "board uptime"}
+
+structs:
+  node_delta:
+    doc: "Displacement of a node from its home position, block-scaled: LSB = 10 um * 2^shift (shift from the message's `scale`)."
+    fields:
+      - {name: d, type: i8, count: 3, unit: LSB, doc: "x, y, z; -128 is never sent"}
+  patch_node:
+    fields:
+      - {name: pos, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "position relative to the patch origin"}
+      - {name: home, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "home position relative to the patch origin"}
+      - {name: mass, type: f32, unit: kg, doc: "node mass, > 0"}
+  patch_spring:
+    fields:
+      - {name: a, type: u8, doc: "node index"}
+      - {name: b, type: u8, doc: "node index; indices >= node_count name ring nodes (index - node_count)"}
+      - {name: k_s, type: f32, unit: N/m, doc: "spring constant"}
+      - {name: k_d, type: f32, unit: N*s/m, doc: "damping constant"}
+      - {name: rest, type: fixed, base: u16, scale: 1.0e-5, unit: m, doc: "rest length, 0..0.655 m"}
+  patch_face:
+    fields:
+      - {name: n, type: u8, count: 3, doc: "node indices, counter-clockwise seen from outside"}
+  ring_node:
+    fields:
+      - {name: node, type: u8, doc: "global-to-patch link: index of the ring node in the host's ring ordering"}
+      - {name: pos, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "initial position relative to the origin"}
+
+messages:
+  # id: 11-bit identifier; lower wins arbitration, so the order is urgency. dir: b2h (board to host) / h2b.
+  - name: fault
+    id: 0x010
+    dir: b2h
+    doc: Sent at once when a fault bit is raised (and repeated while latched, at the heartbeat rate).
+    fields:
+      - {name: faults, type: flags, of: fault_bits, doc: "all latched faults"}
+      - {name: raised, type: flags, of: fault_bits, doc: "faults raised since the last fault message"}
+      - {name: state, type: enum, of: board_state}
+      - {name: detail, type: u8, doc: "index of the offending node, register or tool, 255 if none"}
+      - {name: tick, type: u16, unit: tick, doc: "low 16 bits of the board tick (100 us at 10 kHz)"}
+  - name: heartbeat_board
+    id: 0x020
+    dir: b2h
+    doc: Board liveness, state and counters.
+    fields: &heartbeat_fields
+      - {name: state, type: enum, of: board_state}
+      - {name: seq, type: u8, doc: "increments per heartbeat"}
+      - {name: faults, type: flags, of: fault_bits}
+      - {name: uptime, type: u32, unit: ms}
+      - {name: rx_frames, type: u16, doc: "frames received, wrapping"}
+      - {name: tx_frames, type: u16, doc: "frames sent, wrapping"}
+      - {name: rx_errors, type: u16, doc: "frames rejected by the decoder or reassembler, wrapping"}
+      - {name: tx_dropped, type: u16, doc: "frames not sent because the queue was full, wrapping"}
+  - name: heartbeat_host
+    id: 0x021
+    dir: h2b
+    doc: Host liveness; any valid host frame feeds the board watchdog, this one guarantees a minimum rate.
+    fields:
+      - {name: state, type: enum, of: host_state}
+      - {name: seq, type: u8}
+      - {name: faults, type: flags, of: fault_bits, doc: "faults the host has seen from the board, echoed"}
+      - {name: uptime, type: u32, unit: ms}
+      - {name: rx_frames, type: u16}
+      - {name: tx_frames, type: u16}
+      - {name: rx_errors, type: u16}
+      - {name: tx_dropped, type: u16}
+  - name: force_report
+    id: 0x030
+    dir: b2h
+    doc: The haptic force commanded to the motors.
+    saturation_flag: {field: flags, bit: saturated}
+    fields:
+      - {name: tool, type: u8}
+      - {name: flags, type: flags, of: tool_flags}
+      - {name: tick, type: u16, unit: tick}
+      - {name: force, type: fixed, base: i16, scale: 1.0e-3, unit: N, count: 3, doc: "feedback force on the hand"}
+      - {name: normal, type: fixed, base: i16, scale: 1.0e-3, unit: N, doc: "component along the contact face normal"}
+  - name: tool_state
+    id: 0x040
+    dir: b2h
+    doc: Tool point and axis from the encoders, per tool.
+    saturation_flag: {field: flags, bit: saturated}
+    fields:
+      - {name: tool, type: u8, doc: "0, or 1 with second_tool"}
+      - {name: flags, type: flags, of: tool_flags}
+      - {name: tick, type: u32, unit: tick, doc: "board tick of the encoder sample"}
+      - {name: point, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "tool point, workspace frame"}
+      - {name: axis, type: fixed, base: i16, scale: 3.0518509475997192e-5, unit: "1", count: 3, doc: "unit tool axis (LSB 1/32767, so +-1 is exact)"}
+      - {name: jaw, type: fixed, base: i16, scale: 1.0e-4, unit: rad, doc: "jaw opening angle (0 without jaw)"}
+  - name: patch_state
+    id: 0x050
+    dir: b2h
+    doc: "The deformation stream: node displacements of the local patch, sliced into messages of <= 19 nodes."
+    fields:
+      - {name: patch_id, type: u8}
+      - {name: seq, type: u8, doc: "update number; all slices of one update share it"}
+      - {name: tick, type: u16, unit: tick, doc: "low 16 bits of the board tick"}
+      - {name: first_node, type: u8, doc: "patch index of nodes[0]"}
+      - {name: scale, type: u8, doc: "bits 0-3: shift (LSB = 10 um * 2^shift, 0..12); bit 7: saturated"}
+      - {name: count, type: u8, doc: "nodes in this slice"}
+      - {name: nodes, type: array, of: node_delta, count_field: count, max: stream_nodes}
+  - name: ring_update
+    id: 0x060
+    dir: h2b
+    doc: Level-two ring positions computed by the host's propagation, same encoding as patch_state.
+    fields:
+      - {name: patch_id, type: u8}
+      - {name: seq, type: u8}
+      - {name: first_node, type: u8, doc: "ring index of nodes[0]"}
+      - {name: scale, type: u8, doc: "as in patch_state"}
+      - {name: count, type: u8}
+      - {name: nodes, type: array, of: node_delta, count_field: count, max: stream_nodes}
+  - name: contact_event
+    id: 0x070
+    dir: b2h
+    doc: Contact state changes found by the board's fast loop (block 540 follows the face inside the patch).
+    fields:
+      - {name: kind, type: enum, of: contact_kind}
+      - {name: tool, type: u8}
+      - {name: patch_id, type: u8}
+      - {name: face, type: u8, doc: "patch face index now in contact (255 when lost or leaving)"}
+      - {name: tick, type: u32, unit: tick}
+  - name: cut_event
+    id: 0x080
+    dir: b2h
+    doc: Cutting events (only with the cutting feature); the host performs the topology change.
+    saturation_flag: {field: flags, bit: saturated}
+    fields:
+      - {name: kind, type: enum, of: cut_kind}
+      - {name: tool, type: u8}
+      - {name: patch_id, type: u8}
+      - {name: face, type: u8, doc: "face being cut (face_transition: the face entered)"}
+      - {name: flags, type: flags, of: tool_flags}
+      - {name: tick, type: u16, unit: tick}
+      - {name: point, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "cut point (transition point) relative to the patch origin"}
+      - {name: force, type: fixed, base: i16, scale: 1.0e-3, unit: N, doc: "normal force at the event"}
+  - name: time_sync_request
+    id: 0x090
+    dir: h2b
+    doc: Host clock sample; the reply maps board ticks to host time (offset and drift, NTP style).
+    fields:
+      - {name: host_time, type: u64, unit: us, doc: "host clock at transmission"}
+  - name: time_sync_reply
+    id: 0x091
+    dir: b2h
+    doc: Answer to time_sync_request, sent at once.
+    fields:
+      - {name: host_time, type: u64, unit: us, doc: "echo of the request"}
+      - {name: board_tick, type: u32, unit: tick, doc: "board tick when the request arrived"}
+  - name: patch_download
+    id: 0x100
+    dir: h2b
+    multi_frame: true
+    doc: The local patch, sent on contact and after each topology change (multi-frame).
+    features_field: features
+    fields:
+      - {name: patch_id, type: u8}
+      - {name: features, type: flags, of: feature_bits, doc: "features this patch uses"}
+      - {name: material, type: flags, of: material_flags}
+      - {name: origin, type: f32, unit: m, count: 3, doc: "patch origin in the workspace frame"}
+      - {name: contact_face, type: u8, doc: "face index of the current contact face"}
+      - {name: node_count, type: u8}
+      - {name: spring_count, type: u8}
+      - {name: face_count, type: u8}
+      - {name: ring_count, type: u8}
+      - {name: cut_threshold, type: fixed, base: u16, scale: 1.0e-3, unit: N, if_feature: cutting, doc: "[0112]"}
+      - {name: friction, type: fixed, base: u16, scale: 1.0e-4, unit: "1", if_feature: friction, doc: "Coulomb coefficient"}
+      - {name: nodes, type: array, of: patch_node, count_field: node_count, max: patch_nodes}
+      - {name: springs, type: array, of: patch_spring, count_field: spring_count, max: patch_springs}
+      - {name: faces, type: array, of: patch_face, count_field: face_count, max: patch_faces}
+      - {name: ring, type: array, of: ring_node, count_field: ring_count, max: patch_ring}
+  - name: register_write
+    id: 0x200
+    dir: h2b
+    doc: Configuration write; always answered by register_reply.
+    fields:
+      - {name: reg, type: enum, of: register}
+      - {name: seq, type: u8, doc: "echoed in the reply"}
+      - {name: value, type: u32, doc: "u32, or the bit pattern of an f32"}
+  - name: register_read
+    id: 0x201
+    dir: h2b
+    doc: Configuration read; answered by register_reply.
+    fields:
+      - {name: reg, type: enum, of: register}
+      - {name: seq, type: u8}
+  - name: register_reply
+    id: 0x202
+    dir: b2h
+    doc: Result of a register read or write with the value in effect.
+    fields:
+      - {name: reg, type: enum, of: register}
+      - {name: seq, type: u8}
+      - {name: status, type: enum, of: register_status}
+      - {name: value, type: u32, doc: "value after the write, or the value read"}
+  - name: identity_request
+    id: 0x300
+    dir: h2b
+    doc: Starts the handshake (and clears latched faults); answered by identity.
+    fields:
+      - {name: version_major, type: u8}
+      - {name: version_minor, type: u8}
+  - name: identity
+    id: 0x301
+    dir: b2h
+    doc: Board identity and capabilities; the host negotiates features from it.
+    fields:
+      - {name: version_major, type: u8}
+      - {name: version_minor, type: u8}
+      - {name: features, type: flags, of: feature_bits, doc: "features built into the firmware"}
+      - {name: max_nodes, type: u8}
+      - {name: max_springs, type: u8}
+      - {name: max_faces, type: u8}
+      - {name: max_ring, type: u8}
+      - {name: loop_rate, type: u16, unit: Hz}
+      - {name: firmware_version, type: u16}
+      - {name: serial, type: u32}
+
+profiles:
+  # rate: messages per second; nodes: node deltas per update (patch_state, ring_update), split into messages.
+  fd:
+    doc: "CAN FD, 1 Mbit/s arbitration, 5 Mbit/s data (default)"
+    fd: true
+    nominal_bitrate: 1000000
+    data_bitrate: 5000000
+    load_limit: 0.40
+    rates: {fault: 1, heartbeat_board: 10, heartbeat_host: 10, force_report: 50, tool_state: 1000,
+            patch_state: 1000, ring_update: 20, contact_event: 5, cut_event: 5, time_sync_request: 1, time_sync_reply: 1}
+    nodes: {patch_state: 32, ring_update: 32}
+  classic:
+    doc: "Classic CAN, 1 Mbit/s"
+    fd: false
+    nominal_bitrate: 1000000
+    data_bitrate: 1000000
+    load_limit: 0.70
+    rates: {fault: 1, heartbeat_board: 10, heartbeat_host: 10, force_report: 20, tool_state: 400,
+            patch_state: 250, ring_update: 10, contact_event: 5, cut_event: 5, time_sync_request: 1, time_sync_reply: 1}
+    nodes: {patch_state: 8, ring_update: 8}

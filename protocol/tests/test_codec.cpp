@@ -1,0 +1,228 @@
+// Message payload codec: randomised round trips of every message, and every way a payload can be malformed.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <tuple>
+#include <vector>
+
+#include "protocol/spec_messages.hpp"
+#include "protocol/spec_registers.hpp"
+#include "protocol/spec_testing.hpp"
+
+namespace hp = hapticsim::protocol;
+
+namespace {
+
+template <typename Msg>
+std::vector<std::uint8_t> encode_vec(const Msg& m) {
+  std::vector<std::uint8_t> buf(Msg::kMaxSize);
+  const hp::EncodeResult r = hp::encode(m, buf);
+  EXPECT_EQ(r.error, hp::Error::kOk) << Msg::kName;
+  buf.resize(r.size);
+  return buf;
+}
+
+template <typename Msg>
+void round_trip_random(std::mt19937& rng, int iterations) {
+  for (int it = 0; it < iterations; ++it) {
+    Msg m{};
+    hp::testing::randomize(m, rng);
+    std::vector<std::uint8_t> buf(Msg::kMaxSize);
+    const hp::EncodeResult r = hp::encode(m, buf);
+    ASSERT_EQ(r.error, hp::Error::kOk) << Msg::kName << " iteration " << it;
+    ASSERT_FALSE(r.saturated) << Msg::kName;
+    ASSERT_GE(r.size, Msg::kMinSize);
+    ASSERT_LE(r.size, Msg::kMaxSize);
+    buf.resize(r.size);
+    Msg back{};
+    ASSERT_EQ(hp::decode(buf, back), hp::Error::kOk) << Msg::kName << " iteration " << it;
+    ASSERT_TRUE(back == m) << Msg::kName << " iteration " << it;
+    ASSERT_EQ(encode_vec(back), buf) << Msg::kName;
+    // Every strict prefix is an error, never a crash or a silent partial message.
+    for (std::size_t n = 0; n < buf.size(); n += 1 + buf.size() / 16) {
+      Msg part{};
+      ASSERT_NE(hp::decode(std::span<const std::uint8_t>(buf.data(), n), part), hp::Error::kOk)
+          << Msg::kName << " prefix " << n;
+    }
+    // Zero padding to the CAN FD length is accepted, non-zero padding is not.
+    if (buf.size() <= 64 && hp::fd_round_up(buf.size()) > buf.size()) {
+      std::vector<std::uint8_t> padded = buf;
+      padded.resize(hp::fd_round_up(buf.size()), 0);
+      Msg p{};
+      ASSERT_EQ(hp::decode(padded, p), hp::Error::kOk) << Msg::kName;
+      padded.back() = 0x5A;
+      ASSERT_EQ(hp::decode(padded, p), hp::Error::kBadLength) << Msg::kName;
+    }
+    std::vector<std::uint8_t> longer = buf;
+    longer.resize(buf.size() + 80, 0);
+    Msg l{};
+    ASSERT_EQ(hp::decode(longer, l), hp::Error::kBadLength) << Msg::kName;
+  }
+}
+
+}  // namespace
+
+TEST(Codec, RandomRoundTripOfEveryMessage) {
+  std::mt19937 rng(12345);
+  std::apply([&](auto... tag) { (round_trip_random<decltype(tag)>(rng, decltype(tag)::kMultiFrame ? 150 : 1500), ...); },
+             hp::testing::AllMessages{});
+}
+
+TEST(Codec, UndefinedEnumValueIsRejected) {
+  hp::HeartbeatBoard hb{};
+  hb.state = hp::BoardState::kReady;
+  std::vector<std::uint8_t> buf = encode_vec(hb);
+  buf[0] = 99;
+  hp::HeartbeatBoard back{};
+  EXPECT_EQ(hp::decode(buf, back), hp::Error::kBadEnum);
+  hp::RegisterWrite rw{};
+  std::vector<std::uint8_t> b2 = encode_vec(rw);
+  b2[0] = 0x00;  // register id 0 does not exist
+  EXPECT_EQ(hp::decode(b2, rw), hp::Error::kBadEnum);
+}
+
+TEST(Codec, UndefinedFlagBitsAreRejected) {
+  hp::HeartbeatBoard hb{};
+  hb.faults = static_cast<std::uint16_t>(1u << 15);
+  std::array<std::uint8_t, 16> buf{};
+  EXPECT_EQ(hp::encode(hb, buf).error, hp::Error::kBadFlags);
+  hb.faults = hp::fault_bits::kWatchdogExpired;
+  std::vector<std::uint8_t> ok = encode_vec(hb);
+  ok[3] = 0x80;  // bit 15 of faults
+  EXPECT_EQ(hp::decode(ok, hb), hp::Error::kBadFlags);
+}
+
+TEST(Codec, CountAboveCapacityIsRejected) {
+  hp::PatchState ps{};
+  ps.count = 20;
+  std::array<std::uint8_t, 128> buf{};
+  EXPECT_EQ(hp::encode(ps, buf).error, hp::Error::kBadCount);
+  ps.count = 0;
+  std::vector<std::uint8_t> b = encode_vec(ps);
+  b[6] = 20;
+  b.resize(64, 0);
+  EXPECT_EQ(hp::decode(b, ps), hp::Error::kBadCount);
+}
+
+TEST(Codec, NonFiniteFloatFieldsAreRejected) {
+  hp::PatchDownload pd{};
+  pd.origin = {0.0f, std::numeric_limits<float>::quiet_NaN(), 0.0f};
+  std::vector<std::uint8_t> buf(hp::PatchDownload::kMaxSize);
+  EXPECT_EQ(hp::encode(pd, buf).error, hp::Error::kNonFinite);
+  pd.origin = {0.0f, 0.0f, 0.0f};
+  pd.node_count = 1;
+  pd.nodes[0].mass = std::numeric_limits<float>::infinity();
+  EXPECT_EQ(hp::encode(pd, buf).error, hp::Error::kNonFinite);
+  pd.nodes[0].mass = 0.01f;
+  std::vector<std::uint8_t> ok = encode_vec(pd);
+  // origin[0] starts after patch_id (1), features (2), material (1).
+  ok[4] = 0x00;
+  ok[5] = 0x00;
+  ok[6] = 0xC0;
+  ok[7] = 0x7F;  // quiet NaN
+  EXPECT_EQ(hp::decode(ok, pd), hp::Error::kNonFinite);
+}
+
+TEST(Codec, SaturationClampsAndSetsTheFlag) {
+  hp::ToolState ts{};
+  ts.point = {1.0f, -0.01f, 0.0f};  // 1 m is beyond the +-0.327 m range
+  ts.axis = {0.0f, 0.0f, 1.0f};     // exactly representable: must not flag
+  std::vector<std::uint8_t> buf(hp::ToolState::kMaxSize);
+  const hp::EncodeResult r = hp::encode(ts, buf);
+  EXPECT_EQ(r.error, hp::Error::kOk);
+  EXPECT_TRUE(r.saturated);
+  hp::ToolState back{};
+  ASSERT_EQ(hp::decode(buf, back), hp::Error::kOk);
+  EXPECT_NE(back.flags & hp::tool_flags::kSaturated, 0);
+  EXPECT_NEAR(back.point[0], 0.32767f, 1e-6f);
+  EXPECT_NEAR(back.point[1], -0.01f, 1e-6f);
+  EXPECT_NEAR(back.axis[2], 1.0f, 1e-6f);
+
+  ts.point = {0.1f, 0.0f, 0.0f};
+  const hp::EncodeResult r2 = hp::encode(ts, buf);
+  EXPECT_FALSE(r2.saturated);
+  ASSERT_EQ(hp::decode(buf, back), hp::Error::kOk);
+  EXPECT_EQ(back.flags & hp::tool_flags::kSaturated, 0);
+
+  hp::ForceReport fr{};
+  fr.force = {std::numeric_limits<float>::quiet_NaN(), 0.0f, 100.0f};  // NaN never reaches the wire
+  const hp::EncodeResult r3 = hp::encode(fr, buf);
+  EXPECT_TRUE(r3.saturated);
+  hp::ForceReport fb{};
+  ASSERT_EQ(hp::decode(std::span<const std::uint8_t>(buf.data(), r3.size), fb), hp::Error::kOk);
+  EXPECT_EQ(fb.force[0], 0.0f);
+  EXPECT_NEAR(fb.force[2], 32.767f, 1e-4f);
+}
+
+TEST(Codec, PatchWithoutCuttingCarriesNoCutFields) {
+  hp::PatchDownload pd{};
+  pd.cut_threshold = 2.5f;
+  pd.friction = 0.3f;
+  const std::size_t plain = encode_vec(pd).size();
+  pd.features = hp::feature_bits::kCutting;
+  const std::vector<std::uint8_t> cut = encode_vec(pd);
+  EXPECT_EQ(cut.size(), plain + 2);
+  pd.features = static_cast<std::uint16_t>(hp::feature_bits::kCutting | hp::feature_bits::kFriction);
+  EXPECT_EQ(encode_vec(pd).size(), plain + 4);
+  hp::PatchDownload back{};
+  ASSERT_EQ(hp::decode(cut, back), hp::Error::kOk);
+  EXPECT_NEAR(back.cut_threshold, 2.5f, 1e-3f);
+  EXPECT_EQ(back.friction, 0.0f);  // not on the wire without the friction feature
+}
+
+TEST(Codec, ShortOutputBufferIsAnError) {
+  hp::ToolState ts{};
+  std::array<std::uint8_t, 10> small{};
+  EXPECT_EQ(hp::encode(ts, small).error, hp::Error::kBufferTooSmall);
+}
+
+TEST(Codec, DecodeAnyDispatchesById) {
+  hp::ContactEvent ce{};
+  ce.kind = hp::ContactKind::kFaceChanged;
+  ce.face = 7;
+  const std::vector<std::uint8_t> buf = encode_vec(ce);
+  int calls = 0;
+  EXPECT_EQ(hp::decode_any(hp::ContactEvent::kId, buf,
+                           [&](const auto& msg) {
+                             if constexpr (std::is_same_v<std::decay_t<decltype(msg)>, hp::ContactEvent>) {
+                               EXPECT_EQ(msg.face, 7);
+                               EXPECT_EQ(msg.kind, hp::ContactKind::kFaceChanged);
+                               ++calls;
+                             }
+                           }),
+            hp::Error::kOk);
+  EXPECT_EQ(calls, 1);
+  EXPECT_EQ(hp::decode_any(0x7FF, buf, [](const auto&) {}), hp::Error::kUnknownId);
+  EXPECT_EQ(hp::message_name(hp::ContactEvent::kId), std::string_view("contact_event"));
+}
+
+TEST(Codec, IdentifiersAreOrderedByUrgency) {
+  // Lower identifiers win arbitration: faults, then heartbeats, then force, then the streams.
+  EXPECT_LT(hp::Fault::kId, hp::HeartbeatBoard::kId);
+  EXPECT_LT(hp::HeartbeatHost::kId, hp::ForceReport::kId);
+  EXPECT_LT(hp::ForceReport::kId, hp::ToolState::kId);
+  EXPECT_LT(hp::ToolState::kId, hp::PatchDownload::kId);
+  EXPECT_LT(hp::PatchDownload::kId, hp::RegisterWrite::kId);
+  for (std::uint16_t id : hp::kMessageIds) EXPECT_LT(id, 0x800);
+}
+
+TEST(Codec, RegisterTableIsConsistent) {
+  for (const hp::RegisterInfo& r : hp::kRegisters) {
+    EXPECT_TRUE(hp::is_valid_register(static_cast<std::uint8_t>(r.id))) << r.name;
+    EXPECT_LE(r.min, r.default_value) << r.name;
+    EXPECT_LE(r.default_value, r.max) << r.name;
+    EXPECT_EQ(hp::find_register(r.id), &r);
+  }
+  EXPECT_EQ(hp::find_register(static_cast<hp::Register>(0xEE)), nullptr);
+}
+
+TEST(Codec, StreamsFitOneCanFdFrame) {
+  EXPECT_LE(hp::PatchState::kMaxSize, 64u);
+  EXPECT_LE(hp::RingUpdate::kMaxSize, 64u);
+  EXPECT_LE(hp::ToolState::kMaxSize, 64u);
+  EXPECT_GE(hp::kMaxPatchNodes, 32u);
+  EXPECT_GE(hp::kMaxPatchSprings, 128u);
+}

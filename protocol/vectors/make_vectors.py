@@ -1,0 +1,139 @@
+#!/usr/bin/env python3
+"""Writes protocol/vectors/vectors.toml: messages, their fields and their frames as hex, for both codecs' tests.
+
+The fields stored are the decoded (quantised) values, so encoding them gives the frames exactly and decoding the
+frames gives them back: the C++ test decodes the frames and compares the fields, and re-encodes and compares
+the bytes; the Python test does both directions. Any change of the bytes on the wire shows up as a diff here.
+
+    python protocol/vectors/make_vectors.py            # rewrite
+    python protocol/vectors/make_vectors.py --check    # exit 1 if the committed file differs
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from hapticsim import protocol as p
+from hapticsim.protocol import node_stream
+from hapticsim.protocol.flat import flatten
+
+OUT = Path(__file__).resolve().parent / "vectors.toml"
+
+
+def _f32_bits(x: float) -> int:
+    import struct
+
+    return int(struct.unpack("<I", struct.pack("<f", x))[0])
+
+
+def _patch(cutting: bool) -> p.PatchDownload:
+    nodes = [p.PatchNode(pos=(0.001 * i, -0.0005 * i, 0.0002), home=(0.001 * i, -0.0005 * i, 0.0), mass=0.002 + 0.0001 * i)
+             for i in range(4)]
+    springs = [p.PatchSpring(a=a, b=b, k_s=150.0 + 10 * a, k_d=0.05, rest=0.00125) for a, b in ((0, 1), (1, 2), (2, 0), (2, 3), (3, 4))]
+    faces = [p.PatchFace(n=(0, 1, 2)), p.PatchFace(n=(2, 1, 3))]
+    ring = [p.RingNode(node=17, pos=(0.004, 0.0, 0.0)), p.RingNode(node=18, pos=(0.0, 0.004, -0.0001))]
+    feats = p.FeatureBits.PUSH_FACE | (p.FeatureBits.CUTTING | p.FeatureBits.FRICTION if cutting else 0)
+    return p.PatchDownload(patch_id=42, features=p.FeatureBits(feats), material=p.MaterialFlags.CUTTABLE if cutting else p.MaterialFlags(0),
+                           origin=(0.05, -0.02, 0.11), contact_face=1, cut_threshold=2.75, friction=0.35,
+                           nodes=nodes, springs=springs, faces=faces, ring=ring)
+
+
+def cases() -> list[tuple[str, str, int, Any]]:
+    disp19 = [(0.0001 * i, -0.00005 * i, 0.00002 * (i % 5)) for i in range(19)]
+    disp13 = [(0.003, -0.002 * (i % 3), 0.0001 * i) for i in range(13)]
+    disp8 = [(0.0, 0.0, -0.0004 * i) for i in range(8)]
+    s19, n19 = node_stream.pack(disp19)
+    s13, n13 = node_stream.pack(disp13)
+    s8, n8 = node_stream.pack(disp8)
+    return [
+        ("fault_watchdog", "fd", 0, p.Fault(faults=p.FaultBits.WATCHDOG_EXPIRED | p.FaultBits.FORCE_LIMIT,
+                                            raised=p.FaultBits.WATCHDOG_EXPIRED, state=p.BoardState.TIMEOUT, detail=255, tick=4321)),
+        ("heartbeat_board_ready", "fd", 0, p.HeartbeatBoard(state=p.BoardState.READY, seq=17, uptime=123456, rx_frames=1000,
+                                                            tx_frames=65535, rx_errors=3, tx_dropped=1)),
+        ("heartbeat_board_classic", "classic", 4, p.HeartbeatBoard(state=p.BoardState.IN_CONTACT, seq=200, uptime=7)),
+        ("heartbeat_host_running", "fd", 0, p.HeartbeatHost(state=p.HostState.RUNNING, seq=3, uptime=99)),
+        ("force_report_contact", "fd", 0, p.ForceReport(tool=0, flags=p.ToolFlags.IN_CONTACT, tick=1234,
+                                                        force=(1.25, -0.5, 3.0), normal=3.125)),
+        ("force_report_saturated", "fd", 0, p.ForceReport(tool=1, flags=p.ToolFlags.IN_CONTACT, tick=9,
+                                                          force=(40.0, 0.0, -0.001), normal=-50.0)),
+        ("tool_state_free", "fd", 0, p.ToolState(tool=0, flags=p.ToolFlags.BUTTON_0, tick=987654,
+                                                 point=(0.01234, -0.0567, 0.1), axis=(0.0, 0.6, -0.8), jaw=0.35)),
+        ("tool_state_classic", "classic", 7, p.ToolState(tool=1, tick=2, point=(-0.2, 0.0, 0.3), axis=(1.0, 0.0, 0.0))),
+        ("patch_state_19", "fd", 0, p.PatchState(patch_id=42, seq=9, tick=65000, first_node=0, scale=s19, nodes=n19)),
+        ("patch_state_13_padded", "fd", 0, p.PatchState(patch_id=42, seq=9, tick=65000, first_node=19, scale=s13, nodes=n13)),
+        ("patch_state_classic_8", "classic", 1, p.PatchState(patch_id=5, seq=250, tick=3, first_node=8, scale=s8, nodes=n8)),
+        ("ring_update", "fd", 0, p.RingUpdate(patch_id=42, seq=1, first_node=0, scale=s8, nodes=n8)),
+        ("contact_face_changed", "fd", 0, p.ContactEvent(kind=p.ContactKind.FACE_CHANGED, tool=0, patch_id=42, face=3, tick=100000)),
+        ("contact_leaving_patch", "fd", 0, p.ContactEvent(kind=p.ContactKind.LEAVING_PATCH, patch_id=42, face=255, tick=100500)),
+        ("cut_face_transition", "fd", 0, p.CutEvent(kind=p.CutKind.FACE_TRANSITION, tool=0, patch_id=42, face=5,
+                                                    flags=p.ToolFlags.CUTTING, tick=77, point=(0.0021, -0.0013, 0.0), force=2.9)),
+        ("time_sync_request", "fd", 0, p.TimeSyncRequest(host_time=1_700_000_000_123_456)),
+        ("time_sync_reply_classic", "classic", 2, p.TimeSyncReply(host_time=1_700_000_000_123_456, board_tick=5_000_000)),
+        ("patch_plain", "fd", 11, _patch(False)),
+        ("patch_cutting", "fd", 12, _patch(True)),
+        ("patch_cutting_classic", "classic", 13, _patch(True)),
+        ("register_write_force_limit", "fd", 0, p.RegisterWrite(reg=p.Register.FORCE_LIMIT, seq=4, value=_f32_bits(6.5))),
+        ("register_read_technique", "fd", 0, p.RegisterRead(reg=p.Register.TECHNIQUE, seq=5)),
+        ("register_reply_out_of_range", "fd", 0, p.RegisterReply(reg=p.Register.WATCHDOG_TIMEOUT, seq=6,
+                                                                 status=p.RegisterStatus.OUT_OF_RANGE, value=200)),
+        ("identity_request", "fd", 0, p.IdentityRequest(version_major=1, version_minor=0)),
+        ("identity", "fd", 0, p.Identity(version_major=1, version_minor=0,
+                                         features=p.FeatureBits.STICKY_NODE | p.FeatureBits.PUSH_FACE | p.FeatureBits.CUTTING,
+                                         max_nodes=32, max_springs=128, max_faces=64, max_ring=32, loop_rate=10000,
+                                         firmware_version=0x0102, serial=0xC0FFEE)),
+    ]
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, float):
+        r = repr(v)
+        return r if ("." in r or "e" in r) else r + ".0"
+    return str(int(v))
+
+
+def render() -> str:
+    out = ["# GENERATED by protocol/vectors/make_vectors.py with the Python codec; checked by protocol/tests/test_vectors.cpp",
+           "# and tools/tests/test_protocol_vectors.py. frames: \"ID#HEX\" (11-bit id in hex, data bytes in hex).", ""]
+    for name, profile, tid, msg in cases():
+        frames = p.encode(msg, profile, tid)
+        decoded = None
+        r = p.Reassembler(profile)
+        for can_id, data in frames:
+            decoded = r.feed(can_id, data, 0.0)
+        assert decoded is not None, name
+        fields = flatten(decoded)
+        out.append("[[vector]]")
+        out.append(f'name = "{name}"')
+        out.append(f'message = "{type(msg).NAME}"')
+        out.append(f'profile = "{profile}"')
+        out.append(f"transfer_id = {tid}")
+        out.append("frames = [")
+        for can_id, data in frames:
+            out.append(f'  "{can_id:03X}#{data.hex().upper()}",')
+        out.append("]")
+        out.append("[vector.fields]")
+        for k, v in fields.items():
+            out.append(f'"{k}" = {_toml_value(v)}')
+        out.append("")
+    return "\n".join(out)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--check", action="store_true", help="compare with the committed file instead of writing it")
+    args = ap.parse_args()
+    text = render()
+    if args.check:
+        if not OUT.exists() or OUT.read_text(encoding="utf-8") != text:
+            print(f"{OUT.name} is stale: run protocol/vectors/make_vectors.py", file=sys.stderr)
+            return 1
+        return 0
+    OUT.write_text(text, encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,47 @@
+"""Generated files are fresh (the same check tools/ci.d/10-protocol.sh runs) and the generator's spec checks give
+clear errors."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+GEN = ROOT / "protocol" / "generator" / "generate.py"
+OUTPUTS = [
+    "protocol/include/protocol/spec_enums.hpp",
+    "protocol/include/protocol/spec_registers.hpp",
+    "protocol/include/protocol/spec_messages.hpp",
+    "protocol/include/protocol/spec_testing.hpp",
+    "tools/hapticsim/protocol/_spec.py",
+    "protocol/generated/hapticsim.dbc",
+    "protocol/README.md",
+]
+
+
+def test_generated_files_are_fresh(tmp_path: Path) -> None:
+    subprocess.run([sys.executable, str(GEN), "--out", str(tmp_path)], check=True)
+    for rel in OUTPUTS:
+        assert (tmp_path / rel).read_text() == (ROOT / rel).read_text(), f"{rel} is stale: run {GEN.relative_to(ROOT)}"
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (("id: 0x040", "id: 0x010"), "is used twice"),
+    (("of: board_state}", "of: board_statez}"), "enum 'board_statez' is not defined"),
+    (("base: i16, scale: 1.0e-3, unit: N, count: 3", "base: f64, scale: 1.0e-3, unit: N, count: 3"), "fixed base 'f64'"),
+    (("max: stream_nodes}", "max: 40}"), "does not fit one CAN FD frame"),
+    (("patch_state: 1000, ring_update: 20", "patch_state: 2000, ring_update: 20"), "exceeds the limit 40 %"),
+])
+def test_spec_errors_are_clear(tmp_path: Path, edit: tuple[str, str], needle: str) -> None:
+    text = (ROOT / "protocol" / "spec" / "messages.yaml").read_text()
+    assert edit[0] in text
+    bad = tmp_path / "messages.yaml"
+    bad.write_text(text.replace(edit[0], edit[1], 1))
+    r = subprocess.run([sys.executable, str(GEN), "--spec", str(bad), "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert needle in r.stderr
+    assert "messages.yaml" in r.stderr
