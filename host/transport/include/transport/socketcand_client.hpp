@@ -1,0 +1,77 @@
+// socketcand client transport: talks to the project's virtual bus (or a real socketcand) over TCP.
+//
+// Runs the handshake (< hi >, < open CH > / < ok >, < rawmode > / < ok >) without blocking, then carries frames
+// as < send >/< frame > (classic) and < fdsend >/< fdframe > (CAN FD). When the server goes away the client
+// closes, waits (back-off doubling from reconnect_min to reconnect_max) and connects again; frames offered while
+// not ready are refused with Status::kNotConnected rather than queued, because stale control frames replayed
+// after a reconnect are worse than lost ones. Remote frames are refused (socketcand raw mode has no RTR form).
+// Memory: the receive ring (rx_capacity frames) and the text buffers; nothing per frame after warm-up.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+#include "transport/frame_ring.hpp"
+#include "transport/socketcand_codec.hpp"
+#include "transport/transport.hpp"
+
+namespace hapticsim::transport {
+
+struct SocketcandConfig {
+  std::string host = "127.0.0.1";  // numeric IPv4 or IPv6 address
+  std::uint16_t port = 29536;
+  std::string channel = "can0";
+  std::chrono::milliseconds reconnect_min{20};
+  std::chrono::milliseconds reconnect_max{1000};
+  std::size_t rx_capacity = 8192;
+  std::size_t tx_buffer_bytes = 256 * 1024;  // unsent text beyond this makes send() return kWouldBlock
+  bool receive_own = false;  // ask the virtual bus to echo our own frames (its `< vbus_echo on >` extension)
+};
+
+class SocketcandClient final : public Transport {
+ public:
+  explicit SocketcandClient(SocketcandConfig config);
+  ~SocketcandClient() override;
+
+  Status send(const CanFrame& frame) override;
+  std::size_t receive(std::span<CanFrame> out) override;
+  void poll(std::chrono::nanoseconds timeout) override;
+  [[nodiscard]] LinkState state() const override;
+  [[nodiscard]] TransportStats stats() const override { return stats_; }
+
+  // Poll until the link is ready or the timeout passes; returns whether it is ready.
+  bool wait_ready(std::chrono::nanoseconds timeout);
+  // The socket (for an external epoll), -1 while disconnected.
+  [[nodiscard]] int fd() const noexcept { return fd_; }
+  // The local TCP port of the current connection (the virtual bus lists nodes by it), 0 while disconnected.
+  [[nodiscard]] std::uint16_t local_port() const noexcept { return local_port_; }
+  // Drop the connection now (tests use it); the client reconnects after the back-off.
+  void disconnect();
+
+ private:
+  enum class Phase : std::uint8_t { kIdle, kConnecting, kAwaitHi, kAwaitOpen, kAwaitRaw, kReady };
+  void service();
+  void start_connect(std::int64_t now);
+  void check_connect();
+  void read_input();
+  void handle(std::string_view inner);
+  void write_text(std::string_view text);
+  void flush();
+  void close_link();
+
+  SocketcandConfig cfg_;
+  Phase phase_ = Phase::kIdle;
+  int fd_ = -1;
+  std::uint16_t local_port_ = 0;
+  std::int64_t next_attempt_ns_ = 0;
+  std::int64_t backoff_ns_;
+  socketcand::ElementReader reader_;
+  socketcand::Tokens tokens_;
+  std::string out_;
+  std::size_t out_pos_ = 0;
+  FrameRing rx_;
+  TransportStats stats_{};
+};
+
+}  // namespace hapticsim::transport

@@ -1,0 +1,282 @@
+#include "transport/socketcand_client.hpp"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+
+namespace hapticsim::transport {
+namespace {
+
+std::int64_t mono_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
+timespec to_timespec(std::int64_t ns) noexcept {
+  if (ns < 0) ns = 0;
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(ns / 1000000000);
+  ts.tv_nsec = static_cast<long>(ns % 1000000000);
+  return ts;
+}
+
+}  // namespace
+
+SocketcandClient::SocketcandClient(SocketcandConfig config)
+    : cfg_(std::move(config)),
+      backoff_ns_(std::chrono::nanoseconds(cfg_.reconnect_min).count()),
+      rx_(cfg_.rx_capacity) {
+  out_.reserve(4096);
+  service();
+}
+
+SocketcandClient::~SocketcandClient() { close_link(); }
+
+LinkState SocketcandClient::state() const {
+  switch (phase_) {
+    case Phase::kIdle: return LinkState::kDisconnected;
+    case Phase::kReady: return LinkState::kReady;
+    default: return LinkState::kConnecting;
+  }
+}
+
+void SocketcandClient::close_link() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  local_port_ = 0;
+  phase_ = Phase::kIdle;
+  reader_.clear();
+  out_.clear();
+  out_pos_ = 0;
+}
+
+void SocketcandClient::disconnect() {
+  close_link();
+  next_attempt_ns_ = mono_ns() + backoff_ns_;
+}
+
+void SocketcandClient::start_connect(std::int64_t now) {
+  // Whatever happens next, the following attempt waits longer (reset on a completed handshake).
+  next_attempt_ns_ = now + backoff_ns_;
+  backoff_ns_ = std::min<std::int64_t>(backoff_ns_ * 2, std::chrono::nanoseconds(cfg_.reconnect_max).count());
+
+  sockaddr_storage addr{};
+  socklen_t len = 0;
+  int family = AF_INET;
+  auto* a4 = reinterpret_cast<sockaddr_in*>(&addr);
+  auto* a6 = reinterpret_cast<sockaddr_in6*>(&addr);
+  if (inet_pton(AF_INET, cfg_.host.c_str(), &a4->sin_addr) == 1) {
+    a4->sin_family = AF_INET;
+    a4->sin_port = htons(cfg_.port);
+    len = sizeof(sockaddr_in);
+  } else if (inet_pton(AF_INET6, cfg_.host.c_str(), &a6->sin6_addr) == 1) {
+    family = AF_INET6;
+    a6->sin6_family = AF_INET6;
+    a6->sin6_port = htons(cfg_.port);
+    len = sizeof(sockaddr_in6);
+  } else {
+    ++stats_.protocol_errors;  // not a numeric address: nothing to connect to, keep backing off
+    return;
+  }
+  fd_ = ::socket(family, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) return;
+  const int one = 1;
+  setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  const int rc = ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), len);
+  if (rc == 0) {
+    phase_ = Phase::kAwaitHi;
+  } else if (errno == EINPROGRESS) {
+    phase_ = Phase::kConnecting;
+  } else {
+    close_link();
+    return;
+  }
+  sockaddr_storage local{};
+  socklen_t llen = sizeof local;
+  if (getsockname(fd_, reinterpret_cast<sockaddr*>(&local), &llen) == 0) {
+    local_port_ = ntohs(family == AF_INET ? reinterpret_cast<sockaddr_in*>(&local)->sin_port
+                                          : reinterpret_cast<sockaddr_in6*>(&local)->sin6_port);
+  }
+}
+
+void SocketcandClient::check_connect() {
+  pollfd p{fd_, POLLOUT, 0};
+  if (::poll(&p, 1, 0) <= 0) return;
+  int err = 0;
+  socklen_t len = sizeof err;
+  getsockopt(fd_, SOL_SOCKET, SO_ERROR, &err, &len);
+  if (err != 0) {
+    close_link();
+    return;
+  }
+  phase_ = Phase::kAwaitHi;
+}
+
+void SocketcandClient::write_text(std::string_view text) {
+  out_.append(text);
+  flush();
+}
+
+void SocketcandClient::flush() {
+  while (fd_ >= 0 && out_pos_ < out_.size()) {
+    const ssize_t n = ::send(fd_, out_.data() + out_pos_, out_.size() - out_pos_, MSG_NOSIGNAL);
+    if (n > 0) {
+      out_pos_ += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return;
+    if (n < 0 && errno == EINTR) continue;
+    disconnect();
+    return;
+  }
+  if (out_pos_ == out_.size()) {
+    out_.clear();
+    out_pos_ = 0;
+  }
+}
+
+void SocketcandClient::handle(std::string_view inner) {
+  if (!socketcand::split(inner, tokens_)) {
+    ++stats_.protocol_errors;
+    return;
+  }
+  const std::string_view cmd = tokens_[0];
+  switch (phase_) {
+    case Phase::kAwaitHi:
+      if (cmd == "hi") {
+        phase_ = Phase::kAwaitOpen;
+        write_text("< open " + cfg_.channel + " >");
+      } else {
+        ++stats_.protocol_errors;
+        disconnect();
+      }
+      return;
+    case Phase::kAwaitOpen:
+      if (cmd == "ok") {
+        phase_ = Phase::kAwaitRaw;
+        write_text("< rawmode >");
+      } else {
+        ++stats_.protocol_errors;  // e.g. < error unknown channel >: retry later, the server may be reconfigured
+        disconnect();
+      }
+      return;
+    case Phase::kAwaitRaw:
+      if (cmd == "ok") {
+        phase_ = Phase::kReady;
+        ++stats_.connects;
+        backoff_ns_ = std::chrono::nanoseconds(cfg_.reconnect_min).count();
+        if (cfg_.receive_own) write_text("< vbus_echo on >");
+      } else {
+        ++stats_.protocol_errors;
+        disconnect();
+      }
+      return;
+    case Phase::kReady: {
+      if (cmd == "frame" || cmd == "fdframe") {
+        CanFrame f;
+        if (!socketcand::parse_frame(tokens_, f).empty()) {
+          ++stats_.protocol_errors;
+          return;
+        }
+        if (rx_.push(f)) {
+          ++stats_.received;
+        } else {
+          ++stats_.rx_overruns;
+        }
+      }
+      // < ok > answers our own extension commands; anything else is not ours to act on.
+      return;
+    }
+    default:
+      return;
+  }
+}
+
+void SocketcandClient::read_input() {
+  char buf[16384];
+  while (fd_ >= 0) {
+    const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+    if (n > 0) {
+      reader_.feed(buf, static_cast<std::size_t>(n));
+      std::string_view inner;
+      while (fd_ >= 0 && reader_.next(inner)) handle(inner);
+      continue;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return;
+    if (n < 0 && errno == EINTR) continue;
+    disconnect();  // orderly close (n == 0) or a reset: the server went away
+    return;
+  }
+}
+
+void SocketcandClient::service() {
+  const std::int64_t now = mono_ns();
+  if (phase_ == Phase::kIdle && now >= next_attempt_ns_) start_connect(now);
+  if (phase_ == Phase::kConnecting) check_connect();
+  if (phase_ >= Phase::kAwaitHi) {
+    read_input();
+    flush();
+  }
+}
+
+Status SocketcandClient::send(const CanFrame& frame) {
+  if (!frame_problem(frame).empty() || frame.rtr()) return Status::kInvalid;
+  service();
+  if (phase_ != Phase::kReady) return Status::kNotConnected;
+  if (out_.size() - out_pos_ > cfg_.tx_buffer_bytes) return Status::kWouldBlock;
+  socketcand::append_send(out_, frame);
+  flush();
+  ++stats_.sent;
+  return Status::kOk;
+}
+
+std::size_t SocketcandClient::receive(std::span<CanFrame> out) {
+  if (rx_.size() < out.size()) service();
+  std::size_t n = 0;
+  while (n < out.size() && rx_.pop(out[n])) ++n;
+  return n;
+}
+
+void SocketcandClient::poll(std::chrono::nanoseconds timeout) {
+  const std::int64_t deadline = mono_ns() + timeout.count();
+  const Phase start_phase = phase_;
+  for (;;) {
+    service();
+    if (!rx_.empty() || phase_ != start_phase) return;
+    const std::int64_t now = mono_ns();
+    if (now >= deadline) return;
+    std::int64_t wait = deadline - now;
+    if (fd_ < 0) {
+      wait = std::min(wait, std::max<std::int64_t>(next_attempt_ns_ - now, 0));
+      const timespec ts = to_timespec(wait);
+      nanosleep(&ts, nullptr);
+      continue;
+    }
+    pollfd p{fd_, static_cast<short>(POLLIN | (phase_ == Phase::kConnecting || out_pos_ < out_.size() ? POLLOUT : 0)),
+             0};
+    const timespec ts = to_timespec(wait);
+    ppoll(&p, 1, &ts, nullptr);
+  }
+}
+
+bool SocketcandClient::wait_ready(std::chrono::nanoseconds timeout) {
+  const std::int64_t deadline = mono_ns() + timeout.count();
+  while (phase_ != Phase::kReady) {
+    const std::int64_t now = mono_ns();
+    if (now >= deadline) break;
+    poll(std::chrono::nanoseconds(deadline - now));
+  }
+  return phase_ == Phase::kReady;
+}
+
+}  // namespace hapticsim::transport

@@ -1,0 +1,136 @@
+"""Bridge between QEMU's serial TCP socket (the firmware's UART0) and one channel of the virtual bus.
+
+QEMU is the TCP server and waits for the bridge before it starts the guest (``server=on`` without ``wait=off``,
+so no early byte is lost); the bridge is the client and retries until QEMU listens::
+
+    qemu-system-arm -M mps2-an386 -nographic -nic none -icount shift=0 -semihosting \\
+        -serial tcp:127.0.0.1:5555,server=on -kernel firmware.elf &
+    python -m hapticsim.vbus.uart_bridge --serial-port 5555 --bus-port 29536 --channel can0
+
+Each UART packet (uart_framing.py, UART_FRAMING.md) becomes one bus frame and each bus frame one packet.
+Packets that fail COBS/CRC/length checks are dropped and counted (a real CAN controller would not see them either).
+"""
+
+from __future__ import annotations
+
+import argparse
+import select
+import socket
+import sys
+import threading
+import time
+from dataclasses import dataclass
+
+import can
+
+from hapticsim.vbus.python_can_plugin import VirtualBusFd
+from hapticsim.vbus.uart_framing import PacketDecoder, encode_packet
+from hapticsim.vbus.wire import WireFrame
+
+
+@dataclass
+class BridgeStats:
+    uart_to_bus: int = 0
+    bus_to_uart: int = 0
+    uart_errors: int = 0
+    last_uart_error: str = ""
+
+
+def connect_with_retry(host: str, port: int, timeout: float) -> socket.socket:
+    """Connect to a TCP server that may not listen yet (QEMU starting); raise TimeoutError naming it."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            s = socket.create_connection((host, port), timeout=1.0)
+            s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            s.settimeout(None)
+            return s
+        except OSError as exc:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"serial socket {host}:{port}: nothing listening after {timeout} s ({exc})") from exc
+            time.sleep(0.05)
+
+
+class UartBridge:
+    def __init__(self, serial_port: int, bus_port: int, channel: str = "can0", serial_host: str = "127.0.0.1",
+                 bus_host: str = "127.0.0.1", connect_timeout: float = 30.0) -> None:
+        self.stats = BridgeStats()
+        self._decoder = PacketDecoder()
+        self._bus = VirtualBusFd(channel=channel, host=bus_host, port=bus_port)
+        try:
+            self._serial = connect_with_retry(serial_host, serial_port, connect_timeout)
+        except BaseException:
+            self._bus.shutdown()
+            raise
+        self._open = True
+
+    def step(self, timeout: float = 0.05) -> bool:
+        """Move whatever is waiting in either direction; False once the serial side has closed."""
+        if not self._open:
+            return False
+        ready, _, _ = select.select([self._serial, self._bus.fileno()], [], [], timeout)
+        if self._serial in ready:
+            data = self._serial.recv(65536)
+            if not data:
+                self._open = False
+                return False
+            for wf in self._decoder.feed(data):
+                self._bus.send(can.Message(arbitration_id=wf.arbitration_id, data=wf.data,
+                                           is_extended_id=wf.is_extended_id, is_fd=wf.is_fd,
+                                           bitrate_switch=wf.bitrate_switch,
+                                           error_state_indicator=wf.error_state_indicator))
+                self.stats.uart_to_bus += 1
+            self.stats.uart_errors = self._decoder.errors
+            self.stats.last_uart_error = self._decoder.last_error
+        if self._bus.fileno() in ready:
+            out = bytearray()
+            msg = self._bus.recv(0)
+            while msg is not None:
+                out += encode_packet(WireFrame(arbitration_id=msg.arbitration_id, data=bytes(msg.data),
+                                               is_extended_id=msg.is_extended_id, is_fd=msg.is_fd,
+                                               bitrate_switch=msg.bitrate_switch,
+                                               error_state_indicator=msg.error_state_indicator))
+                self.stats.bus_to_uart += 1
+                msg = self._bus.recv(0)
+            if out:
+                try:
+                    self._serial.sendall(out)
+                except OSError:
+                    self._open = False
+                    return False
+        return True
+
+    def run(self, stop: threading.Event | None = None) -> None:
+        while (stop is None or not stop.is_set()) and self.step():
+            pass
+
+    def close(self) -> None:
+        self._open = False
+        self._serial.close()
+        self._bus.shutdown()
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description="Bridge QEMU's serial TCP socket to the virtual CAN bus")
+    ap.add_argument("--serial-host", default="127.0.0.1")
+    ap.add_argument("--serial-port", type=int, required=True, help="QEMU's -serial tcp:HOST:PORT,server=on port")
+    ap.add_argument("--bus-host", default="127.0.0.1")
+    ap.add_argument("--bus-port", type=int, required=True, help="the port hapticsim-vbus printed (VBUS_PORT=)")
+    ap.add_argument("--channel", default="can0")
+    ap.add_argument("--connect-timeout", type=float, default=30.0)
+    args = ap.parse_args(argv)
+    bridge = UartBridge(args.serial_port, args.bus_port, args.channel, args.serial_host, args.bus_host,
+                        args.connect_timeout)
+    print("BRIDGE_READY", flush=True)
+    try:
+        bridge.run()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        bridge.close()
+    print(f"bridge closed: {bridge.stats}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
