@@ -1,0 +1,81 @@
+// The fast-loop scheduler and the glue of the safety layer. One FirmwareApp::tick() per timer interrupt
+// (10 kHz): re-apply configuration written since the last tick, advance the watchdog, run the contact
+// engine, turn contact edges into state events, detect cuts, pass the force through the output stage,
+// and decide whether a heartbeat is due. The board supplies the tool state and sends the outputs.
+//
+// Host commands (arm, disarm, clear fault) and register access arrive between ticks from the bus driver.
+// On a single-core MCU they run in the main loop while tick() runs in the timer interrupt, so the board
+// must call them with the tick interrupt masked (a few microseconds at most), or from the tick itself.
+#pragma once
+
+#include <cstdint>
+
+#include "app/contact_engine.hpp"
+#include "app/heartbeat.hpp"
+#include "app/host_watchdog.hpp"
+#include "app/output_stage.hpp"
+#include "app/registers.hpp"
+#include "app/state_machine.hpp"
+
+namespace hapticsim::fw {
+
+enum class Command : std::uint8_t { kArm = 0, kDisarm = 1, kClearFault = 2 };
+
+struct TickOutput {
+  Vec3f force{};           // commanded force (N), finite and limited
+  AxisDuty duty{};         // per-axis PWM duty in [-1, 1]
+  bool heartbeat_due = false;
+  HeartbeatPayload heartbeat{};
+  bool cut_event = false;  // rising edge of the cut-threshold crossing (cutting builds)
+  State state = State::kBoot;
+};
+
+class FirmwareApp {
+ public:
+  FirmwareApp(ContactEngine& engine, const BuildInfo& build);
+
+  // End of start-up: the board's own checks passed (or not).
+  void boot(bool self_check_ok);
+
+  TickOutput tick(const ToolState& tool);
+
+  // Any valid frame from the host feeds the watchdog.
+  void on_host_traffic() { watchdog_.feed(); }
+  bool command(Command c);
+  // Faults found outside the tick (stack canary, driver errors): latched, outputs cut.
+  void raise_fault(std::uint32_t flags);
+
+  RegStatus read_register(std::uint16_t id, std::uint32_t* raw) const { return regs_.read(id, raw); }
+  RegStatus write_register(std::uint16_t id, std::uint32_t raw) {
+    return regs_.write(id, raw, drives_outputs(sm_.state()));
+  }
+
+  State state() const { return sm_.state(); }
+  std::uint32_t fault_flags() const { return faults_; }
+  const HostWatchdog& watchdog() const { return watchdog_; }
+  const OutputStage& output_stage() const { return output_; }
+  std::uint32_t uptime_ticks() const { return ticks_; }
+  std::uint32_t cut_count() const { return cuts_; }
+
+  // Milliseconds to ticks at the build's tick rate, at least one tick.
+  std::uint32_t ms_to_ticks(std::uint32_t ms) const;
+
+ private:
+  void apply_config();
+  void handle(Event e);
+
+  ContactEngine& engine_;
+  BuildInfo build_;
+  float dt_;
+  RegisterFile regs_;
+  StateMachine sm_{};
+  HostWatchdog watchdog_{1, 1};
+  OutputStage output_{OutputLimits{}};
+  Heartbeat heartbeat_{1};
+  std::uint32_t faults_ = 0;
+  std::uint32_t ticks_ = 0;
+  std::uint32_t cuts_ = 0;
+  bool above_cut_ = false;
+};
+
+}  // namespace hapticsim::fw

@@ -1,0 +1,179 @@
+// The protocol glue: frames in through the generated codec, replies decoded back with the same codec.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <limits>
+#include <vector>
+
+#include "app/bus_endpoint.hpp"
+
+namespace fw = hapticsim::fw;
+namespace p = hapticsim::protocol;
+
+namespace {
+
+struct Rig {
+  fw::NullContactEngine engine;
+  fw::BuildInfo build{0x000102u, 0xC0FFEE11u, 10000u};
+  fw::FirmwareApp app{engine, build};
+  fw::BusEndpoint ep{app, build, p::Profile::kFd};
+  std::vector<p::Frame> out;
+
+  static void sink(void* ctx, const p::Frame& f) { static_cast<Rig*>(ctx)->out.push_back(f); }
+
+  template <typename Msg>
+  void send(const Msg& m) {
+    std::uint8_t tid = 0;
+    const p::EncodeResult r = p::send(m, p::Profile::kFd, tid, [&](const p::Frame& f) { ep.on_frame(f, sink, this); });
+    ASSERT_EQ(r.error, p::Error::kOk);
+  }
+  template <typename Msg>
+  Msg reply() {
+    EXPECT_FALSE(out.empty());
+    Msg m{};
+    if (out.empty()) return m;
+    const p::Frame f = out.back();
+    EXPECT_EQ(f.id, Msg::kId);
+    EXPECT_EQ(p::decode(f.bytes(), m), p::Error::kOk);
+    return m;
+  }
+  p::RegisterReply write(p::Register r, std::uint32_t v) {
+    send(p::RegisterWrite{r, 7, v});
+    return reply<p::RegisterReply>();
+  }
+  p::RegisterReply read(p::Register r) {
+    send(p::RegisterRead{r, 9});
+    return reply<p::RegisterReply>();
+  }
+};
+
+std::uint32_t f32(float v) { return std::bit_cast<std::uint32_t>(v); }
+
+}  // namespace
+
+TEST(BusEndpoint, ProtocolDefaultsReachTheFirmware) {
+  Rig r;
+  for (const p::RegisterInfo& info : p::kRegisters) {
+    if (info.id == p::Register::kUptime) continue;
+    const p::RegisterReply rep = r.read(info.id);
+    if (info.id == p::Register::kCutThreshold && !fw::kFeatureCutting) {
+      EXPECT_EQ(rep.status, p::RegisterStatus::kUnsupportedFeature);
+      continue;
+    }
+    ASSERT_EQ(rep.status, p::RegisterStatus::kOk) << info.name;
+    const double got = info.type == p::RegisterType::kF32 ? static_cast<double>(std::bit_cast<float>(rep.value))
+                                                          : static_cast<double>(rep.value);
+    EXPECT_NEAR(got, info.default_value, 1e-6 * (1.0 + info.default_value)) << info.name;
+  }
+  EXPECT_EQ(r.app.output_stage().limits().max_force_n, 5.0f);  // applied at the next tick boundary
+  r.app.tick(fw::ToolState{});
+  EXPECT_NEAR(r.app.output_stage().limits().max_force_n, static_cast<float>(p::find_register(p::Register::kForceLimit)->default_value), 1e-6f);
+}
+
+TEST(BusEndpoint, WritesAreCheckedAgainstBothRanges) {
+  Rig r;
+  EXPECT_EQ(r.write(p::Register::kForceLimit, f32(2.5f)).status, p::RegisterStatus::kOk);
+  EXPECT_EQ(std::bit_cast<float>(r.read(p::Register::kForceLimit).value), 2.5f);
+  EXPECT_EQ(r.write(p::Register::kForceLimit, f32(25.0f)).status, p::RegisterStatus::kOutOfRange);
+  EXPECT_EQ(r.write(p::Register::kForceLimit, f32(std::numeric_limits<float>::quiet_NaN())).status,
+            p::RegisterStatus::kOutOfRange);
+  // 0.5 N/s passes the protocol's range but not the firmware's safety range (>= 1 N/s).
+  EXPECT_EQ(r.write(p::Register::kSlewLimit, f32(0.5f)).status, p::RegisterStatus::kOutOfRange);
+  const p::RegisterReply ro = r.write(p::Register::kLoopRate, 5);
+  EXPECT_EQ(ro.status, p::RegisterStatus::kReadOnly);
+  EXPECT_EQ(ro.value, 10000u);  // the reply carries the value in effect
+  EXPECT_EQ(ro.seq, 7);
+}
+
+TEST(BusEndpoint, HeartbeatRateMapsToThePeriod) {
+  Rig r;
+  ASSERT_EQ(r.write(p::Register::kHeartbeatRate, 50).status, p::RegisterStatus::kOk);
+  std::uint32_t period = 0;
+  r.app.read_register(static_cast<std::uint16_t>(fw::Reg::kHeartbeatPeriodMs), &period);
+  EXPECT_EQ(period, 20u);
+  EXPECT_EQ(r.read(p::Register::kHeartbeatRate).value, 50u);
+}
+
+TEST(BusEndpoint, FeaturesBeyondTheBuildAreRefused) {
+  Rig r;
+  EXPECT_EQ(r.write(p::Register::kFeaturesEnabled, fw::kCapabilities).status, p::RegisterStatus::kOk);
+  const std::uint32_t missing = p::feature_bits::kAll & ~fw::kCapabilities;
+  ASSERT_NE(missing, 0u);
+  EXPECT_EQ(r.write(p::Register::kFeaturesEnabled, missing).status, p::RegisterStatus::kUnsupportedFeature);
+}
+
+TEST(BusEndpoint, IdentityCarriesCapabilitiesAndBuild) {
+  Rig r;
+  r.send(p::IdentityRequest{p::kProtocolVersionMajor, p::kProtocolVersionMinor});
+  const p::Identity id = r.reply<p::Identity>();
+  EXPECT_EQ(id.features, fw::kCapabilities);
+  EXPECT_EQ(id.serial, 0xC0FFEE11u);
+  EXPECT_EQ(id.loop_rate, 10000u);
+  EXPECT_EQ(id.firmware_version, 0x0001u);
+  EXPECT_EQ(id.version_major, p::kProtocolVersionMajor);
+}
+
+TEST(BusEndpoint, OnlyValidFramesFeedTheWatchdog) {
+  Rig r;
+  r.app.boot(true);
+  ASSERT_TRUE(r.app.command(fw::Command::kArm));
+  r.app.tick(fw::ToolState{});  // the protocol's default timeout takes effect at a tick boundary
+  const std::uint32_t timeout = r.app.watchdog().timeout_ticks();
+  const double default_ms = p::find_register(p::Register::kWatchdogTimeout)->default_value;
+  ASSERT_EQ(timeout, static_cast<std::uint32_t>(default_ms * 10.0));  // ms at 10 kHz
+  // Corrupted frames (bad state enum in heartbeat_host) every tick: the watchdog must still expire.
+  p::Frame bad{};
+  bad.id = p::HeartbeatHost::kId;
+  bad.len = 16;
+  bad.fd = true;
+  bad.data[0] = 0xEE;
+  for (std::uint32_t i = 0; i <= timeout; ++i) {
+    r.ep.on_frame(bad, Rig::sink, &r);
+    r.app.tick(fw::ToolState{});
+  }
+  EXPECT_EQ(r.app.state(), fw::State::kTimeout);
+  EXPECT_EQ(r.ep.counters().rx_errors, timeout + 1);
+  EXPECT_EQ(r.ep.counters().rx_frames, 0u);
+
+  // Valid host heartbeats keep a re-armed board alive.
+  ASSERT_TRUE(r.app.command(fw::Command::kArm));
+  for (std::uint32_t i = 0; i < 3 * timeout; ++i) {
+    r.send(p::HeartbeatHost{p::HostState::kRunning, static_cast<std::uint8_t>(i), 0, i, 0, 0, 0, 0});
+    r.app.tick(fw::ToolState{});
+  }
+  EXPECT_EQ(r.app.state(), fw::State::kReady);
+}
+
+TEST(BusEndpoint, HeartbeatAndFaultMessages) {
+  Rig r;
+  r.app.boot(true);
+  r.out.clear();
+  fw::TickOutput o = r.app.tick(fw::ToolState{});
+  ASSERT_TRUE(o.heartbeat_due);
+  r.ep.on_tick(o, Rig::sink, &r);
+  const p::HeartbeatBoard hb = r.reply<p::HeartbeatBoard>();
+  EXPECT_EQ(hb.state, p::BoardState::kIdle);
+  EXPECT_EQ(hb.faults, 0u);
+
+  r.out.clear();
+  r.app.raise_fault(fw::kFaultNonFiniteForce);
+  o = r.app.tick(fw::ToolState{});
+  r.ep.on_tick(o, Rig::sink, &r);
+  const p::Fault fm = r.reply<p::Fault>();
+  EXPECT_EQ(fm.state, p::BoardState::kFault);
+  EXPECT_EQ(fm.raised, p::fault_bits::kNonFinite);
+  EXPECT_EQ(fm.detail, fw::kFaultNonFiniteForce);
+  // Not raised again on the next tick without a heartbeat.
+  r.out.clear();
+  o = r.app.tick(fw::ToolState{});
+  if (!o.heartbeat_due) {
+    r.ep.on_tick(o, Rig::sink, &r);
+    EXPECT_TRUE(r.out.empty());
+  }
+}
+
+TEST(BusEndpoint, StateValuesMatchTheProtocol) {
+  for (int s = 0; s < fw::kStateCount; ++s) {
+    EXPECT_STREQ(fw::state_name(static_cast<fw::State>(s)), p::to_string(static_cast<p::BoardState>(s)));
+  }
+}

@@ -1,0 +1,78 @@
+// Magnitude clamp and slew-rate limit (issue 9 item 2).
+#include <gtest/gtest.h>
+
+#include <cfloat>
+#include <cmath>
+
+#include "app/force_clamp.hpp"
+#include "app/slew_limiter.hpp"
+
+namespace fw = hapticsim::fw;
+using fw::Vec3f;
+
+TEST(ForceClamp, BelowLimitIsUntouched) {
+  const Vec3f f{1.0f, -2.0f, 0.5f};
+  EXPECT_EQ(fw::clamp_magnitude(f, 5.0f), f);
+}
+
+TEST(ForceClamp, AboveLimitKeepsDirection) {
+  const Vec3f f{30.0f, 40.0f, 0.0f};  // |f| = 50
+  const Vec3f c = fw::clamp_magnitude(f, 5.0f);
+  EXPECT_NEAR(hapticsim::core::norm(c), 5.0f, 1e-5f);
+  EXPECT_NEAR(c.x, 3.0f, 1e-5f);
+  EXPECT_NEAR(c.y, 4.0f, 1e-5f);
+}
+
+TEST(ForceClamp, HugeForcesNearFloatMaxDoNotOverflow) {
+  // |f|^2 would overflow to inf without the pre-scaling; the direction must survive.
+  const Vec3f f{FLT_MAX, FLT_MAX, -FLT_MAX};
+  const Vec3f c = fw::clamp_magnitude(f, 2.0f);
+  ASSERT_TRUE(std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z));
+  EXPECT_NEAR(hapticsim::core::norm(c), 2.0f, 1e-5f);
+  EXPECT_NEAR(c.x, 2.0f / std::sqrt(3.0f), 1e-5f);
+  EXPECT_NEAR(c.z, -2.0f / std::sqrt(3.0f), 1e-5f);
+}
+
+TEST(ForceClamp, TinyForcesAndZeroAreExact) {
+  EXPECT_EQ(fw::clamp_magnitude(Vec3f{}, 1.0f), Vec3f{});
+  const Vec3f tiny{FLT_TRUE_MIN, 0.0f, -FLT_TRUE_MIN};
+  EXPECT_EQ(fw::clamp_magnitude(tiny, 1.0f), tiny);
+}
+
+TEST(ForceClamp, BrokenLimitMeansNoForce) {
+  const Vec3f f{1.0f, 1.0f, 1.0f};
+  EXPECT_EQ(fw::clamp_magnitude(f, 0.0f), Vec3f{});
+  EXPECT_EQ(fw::clamp_magnitude(f, -3.0f), Vec3f{});
+  EXPECT_EQ(fw::clamp_magnitude(f, NAN), Vec3f{});
+  EXPECT_EQ(fw::clamp_magnitude(f, INFINITY), Vec3f{});
+}
+
+TEST(SlewLimiter, StepBecomesRampOfBoundedRate) {
+  fw::SlewLimiter s(0.1f);
+  Vec3f prev{};
+  int ticks = 0;
+  while (!(s.output() == Vec3f{0.0f, 0.0f, 2.0f}) && ticks < 1000) {
+    const Vec3f out = s.step(Vec3f{0.0f, 0.0f, 2.0f});
+    EXPECT_LE(hapticsim::core::norm(out - prev), 0.1f + 1e-6f) << "tick " << ticks;
+    prev = out;
+    ++ticks;
+  }
+  EXPECT_GE(ticks, 20);  // 2 N at 0.1 N/tick cannot take fewer than 20 ticks
+  EXPECT_LE(ticks, 21);
+}
+
+TEST(SlewLimiter, DirectionReversalAtConstantMagnitudeIsLimited) {
+  fw::SlewLimiter s(10.0f);
+  s.step(Vec3f{1.0f, 0.0f, 0.0f});
+  s.set_max_step(0.5f);
+  const Vec3f out = s.step(Vec3f{-1.0f, 0.0f, 0.0f});
+  EXPECT_NEAR(out.x, 0.5f, 1e-6f);
+}
+
+TEST(SlewLimiter, ResetStartsFromZero) {
+  fw::SlewLimiter s(100.0f);
+  s.step(Vec3f{3.0f, 0.0f, 0.0f});
+  s.reset();
+  s.set_max_step(1.0f);
+  EXPECT_NEAR(s.step(Vec3f{3.0f, 0.0f, 0.0f}).x, 1.0f, 1e-6f);
+}

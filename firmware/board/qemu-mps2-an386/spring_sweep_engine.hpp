@@ -1,0 +1,43 @@
+// A stand-in contact engine for the cycle measurement until the core's patch technique is available
+// (issue 9 item 4). Per tick it does the work the patch technique is bounded by: the net spring force
+// ([0055] equations (1)-(2), core/spring_force.hpp) of every spring of an n-node patch - three edge springs
+// per node, as a triangle mesh has about three edges per vertex, plus one home spring per node - then an
+// explicit node update, and returns the reaction on the node the tool holds. It goes through the same
+// ContactEngine interface the real technique will, so the harness and the report stay unchanged when
+// that drops in.
+#pragma once
+
+#include <cstdint>
+
+#include "app/contact_engine.hpp"
+#include "core/spring_force.hpp"
+
+namespace hapticsim::board {
+
+class SpringSweepEngine final : public fw::ContactEngine {
+ public:
+  static constexpr int kMaxNodes = 64;
+  static constexpr int kMaxSprings = 3 * kMaxNodes;
+
+  void configure(int nodes);
+  fw::ContactResult step(const fw::ToolState& tool, float dt) override;
+  int nodes() const { return n_; }
+
+ private:
+  using V = core::Vec3<float>;
+  int n_ = 0;
+  int springs_ = 0;
+  V x_[kMaxNodes]{};
+  V v_[kMaxNodes]{};
+  V home_[kMaxNodes]{};
+  V f_[kMaxNodes]{};
+  float home_len_[kMaxNodes]{};
+  std::uint8_t a_[kMaxSprings]{};
+  std::uint8_t b_[kMaxSprings]{};
+  float len_[kMaxSprings]{};
+  core::SpringParams<float> edge_{200.0f, 0.5f, 0.01f};
+  core::SpringParams<float> home_spring_{50.0f, 0.2f, 0.0f};
+  float mass_ = 0.002f;
+};
+
+}  // namespace hapticsim::board

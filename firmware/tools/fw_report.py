@@ -1,0 +1,305 @@
+#!/usr/bin/env python3
+"""Firmware measurements (issue 9 item 4), printed as tables:
+
+  1. code size and static RAM per image (arm-none-eabi-size), stack reservation shown separately;
+  2. worst-case stack per entry point from GCC's -fstack-usage / -fcallgraph-info=su call graph;
+  3. fast-loop cost per tick in instructions under QEMU with -icount shift=0, converted to microseconds
+     at 170 MHz under a stated cycles-per-instruction assumption, for patch sizes 7, 16, 32, 64, with the
+     safety-layer-only tick measured in the same run as the baseline;
+  4. optionally (--feature-sizes) the flash/RAM cost of each build-time feature switch, by rebuilding the
+     QEMU image with that switch off.
+
+Usage:
+  fw_report.py --qemu-build build/fw-qemu [--stm32-build build/fw-stm32] [--feature-sizes]
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from check_image import Elf  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+QEMU_ELF = "firmware/board/qemu-mps2-an386/hapticsim_fw_qemu.elf"
+STM32_ELF = "firmware/board/stm32g474/hapticsim_fw_stm32g474.elf"
+CLOCK_HZ = 170e6
+# Cortex-M4 cycles per instruction for this float code running from flash on the STM32G474: the ART
+# accelerator hides the 4 flash wait states on sequential and looped code, most instructions take one
+# cycle, VDIV/VSQRT take 14, loads 2, taken branches 2-4. We assume 1.25 for the estimate and also show
+# 2.0 as a pessimistic bound; the target is checked against the pessimistic value.
+CPI_TYPICAL = 1.25
+CPI_PESSIMISTIC = 2.0
+TARGET_US_AT_32 = 20.0
+FEATURES = ["CUTTING", "PUSH_FACE", "SHRINK_FACE", "FRICTION", "SECOND_TOOL"]
+# Exception entry with the FPU context (lazy stacking reserves it): 26 words.
+EXCEPTION_FRAME_BYTES = 104
+
+
+def table(headers: list[str], rows: list[list[str]]) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(headers)]
+    line = lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |"  # noqa: E731
+    sep = "|" + "|".join("-" * (w + 2) for w in widths) + "|"
+    return "\n".join([line(headers), sep] + [line(r) for r in rows])
+
+
+# ----------------------------------------------------------------------------------------------- sizes
+@dataclass
+class Size:
+    text: int
+    data: int
+    bss: int
+    stack: int
+
+    @property
+    def flash(self) -> int:
+        return self.text + self.data
+
+    @property
+    def ram(self) -> int:
+        return self.data + self.bss
+
+
+def image_size(elf_path: Path) -> Size:
+    out = subprocess.run(["arm-none-eabi-size", str(elf_path)], check=True, capture_output=True, text=True).stdout
+    text, data, bss = (int(x) for x in out.splitlines()[1].split()[:3])
+    syms = Elf(elf_path.read_bytes()).symbols
+    stack = syms.get("_estack", 0) - syms.get("_stack_limit", 0)
+    return Size(text, data, bss, stack)
+
+
+# ----------------------------------------------------------------------------------------------- stack
+@dataclass
+class Fn:
+    title: str
+    name: str
+    frame: int | None  # None: no stack information (library code built without -fstack-usage)
+    qualifier: str = ""
+    callees: list[str] = field(default_factory=list)
+
+
+NODE_RE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
+EDGE_RE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+FRAME_RE = re.compile(r"(\d+) bytes \(([a-z,]+)\)")
+
+
+def load_callgraph(build: Path, image_dir: str) -> dict[str, Fn]:
+    fns: dict[str, Fn] = {}
+    edges: list[tuple[str, str]] = []
+    dirs = [build / "firmware" / "app", build / "firmware" / "board" / "cortex_m", build / image_dir]
+    for d in dirs:
+        for ci in d.rglob("*.ci"):
+            for line in ci.read_text(errors="replace").splitlines():
+                if m := NODE_RE.match(line):
+                    title, label = m.groups()
+                    fr = FRAME_RE.search(label)
+                    name = label.split("\\n")[0]
+                    if fr:
+                        fns[title] = Fn(title, name, int(fr.group(1)), fr.group(2))
+                    elif title not in fns:
+                        fns[title] = Fn(title, name, None)
+                elif m := EDGE_RE.match(line):
+                    edges.append(m.groups())
+    for src, dst in edges:
+        if src in fns:
+            fns[src].callees.append(dst)
+    return fns
+
+
+def resolve(fns: dict[str, Fn], title: str) -> Fn | None:
+    f = fns.get(title)
+    if f is not None and f.frame is not None:
+        return f
+    # A reference by mangled name to a local (file-prefixed) definition.
+    tail = title.split(":")[-1]
+    for t, g in fns.items():
+        if g.frame is not None and t.split(":")[-1] == tail:
+            return g
+    return f
+
+
+def worst_stack(fns: dict[str, Fn], entry: str, indirect_targets: list[str],
+                exclude: re.Pattern[str] | None = None) -> tuple[int, list[str], set[str]]:
+    """Deepest path from `entry`: (bytes, path of names, notes). Recursion is reported, not followed;
+    functions matching `exclude` (deliberate fault scenarios such as the stack-overflow test) are skipped."""
+    notes: set[str] = set()
+    memo: dict[str, tuple[int, list[str]]] = {}
+
+    def visit(title: str, stack: tuple[str, ...]) -> tuple[int, list[str]]:
+        f = resolve(fns, title)
+        if f is None or f.frame is None:
+            if title != "__indirect_call":
+                notes.add(f"no stack data: {f.name if f else title}")
+            return 0, []
+        if exclude is not None and exclude.search(f.name):
+            notes.add(f"excluded: {re.sub(r'[(].*', '', f.name)}")
+            return 0, []
+        if f.title in stack:
+            notes.add(f"recursion: {f.name}")
+            return 0, []
+        if f.title in memo:
+            return memo[f.title]
+        if "dynamic" in f.qualifier and "bounded" not in f.qualifier:
+            notes.add(f"dynamic frame: {f.name}")
+        best, best_path = 0, []
+        callees = list(f.callees)
+        if "__indirect_call" in callees:
+            notes.add("indirect calls: all tick callbacks and ContactEngine::step implementations")
+            callees += indirect_targets
+        for c in callees:
+            d, p = visit(c, stack + (f.title,))
+            if d > best:
+                best, best_path = d, p
+        memo[f.title] = (f.frame + best, [f.name] + best_path)
+        return memo[f.title]
+
+    depth, path = visit(entry, ())
+    return depth, path, notes
+
+
+# Targets of the function pointers and virtual calls in the firmware: the tick callbacks registered with
+# the timer drivers and the ContactEngine implementations. Every indirect call is assumed to reach the
+# deepest of them (an over-estimate, never an under-estimate, as long as this list is complete).
+INDIRECT_TARGETS = re.compile(r"::step\(const hapticsim::fw::ToolState|"
+                              r"\{anonymous\}::(app_tick|run_tick|on_tick|send_frame|uart_send_frame)\(")
+# Deliberate fault scenarios of the QEMU image, not part of any real path.
+EXCLUDE = re.compile(r"\brecurse\(")
+
+
+def stack_report(build: Path, image_dir: str, entries: list[tuple[str, str]]) -> str:
+    fns = load_callgraph(build, image_dir)
+    indirect = [t for t, f in fns.items() if f.frame is not None and INDIRECT_TARGETS.search(f.name)]
+    rows = []
+    total = 0
+    for label, entry in entries:
+        d, path, notes = worst_stack(fns, entry, indirect, EXCLUDE)
+        short = " > ".join(re.sub(r"\(.*", "", p).split("::")[-1] for p in path[:6]) + (" > ..." if len(path) > 6 else "")
+        rows.append([label, str(d), short, "; ".join(sorted(notes))[:90]])
+        total += d
+    rows.append(["sum + 2 exception frames", str(total + 2 * EXCEPTION_FRAME_BYTES), "main preempted by the tick", ""])
+    # The MPU guard (board/cortex_m/mpu_guard.hpp, 1 KiB) only works if no single frame can step over it.
+    big = max((f for f in fns.values() if f.frame is not None), key=lambda f: f.frame or 0, default=None)
+    if big is not None:
+        rows.append(["largest single frame", str(big.frame), re.sub(r"\(.*", "", big.name).split("::")[-1],
+                     "must stay below the 1024-byte MPU guard" if (big.frame or 0) < 1024 else "EXCEEDS the MPU guard"])
+    return table(["entry", "bytes", "deepest path", "notes"], rows)
+
+
+# ----------------------------------------------------------------------------------------------- cycles
+def run_cycles(elf: Path) -> tuple[float, list[tuple[str, int, float]], list[str]]:
+    cmd = ["qemu-system-arm", "-M", "mps2-an386", "-nographic", "-nic", "none", "-monitor", "none",
+           "-serial", "null", "-icount", "shift=0",
+           "-semihosting-config", "enable=on,target=native,arg=cycles", "-kernel", str(elf)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    out = r.stdout + r.stderr
+    if r.returncode != 0:
+        raise SystemExit(f"fw_report: QEMU cycles run exited {r.returncode}:\n{out}")
+    cal = re.search(r"CAL instr_per_count=([\d.]+)", out)
+    cases = [(m.group(1), int(m.group(2)), float(m.group(3)))
+             for m in re.finditer(r"CYCLES case=(\S+) nodes=(\d+) instr_per_tick=([\d.]+)", out)]
+    if cal is None or not cases:
+        raise SystemExit(f"fw_report: no CYCLES lines in QEMU output:\n{out}")
+    stats = re.findall(r"CORESTATS (.*)", out)
+    return float(cal.group(1)), cases, stats
+
+
+def cycles_report(elf: Path) -> tuple[str, bool]:
+    cal, cases, stats = run_cycles(elf)
+    base = next((c[2] for c in cases if c[1] == 0), None)
+    rows = []
+    ok = True
+    for name, nodes, instr in cases:
+        us = instr * CPI_TYPICAL / CLOCK_HZ * 1e6
+        us_p = instr * CPI_PESSIMISTIC / CLOCK_HZ * 1e6
+        ratio = f"{instr / base:.2f}" if base else "-"
+        verdict = ""
+        if nodes == 32:
+            verdict = "meets 20 us" if us_p <= TARGET_US_AT_32 else "OVER 20 us"
+            if name.startswith("core_"):
+                ok = ok and us_p <= TARGET_US_AT_32
+        rows.append([name, str(nodes), f"{instr:.1f}", ratio, f"{us:.2f}", f"{us_p:.2f}",
+                     f"{100 * us / 100.0:.1f}", verdict])
+    head = (f"QEMU -icount shift=0, {cal:.3f} instructions per SysTick count (calibrated in the same run);\n"
+            f"us = instructions x CPI / 170 MHz, CPI {CPI_TYPICAL} typical, {CPI_PESSIMISTIC} pessimistic.\n"
+            "Every case is one full FirmwareApp tick (safety layer included); baseline = safety_layer_only\n"
+            "(no contact engine work). standin_spring_sweep = every patch spring's force + node update;\n"
+            "core_method600_* = firmware/core face tracking + method 600 (sticky node, default TechniqueParams)\n"
+            "on flat patches with a fixed boundary ring, the tool pressing 0.5..1.5 mm (triangle wave).\n")
+    tail = "\n" + "\n".join("core " + s for s in stats) if stats else ""
+    return head + table(["case", "nodes", "instr/tick", "x baseline", "us (CPI typ)", "us (CPI pess)",
+                         "% of 100 us tick", "target @32"], rows) + tail, ok
+
+
+# ----------------------------------------------------------------------------------------------- features
+def feature_sizes(build_root: Path, base: Size, components: str) -> str:
+    rows = [["(all default)", str(base.flash), str(base.ram), "-", "-"]]
+    for feat in FEATURES:
+        d = build_root / f"fw-qemu-no-{feat.lower()}"
+        default_on = feat != "SECOND_TOOL"
+        value = "OFF" if default_on else "ON"
+        subprocess.run(["cmake", "--preset", "fw-qemu", "-B", str(d), f"-DHAPTICSIM_COMPONENTS={components}",
+                        f"-DHAPTICSIM_FEATURE_{feat}={value}"], cwd=ROOT, check=True, capture_output=True)
+        subprocess.run(["cmake", "--build", str(d), "-j2", "--target", "hapticsim_fw_qemu"], cwd=ROOT,
+                       check=True, capture_output=True)
+        s = image_size(d / QEMU_ELF)
+        sign = 1 if default_on else -1  # cost of the feature = size with it minus size without it
+        rows.append([f"{feat.lower()} {'off' if default_on else 'on'}", str(s.flash), str(s.ram),
+                     f"{sign * (base.flash - s.flash):+d}", f"{sign * (base.ram - s.ram):+d}"])
+    return table(["variant", "flash B", "RAM B", "feature flash cost B", "feature RAM cost B"], rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--qemu-build", type=Path, required=True)
+    ap.add_argument("--stm32-build", type=Path)
+    ap.add_argument("--feature-sizes", action="store_true", help="rebuild the QEMU image per feature switch")
+    ap.add_argument("--no-cycles", action="store_true")
+    ap.add_argument("--components", default="protocol;firmware",
+                    help="HAPTICSIM_COMPONENTS of the feature-switch builds (match the measured build)")
+    ap.add_argument("--enforce-target", action="store_true", help="exit 1 when the 32-node tick misses 20 us")
+    args = ap.parse_args(argv)
+    for tool in ("arm-none-eabi-size", "qemu-system-arm"):
+        if shutil.which(tool) is None:
+            raise SystemExit(f"fw_report: {tool} not found on PATH")
+
+    images = [("qemu-mps2-an386", args.qemu_build / QEMU_ELF, "firmware/board/qemu-mps2-an386",
+               [("main (Reset_Handler)", "Reset_Handler"), ("tick ISR (SysTick)", "SysTick_Handler")])]
+    if args.stm32_build:
+        images.append(("stm32g474", args.stm32_build / STM32_ELF, "firmware/board/stm32g474",
+                       [("main (Reset_Handler)", "Reset_Handler"), ("tick ISR (TIM6)", "TIM6_DAC_IRQHandler")]))
+
+    print("== Code size and static RAM (arm-none-eabi-size; RAM includes the stack reservation)")
+    rows = []
+    sizes: dict[str, Size] = {}
+    for name, elf, _d, _e in images:
+        s = image_size(elf)
+        sizes[name] = s
+        rows.append([name, str(s.text), str(s.data), str(s.bss), str(s.flash), str(s.ram), str(s.stack),
+                     str(s.ram - s.stack)])
+    print(table(["image", "text", "data", "bss", "flash B", "static RAM B", "stack B", "RAM w/o stack B"], rows))
+
+    for name, elf, d, entries in images:
+        build = args.qemu_build if name.startswith("qemu") else args.stm32_build
+        assert build is not None
+        print(f"\n== Worst-case stack, {name} (-fstack-usage + -fcallgraph-info call graph)")
+        print(stack_report(build, d, entries))
+
+    ok = True
+    if not args.no_cycles:
+        print("\n== Fast-loop cost per tick")
+        text, ok = cycles_report(images[0][1])
+        print(text)
+
+    if args.feature_sizes:
+        print("\n== Feature switches (QEMU image rebuilt with one switch flipped)")
+        print(feature_sizes(args.qemu_build.parent, sizes["qemu-mps2-an386"], args.components))
+    return 1 if (args.enforce_target and not ok) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
