@@ -17,6 +17,7 @@
 
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "core/vec3.hpp"
 
@@ -51,7 +52,8 @@ constexpr T spring_scalar(const SpringParams<T>& s, T length, T prev_length, T d
 // Writes the current length to *length_out (for use as L(n-1) next step) when it is not null.
 template <typename T>
 inline Vec3<T> spring_force(const Vec3<T>& xi, const Vec3<T>& xt, const SpringParams<T>& s, T prev_length, T dt,
-                            T* length_out = nullptr, ForceLaw law = ForceLaw::kHooke, T power = T(2)) {
+                            std::type_identity_t<T>* length_out = nullptr, ForceLaw law = ForceLaw::kHooke,
+                            T power = T(2)) {
   const Vec3<T> d = xt - xi;
   const T length = norm(d);
   if (length_out != nullptr) *length_out = length;

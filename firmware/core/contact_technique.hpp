@@ -1,0 +1,357 @@
+// Method 600 (Fig. 17, [0090]-[0107]) on the patch, for the three interaction techniques:
+//   sticky node  ([0087], [0090]-[0098]): one face node is made to coincide with the tool point;
+//   shrink face  ([0088], [0099]):        all three face nodes are sticky;
+//   push face    ([0089], [0100]-[0101]): the face nodes go to the desired push face locations, so
+//                                         the tool point touches the face without penetrating it.
+// One call is one board tick: block 605 takes the contact particulars (face and intersection
+// weights from face tracking, the tool point), 610 selects the constrained nodes, then up to
+// `max_iterations` times: 620 force with the node(s) assumed at the target, 630/635 the inverted
+// force turned into a displacement, 640 propagation with the constrained nodes held, 650 the
+// force, 645 the convergence test.
+//
+// Block 630, read for stability. The patent applies the inverted target force -F(target) to the
+// node and moves it by equation (3). Taken literally the move does not vanish when the node arrives
+// (-F(target) is not zero there), so we also count the node's own spring force F(x): the node is
+// moved by the displacement its own stiffness K gives under both,
+//     delta = omega * K^-1 (F(x) - F(target)),
+// which is zero exactly at the target (the fixed point of the patent's loop) and, for linear
+// (zero-rest-length) springs, exactly omega * (target - x): the node approaches its target monotonically for any
+// stiffness and any mass, with no oscillation, divergence or float overflow. A step that would not
+// bring the node closer (indefinite K, strongly non-linear springs) is replaced by a straight move
+// of omega times the remaining distance, so every iteration gets closer ([0097]) and none
+// overshoots. `limit_step = false` keeps the literal h = dt^2 / (2m) of equation (3),
+// delta = h (F(x) - F(target)); tests use it to show the instability the limit removes.
+//
+// Cost per iteration: O(degree) per constrained node for 620-635, plus the propagation
+// (O(sum of degrees) per pass), plus O(degree) for 650. No allocation.
+#pragma once
+
+#include <cmath>
+
+#include "core/haptic_force.hpp"
+#include "core/line_triangle.hpp"
+#include "core/patch.hpp"
+#include "core/patch_relaxation.hpp"
+#include "core/push_face.hpp"
+#include "core/status.hpp"
+
+namespace hapticsim::core {
+
+enum class Technique : unsigned char { kStickyNode = 0, kShrinkFace = 1, kPushFace = 2 };
+
+enum class FeedbackSource : unsigned char {
+  kNetSpringForce = 0,     // [0095], claims 45-46: edge springs and home spring on the contacted node
+  kReturnHalfSprings = 1,  // [0130] last bullet, claims 40-44: the return half-springs only
+};
+
+enum class Propagation : unsigned char {
+  kFullLoop = 0,            // block 640 runs to its threshold every iteration ([0093])
+  kOnePassPerIteration = 1, // [0130] first bullet: one pass per iteration, one more level each time
+};
+
+template <typename T>
+struct TechniqueParams {
+  Technique technique = Technique::kStickyNode;
+  ForceCombine combine = ForceCombine::kBarycentric;
+  FeedbackSource feedback = FeedbackSource::kNetSpringForce;
+  bool return_feedback_with_home = true;  // claim 44: the home spring counts in return feedback
+  Propagation propagation = Propagation::kFullLoop;
+  int max_iterations = 50;                // method 600 iterations per call
+  T tolerance = T(1e-6);                  // block 645: constrained nodes within this of their targets (m)
+  bool limit_step = true;                 // see the file comment
+  T omega = T(1);                         // fraction of the block 630 Newton step, in (0, 1]
+  T dt = T(1e-4);                         // tick (s): equation (3) step when !limit_step; damping
+  bool damping_in_feedback = false;       // equation (1) damping over one tick in the block 650 force
+  RelaxParams<T> relax{};
+  T friction_v_eps = T(1e-3);             // m/s, friction regularisation
+  T select_hysteresis = T(0);             // sticky node re-selection: switch only when clearly nearer
+  T cut_feedback_scale = T(0.5);          // [0112]: feedback scale once cutting starts
+};
+
+template <typename T>
+constexpr Status validate(const TechniqueParams<T>& p) {
+  const bool ok = p.max_iterations >= 1 && p.tolerance >= T(0) && p.omega > T(0) && p.omega <= T(1) &&
+                  p.dt > T(0) && p.relax.omega > T(0) && p.relax.omega <= T(1) && p.relax.max_passes >= 1 &&
+                  p.relax.stop_displacement >= T(0) && p.friction_v_eps > T(0) && p.select_hysteresis >= T(0) &&
+                  p.cut_feedback_scale >= T(0);
+  return ok ? Status{} : Status{StatusCode::kBadValue, Field::kTechniqueParams, -1};
+}
+
+// What block 605 receives.
+template <typename T>
+struct ContactInput {
+  int face = -1;              // current contact face (patch index)
+  T bary[3]{};                // weights of the tool-mesh intersection point on that face
+  Vec3<T> tool_point{};
+  Vec3<T> tool_velocity{};    // for friction
+  bool cutting_tool = false;
+  T cut_threshold = T(0);
+};
+
+template <typename T>
+struct ContactOutput {
+  Status status{};
+  Vec3<T> force{};            // on the tool: spring force + friction, scaled while cutting (N)
+  Vec3<T> spring_force{};     // block 650 combined spring force (N)
+  Vec3<T> friction{};
+  Vec3<T> unit_normal{};      // outward normal of the contact face at home positions
+  T normal = T(0);            // signed normal component of spring_force (N), > 0 pushes the tool out
+  int iterations = 0;
+  int passes = 0;
+  T max_target_distance = T(0);
+  bool converged = false;
+  bool constrained_changed = false;  // re-selection or face change freed/added constrained nodes
+  bool cut = false;
+};
+
+template <typename T, int MaxNodes>
+struct ContactState {
+  int face = -1;
+  int held_count = 0;
+  int held[3]{-1, -1, -1};
+  Vec3<T> target[3]{};
+  bool held_mask[MaxNodes]{};
+  signed char level[MaxNodes]{};
+  int frontier = 0;  // one-pass variant: deepest level moved so far
+
+  // Contact ended or the face changed: every constrained node moves freely again ([0106]-[0107]).
+  void release() {
+    for (int i = 0; i < MaxNodes; ++i) held_mask[i] = false;
+    held_count = 0;
+    held[0] = held[1] = held[2] = -1;
+    face = -1;
+    frontier = 0;
+  }
+  bool holds(int i) const { return i >= 0 && i < MaxNodes && held_mask[i]; }
+};
+
+namespace detail {
+
+// Block 610 for the sticky node: the face node nearest the intersection point, measured on the
+// undeformed face ([0090], [0108]); the current sticky node sits on the tool point, so distances
+// on current positions would never let it change ([0104]).
+template <class P>
+inline int select_sticky(const P& p, const int (&fn)[3], const typename P::Scalar (&bary)[3], int current,
+                         typename P::Scalar hysteresis) {
+  using T = typename P::Scalar;
+  const Vec3<T> x = p.home[fn[0]] * bary[0] + p.home[fn[1]] * bary[1] + p.home[fn[2]] * bary[2];
+  int best = 0;
+  T best_d = norm(p.home[fn[0]] - x);
+  T cur_d = T(-1);
+  for (int k = 0; k < 3; ++k) {
+    const T d = norm(p.home[fn[k]] - x);
+    if (fn[k] == current) cur_d = d;
+    if (d < best_d) {
+      best_d = d;
+      best = k;
+    }
+  }
+  if (cur_d >= T(0) && cur_d <= best_d * (T(1) + hysteresis)) return current;
+  return fn[best];
+}
+
+template <class P>
+inline typename P::Scalar move_held_node(P& p, int i, const Vec3<typename P::Scalar>& target,
+                                         const TechniqueParams<typename P::Scalar>& prm) {
+  using T = typename P::Scalar;
+  const Vec3<T> x = p.pos[i];
+  const Vec3<T> to_target = target - x;
+  const T dist = norm(to_target);
+  if (!(dist > T(0))) return T(0);
+  const Vec3<T> df = static_net_force(p, i, x) - static_net_force(p, i, target);  // block 620 and F(x)
+  Vec3<T> d;
+  if (prm.limit_step) {
+    bool ok = solve_spd3(node_stiffness(p, i, x), df, d);
+    if (ok) {
+      d *= prm.omega;
+      const T nd = norm(d);
+      ok = is_finite(d) && norm(to_target - d) < dist;
+      if (ok && nd > dist) d *= dist / nd;
+    }
+    if (!ok) d = to_target * prm.omega;
+  } else {
+    d = df * (prm.dt * prm.dt / (T(2) * p.mass[i]));  // literal equation (3)
+  }
+  p.pos[i] += d;  // block 635
+  return norm(target - p.pos[i]);
+}
+
+// The desired push face locations for this iteration ([0100], [0104]: they follow the mesh).
+// The three face nodes take one joint block-Newton step of their own springs under the constraint
+// "the face point with the intersection weights b is at the tool point p":
+//     minimise sum_i (1/2 d_i^T K_i d_i - F_i^T d_i)  subject to  sum_i b_i (x_i + d_i) = p,
+//     d_i = K_i^-1 (F_i + b_i L),   (sum_i b_i^2 K_i^-1) L = (p - X) - sum_i b_i K_i^-1 F_i,
+// L being the force the tool puts on the face. At the fixed point F_i = -b_i L: each node carries
+// its share of one point force, so a node whose weight goes to zero (the tool reaching the far edge)
+// is at its free equilibrium when the face changes and the force is continuous across faces. When
+// a block is not positive definite the least-change projection of push_face_targets is used.
+// Returns the largest node move (the block 645 measure).
+template <class P>
+inline typename P::Scalar push_face_step(P& p, const int (&fn)[3], const typename P::Scalar (&b)[3],
+                                         const Vec3<typename P::Scalar>& tool_point,
+                                         const RelaxParams<typename P::Scalar>& relax, Vec3<typename P::Scalar> (&target)[3]) {
+  using T = typename P::Scalar;
+  const Vec3<T> ex{T(1), T(0), T(0)}, ey{T(0), T(1), T(0)}, ez{T(0), T(0), T(1)};
+  Vec3<T> x[3], f[3], u[3];
+  Sym3<T> kinv[3];
+  bool ok = true;
+  for (int k = 0; k < 3 && ok; ++k) {
+    const int i = fn[k];
+    x[k] = p.pos[i];
+    const NodeTerms<T> nt = node_terms(p, i, x[k]);
+    f[k] = nt.force;
+    const Sym3<T>& kk = nt.stiffness;
+    Vec3<T> c0, c1, c2;
+    ok = solve_spd3(kk, f[k], u[k]) && solve_spd3(kk, ex, c0) && solve_spd3(kk, ey, c1) && solve_spd3(kk, ez, c2);
+    kinv[k] = {c0.x, c0.y, c0.z, c1.y, c1.z, c2.z};
+  }
+  Vec3<T> lambda{};
+  if (ok) {
+    Sym3<T> m;
+    Vec3<T> rhs = tool_point - (x[0] * b[0] + x[1] * b[1] + x[2] * b[2]);
+    for (int k = 0; k < 3; ++k) {
+      const T w = b[k] * b[k];
+      m.xx += w * kinv[k].xx; m.xy += w * kinv[k].xy; m.xz += w * kinv[k].xz;
+      m.yy += w * kinv[k].yy; m.yz += w * kinv[k].yz; m.zz += w * kinv[k].zz;
+      rhs -= u[k] * b[k];
+    }
+    ok = solve_spd3(m, rhs, lambda);
+  }
+  T moved = T(0);
+  if (ok) {
+    for (int k = 0; k < 3; ++k) {
+      const Sym3<T>& q = kinv[k];
+      const Vec3<T> kl{q.xx * lambda.x + q.xy * lambda.y + q.xz * lambda.z,
+                       q.xy * lambda.x + q.yy * lambda.y + q.yz * lambda.z,
+                       q.xz * lambda.x + q.yz * lambda.y + q.zz * lambda.z};
+      const Vec3<T> d = u[k] + kl * b[k];
+      if (!is_finite(d)) ok = false;
+      target[k] = x[k] + d;
+    }
+  }
+  if (!ok) {
+    // Free step of each face node, then the least-change projection back onto the constraint.
+    for (int k = 0; k < 3; ++k) {
+      x[k] = p.pos[fn[k]] + node_step(p, fn[k], node_terms(p, fn[k], p.pos[fn[k]]), relax);
+    }
+    push_face_targets(x, b, tool_point, target);
+  }
+  for (int k = 0; k < 3; ++k) moved = std::fmax(moved, norm(target[k] - p.pos[fn[k]]));
+  return moved;
+}
+
+}  // namespace detail
+
+// Block 650: the combined force on the constrained node(s), its normal component, friction, cut.
+template <class P, int MaxNodes>
+inline void contact_force(const P& p, const ContactState<typename P::Scalar, MaxNodes>& st, const ContactInput<typename P::Scalar>& in,
+                          const TechniqueParams<typename P::Scalar>& prm, ContactOutput<typename P::Scalar>& out) {
+  using T = typename P::Scalar;
+  Vec3<T> f[3];
+  T w[3] = {T(1), T(0), T(0)};
+  const bool use_return = prm.feedback == FeedbackSource::kReturnHalfSprings;
+  const bool with_home = use_return ? prm.return_feedback_with_home : true;
+  const T dt = prm.damping_in_feedback ? prm.dt : T(0);
+  for (int k = 0; k < st.held_count; ++k) f[k] = node_force(p, st.held[k], dt, use_return, with_home);
+  if (st.held_count == 3) {
+    for (int k = 0; k < 3; ++k) w[k] = in.bary[k];
+  }
+  out.spring_force = combine_forces(f, w, st.held_count, prm.combine);
+  const int* fn = p.face_node[in.face];
+  out.unit_normal = unit_face_normal(p.home[fn[0]], p.home[fn[1]], p.home[fn[2]]);
+  out.normal = normal_component(out.spring_force, out.unit_normal);
+  out.friction = friction_force(in.tool_velocity, out.unit_normal, out.normal, p.face_friction[in.face],
+                                prm.friction_v_eps);
+  out.cut = should_cut(in.cutting_tool, in.cut_threshold, out.normal);
+  out.force = (out.spring_force + out.friction) * (out.cut ? prm.cut_feedback_scale : T(1));
+}
+
+// One tick of method 600. Preconditions: p.finalized, `in.face` a patch face found by contact
+// search or face tracking. The patch positions are updated in place; `st` keeps the constrained
+// nodes between ticks.
+template <class P, int MaxNodes>
+inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P::Scalar, MaxNodes>& st,
+                                                   const ContactInput<typename P::Scalar>& in,
+                                                   const TechniqueParams<typename P::Scalar>& prm) {
+  using T = typename P::Scalar;
+  static_assert(MaxNodes >= P::kMaxNodes, "contact state must cover every patch node");
+  ContactOutput<T> out;
+  out.status = validate(prm);
+  if (!out.status.ok()) return out;
+  if (!p.finalized || in.face < 0 || in.face >= p.face_count) {
+    out.status = {StatusCode::kBadIndex, Field::kFaceNodes, in.face};
+    return out;
+  }
+  if (!is_finite(in.tool_point)) {
+    out.status = {StatusCode::kBadValue, Field::kToolPoint, -1};
+    return out;
+  }
+  const int(&fn)[3] = p.face_node[in.face];
+
+  // Block 610 (and [0104] re-selection, [0107] face change).
+  int want[3] = {-1, -1, -1};
+  int want_count = 0;
+  if (prm.technique == Technique::kStickyNode) {
+    const int current = (st.face == in.face || st.held_count == 1) ? st.held[0] : -1;
+    want[0] = detail::select_sticky(p, fn, in.bary, current, prm.select_hysteresis);
+    want_count = 1;
+  } else {
+    for (int k = 0; k < 3; ++k) want[k] = fn[k];
+    want_count = 3;
+  }
+  bool changed = want_count != st.held_count;
+  for (int k = 0; k < want_count && !changed; ++k) changed = want[k] != st.held[k];
+  if (changed) {
+    st.release();
+    for (int k = 0; k < want_count; ++k) {
+      st.held[k] = want[k];
+      st.held_mask[want[k]] = true;
+    }
+    st.held_count = want_count;
+    compute_levels(p, st.held_mask, st.level);
+  }
+  st.face = in.face;
+  out.constrained_changed = changed;
+
+  // Targets (block 605 data): the tool point, or the push face locations ([0100]).
+  if (prm.technique != Technique::kPushFace) {
+    for (int k = 0; k < st.held_count; ++k) st.target[k] = in.tool_point;
+  }
+
+  int max_level = 0;
+  for (int i = 0; i < p.node_count; ++i) {
+    if (st.level[i] != kUnreached && st.level[i] > max_level) max_level = st.level[i];
+  }
+
+  for (int it = 0; it < prm.max_iterations; ++it) {
+    T dist = T(0);
+    if (prm.technique == Technique::kPushFace) {
+      dist = detail::push_face_step(p, fn, in.bary, in.tool_point, prm.relax, st.target);
+    }
+    for (int k = 0; k < st.held_count; ++k) {
+      dist = std::fmax(dist, detail::move_held_node(p, st.held[k], st.target[k], prm));  // 620-635
+    }
+    bool settled = false;  // block 640
+    if (prm.propagation == Propagation::kFullLoop) {
+      const RelaxResult<T> rr = relax(p, st.held_mask, st.level, kUnreached - 1, prm.relax);
+      out.passes += rr.passes;
+      settled = rr.settled;
+    } else {
+      if (st.frontier < max_level) ++st.frontier;
+      const T move = relax_pass(p, st.held_mask, st.level, st.frontier, prm.relax);
+      out.passes += 1;
+      settled = st.frontier >= max_level && move <= prm.relax.stop_displacement;
+    }
+    ++out.iterations;
+    out.max_target_distance = dist;
+    if (dist <= prm.tolerance && settled) {  // block 645
+      out.converged = true;
+      break;
+    }
+  }
+  contact_force(p, st, in, prm, out);  // blocks 650/655
+  p.commit_lengths();
+  return out;
+}
+
+}  // namespace hapticsim::core

@@ -1,0 +1,77 @@
+// Method 500 (Fig. 10A) on the whole mesh, the host's job while a tool point is free.
+//   Block 520: the motion-history bounding box (core/motion_box.hpp) over the uniform grid gives the
+//              contact candidate nodes (list 502);
+//   block 530: their faces (list 503, each once) and the watertight line-triangle test
+//              (core/line_triangle.hpp) along the tool axis from the tool point. A contact event
+//              ([0079]) is a face the axis leaves the surface through (outward normal along the
+//              axis) with the tool point on or inside it (0 <= t <= reach); the nearest such face is
+//              the current contact face and the crossing the tool-mesh intersection point 506;
+//   block 540: see FaceTracker.
+// Cost of a search: a grid query plus O(candidate faces) line tests; no allocation once warm.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "hapticsim/contact/face_adjacency.hpp"
+#include "hapticsim/contact/surface.hpp"
+#include "hapticsim/contact/uniform_grid.hpp"
+
+namespace hapticsim::contact {
+
+struct ContactHit {
+  bool hit = false;
+  std::int32_t face = -1;
+  double t = 0;           // distance from the tool point along the axis (axis is unit)
+  double bary[3]{};
+  Vec3 point{};           // tool-mesh intersection point 506
+};
+
+// The block 530 test on one face.
+ContactHit test_face(const SurfaceView& s, std::int32_t face, const Vec3& tool_point, const Vec3& axis, double reach);
+
+// Brute force over every face (the reference the broad phase must equal, and the benchmark
+// baseline). If `box` is given only faces with a corner inside it count, as in blocks 520-530.
+ContactHit find_contact_brute(const SurfaceView& s, const Vec3& tool_point, const Vec3& axis, double reach,
+                              const Aabb* box = nullptr);
+
+class ContactSearch {
+ public:
+  // Builds the grid over the current positions (cell_size <= 0: the longest edge) and the
+  // adjacency. Validates the surface first (std::invalid_argument naming `source`).
+  void build(const SurfaceView& s, double cell_size = 0, const std::string& source = "surface");
+  // Rebuilds only the grid, for positions that moved (same array, same triangles). O(N).
+  void refit(const SurfaceView& s);
+
+  // Blocks 520-530 for a box around the tool point. Also fills candidate_nodes()/candidate_faces().
+  ContactHit find(const SurfaceView& s, const Aabb& box, const Vec3& tool_point, const Vec3& axis, double reach);
+
+  std::span<const std::int32_t> candidate_nodes() const { return cand_nodes_; }
+  std::span<const std::int32_t> candidate_faces() const { return cand_faces_; }
+  const FaceAdjacency& adjacency() const { return adj_; }
+  const UniformGrid& grid() const { return grid_; }
+  double longest_edge() const { return longest_edge_; }
+
+ private:
+  UniformGrid grid_;
+  FaceAdjacency adj_;
+  double longest_edge_ = 0;
+  std::vector<std::int32_t> cand_nodes_, cand_faces_;
+  std::vector<std::uint32_t> face_stamp_;
+  std::uint32_t stamp_ = 0;
+};
+
+// Block 540 on the whole mesh ([0084], [0108]-[0110]): the current contact face, then its edge
+// neighbours, then its node neighbours, on the positions given (home positions for sticky node and
+// shrink face, current ones for push face). Returns no hit when contact ended there.
+class FaceTracker {
+ public:
+  ContactHit track(const SurfaceView& s, const FaceAdjacency& adj, std::int32_t current, const Vec3& tool_point,
+                   const Vec3& axis, double reach);
+
+ private:
+  std::vector<std::int32_t> scratch_;
+};
+
+}  // namespace hapticsim::contact

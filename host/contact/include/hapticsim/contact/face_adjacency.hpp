@@ -1,0 +1,42 @@
+// Face neighbourhoods for block 540 ([0109]-[0110]): the faces around every node (the face
+// pointers of the node records) and the edge-neighbour faces of every face, built once from the
+// triangle array. Node-neighbour faces are the faces around the face's three nodes.
+// Build: O(F log F) (edge keys sorted), memory 3 ints per face for the edge neighbours plus a CSR
+// of 3F entries for the node -> faces lists. Queries: O(1) and O(degree).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "hapticsim/contact/surface.hpp"
+
+namespace hapticsim::contact {
+
+class FaceAdjacency {
+ public:
+  FaceAdjacency() = default;
+  FaceAdjacency(std::size_t node_count, std::span<const Triangle> triangles);
+
+  // Faces that have node n as a corner.
+  std::span<const std::int32_t> node_faces(std::int32_t n) const {
+    const auto b = static_cast<std::size_t>(node_face_begin_[static_cast<std::size_t>(n)]);
+    const auto e = static_cast<std::size_t>(node_face_begin_[static_cast<std::size_t>(n) + 1]);
+    return {node_faces_.data() + b, e - b};
+  }
+  // The face across edge k (corner k -> corner k+1) of face f, or -1 on an open boundary.
+  std::int32_t edge_neighbour(std::int32_t f, int k) const {
+    return edge_nbr_[static_cast<std::size_t>(f) * 3 + static_cast<std::size_t>(k)];
+  }
+  // Appends the node-neighbour faces of f (sharing exactly one corner, [0110]) to out, each once.
+  void node_neighbours(std::span<const Triangle> triangles, std::int32_t f, std::vector<std::int32_t>& out) const;
+
+  std::size_t node_count() const { return node_face_begin_.empty() ? 0 : node_face_begin_.size() - 1; }
+
+ private:
+  std::vector<std::int32_t> node_face_begin_;
+  std::vector<std::int32_t> node_faces_;
+  std::vector<std::int32_t> edge_nbr_;
+};
+
+}  // namespace hapticsim::contact

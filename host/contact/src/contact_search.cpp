@@ -1,0 +1,101 @@
+#include "hapticsim/contact/contact_search.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/line_triangle.hpp"
+
+namespace hapticsim::contact {
+
+ContactHit test_face(const SurfaceView& s, std::int32_t face, const Vec3& tool_point, const Vec3& axis, double reach) {
+  const Triangle& t = s.triangles[static_cast<std::size_t>(face)];
+  const auto h = core::intersect_line_triangle(tool_point, axis, s.positions[static_cast<std::size_t>(t[0])],
+                                               s.positions[static_cast<std::size_t>(t[1])],
+                                               s.positions[static_cast<std::size_t>(t[2])], 0.0, reach,
+                                               core::FaceSide::kAlongNormal);
+  ContactHit r;
+  if (!h.hit) return r;
+  r.hit = true;
+  r.face = face;
+  r.t = h.t;
+  for (int k = 0; k < 3; ++k) r.bary[k] = h.bary[k];
+  r.point = h.point;
+  return r;
+}
+
+namespace {
+// Nearest along the axis; ties (a line through a shared edge cannot tie: watertight) by face id.
+void keep_nearest(ContactHit& best, const ContactHit& h) {
+  if (h.hit && (!best.hit || h.t < best.t || (h.t == best.t && h.face < best.face))) best = h;
+}
+}  // namespace
+
+ContactHit find_contact_brute(const SurfaceView& s, const Vec3& tool_point, const Vec3& axis, double reach,
+                              const Aabb* box) {
+  ContactHit best;
+  for (std::size_t f = 0; f < s.triangles.size(); ++f) {
+    if (box != nullptr) {
+      const Triangle& t = s.triangles[f];
+      bool any = false;
+      for (const std::int32_t n : t) any = any || box->contains(s.positions[static_cast<std::size_t>(n)]);
+      if (!any) continue;
+    }
+    keep_nearest(best, test_face(s, static_cast<std::int32_t>(f), tool_point, axis, reach));
+  }
+  return best;
+}
+
+void ContactSearch::build(const SurfaceView& s, double cell_size, const std::string& source) {
+  validate_surface(s, source);
+  longest_edge_ = 0;
+  for (const Triangle& t : s.triangles)
+    for (int k = 0; k < 3; ++k)
+      longest_edge_ = std::max(longest_edge_, core::norm(s.positions[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])] -
+                                                         s.positions[static_cast<std::size_t>(t[static_cast<std::size_t>((k + 1) % 3)])]));
+  adj_ = FaceAdjacency(s.positions.size(), s.triangles);
+  face_stamp_.assign(s.triangles.size(), 0);
+  stamp_ = 0;
+  grid_.build(s.positions, cell_size > 0 ? cell_size : (longest_edge_ > 0 ? longest_edge_ : 1.0));
+}
+
+void ContactSearch::refit(const SurfaceView& s) { grid_.build(s.positions, grid_.cell_size()); }
+
+ContactHit ContactSearch::find(const SurfaceView& s, const Aabb& box, const Vec3& tool_point, const Vec3& axis,
+                               double reach) {
+  cand_nodes_.clear();
+  cand_faces_.clear();
+  grid_.query(box, cand_nodes_);  // block 520: list 502
+  if (++stamp_ == 0) {
+    std::fill(face_stamp_.begin(), face_stamp_.end(), 0u);
+    stamp_ = 1;
+  }
+  ContactHit best;
+  for (const std::int32_t n : cand_nodes_) {  // block 530: list 503, each face once
+    for (const std::int32_t f : adj_.node_faces(n)) {
+      if (face_stamp_[static_cast<std::size_t>(f)] == stamp_) continue;
+      face_stamp_[static_cast<std::size_t>(f)] = stamp_;
+      cand_faces_.push_back(f);
+      keep_nearest(best, test_face(s, f, tool_point, axis, reach));
+    }
+  }
+  return best;
+}
+
+ContactHit FaceTracker::track(const SurfaceView& s, const FaceAdjacency& adj, std::int32_t current,
+                              const Vec3& tool_point, const Vec3& axis, double reach) {
+  ContactHit best;
+  if (current < 0 || static_cast<std::size_t>(current) >= s.triangles.size()) return best;
+  best = test_face(s, current, tool_point, axis, reach);
+  if (best.hit) return best;
+  for (int k = 0; k < 3; ++k) {  // edge neighbours ([0109])
+    const std::int32_t g = adj.edge_neighbour(current, k);
+    if (g >= 0) keep_nearest(best, test_face(s, g, tool_point, axis, reach));
+  }
+  if (best.hit) return best;
+  scratch_.clear();  // node neighbours ([0110])
+  adj.node_neighbours(s.triangles, current, scratch_);
+  for (const std::int32_t g : scratch_) keep_nearest(best, test_face(s, g, tool_point, axis, reach));
+  return best;
+}
+
+}  // namespace hapticsim::contact

@@ -1,0 +1,244 @@
+#include "hapticsim/contact/contact_world.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "core/face_tracking.hpp"
+
+namespace hapticsim::contact {
+
+std::vector<std::int32_t> ToolPointSession::constrained_nodes() const {
+  std::vector<std::int32_t> r;
+  for (int k = 0; k < st_.held_count; ++k) r.push_back(patch_->node_id[st_.held[k]]);
+  return r;
+}
+
+ContactWorld::ContactWorld(SpringMesh& mesh, const std::string& source, double cell_size) : mesh_(mesh) {
+  validate_spring_mesh(mesh_, source);
+  search_.build(mesh_.current(), cell_size, source);
+  const std::size_t n = mesh_.position.size();
+  edge_begin_.assign(n + 1, 0);
+  for (const auto& e : mesh_.edges) {
+    ++edge_begin_[static_cast<std::size_t>(e[0]) + 1];
+    ++edge_begin_[static_cast<std::size_t>(e[1]) + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) edge_begin_[i + 1] += edge_begin_[i];
+  edge_list_.resize(mesh_.edges.size() * 2);
+  std::vector<std::int32_t> fill(edge_begin_.begin(), edge_begin_.end() - 1);
+  for (std::size_t e = 0; e < mesh_.edges.size(); ++e) {
+    edge_list_[static_cast<std::size_t>(fill[static_cast<std::size_t>(mesh_.edges[e][0])]++)] = static_cast<std::int32_t>(e);
+    edge_list_[static_cast<std::size_t>(fill[static_cast<std::size_t>(mesh_.edges[e][1])]++)] = static_cast<std::int32_t>(e);
+  }
+  local_.assign(n, -1);
+  held_by_.assign(n, 0);
+}
+
+int ContactWorld::build_patch(std::int32_t f, RegionPatch& p) {
+  auto other = [&](std::int32_t e, std::int32_t i) {
+    const auto& ed = mesh_.edges[static_cast<std::size_t>(e)];
+    return ed[0] == i ? ed[1] : ed[0];
+  };
+  auto edges_of = [&](std::int32_t i) {
+    const auto b = static_cast<std::size_t>(edge_begin_[static_cast<std::size_t>(i)]);
+    const auto e = static_cast<std::size_t>(edge_begin_[static_cast<std::size_t>(i) + 1]);
+    return std::span<const std::int32_t>(edge_list_.data() + b, e - b);
+  };
+  for (const std::int32_t g : scratch_) local_[static_cast<std::size_t>(g)] = -1;
+  scratch_.clear();
+  p.clear();
+  auto add = [&](std::int32_t g, bool fixed) {
+    if (local_[static_cast<std::size_t>(g)] >= 0) return;
+    core::NodeInit<double> ni;
+    ni.position = mesh_.position[static_cast<std::size_t>(g)];
+    ni.home = mesh_.home[static_cast<std::size_t>(g)];
+    ni.mass = mesh_.mass[static_cast<std::size_t>(g)];
+    ni.home_spring = mesh_.home_spring[static_cast<std::size_t>(g)];
+    ni.fixed = fixed;
+    ni.id = g;
+    int idx = -1;
+    const core::Status s = p.add_node(ni, &idx);
+    if (!s.ok()) {
+      throw std::length_error("contact patch around face " + std::to_string(f) + ": node " + std::to_string(g) + ": " +
+                              core::to_string(s.code) + " (" + core::to_string(s.field) + "), capacity " +
+                              std::to_string(RegionPatch::kMaxNodes));
+    }
+    local_[static_cast<std::size_t>(g)] = idx;
+    scratch_.push_back(g);
+  };
+  const Triangle& tri = mesh_.triangles[static_cast<std::size_t>(f)];
+  for (const std::int32_t g : tri) add(g, false);
+  for (const std::int32_t g : tri)  // level one
+    for (const std::int32_t e : edges_of(g)) add(other(e, g), false);
+  const std::size_t free_count = scratch_.size();
+  for (std::size_t k = 0; k < free_count; ++k) {  // level two: the fixed ring
+    const std::int32_t g = scratch_[k];
+    for (const std::int32_t e : edges_of(g)) add(other(e, g), true);
+  }
+  // Springs with at least one free end.
+  for (std::size_t k = 0; k < free_count; ++k) {
+    const std::int32_t g = scratch_[k];
+    for (const std::int32_t e : edges_of(g)) {
+      const std::int32_t o = other(e, g);
+      const int lo = local_[static_cast<std::size_t>(o)];
+      const int lg = local_[static_cast<std::size_t>(g)];
+      if (!p.fixed[lo] && lo < lg) continue;  // both free: add once, from the lower patch index
+      const Params& fw = mesh_.edge_params[static_cast<std::size_t>(e)];
+      const Params& rt = mesh_.edge_return.empty() ? fw : mesh_.edge_return[static_cast<std::size_t>(e)];
+      const core::Status s = p.add_spring(lg, lo, fw, rt);
+      if (!s.ok()) {
+        throw std::length_error("contact patch around face " + std::to_string(f) + ": spring " + std::to_string(e) +
+                                ": " + core::to_string(s.code) + ", capacity " + std::to_string(RegionPatch::kMaxSprings));
+      }
+    }
+  }
+  // Faces whose corners are all in the patch (every node neighbour of f is among them).
+  int local_face = -1;
+  for (std::size_t k = 0; k < free_count; ++k) {
+    for (const std::int32_t g : search_.adjacency().node_faces(scratch_[k])) {
+      const Triangle& t = mesh_.triangles[static_cast<std::size_t>(g)];
+      if (local_[static_cast<std::size_t>(t[0])] < 0 || local_[static_cast<std::size_t>(t[1])] < 0 ||
+          local_[static_cast<std::size_t>(t[2])] < 0) {
+        continue;
+      }
+      bool seen = false;
+      for (int q = 0; q < p.face_count && !seen; ++q) seen = p.face_id[q] == g;
+      if (seen) continue;
+      const double mu = mesh_.face_friction.empty() ? 0.0 : mesh_.face_friction[static_cast<std::size_t>(g)];
+      const core::Status s = p.add_face(local_[static_cast<std::size_t>(t[0])], local_[static_cast<std::size_t>(t[1])],
+                                        local_[static_cast<std::size_t>(t[2])], mu, g);
+      if (!s.ok()) {
+        throw std::length_error("contact patch around face " + std::to_string(f) + ": face " + std::to_string(g) + ": " +
+                                core::to_string(s.code) + ", capacity " + std::to_string(RegionPatch::kMaxFaces));
+      }
+      if (g == f) local_face = p.face_count - 1;
+    }
+  }
+  p.finalize();
+  return local_face;
+}
+
+void ContactWorld::write_back(const RegionPatch& p) {
+  for (int i = 0; i < p.node_count; ++i) {
+    if (!p.fixed[i]) mesh_.position[static_cast<std::size_t>(p.node_id[i])] = p.pos[i];
+  }
+}
+
+void ContactWorld::release(ToolPointSession& s, PointResult& r) {
+  RegionPatch& p = *s.patch_;
+  for (int i = 0; i < p.node_count; ++i) {
+    if (p.fixed[i]) continue;
+    if (core::norm(p.pos[i] - p.home[i]) > s.prm_.release_eps) r.released.push_back(p.node_id[i]);
+  }
+  s.st_.release();
+  for (const std::int32_t g : s.held_global_) --held_by_[static_cast<std::size_t>(g)];
+  s.held_global_.clear();
+  s.in_contact_ = false;
+  s.face_ = -1;
+  s.local_face_ = -1;
+  r.ended = true;
+  if (propagate_ && !r.released.empty()) propagate_(r.released, mesh_);  // method 300 takes over ([0106])
+}
+
+PointResult ContactWorld::tick(ToolPointSession& s, const Vec3& tool_point, const Vec3& axis_in, double dt,
+                               bool cutting_tool, double cut_threshold) {
+  PointResult r;
+  const double an = core::norm(axis_in);
+  if (!core::is_finite(tool_point) || !core::is_finite(axis_in) || !(an > 0)) {
+    r.out.status = {core::StatusCode::kBadValue, core::is_finite(tool_point) ? core::Field::kToolAxis : core::Field::kToolPoint, -1};
+    return r;
+  }
+  const Vec3 axis = axis_in / an;
+  s.motion_.update(tool_point, dt);
+  const bool on_current = s.prm_.technique.technique == core::Technique::kPushFace;
+  RegionPatch& p = *s.patch_;
+
+  if (!s.in_contact_) {  // blocks 520-530
+    core::MotionBoxParams<double> bp = s.prm_.box;
+    if (!(bp.base_half_extent > 0)) bp.base_half_extent = std::max(search_.longest_edge(), 1e-6);
+    const Aabb box = core::motion_box(tool_point, s.motion_.velocity, bp);
+    const ContactHit hit = search_.find(mesh_.current(), box, tool_point, axis, s.prm_.reach);
+    if (!hit.hit) return r;
+    s.local_face_ = build_patch(hit.face, p);
+    s.ring_.assign(p.fixed, p.fixed + p.node_count);
+    s.st_.release();
+    s.in_contact_ = true;
+    s.face_ = hit.face;
+    r.started = true;
+  } else {
+    // Sync: the physics (or another tool) may have moved nodes, the ring included.
+    for (int i = 0; i < p.node_count; ++i) p.pos[i] = mesh_.position[static_cast<std::size_t>(p.node_id[i])];
+  }
+  // Nodes held by other sessions are fixed here (this session's own held nodes are in held_global_).
+  for (const std::int32_t g : s.held_global_) --held_by_[static_cast<std::size_t>(g)];
+  s.held_global_.clear();
+  auto apply_fixed = [&] {
+    for (int i = 0; i < p.node_count; ++i) {
+      p.fixed[i] = s.ring_[static_cast<std::size_t>(i)] || held_by_[static_cast<std::size_t>(p.node_id[i])] > 0;
+    }
+  };
+  apply_fixed();
+
+  // Block 540 in the patch (home positions decide whether contact continues, [0108]).
+  core::ContactTrack<double> tr = core::track_contact(p, s.local_face_, tool_point, axis, on_current, s.prm_.reach);
+  if (!tr.in_contact && r.started) {
+    // The tool point is inside the deformed mesh but not below its home surface (another tool
+    // pushed this region down): use the face method 500 found.
+    const ContactHit hit = test_face(mesh_.current(), s.face_, tool_point, axis, s.prm_.reach);
+    tr.in_contact = hit.hit;
+    tr.face = s.local_face_;
+    for (int k = 0; k < 3; ++k) tr.bary[k] = hit.bary[k];
+    tr.point = hit.point;
+  }
+  if (!tr.in_contact) {
+    write_back(p);
+    release(s, r);
+    return r;
+  }
+  if (tr.face != s.local_face_) {
+    // Face change ([0107]): centre a new patch on the new face (it frees the old constrained nodes).
+    const std::int32_t g = p.face_id[tr.face];
+    write_back(p);
+    s.local_face_ = build_patch(g, p);
+    s.ring_.assign(p.fixed, p.fixed + p.node_count);
+    apply_fixed();
+    s.face_ = g;
+    s.st_.release();
+    tr = core::track_contact(p, s.local_face_, tool_point, axis, on_current, s.prm_.reach);
+    if (!tr.in_contact) {
+      release(s, r);
+      return r;
+    }
+    s.local_face_ = tr.face;
+    s.face_ = p.face_id[tr.face];
+  }
+
+  core::ContactInput<double> in;
+  in.face = s.local_face_;
+  for (int k = 0; k < 3; ++k) in.bary[k] = tr.bary[k];
+  in.tool_point = tool_point;
+  in.tool_velocity = s.motion_.velocity;
+  in.cutting_tool = cutting_tool;
+  in.cut_threshold = cut_threshold;
+  r.out = core::method600(p, s.st_, in, s.prm_.technique);
+  write_back(p);
+  for (int k = 0; k < s.st_.held_count; ++k) {
+    const std::int32_t g = p.node_id[s.st_.held[k]];
+    mesh_.position[static_cast<std::size_t>(g)] = p.pos[s.st_.held[k]];  // even if another session fixed it
+    s.held_global_.push_back(g);
+    ++held_by_[static_cast<std::size_t>(g)];
+  }
+  r.in_contact = true;
+  r.face = s.face_;
+  r.intersection = tr.point;
+  if (propagate_) {
+    std::vector<std::int32_t>& moved = r.released;  // reuse the vector, cleared below
+    for (int i = 0; i < p.node_count; ++i)
+      if (!p.fixed[i]) moved.push_back(p.node_id[i]);
+    propagate_(moved, mesh_);
+    moved.clear();
+  }
+  return r;
+}
+
+}  // namespace hapticsim::contact

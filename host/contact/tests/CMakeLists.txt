@@ -1,0 +1,6 @@
+add_executable(hapticsim_contact_tests
+  test_broad_phase.cpp
+  test_contact_world.cpp
+)
+target_link_libraries(hapticsim_contact_tests PRIVATE hapticsim_contact hapticsim_warnings GTest::gtest_main)
+gtest_discover_tests(hapticsim_contact_tests DISCOVERY_TIMEOUT 60)
