@@ -1,0 +1,210 @@
+"""Device adapters: how the bench starts, moves and stops each kind of device under test.
+
+The tests only see `DeviceUnderTest`; `--device` picks the adapter. A capability the adapter lacks (moving
+the instrument, injecting bus faults) makes the tests that need it skip with the reason.
+"""
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import IO
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+class DeviceUnavailable(RuntimeError):
+    """The device cannot be brought up here; the message is the skip reason."""
+
+
+class DeviceUnderTest:
+    name = "abstract"
+    can_move = False          # the bench can move the instrument (a scripted tool)
+    on_virtual_bus = True     # bus faults can be injected
+    patches_known = False     # patch download is known to be supported (else a silent board is a skip)
+
+    def start(self, bus_port: int, channel: str, log_dir: Path) -> None:
+        raise NotImplementedError
+
+    def stop(self) -> None:
+        raise NotImplementedError
+
+    def alive(self) -> bool:
+        return True
+
+    def move(self, point: tuple[float, float, float], seconds: float) -> None:
+        raise DeviceUnavailable(f"device {self.name}: the bench cannot move its instrument")
+
+
+def _stop_process(p: subprocess.Popen[bytes] | None, quit_stdin: bool = False) -> int | None:
+    if p is None:
+        return None
+    if p.poll() is None and quit_stdin and p.stdin is not None:
+        try:
+            p.stdin.write(b"quit\n")
+            p.stdin.flush()
+            p.wait(timeout=3.0)
+        except (OSError, subprocess.TimeoutExpired):
+            pass
+    if p.poll() is None:
+        p.terminate()
+        try:
+            p.wait(timeout=3.0)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait(timeout=3.0)
+    for s in (p.stdin, p.stdout):
+        if s is not None:
+            try:
+                s.close()
+            except OSError:
+                pass
+    return p.returncode
+
+
+def _wait_line(stream: IO[bytes], token: bytes, timeout: float, what: str, proc: subprocess.Popen[bytes]) -> None:
+    import select
+    deadline = time.monotonic() + timeout
+    buf = b""
+    while token not in buf:
+        left = deadline - time.monotonic()
+        if left <= 0 or proc.poll() is not None:
+            raise DeviceUnavailable(f"{what}: no '{token.decode()}' within {timeout:.0f} s "
+                                    f"(exit code {proc.poll()})")
+        r, _, _ = select.select([stream], [], [], min(left, 0.2))
+        if r:
+            chunk = os.read(stream.fileno(), 4096)
+            if not chunk:
+                continue
+            buf += chunk
+
+
+class EmulatorDevice(DeviceUnderTest):
+    """The Python emulator in its own process (hil_tests/devices/emulator_board.py), real time."""
+
+    name = "emulator"
+    can_move = True
+    patches_known = True
+
+    def __init__(self, start_point: tuple[float, float, float]) -> None:
+        self.start_point = start_point
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.log: IO[bytes] | None = None
+        self.log_path: Path | None = None
+
+    def start(self, bus_port: int, channel: str, log_dir: Path) -> None:
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.log_path = log_dir / "emulator-device.log"
+        self.log = open(self.log_path, "wb")
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONPATH=str(REPO))
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "hil_tests.devices.emulator_board", "--bus-port", str(bus_port),
+             "--channel", channel, "--start", ",".join(f"{v:.6f}" for v in self.start_point)],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.log, cwd=REPO, env=env)
+        assert self.proc.stdout is not None
+        _wait_line(self.proc.stdout, b"DEVICE_READY", 30.0, "emulator device", self.proc)
+
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def move(self, point: tuple[float, float, float], seconds: float) -> None:
+        assert self.proc is not None and self.proc.stdin is not None
+        self.proc.stdin.write(f"move {point[0]:.7f} {point[1]:.7f} {point[2]:.7f} {seconds:.4f}\n".encode())
+        self.proc.stdin.flush()
+
+    def stop(self) -> None:
+        _stop_process(self.proc, quit_stdin=True)
+        self.proc = None
+        if self.log is not None:
+            self.log.close()
+            self.log = None
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def find_qemu_image() -> Path | None:
+    env = os.environ.get("HAPTICSIM_QEMU_ELF")
+    if env:
+        return Path(env) if Path(env).is_file() else None
+    for d in ("build/hil-qemu", "build/fw-qemu"):
+        p = REPO / d / "firmware" / "board" / "qemu-mps2-an386" / "hapticsim_fw_qemu.elf"
+        if p.is_file():
+            return p
+    return None
+
+
+class QemuDevice(DeviceUnderTest):
+    """The firmware image in qemu-system-arm -M mps2-an386 (scenario `run`), UART0 bridged to the bus."""
+
+    name = "qemu"
+    can_move = False   # the image's tool input is not driven from outside (NullContactEngine / fixed tool)
+
+    def __init__(self) -> None:
+        self.qemu: subprocess.Popen[bytes] | None = None
+        self.bridge: subprocess.Popen[bytes] | None = None
+        self.logs: list[IO[bytes]] = []
+        self.image: Path | None = None
+
+    def start(self, bus_port: int, channel: str, log_dir: Path) -> None:
+        import shutil
+        elf = find_qemu_image()
+        if elf is None:
+            raise DeviceUnavailable("no QEMU firmware image: build it with `cmake --preset fw-qemu -B build/hil-qemu "
+                                    "&& cmake --build build/hil-qemu` or set HAPTICSIM_QEMU_ELF")
+        self.image = elf
+        qemu = shutil.which("qemu-system-arm")
+        if qemu is None:
+            raise DeviceUnavailable("qemu-system-arm is not installed")
+        log_dir.mkdir(parents=True, exist_ok=True)
+        serial = free_port()
+        qlog = open(log_dir / "qemu.log", "wb")
+        blog = open(log_dir / "uart-bridge.log", "wb")
+        self.logs = [qlog, blog]
+        # DESIGN.md's traps: -nic none; no wait=off on the serial socket (it drops early bytes).
+        self.qemu = subprocess.Popen(
+            [qemu, "-M", "mps2-an386", "-nographic", "-nic", "none", "-monitor", "none",
+             "-semihosting-config", "enable=on,target=native,arg=run",
+             "-serial", f"tcp:127.0.0.1:{serial},server=on", "-kernel", str(elf)],
+            stdin=subprocess.DEVNULL, stdout=qlog, stderr=qlog)
+        env = dict(os.environ, PYTHONPATH=str(REPO))
+        self.bridge = subprocess.Popen(
+            [sys.executable, "-m", "hapticsim.vbus.uart_bridge", "--serial-port", str(serial),
+             "--bus-port", str(bus_port), "--channel", channel],
+            stdin=subprocess.DEVNULL, stdout=blog, stderr=blog, cwd=REPO, env=env)
+        time.sleep(0.5)
+        if self.qemu.poll() is not None or self.bridge.poll() is not None:
+            self.stop()
+            raise DeviceUnavailable(f"QEMU (exit {self.qemu.poll() if self.qemu else None}) or the UART bridge "
+                                    f"(exit {self.bridge.poll() if self.bridge else None}) stopped at start-up; "
+                                    f"see {log_dir}/qemu.log and uart-bridge.log")
+
+    def alive(self) -> bool:
+        return all(p is not None and p.poll() is None for p in (self.qemu, self.bridge))
+
+    def stop(self) -> None:
+        _stop_process(self.bridge)
+        _stop_process(self.qemu)
+        self.bridge = self.qemu = None
+        for f in self.logs:
+            f.close()
+        self.logs = []
+
+
+class RealCanDevice(DeviceUnderTest):
+    """A real board on a real bus: already powered and running; the bench neither starts nor stops it."""
+
+    name = "can"
+    on_virtual_bus = False
+
+    def start(self, bus_port: int, channel: str, log_dir: Path) -> None:
+        return None
+
+    def stop(self) -> None:
+        return None

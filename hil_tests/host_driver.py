@@ -1,0 +1,257 @@
+"""The host side of the bench: a small Python host that speaks the protocol through the generated codec over
+any python-can Bus (the virtual bus, or a real interface with --device can).
+
+One I/O thread owns the bus (python-can buses are not meant to be shared between threads): it drains received
+frames through the Reassembler, sends what the test queued and keeps the host heartbeat going. The test thread
+only queues messages and waits, always with a timeout, on what was received. Every received message is kept
+with its wall-clock arrival time; device-time figures come from the tick fields the board puts in its messages.
+"""
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections import defaultdict
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+import can
+
+from hapticsim import protocol as P
+
+T = TypeVar("T")
+
+
+class HostTimeout(AssertionError):
+    """A wait ran out: names what was awaited and for how long (never an endless hang)."""
+
+
+@dataclass
+class Received:
+    wall: float          # time.monotonic() on arrival
+    msg: Any
+
+
+def f32_bits(x: float) -> int:
+    import struct
+    return int(struct.unpack("<I", struct.pack("<f", float(x)))[0])
+
+
+def bits_f32(b: int) -> float:
+    import struct
+    return float(struct.unpack("<f", struct.pack("<I", int(b) & 0xFFFFFFFF))[0])
+
+
+class HostDriver:
+    def __init__(self, bus: can.BusABC, profile: str = "fd", heartbeat_hz: float = 50.0) -> None:
+        self.bus = bus
+        self.profile = profile
+        self.fd = profile == "fd"
+        self.sender = P.Sender(profile)
+        self.reassembler = P.Reassembler(profile)
+        self.heartbeat_hz = heartbeat_hz
+        self.heartbeat_state: P.HostState | None = None   # None: heartbeat off (host silent)
+        self.lock = threading.Lock()
+        self.received: dict[type, list[Received]] = defaultdict(list)
+        self.decode_errors: list[str] = []
+        self.send_errors = 0
+        self.frames_rx = 0
+        self.frames_tx = 0
+        self.last_tx_wall = 0.0
+        self._out: "queue.Queue[tuple[int, bytes]]" = queue.Queue()
+        self._stop = threading.Event()
+        self._hb_seq = 0
+        self._reg_seq = 0
+        self._cmd_seq = 0
+        self._thread = threading.Thread(target=self._run, name="hil-host-io", daemon=True)
+        self._thread.start()
+
+    # ---- I/O thread ---------------------------------------------------------------------------------
+    def _run(self) -> None:
+        next_hb = time.monotonic()
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if self.heartbeat_state is not None and now >= next_hb:
+                self._queue_msg(P.HeartbeatHost(state=self.heartbeat_state, seq=self._hb_seq & 0xFF))
+                self._hb_seq += 1
+                next_hb = now + 1.0 / self.heartbeat_hz
+            while True:
+                try:
+                    can_id, data = self._out.get_nowait()
+                except queue.Empty:
+                    break
+                try:
+                    self.bus.send(can.Message(arbitration_id=can_id, data=data, is_extended_id=False,
+                                              is_fd=self.fd, bitrate_switch=self.fd))
+                    self.frames_tx += 1
+                    self.last_tx_wall = time.monotonic()
+                except can.CanError:
+                    self.send_errors += 1
+            try:
+                m = self.bus.recv(timeout=0.002)
+            except can.CanError:
+                self.decode_errors.append("bus receive failed")
+                time.sleep(0.01)
+                continue
+            while m is not None:
+                self._on_frame(m)
+                try:
+                    m = self.bus.recv(timeout=0.0)
+                except can.CanError:
+                    m = None
+
+    def _on_frame(self, m: can.Message) -> None:
+        self.frames_rx += 1
+        cls = P.MESSAGES.get(m.arbitration_id)
+        if cls is not None and cls.DIR != "b2h":
+            return  # another host's traffic
+        try:
+            msg = self.reassembler.feed(m.arbitration_id, bytes(m.data), time.monotonic())
+        except P.CodecError as e:
+            with self.lock:
+                if len(self.decode_errors) < 10000:
+                    self.decode_errors.append(f"0x{m.arbitration_id:03X}: {e}")
+            return
+        if msg is not None:
+            with self.lock:
+                self.received[type(msg)].append(Received(time.monotonic(), msg))
+
+    def _queue_msg(self, msg: Any) -> None:
+        for can_id, data in self.sender.encode(msg):
+            self._out.put((can_id, bytes(data)))
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+
+    # ---- queries ------------------------------------------------------------------------------------
+    def all(self, cls: type[T], since: float = 0.0) -> list[T]:
+        with self.lock:
+            return [r.msg for r in self.received.get(cls, []) if r.wall >= since]
+
+    def timed(self, cls: type, since: float = 0.0) -> list[Received]:
+        with self.lock:
+            return [r for r in self.received.get(cls, []) if r.wall >= since]
+
+    def last(self, cls: type[T]) -> T | None:
+        with self.lock:
+            lst = self.received.get(cls)
+            return lst[-1].msg if lst else None
+
+    def clear(self) -> None:
+        with self.lock:
+            self.received.clear()
+            self.decode_errors.clear()
+
+    def wait_for(self, cls: type[T], pred: Callable[[T], bool] = lambda _m: True, timeout: float = 3.0,
+                 since: float | None = None, what: str = "") -> T:
+        """The first `cls` message received after `since` (default: now) that satisfies `pred`."""
+        t0 = time.monotonic() if since is None else since
+        deadline = time.monotonic() + timeout
+        while True:
+            for m in self.all(cls, t0):
+                if pred(m):
+                    return m
+            if time.monotonic() > deadline:
+                raise HostTimeout(f"host: no {cls.__name__} {what} within {timeout:.1f} s "
+                                  f"(received {self.frames_rx} frames, {len(self.decode_errors)} decode errors)")
+            time.sleep(0.005)
+
+    def wait_until(self, cond: Callable[[], bool], timeout: float, what: str) -> None:
+        deadline = time.monotonic() + timeout
+        while not cond():
+            if time.monotonic() > deadline:
+                raise HostTimeout(f"host: {what} not reached within {timeout:.1f} s")
+            time.sleep(0.005)
+
+    def board_state(self) -> P.BoardState | None:
+        hb = self.last(P.HeartbeatBoard)
+        return None if hb is None else hb.state
+
+    # ---- host actions (each retried: a lost frame must not stall the host, it resynchronises) ---------
+    def send(self, msg: Any) -> None:
+        self._queue_msg(msg)
+
+    def send_raw(self, can_id: int, data: bytes) -> None:
+        self._out.put((can_id, data))
+
+    def start_heartbeat(self, state: P.HostState = P.HostState.RUNNING) -> None:
+        self.heartbeat_state = state
+
+    def stop_heartbeat(self) -> None:
+        self.heartbeat_state = None
+
+    def handshake(self, timeout: float = 5.0, retry: float = 0.25) -> P.Identity:
+        deadline = time.monotonic() + timeout
+        while True:
+            t0 = time.monotonic()
+            self.send(P.IdentityRequest(version_major=P.PROTOCOL_VERSION[0], version_minor=P.PROTOCOL_VERSION[1]))
+            try:
+                return self.wait_for(P.Identity, timeout=min(retry, max(deadline - t0, 0.01)), since=t0)
+            except HostTimeout:
+                if time.monotonic() > deadline:
+                    raise HostTimeout(f"host: no identity reply to identity_request within {timeout:.1f} s") from None
+
+    def _register(self, msg_fn: Callable[[int], Any], reg: P.Register, timeout: float, retry: float) -> P.RegisterReply:
+        deadline = time.monotonic() + timeout
+        while True:
+            self._reg_seq = (self._reg_seq + 1) & 0xFF
+            seq = self._reg_seq
+            t0 = time.monotonic()
+            self.send(msg_fn(seq))
+            try:
+                return self.wait_for(P.RegisterReply, lambda r: r.seq == seq and int(r.reg) == int(reg),
+                                     timeout=min(retry, max(deadline - t0, 0.01)), since=t0)
+            except HostTimeout:
+                if time.monotonic() > deadline:
+                    raise HostTimeout(f"host: no register_reply for {reg.name} within {timeout:.1f} s") from None
+
+    def read_register(self, reg: P.Register, timeout: float = 3.0, retry: float = 0.3) -> P.RegisterReply:
+        return self._register(lambda s: P.RegisterRead(reg=reg, seq=s), reg, timeout, retry)
+
+    def write_register(self, reg: P.Register, value: float | int, timeout: float = 3.0,
+                       retry: float = 0.3) -> P.RegisterReply:
+        raw = f32_bits(float(value)) if P.REGISTERS[int(reg)][1] == "f32" else int(value)
+        return self._register(lambda s: P.RegisterWrite(reg=reg, seq=s, value=raw), reg, timeout, retry)
+
+    def command(self, op: int, arg: int = 0, timeout: float = 3.0, retry: float = 0.3) -> Any:
+        """An explicit command (arm, disarm, clear_fault), retried until its command_reply arrives."""
+        deadline = time.monotonic() + timeout
+        while True:
+            self._cmd_seq = (self._cmd_seq + 1) & 0xFF
+            seq = self._cmd_seq
+            t0 = time.monotonic()
+            self.send(P.Command(op=int(op), seq=seq, arg=int(arg)))
+            try:
+                return self.wait_for(P.CommandReply, lambda r: r.seq == seq and int(r.op) == int(op),
+                                     timeout=min(retry, max(deadline - t0, 0.01)), since=t0)
+            except HostTimeout:
+                if time.monotonic() > deadline:
+                    raise HostTimeout(f"host: no command_reply for op {int(op)} within {timeout:.1f} s") from None
+
+    def download(self, msg: P.PatchDownload, timeout: float = 5.0, retry: float = 0.5) -> None:
+        """Sends the patch until the board streams patch_state for it (the board's acknowledgement)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            t0 = time.monotonic()
+            self.send(msg)
+            try:
+                self.wait_for(P.PatchState, lambda s: s.patch_id == msg.patch_id,
+                              timeout=min(retry, max(deadline - t0, 0.01)), since=t0)
+                return
+            except HostTimeout:
+                if time.monotonic() > deadline:
+                    raise HostTimeout(f"host: board never streamed patch_state for patch {msg.patch_id} "
+                                      f"within {timeout:.1f} s") from None
+
+    def time_sync(self, timeout: float = 1.0) -> tuple[float, int] | None:
+        """One round trip: (round-trip wall seconds, board tick) or None when the reply was lost."""
+        t0 = time.monotonic()
+        stamp = int(t0 * 1e6) & 0xFFFFFFFF
+        self.send(P.TimeSyncRequest(host_time=stamp))
+        try:
+            r = self.wait_for(P.TimeSyncReply, lambda m: m.host_time == stamp, timeout=timeout, since=t0)
+        except HostTimeout:
+            return None
+        return time.monotonic() - t0, int(r.board_tick)

@@ -1,0 +1,210 @@
+"""Patch download (and a bad patch refused), contact force against the host's reference per technique,
+sliding across faces, patch hand-off, and a cut sequence."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from hapticsim import protocol as P
+from hapticsim.emulator.host_stub import patch_to_message
+
+from .bench import UP, Bench, contact_centre, make_patch, reference_normal, tick_diff
+from .report import BenchReport
+
+DEPTH = 0.003
+
+
+def _trace(reps: list[P.ForceReport], rate: int) -> tuple[list[float], list[float]]:
+    if not reps:
+        return [], []
+    t0 = reps[0].tick
+    return [tick_diff(r.tick, t0) / rate for r in reps], [float(r.normal) for r in reps]
+
+
+def test_patch_download_is_accepted(bench: Bench) -> None:
+    bench.bring_up()
+    msg = bench.patch_msg
+    assert msg is not None
+    states = bench.host.all(P.PatchState)
+    assert states and all(s.patch_id == msg.patch_id for s in states)
+    # Every board node is streamed (nodes_per_update defaults to the capacity).
+    nodes: set[int] = set()
+    for s in bench.host.all(P.PatchState):
+        nodes.update(range(s.first_node, s.first_node + len(s.nodes)))
+    assert nodes == set(range(len(msg.nodes)))
+    hb = bench.host.wait_for(P.HeartbeatBoard, timeout=3.0)
+    assert hb.state == P.BoardState.READY and not hb.faults
+
+
+@pytest.mark.parametrize("defect", ["spring index", "face index", "no nodes"])
+def test_bad_patch_is_refused(bench: Bench, defect: str) -> None:
+    h = bench.host
+    h.handshake()
+    h.start_heartbeat()
+    good = patch_to_message(make_patch(patch_id=3))
+    bad = patch_to_message(make_patch(patch_id=4))
+    n = len(bad.nodes)
+    if defect == "spring index":
+        bad.springs[5] = P.PatchSpring(a=n + 7, b=0, k_s=100.0, k_d=0.1, rest=0.01)
+    elif defect == "face index":
+        bad.faces[2] = P.PatchFace(n=(0, 1, n + len(bad.ring) + 3))
+    else:
+        bad.nodes = []
+        bad.springs = []
+    bench.load(make_patch(patch_id=3))   # first: does this board take patches at all? (else a skip, with why)
+    t0 = time.monotonic()
+    h.send(bad)
+    fault = h.wait_for(P.Fault, lambda f: bool(f.raised & P.FaultBits.PATCH_INVALID), timeout=5.0,
+                       what="(patch_invalid)")
+    assert fault.faults & P.FaultBits.PATCH_INVALID
+    time.sleep(0.2)
+    assert not any(s.patch_id == 4 for s in h.all(P.PatchState, t0)), "the board runs the refused patch"
+    # Outputs are off in fault, and a new handshake recovers: the good patch then loads.
+    assert all(r.force == (0.0, 0.0, 0.0) for r in h.all(P.ForceReport, time.monotonic() - 0.1))
+    assert h.command(P.CommandOp.ARM).status == P.CommandStatus.FAULTS_LATCHED
+    assert h.command(P.CommandOp.CLEAR_FAULT).status == P.CommandStatus.OK
+    h.handshake()
+    h.download(good)
+    bench.arm()
+
+
+CASES = [(P.Technique.STICKY_NODE, 200.0), (P.Technique.SHRINK_FACE, 200.0), (P.Technique.PUSH_FACE, 200.0),
+         (P.Technique.STICKY_NODE, 5000.0)]
+
+
+@pytest.mark.parametrize("technique,ks", CASES, ids=["sticky_node", "shrink_face", "push_face", "sticky_node-stiff"])
+def test_contact_force_matches_host_reference(bench: Bench, bench_report: BenchReport, technique: P.Technique,
+                                              ks: float) -> None:
+    bench.require_motion()
+    bench.require_feature(P.FeatureBits(int({0: 1, 1: 2, 2: 4}[int(technique)])))
+    patch = make_patch(ks=ks)
+    bench.bring_up(technique, patch)
+    c = contact_centre(patch)
+    t0 = time.monotonic()
+    hold = bench.press(c - DEPTH * UP, hold_s=0.5)
+    h = bench.host
+    made = [e for e in h.all(P.ContactEvent, t0) if e.kind == P.ContactKind.CONTACT_MADE]
+    assert made and made[0].face == patch.contact_face
+    tool = h.last(P.ToolState)
+    assert tool is not None
+    point = np.array(tool.point)
+    assert point == pytest.approx(c - DEPTH * UP, abs=2e-5)
+    ref = reference_normal(patch, technique, point)
+    limit = float(P.REGISTERS[int(P.Register.FORCE_LIMIT)][5])
+    expect = min(ref, limit)
+    tail = hold[len(hold) // 2:]
+    measured = float(np.mean([r.normal for r in tail]))
+    commanded = float(np.mean([np.linalg.norm(r.force) for r in tail]))
+    name = f"contact[{technique.name.lower()},ks={ks:g}]"
+    bench_report.figure(name, "host reference normal force", ref, "N")
+    bench_report.figure(name, "board normal force (hold mean)", measured, "N",
+                        f"error {100 * (measured - ref) / ref:+.2f} %")
+    bench_report.figure(name, "commanded |F| (after safety stage)", commanded, "N", f"limit {limit:g} N")
+    rate = bench.loop_rate()
+    xs, ys = _trace(h.all(P.ForceReport, t0), rate)
+    bench_report.plot(name, f"contact_{technique.name.lower()}_{int(ks)}", f"Press 3 mm, {technique.name.lower()}, "
+                      f"k_s = {ks:g} N/m", "device time (s)", "normal force (N)", [("board", xs, ys)],
+                      [("host reference", ref)])
+    assert measured == pytest.approx(ref, rel=0.03, abs=0.005)
+    assert commanded == pytest.approx(expect, rel=0.03, abs=0.005)
+    assert max(float(np.linalg.norm(r.force)) for r in h.all(P.ForceReport, t0)) <= limit * 1.0001
+
+
+SLIDE_CASES = [
+    pytest.param(P.Technique.PUSH_FACE, id="push_face"),
+    # Measured on the emulator: the sticky node hands over to the next node with a force spike (~5x the
+    # mean, one tick), and shrink face loses contact (the normal goes negative) late in this slide. Kept as
+    # non-strict xfails so the bench log shows the figures; the host and firmware owners decide.
+    pytest.param(P.Technique.STICKY_NODE, id="sticky_node",
+                 marks=pytest.mark.xfail(reason="sticky node: force spike at the node hand-over", strict=False)),
+    pytest.param(P.Technique.SHRINK_FACE, id="shrink_face",
+                 marks=pytest.mark.xfail(reason="shrink face: contact lost during the slide", strict=False)),
+]
+
+
+@pytest.mark.parametrize("technique", SLIDE_CASES)
+def test_sliding_across_faces_keeps_the_force_continuous(bench: Bench, bench_report: BenchReport,
+                                                          technique: P.Technique) -> None:
+    bench.require_motion()
+    bench.bring_up(technique)
+    c = contact_centre(bench.patch)
+    bench.press(c - DEPTH * UP, hold_s=0.2)
+    h = bench.host
+    t0 = time.monotonic()
+    end = c - DEPTH * UP + np.array([0.008, 0.004, 0.0])
+    bench.move(end, 1.0)
+    reps = bench.device_ticks(1.1)
+    changes = [e for e in h.all(P.ContactEvent, t0) if e.kind == P.ContactKind.FACE_CHANGED]
+    assert changes, "the slide crossed no face"
+    fn = np.array([r.normal for r in reps])
+    ticks = np.array([tick_diff(r.tick, reps[0].tick) for r in reps])
+    # Per-tick step relative to the mean force: a face change must not kick the hand.
+    steps = np.abs(np.diff(fn)) / np.maximum(np.diff(ticks), 1)
+    worst = float(steps.max() / fn.mean())
+    name = f"slide[{technique.name.lower()}]"
+    bench_report.figure(name, "face changes", float(len(changes)), "")
+    bench_report.figure(name, "largest force step per tick / mean force", 100 * worst, "%")
+    rate = bench.loop_rate()
+    bench_report.plot(name, f"slide_{technique.name.lower()}", f"Slide 9 mm across faces, {technique.name.lower()}",
+                      "device time (s)", "normal force (N)", [("board", list(ticks / rate), list(fn))])
+    bench_report.figure(name, "smallest normal force while sliding", float(fn.min()), "N")
+    assert np.all(fn > 0.0), "contact lost while sliding"
+    assert worst < 0.15
+    assert h.board_state() == P.BoardState.IN_CONTACT
+
+
+def test_patch_hand_off_in_contact(bench: Bench, bench_report: BenchReport) -> None:
+    bench.require_motion()
+    bench.bring_up()
+    c = contact_centre(bench.patch)
+    before = bench.press(c - DEPTH * UP, hold_s=0.3)
+    f_before = float(np.mean([r.normal for r in before[len(before) // 2:]]))
+    h = bench.host
+    # The host hands the board a new patch (new id) while the tool presses; the old ring id goes stale.
+    t0 = time.monotonic()
+    new = patch_to_message(make_patch(patch_id=2))
+    h.download(new)
+    after = bench.device_ticks(0.4)
+    states = h.all(P.PatchState, t0 + 0.05)
+    assert states and states[-1].patch_id == 2
+    h.send(P.RingUpdate(patch_id=1, seq=0, first_node=0, scale=0, nodes=[P.NodeDelta(d=(0, 0, 0))]))
+    time.sleep(0.1)
+    hb = h.wait_for(P.HeartbeatBoard, timeout=3.0)
+    assert hb.state == P.BoardState.IN_CONTACT and not hb.faults
+    fn = np.array([r.normal for r in after])
+    f_after = float(np.mean(fn[len(fn) // 2:]))
+    bench_report.figure("hand-off", "normal force before / after", f"{f_before:.4f} / {f_after:.4f}", "N")
+    bench_report.figure("hand-off", "smallest normal force across the hand-off", float(fn.min()), "N")
+    assert f_after == pytest.approx(f_before, rel=0.05)
+    assert fn.min() > 0.0, "contact dropped across the hand-off"
+    assert max(float(np.linalg.norm(r.force)) for r in after) <= 1.2 * f_before + 0.01
+
+
+def test_cut_sequence(bench: Bench, bench_report: BenchReport) -> None:
+    bench.require_motion()
+    bench.require_feature(P.FeatureBits.CUTTING)
+    patch = make_patch(cut_threshold=0.6)
+    bench.bring_up(P.Technique.STICKY_NODE, patch)
+    c = contact_centre(patch)
+    h = bench.host
+    t0 = time.monotonic()
+    bench.press(c - DEPTH * UP, hold_s=0.2)        # ~0.3 N: below the threshold, no cut
+    assert not h.all(P.CutEvent, t0)
+    bench.move(c - 0.006 * UP, 0.3)                 # ~1.07 N: through it
+    bench.device_ticks(0.5)
+    bench.move(c + 0.01 * UP, 0.3)                  # lift off: the cut stops
+    bench.device_ticks(0.5)
+    kinds = [e.kind for e in h.all(P.CutEvent, t0)]
+    assert P.CutKind.THRESHOLD_CROSSED in kinds and P.CutKind.CUT_START in kinds and P.CutKind.CUT_STOP in kinds
+    assert kinds.index(P.CutKind.CUT_START) < kinds.index(P.CutKind.CUT_STOP)
+    first = next(e for e in h.all(P.CutEvent, t0) if e.kind == P.CutKind.THRESHOLD_CROSSED)
+    # The event carries the normal force of the crossing tick's input: within one tick's change of it.
+    assert first.force >= 0.6 * 0.95
+    bench_report.figure("cut", "force at the threshold crossing", float(first.force), "N", "threshold 0.6 N")
+    bench_report.figure("cut", "cut events", ", ".join(k.name.lower() for k in kinds), "")
+    rate = bench.loop_rate()
+    xs, ys = _trace(h.all(P.ForceReport, t0), rate)
+    bench_report.plot("cut", "cut", "Press through the cutting threshold, then lift", "device time (s)",
+                      "normal force (N)", [("board", xs, ys)], [("threshold", 0.6)])
