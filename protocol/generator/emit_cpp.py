@@ -47,6 +47,10 @@ def field_ctype(spec: Spec, f: Field) -> str:
         t = "float"
     elif f.type == "enum":
         t = pascal(f.of)
+    elif f.names:
+        # The enum type with its fixed std::uint8_t underlying type holds every u8, named or not: callers keep
+        # writing Register::kForceLimit, and an unknown id arrives intact for an "unknown" reply.
+        t = pascal(f.names)
     elif f.type == "flags":
         t = CTYPE[f.base]
     elif f.type == "array":
@@ -132,7 +136,7 @@ def emit_registers(spec: Spec) -> str:
 def _enc_scalar(spec: Spec, f: Field, expr: str) -> str:
     if f.type == "fixed":
         return f"w.fixed<{CTYPE[f.base]}>({expr}, {flit(f.scale)}, sat);"
-    if f.type == "enum":
+    if f.type == "enum" or f.names:
         return f"w.u8(static_cast<std::uint8_t>({expr}));"
     return f"w.{f.base}({expr});"
 
@@ -146,6 +150,8 @@ def _dec_scalar(spec: Spec, f: Field, target: str, ind: str) -> list[str]:
                 f"{ind}  if (!is_valid_{f.of}(v)) return Error::kBadEnum;",
                 f"{ind}  {target} = static_cast<{pascal(f.of)}>(v);",
                 f"{ind}}}"]
+    if f.names:
+        return [f"{ind}{target} = static_cast<{pascal(f.names)}>(r.u8());  // open: every id decodes"]
     if f.type == "flags":
         return [f"{ind}{target} = r.{f.base}();",
                 f"{ind}if (({target} & static_cast<{CTYPE[f.base]}>(~{f.of}::kAll)) != 0) return Error::kBadFlags;"]
@@ -200,7 +206,7 @@ def _count_max(msg: Message, f: Field) -> int:
 
 
 def _visit_value(f: Field, expr: str) -> str:
-    if f.type == "enum":
+    if f.type == "enum" or f.names:
         return f"static_cast<double>(static_cast<std::uint8_t>({expr}))"
     return f"static_cast<double>({expr})"
 
@@ -438,6 +444,9 @@ def _rand_scalar(spec: Spec, f: Field, target: str, ind: str) -> list[str]:
                 f"{ind}  constexpr std::uint8_t values[] = {arr};",
                 f"{ind}  {target} = static_cast<{pascal(f.of)}>(values[next(rng) % {len(vals)}u]);",
                 f"{ind}}}"]
+    if f.names:
+        # Any id, named or not: round trips must cover the unknown ones too.
+        return [f"{ind}{target} = static_cast<{pascal(f.names)}>(next(rng) & 0xFFu);"]
     if f.type == "flags":
         return [f"{ind}{target} = static_cast<{CTYPE[f.base]}>(next(rng) & {f.of}::kAll);"]
     if f.base == "f32":

@@ -73,8 +73,8 @@ def emit(spec: Spec) -> str:
                 lo, hi = lo_i * factor, hi_i * factor
             o.append(f' SG_ {name} : {byte * 8}|{bits}@1{"-" if signed else "+"} ({_num(factor)},0) '
                      f'[{_num(lo)}|{_num(hi)}] "{f.unit if f.type != "array" else ""}" {rx}')
-            if f.type == "enum":
-                e = spec.enums[f.of]
+            if f.type == "enum" or f.names:
+                e = spec.enums[f.of or f.names]
                 vals.append(f"VAL_ {m.id} {name} " + " ".join(f'{v} "{n}"' for n, v in e.values.items()) + " ;")
         o.append("")
     o += comments

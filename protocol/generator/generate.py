@@ -61,6 +61,8 @@ def _type_text(f) -> str:  # type: ignore[no-untyped-def]
         t = f"{f.base} flags {f.of}"
     elif f.type == "array":
         return f"{f.of}[{f.count_field}], max {f.max}"
+    elif f.names:
+        t = f"u8 (ids of {f.names}; any value decodes)"
     else:
         t = f.base
     return f"{t} x{f.count}" if f.count > 1 else t

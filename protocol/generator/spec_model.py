@@ -71,6 +71,9 @@ class Field:
     max: int = 0
     if_feature: str = ""
     is_count: bool = False
+    # A plain u8 on the wire whose values are named by an enum (`names: register`): every value decodes, so a
+    # receiver can answer "unknown" instead of failing to decode; the enum stays the source of names and ids.
+    names: str = ""
 
     @property
     def wire_size(self) -> int:
@@ -172,6 +175,10 @@ def _parse_field(raw: Any, where: str, spec: Spec) -> Field:
     f.if_feature = str(raw.get("if_feature", ""))
     if t in SCALAR_SIZE:
         f.base = t
+        if "names" in raw:
+            f.names = str(raw["names"])
+            _need(t == "u8" and count == 1, where, f"names needs a single u8, got type {t!r} count {count}")
+            _need(f.names in spec.enums, where, f"names {f.names!r} is not an enum (have {sorted(spec.enums)})")
     elif t == "fixed":
         f.base = str(raw.get("base"))
         _need(f.base in ("i8", "u8", "i16", "u16"), where, f"fixed base {f.base!r} expected i8/u8/i16/u16")
@@ -242,7 +249,8 @@ def load(path: Path) -> Spec:
         _need(reg.min <= reg.default <= reg.max, where, f"default {reg.default} outside [{reg.min}, {reg.max}]")
         seen_reg.add(reg.id)
         spec.registers.append(reg)
-    # The register ids double as an enumeration on the wire.
+    # The register ids double as an enumeration: names and ids for the codecs. On the wire `reg` is a plain u8
+    # (`names: register`), so an id outside the table still decodes and gets an unknown_register reply.
     spec.enums["register"] = Enum("register", "Register identifiers (see the register table).",
                                   {r.name: r.id for r in spec.registers})
     for name, s in raw.get("structs", {}).items():

@@ -6,10 +6,12 @@
 # Wire rules (see README): little-endian, packed, no alignment. Fixed-point fields carry `scale` (the resolution,
 # one LSB in `unit`) and saturate at their base type's range, setting the message's saturation flag when it has
 # one. float32 fields must be finite. Enumerations and flag sets are closed: a decoder rejects unknown values
-# and unknown bits. Arrays are preceded by their count field. Fields with `if_feature` are present only when
+# and unknown bits; an identifier a receiver must be able to answer "unknown" to is a plain u8 instead, with
+# `names: <enum>` naming its known values (register ids, command ops). Arrays are preceded by their count field. Fields with `if_feature` are present only when
 # that bit is set in the message's `features` field ("a patch without cutting carries no cut fields").
 
-protocol_version: {major: 1, minor: 0}
+# 2.0: reg and op are plain u8 ids, command/command_reply added, patch_node carries its home spring.
+protocol_version: {major: 2, minor: 0}
 
 capacities:
   patch_nodes: 32      # board-simulated nodes of the local patch (contact face + level-one nodes)
@@ -37,6 +39,12 @@ enums:
   cut_kind:
     doc: What a cut event reports ([0112] cutting force threshold).
     values: {threshold_crossed: 0, cut_start: 1, cut_stop: 2, face_transition: 3}
+  command_op:
+    doc: "Operation of a host command. 0 is disarm, so a zeroed command can only make the board safer."
+    values: {disarm: 0, arm: 1, clear_fault: 2, step: 3}
+  command_status:
+    doc: Result of a host command.
+    values: {ok: 0, unknown_command: 1, wrong_state: 2, faults_latched: 3, unsupported: 4, bad_argument: 5}
 
 flags:
   fault_bits:
@@ -92,10 +100,12 @@ structs:
       - {name: pos, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "position relative to the patch origin"}
       - {name: home, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "home position relative to the patch origin"}
       - {name: mass, type: f32, unit: kg, doc: "node mass, > 0"}
+      - {name: home_k_s, type: f32, unit: N/m, doc: "spring constant of the node's home spring [0044], >= 0"}
+      - {name: home_k_d, type: f32, unit: N*s/m, doc: "damping constant of the node's home spring [0044], >= 0"}
   patch_spring:
     fields:
       - {name: a, type: u8, doc: "node index"}
-      - {name: b, type: u8, doc: "node index; indices >= node_count name ring nodes (index - node_count)"}
+      - {name: b, type: u8, doc: "node index != a; indices >= node_count name ring nodes (index - node_count)"}
       - {name: k_s, type: f32, unit: N/m, doc: "spring constant"}
       - {name: k_d, type: f32, unit: N*s/m, doc: "damping constant"}
       - {name: rest, type: fixed, base: u16, scale: 1.0e-5, unit: m, doc: "rest length, 0..0.655 m"}
@@ -105,7 +115,7 @@ structs:
   ring_node:
     fields:
       - {name: node, type: u8, doc: "global-to-patch link: index of the ring node in the host's ring ordering"}
-      - {name: pos, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "initial position relative to the origin"}
+      - {name: pos, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "initial position relative to the origin; ring_update deltas are relative to it"}
 
 messages:
   # id: 11-bit identifier; lower wins arbitration, so the order is urgency. dir: b2h (board to host) / h2b.
@@ -119,6 +129,25 @@ messages:
       - {name: state, type: enum, of: board_state}
       - {name: detail, type: u8, doc: "index of the offending node, register or tool, 255 if none"}
       - {name: tick, type: u16, unit: tick, doc: "low 16 bits of the board tick (100 us at 10 kHz)"}
+  - name: command
+    id: 0x012
+    dir: h2b
+    doc: "Explicit host command (arm, disarm, clear_fault, step); always answered by command_reply."
+    fields:
+      - {name: op, type: u8, names: command_op, doc: "command_op; an unknown op is answered unknown_command"}
+      - {name: seq, type: u8, doc: "echoed in the reply"}
+      - {name: arg, type: u32, doc: "step: board ticks to run (1..65535); 0 for the other ops"}
+  - name: command_reply
+    id: 0x013
+    dir: b2h
+    doc: "Result of a command, sent when it is done (step: after the ticks ran), with the state it left."
+    fields:
+      - {name: op, type: u8, names: command_op, doc: "echo of the command"}
+      - {name: seq, type: u8, doc: "echo of the command"}
+      - {name: status, type: enum, of: command_status}
+      - {name: state, type: enum, of: board_state, doc: "state after the command"}
+      - {name: faults, type: flags, of: fault_bits, doc: "faults still latched after the command"}
+      - {name: tick, type: u32, unit: tick, doc: "board tick after the command"}
   - name: heartbeat_board
     id: 0x020
     dir: b2h
@@ -183,7 +212,7 @@ messages:
   - name: ring_update
     id: 0x060
     dir: h2b
-    doc: Level-two ring positions computed by the host's propagation, same encoding as patch_state.
+    doc: "Level-two ring positions computed by the host's propagation, same encoding as patch_state; each delta is relative to the ring entry's pos in patch_download."
     fields:
       - {name: patch_id, type: u8}
       - {name: seq, type: u8}
@@ -255,7 +284,7 @@ messages:
     dir: h2b
     doc: Configuration write; always answered by register_reply.
     fields:
-      - {name: reg, type: enum, of: register}
+      - {name: reg, type: u8, names: register, doc: "register id; an unknown id is answered unknown_register"}
       - {name: seq, type: u8, doc: "echoed in the reply"}
       - {name: value, type: u32, doc: "u32, or the bit pattern of an f32"}
   - name: register_read
@@ -263,21 +292,21 @@ messages:
     dir: h2b
     doc: Configuration read; answered by register_reply.
     fields:
-      - {name: reg, type: enum, of: register}
+      - {name: reg, type: u8, names: register, doc: "register id; an unknown id is answered unknown_register"}
       - {name: seq, type: u8}
   - name: register_reply
     id: 0x202
     dir: b2h
     doc: Result of a register read or write with the value in effect.
     fields:
-      - {name: reg, type: enum, of: register}
+      - {name: reg, type: u8, names: register, doc: "echo of the request's id, known or not"}
       - {name: seq, type: u8}
       - {name: status, type: enum, of: register_status}
       - {name: value, type: u32, doc: "value after the write, or the value read"}
   - name: identity_request
     id: 0x300
     dir: h2b
-    doc: Starts the handshake (and clears latched faults); answered by identity.
+    doc: "Starts the handshake; answered by identity. Clears latched faults like clear_fault, never watchdog_expired."
     fields:
       - {name: version_major, type: u8}
       - {name: version_minor, type: u8}

@@ -78,10 +78,52 @@ TEST(Codec, UndefinedEnumValueIsRejected) {
   buf[0] = 99;
   hp::HeartbeatBoard back{};
   EXPECT_EQ(hp::decode(buf, back), hp::Error::kBadEnum);
-  hp::RegisterWrite rw{};
-  std::vector<std::uint8_t> b2 = encode_vec(rw);
-  b2[0] = 0x00;  // register id 0 does not exist
-  EXPECT_EQ(hp::decode(b2, rw), hp::Error::kBadEnum);
+  // A closed enum inside a message with open ids is still checked.
+  hp::CommandReply cr{};
+  std::vector<std::uint8_t> b2 = encode_vec(cr);
+  b2[2] = 6;  // status: command_status has 0..5
+  EXPECT_EQ(hp::decode(b2, cr), hp::Error::kBadEnum);
+}
+
+// Register ids and command ops are plain u8 on the wire: every value decodes, so the board can answer
+// unknown_register / unknown_command instead of dropping the request as a decode error.
+TEST(Codec, UnknownRegisterIdAndCommandOpDecodeAndEchoIntact) {
+  for (unsigned id = 0; id < 256; ++id) {
+    hp::RegisterRead rr{static_cast<hp::Register>(id), 9};
+    std::vector<std::uint8_t> buf = encode_vec(rr);
+    ASSERT_EQ(buf[0], id);
+    hp::RegisterRead back{};
+    ASSERT_EQ(hp::decode(buf, back), hp::Error::kOk) << id;
+    EXPECT_EQ(static_cast<unsigned>(back.reg), id);
+    EXPECT_EQ(hp::find_register(back.reg) == nullptr, id == 0 || id > 0x0F) << id;
+    hp::RegisterReply rep{back.reg, back.seq, hp::RegisterStatus::kUnknownRegister, 0};
+    hp::RegisterReply rep_back{};
+    ASSERT_EQ(hp::decode(encode_vec(rep), rep_back), hp::Error::kOk);
+    EXPECT_EQ(rep_back, rep);
+    hp::Command c{static_cast<hp::CommandOp>(id), 3, 0xFFFFFFFFu};
+    hp::Command c_back{};
+    ASSERT_EQ(hp::decode(encode_vec(c), c_back), hp::Error::kOk);
+    EXPECT_EQ(c_back, c);
+  }
+}
+
+TEST(Codec, PatchNodeCarriesItsHomeSpring) {
+  hp::PatchDownload pd{};
+  pd.node_count = static_cast<std::uint8_t>(hp::kMaxPatchNodes);
+  for (std::size_t i = 0; i < pd.node_count; ++i) {
+    pd.nodes[i].mass = 0.002f;
+    pd.nodes[i].home_k_s = 25.0f + static_cast<float>(i);
+    pd.nodes[i].home_k_d = 0.125f * static_cast<float>(i);
+  }
+  std::vector<std::uint8_t> buf = encode_vec(pd);
+  hp::PatchDownload back{};
+  ASSERT_EQ(hp::decode(buf, back), hp::Error::kOk);
+  EXPECT_EQ(back.nodes[31].home_k_s, 56.0f);
+  EXPECT_EQ(back.nodes[31].home_k_d, 3.875f);
+  // A home spring constant is a float like the edge springs': NaN is refused, not sent.
+  pd.nodes[5].home_k_s = std::numeric_limits<float>::quiet_NaN();
+  std::array<std::uint8_t, hp::PatchDownload::kMaxSize> out{};
+  EXPECT_EQ(hp::encode(pd, out).error, hp::Error::kNonFinite);
 }
 
 TEST(Codec, UndefinedFlagBitsAreRejected) {

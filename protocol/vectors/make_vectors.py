@@ -30,7 +30,8 @@ def _f32_bits(x: float) -> int:
 
 
 def _patch(cutting: bool) -> p.PatchDownload:
-    nodes = [p.PatchNode(pos=(0.001 * i, -0.0005 * i, 0.0002), home=(0.001 * i, -0.0005 * i, 0.0), mass=0.002 + 0.0001 * i)
+    nodes = [p.PatchNode(pos=(0.001 * i, -0.0005 * i, 0.0002), home=(0.001 * i, -0.0005 * i, 0.0), mass=0.002 + 0.0001 * i,
+                         home_k_s=40.0 + 2.5 * i, home_k_d=0.01 * i)
              for i in range(4)]
     springs = [p.PatchSpring(a=a, b=b, k_s=150.0 + 10 * a, k_d=0.05, rest=0.00125) for a, b in ((0, 1), (1, 2), (2, 0), (2, 3), (3, 4))]
     faces = [p.PatchFace(n=(0, 1, 2)), p.PatchFace(n=(2, 1, 3))]
@@ -79,8 +80,20 @@ def cases() -> list[tuple[str, str, int, Any]]:
         ("register_read_technique", "fd", 0, p.RegisterRead(reg=p.Register.TECHNIQUE, seq=5)),
         ("register_reply_out_of_range", "fd", 0, p.RegisterReply(reg=p.Register.WATCHDOG_TIMEOUT, seq=6,
                                                                  status=p.RegisterStatus.OUT_OF_RANGE, value=200)),
-        ("identity_request", "fd", 0, p.IdentityRequest(version_major=1, version_minor=0)),
-        ("identity", "fd", 0, p.Identity(version_major=1, version_minor=0,
+        # Register ids are plain u8: an id outside the table decodes, and the reply echoes it.
+        ("register_read_unknown_id", "fd", 0, p.RegisterRead(reg=0x7E, seq=8)),
+        ("register_reply_unknown_register", "fd", 0, p.RegisterReply(reg=0x7E, seq=8,
+                                                                     status=p.RegisterStatus.UNKNOWN_REGISTER, value=0)),
+        ("command_arm", "fd", 0, p.Command(op=p.CommandOp.ARM, seq=1)),
+        ("command_step_classic", "classic", 0, p.Command(op=p.CommandOp.STEP, seq=2, arg=250)),
+        ("command_unknown_op", "fd", 0, p.Command(op=0x55, seq=3)),
+        ("command_reply_step", "fd", 0, p.CommandReply(op=p.CommandOp.STEP, seq=2, status=p.CommandStatus.OK,
+                                                       state=p.BoardState.IN_CONTACT, tick=1_000_250)),
+        ("command_reply_arm_latched_classic", "classic", 9, p.CommandReply(
+            op=p.CommandOp.ARM, seq=4, status=p.CommandStatus.FAULTS_LATCHED, state=p.BoardState.FAULT,
+            faults=p.FaultBits.FORCE_LIMIT | p.FaultBits.WATCHDOG_EXPIRED, tick=77)),
+        ("identity_request", "fd", 0, p.IdentityRequest(version_major=2, version_minor=0)),
+        ("identity", "fd", 0, p.Identity(version_major=2, version_minor=0,
                                          features=p.FeatureBits.STICKY_NODE | p.FeatureBits.PUSH_FACE | p.FeatureBits.CUTTING,
                                          max_nodes=32, max_springs=128, max_faces=64, max_ring=32, loop_rate=10000,
                                          firmware_version=0x0102, serial=0xC0FFEE)),

@@ -28,8 +28,11 @@ class Rig:
         self.host_bus = can.Bus(interface="virtual", channel=ch)
         self.dev_bus = can.Bus(interface="virtual", channel=ch)
         self.device = Device(config)
-        self.link = BusLink(self.dev_bus, self.device, profile)
+        # The virtual bus stamps frames with wall time: on a loaded CI machine a 550-frame classic patch can
+        # stall longer than the real-time 50 ms reassembly timeout, so the lock-step rig allows 10 s.
+        self.link = BusLink(self.dev_bus, self.device, profile, reassembly_timeout=10.0)
         self.host = HostStub(self.host_bus, profile)
+        self.host.reassembler = P.Reassembler(profile, timeout=10.0)
         self.patch = grid_patch(cut_threshold=0.4)
         self.centre = ORIGIN + self.patch.homes[self.patch.faces[self.patch.contact_face]].mean(axis=0)
         self.tool = self.centre + 0.005 * UP
@@ -153,15 +156,17 @@ def test_register_write_errors_reply_and_keep_the_old_value(fd_rig: Rig, reg: P.
     assert P.REGISTERS[int(reg)][0] in r.device.last_reason or "features" in r.device.last_reason
 
 
-def test_unknown_register_gets_a_reply(fd_rig: Rig) -> None:
-    r = fd_rig
-    r.host.send_raw(P.RegisterRead.ID, bytes([0x7E, 9]))  # 0x7E is no register: the codec cannot encode it
+@pytest.mark.parametrize("rid", [0x00, 0x7E, 0xFF])
+def test_unknown_register_gets_a_decodable_reply(rig: Rig, rid: int) -> None:
+    # Register ids are plain u8 on the wire: the request decodes, the reply goes through the codec.
+    r = rig
+    r.host.send(P.RegisterRead(reg=rid, seq=9))
+    r.host.send(P.RegisterWrite(reg=rid, seq=10, value=1))
     r.step()
-    frames = []
-    # The reply carries the unknown id, so the generated decoder rejects it; check the raw bytes.
-    assert any("0x202" in e for e in r.host.errors), r.host.errors
-    assert r.device.rx_errors == 1 and "0x201" in r.device.last_reason
-    del frames
+    replies = [(x.reg, x.seq, x.status) for x in r.host.take(P.RegisterReply)]
+    assert replies == [(rid, 9, P.RegisterStatus.UNKNOWN_REGISTER), (rid, 10, P.RegisterStatus.UNKNOWN_REGISTER)]
+    assert not r.host.errors and r.device.rx_errors == 0
+    assert f"0x{rid:02X}" in r.device.last_reason
 
 
 def test_patch_download_contact_force_and_streams(rig: Rig) -> None:
@@ -259,11 +264,18 @@ def test_watchdog_host_silent_force_ramps_to_zero_and_latches(fd_rig: Rig) -> No
     # The host comes back talking: the latch holds, force stays off.
     r.step(100, heartbeat_every=10)
     assert r.device.state == State.TIMEOUT and not r.device.last_force.any()
-    # The documented recovery: a new handshake clears the latch (idle), then running arms.
+    # Nor does a new handshake, nor clear_fault: the latch needs the explicit arm.
     r.host.identity_request()
-    r.step(1)
-    assert r.device.state == State.IDLE and not r.device.faults
+    seq = r.host.command(P.CommandOp.CLEAR_FAULT)
+    r.step(50, heartbeat_every=10)
+    assert r.device.state == State.TIMEOUT and r.device.faults == P.FaultBits.WATCHDOG_EXPIRED
+    assert not r.device.last_force.any()
+    rep = r.host.last(P.CommandReply)
+    assert (rep.seq, rep.status, rep.faults) == (seq, P.CommandStatus.WRONG_STATE, P.FaultBits.WATCHDOG_EXPIRED)
+    seq = r.host.command(P.CommandOp.ARM)
     r.step(100, heartbeat_every=10)
+    rep = r.host.take(P.CommandReply)[-1]
+    assert (rep.op, rep.seq, rep.status, rep.faults) == (P.CommandOp.ARM, seq, P.CommandStatus.OK, 0)
     assert r.device.state in (State.READY, State.IN_CONTACT) and np.linalg.norm(r.device.last_force) > 0.1
 
 
@@ -364,7 +376,7 @@ def test_non_finite_tool_point_faults_without_nan_reaching_the_motor(fd_rig: Rig
 
 def test_raw_unknown_register_reply_layout(fd_rig: Rig) -> None:
     r = fd_rig
-    r.host.send_raw(P.RegisterWrite.ID, bytes([0x55, 4]) + struct.pack("<I", 1) + bytes(2))
+    r.host.send_raw(P.RegisterWrite.ID, bytes([0x55, 4]) + struct.pack("<I", 1))  # 6 B: a valid FD length
     r.link.poll()
     r.link.flush()
     m = r.host_bus.recv(timeout=0.0)

@@ -7,7 +7,7 @@
 
 namespace hapticsim::protocol {
 
-inline constexpr std::uint8_t kProtocolVersionMajor = 1;
+inline constexpr std::uint8_t kProtocolVersionMajor = 2;
 inline constexpr std::uint8_t kProtocolVersionMinor = 0;
 
 // State machine of the actuator board; the host uses the same values.
@@ -195,6 +195,72 @@ constexpr const char* to_string(CutKind v) noexcept {
     case CutKind::kCutStart: return "cut_start";
     case CutKind::kCutStop: return "cut_stop";
     case CutKind::kFaceTransition: return "face_transition";
+  }
+  return "?";
+}
+
+// Operation of a host command. 0 is disarm, so a zeroed command can only make the board safer.
+enum class CommandOp : std::uint8_t {
+  kDisarm = 0,
+  kArm = 1,
+  kClearFault = 2,
+  kStep = 3,
+};
+
+constexpr bool is_valid_command_op(std::uint8_t v) noexcept {
+  switch (v) {
+    case 0:
+    case 1:
+    case 2:
+    case 3:
+      return true;
+    default:
+      return false;
+  }
+}
+
+constexpr const char* to_string(CommandOp v) noexcept {
+  switch (v) {
+    case CommandOp::kDisarm: return "disarm";
+    case CommandOp::kArm: return "arm";
+    case CommandOp::kClearFault: return "clear_fault";
+    case CommandOp::kStep: return "step";
+  }
+  return "?";
+}
+
+// Result of a host command.
+enum class CommandStatus : std::uint8_t {
+  kOk = 0,
+  kUnknownCommand = 1,
+  kWrongState = 2,
+  kFaultsLatched = 3,
+  kUnsupported = 4,
+  kBadArgument = 5,
+};
+
+constexpr bool is_valid_command_status(std::uint8_t v) noexcept {
+  switch (v) {
+    case 0:
+    case 1:
+    case 2:
+    case 3:
+    case 4:
+    case 5:
+      return true;
+    default:
+      return false;
+  }
+}
+
+constexpr const char* to_string(CommandStatus v) noexcept {
+  switch (v) {
+    case CommandStatus::kOk: return "ok";
+    case CommandStatus::kUnknownCommand: return "unknown_command";
+    case CommandStatus::kWrongState: return "wrong_state";
+    case CommandStatus::kFaultsLatched: return "faults_latched";
+    case CommandStatus::kUnsupported: return "unsupported";
+    case CommandStatus::kBadArgument: return "bad_argument";
   }
   return "?";
 }

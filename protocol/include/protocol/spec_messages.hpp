@@ -62,10 +62,12 @@ constexpr void visit_struct(const NodeDelta& m, std::string_view array, int elem
 }  // namespace detail
 
 struct PatchNode {
-  static constexpr std::size_t kSize = 16;
+  static constexpr std::size_t kSize = 24;
   std::array<float, 3> pos{};  // m, 1e-05 m/LSB
   std::array<float, 3> home{};  // m, 1e-05 m/LSB
   float mass{};  // kg
+  float home_k_s{};  // N/m
+  float home_k_d{};  // N*s/m
   friend constexpr bool operator==(const PatchNode&, const PatchNode&) = default;
 };
 
@@ -80,6 +82,8 @@ constexpr void put(Writer& w, const PatchNode& m, bool& sat) noexcept {
   w.fixed<std::int16_t, false>(m.home[1], 1e-05f, sat);
   w.fixed<std::int16_t, false>(m.home[2], 1e-05f, sat);
   w.f32<false>(m.mass);
+  w.f32<false>(m.home_k_s);
+  w.f32<false>(m.home_k_d);
 }
 constexpr Error get(Reader& r, PatchNode& m) noexcept {
   if (!r.require(PatchNode::kSize)) return Error::kTooShort;
@@ -90,6 +94,8 @@ constexpr Error get(Reader& r, PatchNode& m) noexcept {
   m.home[1] = r.fixed<std::int16_t, false>(1e-05f);
   m.home[2] = r.fixed<std::int16_t, false>(1e-05f);
   m.mass = r.f32<false>();
+  m.home_k_s = r.f32<false>();
+  m.home_k_d = r.f32<false>();
   return r.non_finite() ? Error::kNonFinite : Error::kOk;
 }
 template <typename F>
@@ -101,6 +107,8 @@ constexpr void visit_struct(const PatchNode& m, std::string_view array, int elem
   visit(FieldRef{array, element, "home", 1}, static_cast<double>(m.home[1]));
   visit(FieldRef{array, element, "home", 2}, static_cast<double>(m.home[2]));
   visit(FieldRef{array, element, "mass", -1}, static_cast<double>(m.mass));
+  visit(FieldRef{array, element, "home_k_s", -1}, static_cast<double>(m.home_k_s));
+  visit(FieldRef{array, element, "home_k_d", -1}, static_cast<double>(m.home_k_d));
 }
 }  // namespace detail
 
@@ -262,6 +270,116 @@ constexpr void for_each_field(const Fault& m, F&& visit) {
   visit(FieldRef{{}, -1, "raised", -1}, static_cast<double>(m.raised));
   visit(FieldRef{{}, -1, "state", -1}, static_cast<double>(static_cast<std::uint8_t>(m.state)));
   visit(FieldRef{{}, -1, "detail", -1}, static_cast<double>(m.detail));
+  visit(FieldRef{{}, -1, "tick", -1}, static_cast<double>(m.tick));
+}
+
+// command (0x012, host -> board). Explicit host command (arm, disarm, clear_fault, step); always answered by command_reply.
+struct Command {
+  static constexpr std::uint16_t kId = 0x012;
+  static constexpr std::size_t kMinSize = 6;
+  static constexpr std::size_t kMaxSize = 6;
+  static constexpr bool kMultiFrame = false;
+  static constexpr std::string_view kName = "command";
+  CommandOp op{};
+  std::uint8_t seq{};
+  std::uint32_t arg{};
+  friend constexpr bool operator==(const Command&, const Command&) = default;
+};
+
+constexpr EncodeResult encode(const Command& m, std::span<std::uint8_t> out) noexcept {
+  Writer w(out);
+  bool sat = false;
+  w.u8(static_cast<std::uint8_t>(m.op));
+  w.u8(m.seq);
+  w.u32(m.arg);
+  if (w.non_finite()) return {Error::kNonFinite, 0, sat};
+  if (w.overflow()) return {Error::kBufferTooSmall, 0, sat};
+  return {Error::kOk, static_cast<std::uint16_t>(w.size()), sat};
+}
+
+// Decodes a payload (a reassembled multi-frame payload, or one frame's data with its zero padding).
+constexpr Error decode(std::span<const std::uint8_t> in, Command& m) noexcept {
+  Reader r(in);
+  m.op = static_cast<CommandOp>(r.u8());  // open: every id decodes
+  m.seq = r.u8();
+  m.arg = r.u32();
+  if (r.overrun()) return Error::kTooShort;
+  if (r.non_finite()) return Error::kNonFinite;
+  if (!padding_ok(r, in.size())) return Error::kBadLength;
+  return Error::kOk;
+}
+
+// Calls visit(FieldRef, double) for every field on the wire (count fields excluded: they are implied).
+template <typename F>
+constexpr void for_each_field(const Command& m, F&& visit) {
+  visit(FieldRef{{}, -1, "op", -1}, static_cast<double>(static_cast<std::uint8_t>(m.op)));
+  visit(FieldRef{{}, -1, "seq", -1}, static_cast<double>(m.seq));
+  visit(FieldRef{{}, -1, "arg", -1}, static_cast<double>(m.arg));
+}
+
+// command_reply (0x013, board -> host). Result of a command, sent when it is done (step: after the ticks ran), with the state it left.
+struct CommandReply {
+  static constexpr std::uint16_t kId = 0x013;
+  static constexpr std::size_t kMinSize = 10;
+  static constexpr std::size_t kMaxSize = 10;
+  static constexpr bool kMultiFrame = false;
+  static constexpr std::string_view kName = "command_reply";
+  CommandOp op{};
+  std::uint8_t seq{};
+  CommandStatus status{};
+  BoardState state{};
+  std::uint16_t faults{};
+  std::uint32_t tick{};  // tick
+  friend constexpr bool operator==(const CommandReply&, const CommandReply&) = default;
+};
+
+constexpr EncodeResult encode(const CommandReply& m, std::span<std::uint8_t> out) noexcept {
+  Writer w(out);
+  bool sat = false;
+  w.u8(static_cast<std::uint8_t>(m.op));
+  w.u8(m.seq);
+  w.u8(static_cast<std::uint8_t>(m.status));
+  w.u8(static_cast<std::uint8_t>(m.state));
+  if ((m.faults & static_cast<std::uint16_t>(~fault_bits::kAll)) != 0) return {Error::kBadFlags, 0, false};
+  w.u16(m.faults);
+  w.u32(m.tick);
+  if (w.non_finite()) return {Error::kNonFinite, 0, sat};
+  if (w.overflow()) return {Error::kBufferTooSmall, 0, sat};
+  return {Error::kOk, static_cast<std::uint16_t>(w.size()), sat};
+}
+
+// Decodes a payload (a reassembled multi-frame payload, or one frame's data with its zero padding).
+constexpr Error decode(std::span<const std::uint8_t> in, CommandReply& m) noexcept {
+  Reader r(in);
+  m.op = static_cast<CommandOp>(r.u8());  // open: every id decodes
+  m.seq = r.u8();
+  {
+    const std::uint8_t v = r.u8();
+    if (!is_valid_command_status(v)) return Error::kBadEnum;
+    m.status = static_cast<CommandStatus>(v);
+  }
+  {
+    const std::uint8_t v = r.u8();
+    if (!is_valid_board_state(v)) return Error::kBadEnum;
+    m.state = static_cast<BoardState>(v);
+  }
+  m.faults = r.u16();
+  if ((m.faults & static_cast<std::uint16_t>(~fault_bits::kAll)) != 0) return Error::kBadFlags;
+  m.tick = r.u32();
+  if (r.overrun()) return Error::kTooShort;
+  if (r.non_finite()) return Error::kNonFinite;
+  if (!padding_ok(r, in.size())) return Error::kBadLength;
+  return Error::kOk;
+}
+
+// Calls visit(FieldRef, double) for every field on the wire (count fields excluded: they are implied).
+template <typename F>
+constexpr void for_each_field(const CommandReply& m, F&& visit) {
+  visit(FieldRef{{}, -1, "op", -1}, static_cast<double>(static_cast<std::uint8_t>(m.op)));
+  visit(FieldRef{{}, -1, "seq", -1}, static_cast<double>(m.seq));
+  visit(FieldRef{{}, -1, "status", -1}, static_cast<double>(static_cast<std::uint8_t>(m.status)));
+  visit(FieldRef{{}, -1, "state", -1}, static_cast<double>(static_cast<std::uint8_t>(m.state)));
+  visit(FieldRef{{}, -1, "faults", -1}, static_cast<double>(m.faults));
   visit(FieldRef{{}, -1, "tick", -1}, static_cast<double>(m.tick));
 }
 
@@ -609,7 +727,7 @@ constexpr void for_each_field(const PatchState& m, F&& visit) {
   }
 }
 
-// ring_update (0x060, host -> board). Level-two ring positions computed by the host's propagation, same encoding as patch_state.
+// ring_update (0x060, host -> board). Level-two ring positions computed by the host's propagation, same encoding as patch_state; each delta is relative to the ring entry's pos in patch_download.
 struct RingUpdate {
   static constexpr std::uint16_t kId = 0x060;
   static constexpr std::size_t kMinSize = 5;
@@ -889,7 +1007,7 @@ constexpr void for_each_field(const TimeSyncReply& m, F&& visit) {
 struct PatchDownload {
   static constexpr std::uint16_t kId = 0x100;
   static constexpr std::size_t kMinSize = 21;
-  static constexpr std::size_t kMaxSize = 2489;
+  static constexpr std::size_t kMaxSize = 2745;
   static constexpr bool kMultiFrame = true;
   static constexpr std::string_view kName = "patch_download";
   std::uint8_t patch_id{};
@@ -1070,11 +1188,7 @@ constexpr EncodeResult encode(const RegisterWrite& m, std::span<std::uint8_t> ou
 // Decodes a payload (a reassembled multi-frame payload, or one frame's data with its zero padding).
 constexpr Error decode(std::span<const std::uint8_t> in, RegisterWrite& m) noexcept {
   Reader r(in);
-  {
-    const std::uint8_t v = r.u8();
-    if (!is_valid_register(v)) return Error::kBadEnum;
-    m.reg = static_cast<Register>(v);
-  }
+  m.reg = static_cast<Register>(r.u8());  // open: every id decodes
   m.seq = r.u8();
   m.value = r.u32();
   if (r.overrun()) return Error::kTooShort;
@@ -1116,11 +1230,7 @@ constexpr EncodeResult encode(const RegisterRead& m, std::span<std::uint8_t> out
 // Decodes a payload (a reassembled multi-frame payload, or one frame's data with its zero padding).
 constexpr Error decode(std::span<const std::uint8_t> in, RegisterRead& m) noexcept {
   Reader r(in);
-  {
-    const std::uint8_t v = r.u8();
-    if (!is_valid_register(v)) return Error::kBadEnum;
-    m.reg = static_cast<Register>(v);
-  }
+  m.reg = static_cast<Register>(r.u8());  // open: every id decodes
   m.seq = r.u8();
   if (r.overrun()) return Error::kTooShort;
   if (r.non_finite()) return Error::kNonFinite;
@@ -1164,11 +1274,7 @@ constexpr EncodeResult encode(const RegisterReply& m, std::span<std::uint8_t> ou
 // Decodes a payload (a reassembled multi-frame payload, or one frame's data with its zero padding).
 constexpr Error decode(std::span<const std::uint8_t> in, RegisterReply& m) noexcept {
   Reader r(in);
-  {
-    const std::uint8_t v = r.u8();
-    if (!is_valid_register(v)) return Error::kBadEnum;
-    m.reg = static_cast<Register>(v);
-  }
+  m.reg = static_cast<Register>(r.u8());  // open: every id decodes
   m.seq = r.u8();
   {
     const std::uint8_t v = r.u8();
@@ -1191,7 +1297,7 @@ constexpr void for_each_field(const RegisterReply& m, F&& visit) {
   visit(FieldRef{{}, -1, "value", -1}, static_cast<double>(m.value));
 }
 
-// identity_request (0x300, host -> board). Starts the handshake (and clears latched faults); answered by identity.
+// identity_request (0x300, host -> board). Starts the handshake; answered by identity. Clears latched faults like clear_fault, never watchdog_expired.
 struct IdentityRequest {
   static constexpr std::uint16_t kId = 0x300;
   static constexpr std::size_t kMinSize = 2;
@@ -1309,6 +1415,8 @@ constexpr void for_each_field(const Identity& m, F&& visit) {
 constexpr std::size_t max_payload_size(std::uint16_t id) noexcept {
   switch (id) {
     case Fault::kId: return Fault::kMaxSize;
+    case Command::kId: return Command::kMaxSize;
+    case CommandReply::kId: return CommandReply::kMaxSize;
     case HeartbeatBoard::kId: return HeartbeatBoard::kMaxSize;
     case HeartbeatHost::kId: return HeartbeatHost::kMaxSize;
     case ForceReport::kId: return ForceReport::kMaxSize;
@@ -1340,6 +1448,8 @@ constexpr bool spec_multi_frame(std::uint16_t id) noexcept {
 constexpr const char* message_name(std::uint16_t id) noexcept {
   switch (id) {
     case Fault::kId: return "fault";
+    case Command::kId: return "command";
+    case CommandReply::kId: return "command_reply";
     case HeartbeatBoard::kId: return "heartbeat_board";
     case HeartbeatHost::kId: return "heartbeat_host";
     case ForceReport::kId: return "force_report";
@@ -1360,7 +1470,7 @@ constexpr const char* message_name(std::uint16_t id) noexcept {
   }
 }
 
-inline constexpr std::array<std::uint16_t, 17> kMessageIds{{0x010, 0x020, 0x021, 0x030, 0x040, 0x050, 0x060, 0x070, 0x080, 0x090, 0x091, 0x100, 0x200, 0x201, 0x202, 0x300, 0x301}};
+inline constexpr std::array<std::uint16_t, 19> kMessageIds{{0x010, 0x012, 0x013, 0x020, 0x021, 0x030, 0x040, 0x050, 0x060, 0x070, 0x080, 0x090, 0x091, 0x100, 0x200, 0x201, 0x202, 0x300, 0x301}};
 
 // Decodes a payload by id into a message on the stack and hands it to visit(const Msg&).
 // The largest message (patch_download) needs sizeof(PatchDownload) bytes of stack.
@@ -1369,6 +1479,18 @@ constexpr Error decode_any(std::uint16_t id, std::span<const std::uint8_t> paylo
   switch (id) {
     case Fault::kId: {
       Fault msg{};
+      const Error e = decode(payload, msg);
+      if (e == Error::kOk) visit(msg);
+      return e;
+    }
+    case Command::kId: {
+      Command msg{};
+      const Error e = decode(payload, msg);
+      if (e == Error::kOk) visit(msg);
+      return e;
+    }
+    case CommandReply::kId: {
+      CommandReply msg{};
       const Error e = decode(payload, msg);
       if (e == Error::kOk) visit(msg);
       return e;

@@ -41,6 +41,8 @@ void randomize(PatchNode& m, Rng& rng) {
   m.home[1] = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 1e-05f;
   m.home[2] = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 1e-05f;
   m.mass = random_finite_float(rng);
+  m.home_k_s = random_finite_float(rng);
+  m.home_k_d = random_finite_float(rng);
 }
 
 template <typename Rng>
@@ -79,6 +81,33 @@ void randomize(Fault& m, Rng& rng) {
   }
   m.detail = static_cast<std::uint8_t>(next(rng));
   m.tick = static_cast<std::uint16_t>(next(rng));
+}
+
+// Every field random and valid; arrays random length; features random (optional fields follow).
+template <typename Rng>
+void randomize(Command& m, Rng& rng) {
+  m = Command{};
+  m.op = static_cast<CommandOp>(next(rng) & 0xFFu);
+  m.seq = static_cast<std::uint8_t>(next(rng));
+  m.arg = static_cast<std::uint32_t>(next(rng));
+}
+
+// Every field random and valid; arrays random length; features random (optional fields follow).
+template <typename Rng>
+void randomize(CommandReply& m, Rng& rng) {
+  m = CommandReply{};
+  m.op = static_cast<CommandOp>(next(rng) & 0xFFu);
+  m.seq = static_cast<std::uint8_t>(next(rng));
+  {
+    constexpr std::uint8_t values[] = {0, 1, 2, 3, 4, 5};
+    m.status = static_cast<CommandStatus>(values[next(rng) % 6u]);
+  }
+  {
+    constexpr std::uint8_t values[] = {0, 1, 2, 3, 4, 5};
+    m.state = static_cast<BoardState>(values[next(rng) % 6u]);
+  }
+  m.faults = static_cast<std::uint16_t>(next(rng) & fault_bits::kAll);
+  m.tick = static_cast<std::uint32_t>(next(rng));
 }
 
 // Every field random and valid; arrays random length; features random (optional fields follow).
@@ -248,10 +277,7 @@ void randomize(PatchDownload& m, Rng& rng) {
 template <typename Rng>
 void randomize(RegisterWrite& m, Rng& rng) {
   m = RegisterWrite{};
-  {
-    constexpr std::uint8_t values[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
-    m.reg = static_cast<Register>(values[next(rng) % 15u]);
-  }
+  m.reg = static_cast<Register>(next(rng) & 0xFFu);
   m.seq = static_cast<std::uint8_t>(next(rng));
   m.value = static_cast<std::uint32_t>(next(rng));
 }
@@ -260,10 +286,7 @@ void randomize(RegisterWrite& m, Rng& rng) {
 template <typename Rng>
 void randomize(RegisterRead& m, Rng& rng) {
   m = RegisterRead{};
-  {
-    constexpr std::uint8_t values[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
-    m.reg = static_cast<Register>(values[next(rng) % 15u]);
-  }
+  m.reg = static_cast<Register>(next(rng) & 0xFFu);
   m.seq = static_cast<std::uint8_t>(next(rng));
 }
 
@@ -271,10 +294,7 @@ void randomize(RegisterRead& m, Rng& rng) {
 template <typename Rng>
 void randomize(RegisterReply& m, Rng& rng) {
   m = RegisterReply{};
-  {
-    constexpr std::uint8_t values[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
-    m.reg = static_cast<Register>(values[next(rng) % 15u]);
-  }
+  m.reg = static_cast<Register>(next(rng) & 0xFFu);
   m.seq = static_cast<std::uint8_t>(next(rng));
   {
     constexpr std::uint8_t values[] = {0, 1, 2, 3, 4, 5};
@@ -308,6 +328,6 @@ void randomize(Identity& m, Rng& rng) {
 }
 
 // Every message type, for typed tests.
-using AllMessages = std::tuple<Fault, HeartbeatBoard, HeartbeatHost, ForceReport, ToolState, PatchState, RingUpdate, ContactEvent, CutEvent, TimeSyncRequest, TimeSyncReply, PatchDownload, RegisterWrite, RegisterRead, RegisterReply, IdentityRequest, Identity>;
+using AllMessages = std::tuple<Fault, Command, CommandReply, HeartbeatBoard, HeartbeatHost, ForceReport, ToolState, PatchState, RingUpdate, ContactEvent, CutEvent, TimeSyncRequest, TimeSyncReply, PatchDownload, RegisterWrite, RegisterRead, RegisterReply, IdentityRequest, Identity>;
 
 }  // namespace hapticsim::protocol::testing

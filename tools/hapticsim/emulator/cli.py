@@ -67,7 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="hand: scripted hand + mechanism in closed loop; script: ideal tool on the path")
     ap.add_argument("--hand-stiffness", type=float, default=400.0, help="N/m")
     ap.add_argument("--hand-damping", type=float, default=4.0, help="N s/m")
-    ap.add_argument("--clock", choices=("real", "virtual", "bus"), default="real")
+    ap.add_argument("--clock", choices=("real", "virtual", "bus", "command"), default="real",
+                    help="command: lock-step, ticks run only on the host's `command step`")
     ap.add_argument("--loop-rate", type=int, default=1000, help="fast-loop rate (Hz)")
     ap.add_argument("--duration", type=float, default=None, help="emulator seconds (default: the scenario's)")
     ap.add_argument("--repeat", action="store_true", help="run until interrupted (scenario restarts are not modelled)")
@@ -118,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     trajectory = make_scenario(args.scenario, contact)
     cfg = DeviceConfig(loop_rate_hz=args.loop_rate,
-                       combine=Combine[args.combine.upper()] if args.combine else None)
+                       combine=Combine[args.combine.upper()] if args.combine else None,
+                       lockstep=args.clock == "command")
     log_file = open_log(args.log)
     emu = Emulator(bus, trajectory, cfg, tool=args.tool, profile=args.profile,
                    impedance=HandImpedance(args.hand_stiffness, args.hand_damping), log_file=log_file)

@@ -8,13 +8,15 @@ Behaviour follows the firmware (firmware/app): the same state machine, latching 
 order, heartbeat, and the protocol's register table, so the host cannot tell the two apart except by the
 identity (serial and firmware_version report an emulator) and the loop rate.
 
-Gaps in the message set, and the choices made here (reported to the protocol owner):
-  * No explicit arm/disarm/clear command; following protocol/README.md: a host heartbeat with state
-    `running` arms an idle board; `paused`/`stopping` disarm. A watchdog expiry latches: host heartbeats
-    alone never re-arm; the host restarts with a new handshake (identity_request), which clears the
-    latched faults and returns the board to idle (from timeout or fault), and `running` then arms it.
-  * No home-spring fields in patch_download: a spring whose two indices are equal (a == b) is the home
-    spring of that node (rest length 0, as [0055] allows).
+Protocol 2.0 choices (protocol/README.md, "Commands"):
+  * `command` arm / disarm / clear_fault / step, answered by command_reply. A watchdog expiry latches
+    until an explicit `arm`: heartbeats, a new handshake and clear_fault never clear watchdog_expired.
+    As in 1.0, a heartbeat `running` arms a board that is idle with nothing latched, `paused`/`stopping`
+    disarm, and identity_request clears the other latched faults (fault -> idle).
+  * `step` runs only on a lock-step board (DeviceConfig.lockstep): the runner ticks while
+    `steps_remaining` > 0 and the reply goes out after the last tick.
+  * Home springs: `home_k_s` / `home_k_d` of each patch_node ([0044]). A spring with a == b (the 1.0
+    stand-in) is still added to its node's home spring until every host sends the node fields.
   * Ring node home positions: the `pos` of each ring entry in the download; ring_update deltas are
     displacements from it, the same node_delta encoding as patch_state.
 """
@@ -81,6 +83,9 @@ class DeviceConfig:
     combine: Combine | None = None
     iterations: int = 1
     max_node_step_m: float = 0.002
+    # Lock-step board: time advances only by `command step` (tests, bus-clock runs). A real-time board
+    # answers step with `unsupported`.
+    lockstep: bool = False
 
 
 @dataclass
@@ -119,6 +124,8 @@ class Device:
         self.last_normal = 0.0
         self.last_reason = ""
         self.tool_point = np.zeros(3)
+        self.steps_remaining = 0                        # ticks still owed to a `command step`
+        self._step_reply: tuple[int, int] | None = None  # (op, seq) to answer after the last one
         # Set by the link: byte-exact single-frame encoders for the 1 kHz streams (CAN FD only).
         self.fast_streams = False
         self.sm.handle(Event.BOOT_OK)
@@ -175,23 +182,17 @@ class Device:
             self._on_patch(msg)
         elif isinstance(msg, P.RingUpdate):
             self._on_ring(msg)
+        elif isinstance(msg, P.Command):
+            self._on_command(msg)
         elif isinstance(msg, P.TimeSyncRequest):
             self._send(P.TimeSyncReply(host_time=msg.host_time, board_tick=self.tick_count & 0xFFFFFFFF))
         else:
             self.rx_error(f"{type(msg).__name__} is not a host-to-board message")
 
     def _on_identity(self, msg: P.IdentityRequest) -> None:
-        if self.sm.state == State.TIMEOUT:
-            # The documented recovery from a watchdog expiry: a new handshake clears the latch.
-            self.faults = P.FaultBits(0)
-            self.sm.handle(Event.DISARM)
-            self.watchdog.disarm()
-        if self.sm.state == State.FAULT:
-            # A new handshake is the host's decision to resume: clear the latched faults.
-            self.faults = P.FaultBits(0)
-            self.sm.handle(Event.CLEAR_FAULT)
-            self.loop = None
-            self.pending = None
+        # A new handshake is the host's decision to resume: it clears latched faults as clear_fault does,
+        # but never the watchdog latch (that takes an explicit arm).
+        self._clear_faults()
         caps = P.CAPACITIES
         self._send(P.Identity(version_major=P.PROTOCOL_VERSION[0], version_minor=P.PROTOCOL_VERSION[1],
                               features=P.FeatureBits(self.cfg.features), max_nodes=caps["patch_nodes"],
@@ -202,14 +203,66 @@ class Device:
     def _on_heartbeat(self, msg: P.HeartbeatHost) -> None:
         st = msg.state
         if st == P.HostState.RUNNING:
-            if self.sm.state == State.IDLE and self.sm.handle(Event.ARM):
-                self.watchdog.arm()
-                if self.loop is not None and self.loop.in_contact:
-                    self.sm.handle(Event.CONTACT_BEGIN)  # armed while the tool already touches
+            # Implicit arm (protocol 1.0) only of a clean idle board: a latched watchdog_expired survives
+            # a disarm to idle and still needs the explicit command.
+            if self.sm.state == State.IDLE and not self.faults:
+                self._arm()
         elif st in (P.HostState.PAUSED, P.HostState.STOPPING):
             if self.sm.handle(Event.DISARM):
                 self.watchdog.disarm()
         self.last_host_state = st
+
+    def _arm(self) -> bool:
+        if not self.sm.handle(Event.ARM):
+            return False
+        self.faults &= ~P.FaultBits.WATCHDOG_EXPIRED
+        self.watchdog.arm()
+        if self.loop is not None and self.loop.in_contact:
+            self.sm.handle(Event.CONTACT_BEGIN)  # armed while the tool already touches
+        return True
+
+    def _clear_faults(self) -> bool:
+        """fault -> idle with every latched bit but watchdog_expired cleared; False when not in fault."""
+        if self.sm.state != State.FAULT:
+            return False
+        self.faults &= P.FaultBits.WATCHDOG_EXPIRED
+        self.sm.handle(Event.CLEAR_FAULT)
+        self.loop = None
+        self.pending = None
+        return True
+
+    def _on_command(self, msg: P.Command) -> None:
+        op, seq, st = int(msg.op), int(msg.seq), P.CommandStatus.OK
+        if op == P.CommandOp.DISARM:
+            if self.sm.handle(Event.DISARM):
+                self.watchdog.disarm()
+        elif op == P.CommandOp.ARM:
+            if self.faults & ~P.FaultBits.WATCHDOG_EXPIRED:
+                st = P.CommandStatus.FAULTS_LATCHED
+            elif not drives_outputs(self.sm.state) and not self._arm():
+                st = P.CommandStatus.WRONG_STATE
+        elif op == P.CommandOp.CLEAR_FAULT:
+            if not self._clear_faults():
+                st = P.CommandStatus.WRONG_STATE
+        elif op == P.CommandOp.STEP:
+            if not self.cfg.lockstep:
+                st = P.CommandStatus.UNSUPPORTED
+            elif not 1 <= int(msg.arg) <= 0xFFFF or self._step_reply is not None:
+                st = P.CommandStatus.BAD_ARGUMENT
+            else:
+                self.steps_remaining = int(msg.arg)
+                self._step_reply = (op, seq)
+                return  # answered after the last tick
+        else:
+            st = P.CommandStatus.UNKNOWN_COMMAND
+        if st != P.CommandStatus.OK:
+            self.last_reason = f"command op {op} seq {seq}: {st.name.lower()} in state {self.sm.state.name.lower()}"
+            log.warning("%s", self.last_reason)
+        self._command_reply(op, seq, st)
+
+    def _command_reply(self, op: int, seq: int, st: P.CommandStatus) -> None:
+        self._send(P.CommandReply(op=op, seq=seq, status=st, state=P.BoardState(int(self.sm.state)),
+                                  faults=self.faults, tick=self.tick_count & 0xFFFFFFFF))
 
     def _on_register_read(self, msg: P.RegisterRead) -> None:
         rid = int(msg.reg)
@@ -286,10 +339,11 @@ class Device:
         pos = np.array([nd.pos for nd in msg.nodes] + [rn.pos for rn in msg.ring], dtype=np.float64).reshape(-1, 3)
         home = np.array([nd.home for nd in msg.nodes] + [rn.pos for rn in msg.ring], dtype=np.float64).reshape(-1, 3)
         masses = np.array([nd.mass for nd in msg.nodes] + [1.0] * r, dtype=np.float64)
-        home_ks = np.zeros(n + r)
-        home_kd = np.zeros(n + r)
-        edges, ks, kd, rest = [], [], [], []
         gain_kd = float(self.regs["damping_gain"])
+        # [0044]: each node carries its home spring; ring nodes are held, so theirs is irrelevant (0).
+        home_ks = np.array([nd.home_k_s for nd in msg.nodes] + [0.0] * r, dtype=np.float64)
+        home_kd = np.array([nd.home_k_d for nd in msg.nodes] + [0.0] * r, dtype=np.float64) * gain_kd
+        edges, ks, kd, rest = [], [], [], []
         for i, s in enumerate(msg.springs):
             a, b = int(s.a), int(s.b)
             if a >= n:
@@ -297,6 +351,7 @@ class Device:
             if b >= n + r:
                 raise PatchError("springs", i, (a, b), f"b: a node index < {n} or a ring index < {n + r}")
             if a == b:
+                # Protocol 1.0 stand-in for a home spring, kept until every host sends the node fields.
                 home_ks[a] += s.k_s
                 home_kd[a] += s.k_d * gain_kd
                 continue
@@ -381,6 +436,12 @@ class Device:
             force = res.force
         self.last_force, self.last_normal = force, fn
         self._streams(buttons, in_contact)
+        if self.steps_remaining > 0:
+            self.steps_remaining -= 1
+            if self.steps_remaining == 0 and self._step_reply is not None:
+                op, seq = self._step_reply
+                self._step_reply = None
+                self._command_reply(op, seq, P.CommandStatus.OK)
         return TickResult(force, fn, in_contact, events)
 
     def _contact_events(self, events: list[tuple[LoopEvent, int]]) -> None:

@@ -109,6 +109,8 @@ class Emulator:
         clock="virtual": as fast as possible in lock-step virtual time.
         clock="bus": lock-step to the bus clock: the emulator only advances up to the timestamp of the
         newest frame received, so a host (or a virtual bus) that controls time controls the emulator.
+        clock="command": lock-step to the host's `command step`: ticks run only while a step is owed
+        (the device must be built with DeviceConfig(lockstep=True)); `duration` still bounds the run.
         `bus_idle_s`: with the bus clock, stop after this much wall time without a frame (None: wait).
         """
         rt = RealTimeClock(self.dt) if clock == "real" else None
@@ -121,7 +123,21 @@ class Emulator:
         last_frame = time.perf_counter()
         try:
             while ticks is None or n < ticks:
-                if clock == "bus":
+                if clock == "command":
+                    if self.device.steps_remaining == 0:
+                        m = self.link.bus.recv(timeout=0.05)
+                        if m is None:
+                            if bus_idle_s is not None and time.perf_counter() - last_frame > bus_idle_s:
+                                break
+                            continue
+                        last_frame = time.perf_counter()
+                        self.link.stats.rx_frames += 1
+                        self.link.feed(m.arbitration_id, bytes(m.data), float(m.timestamp or 0.0))
+                        self.link.flush()  # replies to commands that take no ticks
+                        continue
+                    self.step()
+                    n += 1
+                elif clock == "bus":
                     m = self.link.bus.recv(timeout=0.05)
                     if m is None:
                         if bus_idle_s is not None and time.perf_counter() - last_frame > bus_idle_s:

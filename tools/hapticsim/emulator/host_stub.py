@@ -23,14 +23,15 @@ from .registers import f32_bits
 def patch_to_message(patch: Patch, origin: npt.ArrayLike = (0.0, 0.0, 0.0),
                      features: int = int(P.FeatureBits.STICKY_NODE)) -> P.PatchDownload:
     """Loop patch (positions relative to `origin`) -> patch_download. Non-ring nodes become board nodes
-    (in order), ring nodes the ring entries; home springs travel as a == b springs (see device.py)."""
+    (in order), ring nodes the ring entries; each board node carries its home spring ([0044])."""
     board = np.flatnonzero(~patch.ring)
     ring = np.flatnonzero(patch.ring)
     index = np.full(patch.node_count, -1, dtype=np.int64)
     index[board] = np.arange(len(board))
     index[ring] = len(board) + np.arange(len(ring))
     nodes = [P.PatchNode(pos=tuple(map(float, patch.positions[i])), home=tuple(map(float, patch.homes[i])),
-                         mass=float(patch.masses[i])) for i in board]
+                         mass=float(patch.masses[i]), home_k_s=float(patch.home_ks[i]),
+                         home_k_d=float(patch.home_kd[i])) for i in board]
     springs = []
     for k, (a, b) in enumerate(patch.springs):
         ia, ib = int(index[a]), int(index[b])
@@ -40,10 +41,6 @@ def patch_to_message(patch: Patch, origin: npt.ArrayLike = (0.0, 0.0, 0.0),
             ia, ib = ib, ia
         springs.append(P.PatchSpring(a=ia, b=ib, k_s=float(patch.spring_ks[k]), k_d=float(patch.spring_kd[k]),
                                      rest=float(patch.spring_rest[k])))
-    for i in board:
-        if patch.home_ks[i] > 0 or patch.home_kd[i] > 0:
-            springs.append(P.PatchSpring(a=int(index[i]), b=int(index[i]), k_s=float(patch.home_ks[i]),
-                                         k_d=float(patch.home_kd[i]), rest=0.0))
     faces = [P.PatchFace(n=tuple(int(index[v]) for v in f)) for f in patch.faces]
     ring_nodes = [P.RingNode(node=int(i) & 0xFF, pos=tuple(map(float, patch.positions[i]))) for i in ring]
     feats = P.FeatureBits(features)
@@ -70,6 +67,7 @@ class HostStub:
         self.errors: list[str] = []
         self.hb_seq = 0
         self.reg_seq = 0
+        self.cmd_seq = 0
 
     def send(self, msg: Any) -> None:
         for can_id, data in self.sender.encode(msg):
@@ -123,6 +121,12 @@ class HostStub:
         self.reg_seq = (self.reg_seq + 1) & 0xFF
         self.send(P.RegisterRead(reg=reg, seq=self.reg_seq))
         return self.reg_seq
+
+    def command(self, op: int, arg: int = 0) -> int:
+        """Sends command {op, seq, arg} (op: a CommandOp, or any u8 to test unknown ops); returns the seq."""
+        self.cmd_seq = (self.cmd_seq + 1) & 0xFF
+        self.send(P.Command(op=int(op), seq=self.cmd_seq, arg=int(arg)))
+        return self.cmd_seq
 
     def download(self, patch: Patch, origin: npt.ArrayLike = (0.0, 0.0, 0.0),
                  features: int = int(P.FeatureBits.STICKY_NODE)) -> None:

@@ -7,13 +7,11 @@ tests. Receiving never blocks (recv(timeout=0)), so the fast loop never waits fo
 from __future__ import annotations
 
 import logging
-import struct
 from dataclasses import dataclass
 
 import can
 
 from hapticsim import protocol as P
-from hapticsim.protocol.wire import fd_round_up
 
 from .device import Device
 from .fast_streams import RawFrame
@@ -65,23 +63,10 @@ class BusLink:
         try:
             msg = self.reassembler.feed(can_id, data, timestamp)
         except P.CodecError as e:
-            if e.kind == "bad_enum" and cls in (P.RegisterRead, P.RegisterWrite) and len(data) >= 2:
-                self._unknown_register(data)
             self._reject(f"frame 0x{can_id:03X} {data.hex()}: {e}")
             return
         if msg is not None:
             self.device.receive(msg)
-
-    def _unknown_register(self, data: bytes) -> None:
-        """register_read/write naming an id outside the register enum: the codec cannot decode it, but
-        the host deserves an answer, so reply unknown_register with the id echoed (packed by hand: the
-        generated encoder only takes known ids)."""
-        reg, seq = data[0], data[1]
-        payload = struct.pack("<BBBI", reg, seq, int(P.RegisterStatus.UNKNOWN_REGISTER), 0)
-        size = len(payload)
-        pad = fd_round_up(size) if self.fd else size
-        self._send_frame(P.RegisterReply.ID, payload + bytes(pad - size))
-        log.warning("register 0x%02X does not exist: replied unknown_register", reg)
 
     def _reject(self, reason: str) -> None:
         self.stats.rx_errors += 1

@@ -11,7 +11,7 @@ from typing import ClassVar, Optional
 
 from hapticsim.protocol.wire import FieldSpec
 
-PROTOCOL_VERSION = (1, 0)
+PROTOCOL_VERSION = (2, 0)
 CAPACITIES: dict[str, int] = {'patch_nodes': 32, 'patch_springs': 128, 'patch_faces': 64, 'patch_ring': 32, 'stream_nodes': 19}
 
 class BoardState(enum.IntEnum):
@@ -69,6 +69,26 @@ class CutKind(enum.IntEnum):
     CUT_START = 1
     CUT_STOP = 2
     FACE_TRANSITION = 3
+
+
+class CommandOp(enum.IntEnum):
+    """Operation of a host command. 0 is disarm, so a zeroed command can only make the board safer."""
+
+    DISARM = 0
+    ARM = 1
+    CLEAR_FAULT = 2
+    STEP = 3
+
+
+class CommandStatus(enum.IntEnum):
+    """Result of a host command."""
+
+    OK = 0
+    UNKNOWN_COMMAND = 1
+    WRONG_STATE = 2
+    FAULTS_LATCHED = 3
+    UNSUPPORTED = 4
+    BAD_ARGUMENT = 5
 
 
 class Register(enum.IntEnum):
@@ -191,17 +211,21 @@ NodeDelta.LAYOUT = (
 
 @dataclass
 class PatchNode:
-    SIZE: ClassVar[int] = 16
+    SIZE: ClassVar[int] = 24
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
     home: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mass: float = 0.0
+    home_k_s: float = 0.0
+    home_k_d: float = 0.0
 
 
 PatchNode.LAYOUT = (
     FieldSpec('pos', 'fixed', 'i16', 3, 1e-05, None, '', 0, '', False),
     FieldSpec('home', 'fixed', 'i16', 3, 1e-05, None, '', 0, '', False),
     FieldSpec('mass', 'f32', 'f32', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('home_k_s', 'f32', 'f32', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('home_k_d', 'f32', 'f32', 1, 1.0, None, '', 0, '', False),
 )
 
 
@@ -277,6 +301,62 @@ Fault.LAYOUT = (
     FieldSpec('state', 'enum', 'u8', 1, 1.0, BoardState, '', 0, '', False),
     FieldSpec('detail', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
     FieldSpec('tick', 'u16', 'u16', 1, 1.0, None, '', 0, '', False),
+)
+
+
+@dataclass
+class Command:
+    """command (0x012, host to board). Explicit host command (arm, disarm, clear_fault, step); always answered by command_reply."""
+
+    ID: ClassVar[int] = 0x012
+    NAME: ClassVar[str] = 'command'
+    DIR: ClassVar[str] = 'h2b'
+    MIN_SIZE: ClassVar[int] = 6
+    MAX_SIZE: ClassVar[int] = 6
+    MULTI_FRAME: ClassVar[bool] = False
+    FEATURES_FIELD: ClassVar[str] = ''
+    SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    LAYOUT: ClassVar[tuple[FieldSpec, ...]]
+    op: int = 0
+    seq: int = 0
+    arg: int = 0
+
+
+Command.LAYOUT = (
+    FieldSpec('op', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('seq', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('arg', 'u32', 'u32', 1, 1.0, None, '', 0, '', False),
+)
+
+
+@dataclass
+class CommandReply:
+    """command_reply (0x013, board to host). Result of a command, sent when it is done (step: after the ticks ran), with the state it left."""
+
+    ID: ClassVar[int] = 0x013
+    NAME: ClassVar[str] = 'command_reply'
+    DIR: ClassVar[str] = 'b2h'
+    MIN_SIZE: ClassVar[int] = 10
+    MAX_SIZE: ClassVar[int] = 10
+    MULTI_FRAME: ClassVar[bool] = False
+    FEATURES_FIELD: ClassVar[str] = ''
+    SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    LAYOUT: ClassVar[tuple[FieldSpec, ...]]
+    op: int = 0
+    seq: int = 0
+    status: CommandStatus = CommandStatus.OK
+    state: BoardState = BoardState.BOOT
+    faults: FaultBits = FaultBits(0)
+    tick: int = 0
+
+
+CommandReply.LAYOUT = (
+    FieldSpec('op', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('seq', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('status', 'enum', 'u8', 1, 1.0, CommandStatus, '', 0, '', False),
+    FieldSpec('state', 'enum', 'u8', 1, 1.0, BoardState, '', 0, '', False),
+    FieldSpec('faults', 'flags', 'u16', 1, 1.0, FaultBits, '', 0, '', False),
+    FieldSpec('tick', 'u32', 'u32', 1, 1.0, None, '', 0, '', False),
 )
 
 
@@ -444,7 +524,7 @@ PatchState.LAYOUT = (
 
 @dataclass
 class RingUpdate:
-    """ring_update (0x060, host to board). Level-two ring positions computed by the host's propagation, same encoding as patch_state."""
+    """ring_update (0x060, host to board). Level-two ring positions computed by the host's propagation, same encoding as patch_state; each delta is relative to the ring entry's pos in patch_download."""
 
     ID: ClassVar[int] = 0x060
     NAME: ClassVar[str] = 'ring_update'
@@ -588,7 +668,7 @@ class PatchDownload:
     NAME: ClassVar[str] = 'patch_download'
     DIR: ClassVar[str] = 'h2b'
     MIN_SIZE: ClassVar[int] = 21
-    MAX_SIZE: ClassVar[int] = 2489
+    MAX_SIZE: ClassVar[int] = 2745
     MULTI_FRAME: ClassVar[bool] = True
     FEATURES_FIELD: ClassVar[str] = 'features'
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
@@ -638,13 +718,13 @@ class RegisterWrite:
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
-    reg: Register = Register.FEATURES_ENABLED
+    reg: int = 0
     seq: int = 0
     value: int = 0
 
 
 RegisterWrite.LAYOUT = (
-    FieldSpec('reg', 'enum', 'u8', 1, 1.0, Register, '', 0, '', False),
+    FieldSpec('reg', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
     FieldSpec('seq', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
     FieldSpec('value', 'u32', 'u32', 1, 1.0, None, '', 0, '', False),
 )
@@ -663,12 +743,12 @@ class RegisterRead:
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
-    reg: Register = Register.FEATURES_ENABLED
+    reg: int = 0
     seq: int = 0
 
 
 RegisterRead.LAYOUT = (
-    FieldSpec('reg', 'enum', 'u8', 1, 1.0, Register, '', 0, '', False),
+    FieldSpec('reg', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
     FieldSpec('seq', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
 )
 
@@ -686,14 +766,14 @@ class RegisterReply:
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
-    reg: Register = Register.FEATURES_ENABLED
+    reg: int = 0
     seq: int = 0
     status: RegisterStatus = RegisterStatus.OK
     value: int = 0
 
 
 RegisterReply.LAYOUT = (
-    FieldSpec('reg', 'enum', 'u8', 1, 1.0, Register, '', 0, '', False),
+    FieldSpec('reg', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
     FieldSpec('seq', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
     FieldSpec('status', 'enum', 'u8', 1, 1.0, RegisterStatus, '', 0, '', False),
     FieldSpec('value', 'u32', 'u32', 1, 1.0, None, '', 0, '', False),
@@ -702,7 +782,7 @@ RegisterReply.LAYOUT = (
 
 @dataclass
 class IdentityRequest:
-    """identity_request (0x300, host to board). Starts the handshake (and clears latched faults); answered by identity."""
+    """identity_request (0x300, host to board). Starts the handshake; answered by identity. Clears latched faults like clear_fault, never watchdog_expired."""
 
     ID: ClassVar[int] = 0x300
     NAME: ClassVar[str] = 'identity_request'
@@ -764,6 +844,8 @@ Identity.LAYOUT = (
 
 MESSAGES: dict[int, type] = {
     0x010: Fault,
+    0x012: Command,
+    0x013: CommandReply,
     0x020: HeartbeatBoard,
     0x021: HeartbeatHost,
     0x030: ForceReport,
