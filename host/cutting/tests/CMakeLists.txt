@@ -1,0 +1,15 @@
+add_executable(hapticsim_cutting_tests
+  test_decision.cpp
+  test_local_remesh.cpp
+  test_figures.cpp
+  test_property.cpp
+  test_robustness.cpp
+  test_opening.cpp
+)
+target_link_libraries(hapticsim_cutting_tests PRIVATE hapticsim_cutting hapticsim_mesh hapticsim_warnings GTest::gtest_main)
+# The cut opening under method 300 itself needs host/physics (present when it is part of the build).
+if(TARGET hapticsim_physics)
+  target_sources(hapticsim_cutting_tests PRIVATE test_opening_propagation.cpp)
+  target_link_libraries(hapticsim_cutting_tests PRIVATE hapticsim_physics)
+endif()
+gtest_discover_tests(hapticsim_cutting_tests DISCOVERY_TIMEOUT 60)
