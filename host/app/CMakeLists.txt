@@ -1,0 +1,31 @@
+# hapticsim: the host simulator application (issue 10) and its library.
+add_library(hapticsim_app STATIC
+  src/options.cpp
+  src/capabilities.cpp
+  src/patch_builder.cpp
+  src/contact_finder.cpp
+  src/host_session.cpp
+)
+target_include_directories(hapticsim_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(hapticsim_app
+  PUBLIC hapticsim_mesh hapticsim_physics hapticsim_transport hapticsim_protocol hapticsim_dds hapticsim_core
+  PRIVATE hapticsim_warnings)
+
+add_executable(hapticsim apps/main.cpp)
+target_link_libraries(hapticsim PRIVATE hapticsim_app hapticsim_warnings)
+
+add_executable(hapticsim_app_tests
+  tests/test_options.cpp
+  tests/test_capabilities.cpp
+  tests/test_patch_builder.cpp
+  tests/test_contact_finder.cpp
+  tests/test_host_session.cpp
+)
+target_link_libraries(hapticsim_app_tests PRIVATE hapticsim_app hapticsim_warnings GTest::gtest_main)
+gtest_discover_tests(hapticsim_app_tests DISCOVERY_TIMEOUT 60)
+
+# Benchmarks are never run by ctest (project rule); a tiny harness that prints a table.
+if(HAPTICSIM_BENCHMARKS)
+  add_executable(hapticsim-app-bench bench/bench_host_step.cpp)
+  target_link_libraries(hapticsim-app-bench PRIVATE hapticsim_app hapticsim_warnings)
+endif()

@@ -1,0 +1,58 @@
+// The host side of one run (issue 10 item 1): handshake and capability check, then the loop over the
+// board's streams -- global contact search while free (method 500), patch download and hand-off, the
+// patch state taken as the originally displaced nodes and propagated through the whole mesh (method 300,
+// Fig. 6), ring updates back to the board, cut events, faults and reconnects -- and the DDS state.
+//
+// Single-threaded and poll driven: every wait is Transport::poll, so a stop request (a flag set by a
+// signal handler) ends the run within one poll period. Per-step work is O(patch + active nodes); the
+// only allocations after start-up are patch rebuilds (small vectors reused) and DDS serialisation.
+#pragma once
+#include <atomic>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hapticsim/app/capabilities.hpp"
+#include "hapticsim/app/options.hpp"
+#include "hapticsim/app/patch_builder.hpp"
+#include "hapticsim/app/run_stats.hpp"
+#include "hapticsim/mesh/scene.hpp"
+#include "transport/transport.hpp"
+
+namespace hapticsim::dds {
+class StatePublisher;
+}
+
+namespace hapticsim::app {
+
+class SessionError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class HostSession {
+ public:
+  // Builds the physics of every object (throws SessionError naming the scene and the problem).
+  HostSession(mesh::Scene scene, Options options, transport::Transport& bus, dds::StatePublisher* dds);
+  ~HostSession();
+  HostSession(const HostSession&) = delete;
+  HostSession& operator=(const HostSession&) = delete;
+
+  // Runs until `stop` is set or options.seconds pass. Throws SessionError when the handshake times out
+  // or the board lacks a feature the scene needs. Returns the measurements.
+  RunStats run(const std::atomic<bool>& stop);
+
+  // What the scene makes the host build ("contact search, propagation, ..."); logged at start.
+  [[nodiscard]] const std::string& enabled() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The summary as text (one table) and as JSON (for the demo orchestrator).
+[[nodiscard]] std::string summary_text(const RunStats& s);
+[[nodiscard]] std::string summary_json(const RunStats& s);
+
+}  // namespace hapticsim::app

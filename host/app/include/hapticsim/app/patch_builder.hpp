@@ -1,0 +1,51 @@
+// Builds the local patch the board runs (DESIGN.md "Who does what"): the contact face, its level-one-
+// connected nodes ([0052]) with every spring among them and their home springs, and the springs to the
+// level-two ring, whose far ends the board holds where the host says (ring updates). Positions travel
+// relative to an origin at the contact face so they fit the protocol's +-0.327 m fixed point.
+#pragma once
+#include <cstdint>
+#include <stdexcept>
+#include <vector>
+
+#include "hapticsim/mesh/mesh.hpp"
+#include "hapticsim/mesh/rings.hpp"
+#include "protocol/spec_messages.hpp"
+
+namespace hapticsim::app {
+
+class PatchError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct PatchSpec {
+  std::uint8_t patch_id = 0;
+  std::uint16_t features = 0;      // feature_bits of the patch (technique, cutting, friction)
+  double cut_threshold = 0;        // N, with cutting
+  double friction = 0;             // with friction
+};
+
+// The patch and how its entries map back to the mesh.
+struct BuiltPatch {
+  protocol::PatchDownload msg{};
+  std::vector<mesh::Index> board_nodes;  // patch node k -> mesh node
+  std::vector<mesh::Index> ring_nodes;   // ring entry k -> mesh node
+  std::vector<mesh::Index> faces;        // patch face k -> mesh face
+  mesh::Vec3d origin{};
+};
+
+class PatchBuilder {
+ public:
+  // Throws PatchError naming the face, the capacity and the count when the patch does not fit the
+  // protocol's capacities (32 nodes, 128 springs, 64 faces, 32 ring nodes). O(patch), allocation
+  // only while the work vectors grow.
+  BuiltPatch build(const mesh::Mesh& m, mesh::Index contact_face, const PatchSpec& spec);
+
+ private:
+  mesh::RingFinder finder_;
+  mesh::Rings rings_;
+  std::vector<mesh::Index> inner_, crossing_, faces_scratch_;
+  std::vector<std::int32_t> local_;  // mesh node -> patch index (board k, ring n + k), -1 elsewhere
+};
+
+}  // namespace hapticsim::app

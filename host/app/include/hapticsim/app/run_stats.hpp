@@ -1,0 +1,50 @@
+// What a run measured, for the progress line and the final summary (issue 10 item 5).
+#pragma once
+#include <algorithm>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hapticsim::app {
+
+// Samples kept in a vector reserved up front; percentile() sorts a copy (only for the summary).
+class Samples {
+ public:
+  explicit Samples(std::size_t reserve = 1 << 16) { v_.reserve(reserve); }
+  void add(double x) {
+    if (v_.size() < v_.capacity()) v_.push_back(x);  // a bounded record: no reallocation in the loop
+  }
+  [[nodiscard]] std::size_t size() const { return v_.size(); }
+  [[nodiscard]] double percentile(double p) const {
+    if (v_.empty()) return 0;
+    std::vector<double> s = v_;
+    const auto k = static_cast<std::size_t>(p / 100.0 * static_cast<double>(s.size() - 1) + 0.5);
+    std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(k), s.end());
+    return s[k];
+  }
+  [[nodiscard]] double max() const { return v_.empty() ? 0 : *std::max_element(v_.begin(), v_.end()); }
+
+ private:
+  std::vector<double> v_;
+};
+
+struct RunStats {
+  double wall_s = 0;
+  std::uint64_t frames_rx = 0, frames_tx = 0, bytes_rx = 0, bytes_tx = 0;
+  double bus_time_s = 0;               // modelled bus occupancy of every frame seen or sent
+  std::uint64_t tool_states = 0, patch_updates = 0, force_reports = 0, ring_updates = 0;
+  std::uint64_t propagation_steps = 0, downloads = 0, handoffs = 0, cut_events = 0, contact_events = 0;
+  std::uint64_t faults = 0, handshakes = 0, reconnects = 0, decode_errors = 0;
+  std::uint32_t first_tick = 0, last_tick = 0;
+  double first_tick_wall = 0, last_tick_wall = 0;
+  double patch_first_wall = 0, patch_last_wall = 0;
+  double prop_time_s = 0;               // time spent in propagation
+  Samples latency_ms;                   // tool sample (bus time of the patch-state frame) -> ring update sent
+  Samples force_err_n;                  // |board force - host full-mesh force| (N)
+  Samples force_ref_n;                  // |host full-mesh force| (N)
+  Samples handoff_step_n;               // |force after - before| at each hand-off (N)
+  std::string identity;
+  std::string enabled;
+};
+
+}  // namespace hapticsim::app

@@ -1,0 +1,90 @@
+#include "hapticsim/app/options.hpp"
+
+#include <charconv>
+#include <cmath>
+
+namespace hapticsim::app {
+namespace {
+
+double number(const std::string& opt, const std::string& v, double lo, double hi) {
+  double x = 0;
+  const char* end = v.data() + v.size();
+  const auto r = std::from_chars(v.data(), end, x);
+  if (r.ec != std::errc{} || r.ptr != end || !std::isfinite(x) || x < lo || x > hi) {
+    throw UsageError(opt + " '" + v + "': expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+  return x;
+}
+
+}  // namespace
+
+std::string usage() {
+  return "usage: hapticsim [--scene FILE] --bus socketcand://127.0.0.1:PORT/CHANNEL | socketcan://IFACE\n"
+         "       [--profile fd|classic] [--tool NAME] [--seconds S] [--ring-rate HZ] [--approach M]\n"
+         "       [--handshake-timeout S] [--dds] [--dds-config FILE] [--dds-domain N] [--summary-json FILE] [--progress]\n"
+         "       hapticsim --scene FILE --suggest-contact   (prints x,y,z of a surface point to press)\n";
+}
+
+Options parse_options(const std::vector<std::string>& args) {
+  Options o;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw UsageError(a + ": expected a value after it");
+      return args[++i];
+    };
+    if (a == "--scene") o.scene = value();
+    else if (a == "--bus") o.bus = value();
+    else if (a == "--profile") {
+      o.profile = value();
+      if (o.profile != "fd" && o.profile != "classic") throw UsageError("--profile '" + o.profile + "': expected fd or classic");
+    } else if (a == "--tool") o.tool = value();
+    else if (a == "--seconds") o.seconds = number(a, value(), 0, 1e6);
+    else if (a == "--handshake-timeout") o.handshake_timeout = number(a, value(), 0.1, 600);
+    else if (a == "--ring-rate") o.ring_rate = number(a, value(), 1, 1000);
+    else if (a == "--approach") o.approach = number(a, value(), 0, 0.1);
+    else if (a == "--dds") o.dds = true;
+    else if (a == "--dds-config") { o.dds_config = value(); o.dds = true; }
+    else if (a == "--dds-domain") o.dds_domain = static_cast<unsigned>(number(a, value(), 0, 230));
+    else if (a == "--summary-json") o.summary_json = value();
+    else if (a == "--progress") o.progress = true;
+    else if (a == "--suggest-contact") o.suggest_contact = true;
+    else throw UsageError("unknown option '" + a + "'");
+  }
+  if (o.bus.empty() && !o.suggest_contact) throw UsageError("--bus: required (socketcand://127.0.0.1:PORT/CHANNEL)");
+  if (!o.bus.empty()) (void)parse_bus(o.bus);
+  return o;
+}
+
+BusAddress parse_bus(const std::string& url) {
+  BusAddress b;
+  const std::string sc = "socketcand://";
+  const std::string sk = "socketcan://";
+  if (url.rfind(sk, 0) == 0) {
+    b.kind = "socketcan";
+    b.channel = url.substr(sk.size());
+    if (b.channel.empty()) throw UsageError("--bus '" + url + "': expected socketcan://IFACE");
+    return b;
+  }
+  if (url.rfind(sc, 0) != 0) throw UsageError("--bus '" + url + "': expected socketcand://HOST:PORT/CHANNEL or socketcan://IFACE");
+  const std::string rest = url.substr(sc.size());
+  const auto slash = rest.find('/');
+  const auto colon = rest.rfind(':', slash);
+  if (slash == std::string::npos || colon == std::string::npos || colon == 0) {
+    throw UsageError("--bus '" + url + "': expected socketcand://HOST:PORT/CHANNEL");
+  }
+  b.kind = "socketcand";
+  b.host = rest.substr(0, colon);
+  if (b.host.size() > 2 && b.host.front() == '[' && b.host.back() == ']') b.host = b.host.substr(1, b.host.size() - 2);
+  b.port = static_cast<unsigned>(number("--bus port", rest.substr(colon + 1, slash - colon - 1), 1, 65535));
+  b.channel = rest.substr(slash + 1);
+  if (b.channel.empty()) throw UsageError("--bus '" + url + "': the channel after the port is empty");
+  // Project rule: loopback networking only.
+  if (b.host != "127.0.0.1" && b.host != "::1" && b.host != "localhost") {
+    throw UsageError("--bus host '" + b.host + "': only loopback (127.0.0.1 or ::1) is allowed");
+  }
+  if (b.host == "localhost") b.host = "127.0.0.1";
+  return b;
+}
+
+}  // namespace hapticsim::app

@@ -1,0 +1,55 @@
+"""The main demo (python -m hapticsim.demo, run by tools/run-demo): a short run ends with the summary,
+and Ctrl-C stops every part cleanly. Skipped when the host or the bus server is not built."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from hapticsim.demo.orchestrator import find_host_binary
+from hapticsim.vbus.server_process import find_server_binary
+
+pytestmark = [
+    pytest.mark.skipif(find_host_binary() is None, reason="hapticsim host not built"),
+    pytest.mark.skipif(find_server_binary() is None, reason="hapticsim-vbus not built"),
+    pytest.mark.timeout(120),
+]
+
+
+def test_short_demo_prints_the_summary(tmp_path: Path) -> None:
+    r = subprocess.run([sys.executable, "-m", "hapticsim.demo", "--seconds", "2", "--out", str(tmp_path),
+                        "--no-record", "--quiet"], capture_output=True, text=True, timeout=110)
+    assert r.returncode == 0, r.stdout + r.stderr
+    for want in ("== summary ==", "rates: board loop", "latency tool sample -> ring update: p50",
+                 "bus load:", "force error vs full-mesh reference", "plots: none", "emulator done"):
+        assert want in r.stdout, r.stdout
+    assert (tmp_path / "summary.json").is_file()
+
+
+def test_ctrl_c_stops_every_part(tmp_path: Path) -> None:
+    p = subprocess.Popen([sys.executable, "-m", "hapticsim.demo", "--seconds", "30", "--out", str(tmp_path),
+                          "--no-record"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    assert p.stdout is not None
+    lines: list[str] = []
+    deadline = time.monotonic() + 60
+    for line in p.stdout:
+        lines.append(line)
+        if "progress:" in line or time.monotonic() > deadline:
+            break
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=60)
+    text = "".join(lines) + out
+    assert p.returncode == 0, text
+    assert "interrupted: stopping every part" in text
+    assert "== summary ==" in text and "rates: board loop" in text
+    # Every child exited: the host wrote its summary, the emulator its done line, the bus its port is free.
+    assert (tmp_path / "summary.json").is_file()
+    port = int(text.split("virtual bus on 127.0.0.1:")[1].split(",")[0])
+    import socket
+    with socket.socket() as s:
+        assert s.connect_ex(("127.0.0.1", port)) != 0

@@ -1,0 +1,217 @@
+"""End-to-end: the C++ host (host/app) against the Python device emulator over the virtual CAN bus.
+
+Short real-time runs (about 3 s each); every process started here is stopped here. Skipped when the
+host or the bus server is not built (cmake --build --preset host --target hapticsim hapticsim-vbus).
+"""
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from hapticsim.demo.orchestrator import find_host_binary
+from hapticsim.vbus.server_process import VbusServer, find_server_binary, repo_root
+
+ROOT = repo_root()
+SCENES = ROOT / "host" / "scenes"
+HOST = find_host_binary()
+
+pytestmark = [
+    pytest.mark.skipif(HOST is None, reason="hapticsim host not built"),
+    pytest.mark.skipif(find_server_binary() is None, reason="hapticsim-vbus not built"),
+    pytest.mark.timeout(90),
+]
+
+
+@pytest.fixture()
+def vbus() -> Iterator[VbusServer]:
+    with VbusServer(channels=("can0",)) as server:
+        yield server
+
+
+def url(v: VbusServer) -> str:
+    return f"socketcand://127.0.0.1:{v.port}/can0"
+
+
+def contact_point(scene: Path) -> str:
+    assert HOST is not None
+    r = subprocess.run([str(HOST), "--scene", str(scene), "--suggest-contact"], capture_output=True, text=True,
+                       timeout=60, check=True)
+    return r.stdout.strip()
+
+
+def start_host(v: VbusServer, scene: Path, seconds: float, summary: Path, *extra: str) -> subprocess.Popen[str]:
+    assert HOST is not None
+    return subprocess.Popen([str(HOST), "--scene", str(scene), "--bus", url(v), "--seconds", str(seconds),
+                             "--handshake-timeout", "15", "--summary-json", str(summary), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def start_emulator(v: VbusServer, scenario: str, point: str, seconds: float) -> subprocess.Popen[str]:
+    return subprocess.Popen([sys.executable, "-m", "hapticsim.emulator", "--bus", url(v), "--scenario", scenario,
+                             f"--contact-point={point}", "--duration", str(seconds), "--no-status"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def interrupt(p: subprocess.Popen[str], timeout: float = 30.0) -> tuple[int, str, str]:
+    """Ctrl-C for the host: it stops cleanly and prints its summary."""
+    if p.poll() is None:
+        p.send_signal(signal.SIGINT)
+    return finish(p, timeout)
+
+
+def finish(p: subprocess.Popen[str], timeout: float = 60.0) -> tuple[int, str, str]:
+    try:
+        out, err = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.send_signal(signal.SIGINT)
+        try:
+            out, err = p.communicate(timeout=5)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            out, err = p.communicate()
+    return int(p.returncode), out, err
+
+
+@pytest.mark.parametrize("scene_name,scenario", [
+    ("default.toml", "cut"), ("grid.toml", "press-slide"), ("layered_organ.toml", "press"),
+    ("tetrahedron.toml", "press")])
+def test_host_against_emulator_on_every_example_scene(vbus: VbusServer, tmp_path: Path, scene_name: str,
+                                                      scenario: str) -> None:
+    scene = SCENES / scene_name
+    summary = tmp_path / "summary.json"
+    host = start_host(vbus, scene, 60, summary)
+    emu = start_emulator(vbus, scenario, contact_point(scene), 2.5)
+    erc, _, eerr = finish(emu)
+    rc, out, err = interrupt(host)
+    assert rc == 0, err + eerr
+    s = json.loads(summary.read_text())
+    assert s["handshakes"] >= 1
+    assert s["tool_states"] > 100, err
+    if scene_name == "tetrahedron.toml":
+        # No tools, no contact: the host builds no contact search and sends no patch.
+        assert "no contact search" in err
+        assert s["downloads"] == 0
+        return
+    assert s["downloads"] >= 1, err
+    assert s["patch_updates"] > 50, err
+    assert s["propagation_steps"] == s["patch_updates"]
+    assert s["ring_updates"] > 5
+    assert s["latency_samples"] == s["ring_updates"]
+    assert s["latency_p99_ms"] >= s["latency_p50_ms"] > 0
+    assert s["force_samples"] > 0
+    assert "latency tool sample -> ring update" in out
+    assert erc == 0, eerr
+
+
+def test_default_scene_enables_cutting_and_the_grid_friction(vbus: VbusServer, tmp_path: Path) -> None:
+    # Only what the scene needs is built; the log says what is enabled. No viewer configured: no DDS.
+    for name, want, absent in (("default.toml", "cutting", "no friction"), ("grid.toml", "friction", "no cutting")):
+        host = start_host(vbus, SCENES / name, 0.3, tmp_path / "s.json", "--handshake-timeout", "0.2")
+        _, _, err = finish(host)
+        line = next(ln for ln in err.splitlines() if "enabled:" in ln)
+        assert want in line and absent in line and "no DDS" in line, line
+
+
+def test_capability_mismatch_is_refused_with_a_clear_error(vbus: VbusServer, tmp_path: Path) -> None:
+    # An emulated board built without the cutting feature, in this process, on the same bus.
+    import can
+    import numpy as np
+
+    from hapticsim import protocol as P
+    from hapticsim.emulator.device import BUILT_IN, DeviceConfig
+    from hapticsim.emulator.emulator import Emulator
+    from hapticsim.emulator.scenarios import make_scenario
+
+    bus = can.Bus(interface="hapticsim_vbus", host="127.0.0.1", port=vbus.port, channel="can0")
+    try:
+        cfg = DeviceConfig(features=int(BUILT_IN) & ~int(P.FeatureBits.CUTTING))
+        emu = Emulator(bus, make_scenario("press", np.array([0.02, 0.02, 0.0])), cfg)
+        t = threading.Thread(target=emu.run, args=(3.0, "real"), daemon=True)
+        t.start()
+        host = start_host(vbus, SCENES / "default.toml", 10, tmp_path / "s.json")
+        rc, _, err = finish(host)
+        t.join(timeout=10)
+    finally:
+        bus.shutdown()
+    assert rc == 1
+    assert "refusing to run" in err and "lacks feature(s) cutting" in err, err
+    assert "default.toml" in err
+
+
+def test_device_disconnect_and_reconnect(vbus: VbusServer, tmp_path: Path) -> None:
+    scene = SCENES / "default.toml"
+    point = contact_point(scene)
+    summary = tmp_path / "summary.json"
+    host = start_host(vbus, scene, 60, summary)
+    first = start_emulator(vbus, "hold", point, 1.5)
+    finish(first)                 # the board goes away: the host notices the silence
+    import time
+    time.sleep(3.0)
+    second = start_emulator(vbus, "press", point, 1.5)
+    erc, _, eerr = finish(second)
+    rc, _, err = interrupt(host)
+    assert rc == 0, err
+    s = json.loads(summary.read_text())
+    assert "board silent" in err
+    assert s["handshakes"] >= 2, err
+    assert s["downloads"] >= 2, err   # the new board got a patch again
+    assert erc == 0, eerr
+
+
+@pytest.mark.parametrize("bad", sorted((ROOT / "host" / "mesh" / "tests" / "bad_scenes").glob("*.toml"))[:6],
+                         ids=lambda p: p.name)
+def test_bad_scene_files_are_refused_naming_the_file(bad: Path) -> None:
+    assert HOST is not None
+    r = subprocess.run([str(HOST), "--scene", str(bad), "--bus", "socketcand://127.0.0.1:9/can0"],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2
+    assert bad.name in r.stderr and "expected" in r.stderr, r.stderr
+
+
+def test_bad_command_line() -> None:
+    assert HOST is not None
+    r = subprocess.run([str(HOST), "--bus", "socketcand://192.168.1.2:29536/can0"], capture_output=True, text=True,
+                       timeout=30)
+    assert r.returncode == 2 and "only loopback" in r.stderr
+
+
+def test_dds_topics_read_by_the_python_binding(vbus: VbusServer, tmp_path: Path) -> None:
+    from hapticsim.dds.record_format import read_records
+
+    domain = random.randint(100, 199)
+    scene = SCENES / "default.toml"
+    rec_file = tmp_path / "run.jsonl"
+    # The recorder (Python cyclonedds binding) in its own process: it installs a SIGINT handler.
+    recorder = subprocess.Popen([sys.executable, "-m", "hapticsim.dds.recorder", "--out", str(rec_file),
+                                 "--domain", str(domain), "--seconds", "60"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        host = start_host(vbus, scene, 60, tmp_path / "s.json", "--dds", "--dds-domain", str(domain))
+        emu = start_emulator(vbus, "press", contact_point(scene), 2.0)
+        finish(emu)
+        rc, _, err = interrupt(host)
+    finally:
+        interrupt(recorder)
+    assert rc == 0, err
+    counts: dict[str, int] = {}
+    first: dict[str, dict] = {}
+    for topic, _wall, sample in read_records(rec_file):
+        counts[topic] = counts.get(topic, 0) + 1
+        first.setdefault(topic, sample)
+    assert counts.get("hapticsim_mesh_topology", 0) >= 1, counts
+    assert counts.get("hapticsim_mesh_positions", 0) > 20, counts
+    assert counts.get("hapticsim_tool_state", 0) > 20, counts
+    assert counts.get("hapticsim_force", 0) > 5, counts
+    assert counts.get("hapticsim_device_status", 0) >= 2, counts
+    topo = first["hapticsim_mesh_topology"]
+    assert topo["node_count"] == 469 and len(topo["triangles"]) % 3 == 0
+    assert len(first["hapticsim_mesh_positions"]["xyz"]) == 3 * 469
