@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -34,7 +35,9 @@ def record(out_path: Path, domain_id: int, seconds: float, config: Path | None =
         nonlocal stop
         stop = True
 
-    old = signal.signal(signal.SIGINT, on_signal)
+    # Signal handlers can only be installed from the main thread; elsewhere the caller stops us by time.
+    in_main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, on_signal) if in_main else None
     start = time.monotonic()
     last_print = start
     try:
@@ -50,7 +53,8 @@ def record(out_path: Path, domain_id: int, seconds: float, config: Path | None =
                     print(f"\r[recorder] {now - start:6.1f} s  {sum(counts.values()):8d} samples", end="", flush=True)
                 time.sleep(0.002)
     finally:
-        signal.signal(signal.SIGINT, old)
+        if in_main:
+            signal.signal(signal.SIGINT, old)
     if progress:
         print()
     return counts
