@@ -1,0 +1,148 @@
+// Method 300 of Fig. 6: displacement propagation through the mesh, level by level.
+//
+//   block 310  displace():   new positions for the originally displaced set X (held there, [0050])
+//   block 320  first step(): forces on Y = X + its level-one-connected nodes, all nodes assumed
+//                            static in their block-310 positions ([0052]), so L(n-1) = L(n)
+//   330 / 335                displacements of Y by the integrator (equation (3) or another) and apply
+//   loop 301   each later iteration: forces on the active nodes (340), their displacements (350),
+//                            per node the continue decision (360), apply the displacements of the
+//                            nodes that continue (370), and the completion rule (380): propagation
+//                            ends when the decision is NO for every node ([0066]).
+//
+// The decision of block 360 ([0060]-[0061]) is configurable per node group: a node continues while
+// its level of connectedness to X is within the group's cap AND (its displacement in this iteration
+// exceeds the displacement threshold OR its net force exceeds the force threshold); a disabled
+// threshold (negative) takes no part, and with both disabled only the level counts.
+//
+// Data structure: an active set (the wavefront). Iteration k evaluates only the active nodes and
+// their springs; the next active set is the nodes that moved plus their level-one neighbours ([0064]:
+// after k iterations the level-(k+1)-connected nodes are reached). A node whose decision is NO is
+// frozen (its displacement is not applied and its velocity is zeroed) until a moving neighbour wakes
+// it. So one iteration costs O(active nodes + their springs), independent of the mesh size. Full-mesh
+// mode evaluates and moves every node every iteration (the decision then only drives block 380).
+//
+// Run-time guards: every iteration checks that positions and velocities stay finite and (every
+// energy_check_interval iterations) that the energy of the touched region does not grow without
+// input; on a violation the iteration is rolled back, velocities are zeroed and the engine switches
+// to implicit Euler (or only records it, by configuration). Nothing it returns is NaN or Inf.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "hapticsim/physics/implicit_euler.hpp"
+#include "hapticsim/physics/integrator.hpp"
+
+namespace hapticsim::physics {
+
+inline constexpr std::uint32_t kNoLevelCap = std::numeric_limits<std::uint32_t>::max();
+
+// The block 360 condition of one node group.
+struct ContinueRule {
+  double min_displacement = 0.0;    // m; continue while |dp| > this. Negative: not used.
+  double min_force = -1.0;          // N; continue while |F| > this. Negative: not used.
+  std::uint32_t max_level = kNoLevelCap;  // nodes beyond this level of connectedness never move
+};
+
+enum class PropagationMode : std::uint8_t { kActiveSet = 0, kFullMesh = 1 };
+
+enum class GuardAction : std::uint8_t {
+  kSwitchToImplicit = 0,  // roll back, zero velocities, continue with implicit Euler
+  kRecordOnly = 1,        // roll back non-finite steps, but only count energy growth
+};
+
+struct PropagationConfig {
+  Integrator integrator = Integrator::kSymplecticEuler;
+  double dt = 1e-3;         // host step (s)
+  int substeps = 1;         // iterations of loop 301 per step, each over dt / substeps
+  PropagationMode mode = PropagationMode::kActiveSet;
+  std::vector<ContinueRule> groups = std::vector<ContinueRule>(1);  // one rule for every node
+  std::vector<std::uint8_t> node_group;  // empty: every node in group 0
+  LinearSolver linear_solver = LinearSolver::kAuto;
+  int energy_check_interval = 16;   // iterations between energy checks; 0 disables the check
+  // Relative growth allowed: the energy sampled by explicit schemes oscillates by O(w dt) about the
+  // conserved shadow energy, so a few percent separates that from an instability (which grows
+  // geometrically and crosses any margin within a few periods).
+  double energy_tolerance = 0.02;
+  GuardAction guard = GuardAction::kSwitchToImplicit;
+};
+
+struct PropagationStats {
+  std::uint64_t iterations = 0;          // iterations of loop 301 (block 320-335 counts as the first)
+  std::uint64_t node_iterations = 0;     // sum over iterations of the nodes evaluated
+  std::uint64_t spring_evaluations = 0;  // sum of spring-force evaluations (both ends counted)
+  std::size_t active_nodes = 0;          // active after the last iteration
+  std::size_t peak_active_nodes = 0;
+  std::size_t moved_last = 0;            // nodes whose block 360 decision was YES last iteration
+  std::uint32_t max_level_reached = 0;
+  bool complete = false;                 // block 380 YES
+  int non_finite_events = 0;
+  int energy_growth_events = 0;
+  bool switched_to_implicit = false;
+  std::string last_event;                // human-readable description of the last guard event
+};
+
+class Propagator {
+ public:
+  // Validates the system and the configuration (throws PhysicsError naming the field and value).
+  // Keeps a reference to `sys`, which must outlive the propagator. Allocates O(N) scratch once.
+  Propagator(SpringSystem& sys, PropagationConfig config);
+
+  // Block 310: the nodes of X get new positions and are held there (velocity 0, p(n-1) = p) until
+  // the next displace() or release(). Restarts the propagation (levels are measured from this X).
+  void displace(std::span<const std::uint32_t> nodes, std::span<const Vec3d> positions);
+
+  // Frees the held nodes; they join the active set and relax.
+  void release();
+
+  // Starts propagation from the current state without a held set (e.g. initial velocities or
+  // displacements set directly on the system): `nodes` become active at level 0.
+  void activate(std::span<const std::uint32_t> nodes);
+
+  // One host step: `substeps` iterations of loop 301. Returns true while propagation continues.
+  bool step();
+  // One iteration of loop 301 with step h.
+  bool iterate(double h);
+
+  // Net spring force on the held nodes (the restoring force the tool feels, [0056]) at the current
+  // state. O(held springs).
+  [[nodiscard]] Vec3d held_force() const;
+
+  [[nodiscard]] const PropagationStats& stats() const { return stats_; }
+  [[nodiscard]] const PropagationConfig& config() const { return config_; }
+  [[nodiscard]] std::span<const std::uint32_t> active_nodes() const { return active_; }
+  [[nodiscard]] std::span<const std::uint32_t> held_nodes() const { return held_; }
+  // Level of connectedness to X of node n as found by the propagation (kNoLevelCap if not reached).
+  [[nodiscard]] std::uint32_t level(std::uint32_t n) const { return level_[n]; }
+  void reset_stats() { stats_ = {}; }
+
+ private:
+  const ContinueRule& rule(std::uint32_t n) const;
+  bool decide(std::uint32_t n, double disp, double force) const;
+  void touch(std::uint32_t n);
+  void add_next(std::uint32_t n, std::uint32_t from_level);
+  void restart_energy_reference();
+  void rollback(std::span<const std::uint32_t> moved, std::string why);
+  bool iterate_full(double h);
+  bool iterate_active(double h);
+  bool compute_candidates(std::span<const std::uint32_t> nodes, double h, Integrator integ);
+
+  SpringSystem& sys_;
+  PropagationConfig config_;
+  Integrator integrator_;
+  DampingModel damping_;
+  ImplicitEuler implicit_;
+
+  std::vector<std::uint32_t> level_;   // per node
+  std::vector<std::uint8_t> held_flag_, in_next_, touched_flag_, mark_;
+  std::vector<std::uint32_t> held_, active_, next_, touched_, free_, moved_;
+  std::vector<Vec3d> force_, cand_x_, cand_v_, full_force_;  // local to free_ (full_force_ per node)
+  double energy_ref_ = 0.0;
+  std::uint64_t since_check_ = 0;
+  PropagationStats stats_;
+};
+
+}  // namespace hapticsim::physics
