@@ -384,19 +384,7 @@ bool Propagator::iterate_active(double h) {
   stats_.active_nodes = active_.size();
   stats_.peak_active_nodes = std::max(stats_.peak_active_nodes, active_.size());
 
-  if (config_.energy_check_interval > 0 && ++since_check_ >= static_cast<std::uint64_t>(config_.energy_check_interval)) {
-    since_check_ = 0;
-    const double e = region_energy(sys_, touched_, mark_);
-    if (e > energy_ref_ * (1.0 + config_.energy_tolerance) && e - energy_ref_ > 1e-18) {
-      ++stats_.energy_growth_events;
-      stats_.last_event = "energy grew without input from " + num(energy_ref_) + " J to " + num(e) + " J";
-      if (config_.guard == GuardAction::kSwitchToImplicit) {
-        rollback({}, stats_.last_event);
-        for (const std::uint32_t t : touched_) sys_.velocity[t] = Vec3d{};
-        restart_energy_reference();
-      }
-    }
-  }
+  check_energy_growth(touched_);
   // Block 380: complete when the decision was NO for every node.
   stats_.complete = moved_.empty();
   if (stats_.complete) {
@@ -404,6 +392,25 @@ bool Propagator::iterate_active(double h) {
     stats_.active_nodes = 0;
   }
   return !stats_.complete;
+}
+
+// Energy growth without input is the signature of an unstable step: every `energy_check_interval` iterations
+// compare the region's energy with the reference; on growth, count it and (by the guard policy) roll back
+// and stop the nodes in `stop`.
+void Propagator::check_energy_growth(std::span<const std::uint32_t> stop) {
+  if (config_.energy_check_interval <= 0 || ++since_check_ < static_cast<std::uint64_t>(config_.energy_check_interval)) {
+    return;
+  }
+  since_check_ = 0;
+  const double e = region_energy(sys_, touched_, mark_);
+  if (!(e > energy_ref_ * (1.0 + config_.energy_tolerance) && e - energy_ref_ > 1e-18)) return;
+  ++stats_.energy_growth_events;
+  stats_.last_event = "energy grew without input from " + num(energy_ref_) + " J to " + num(e) + " J";
+  if (config_.guard == GuardAction::kSwitchToImplicit) {
+    rollback({}, stats_.last_event);
+    for (const std::uint32_t t : stop) sys_.velocity[t] = Vec3d{};
+    restart_energy_reference();
+  }
 }
 
 bool Propagator::iterate_full(double h) {
@@ -441,19 +448,7 @@ bool Propagator::iterate_full(double h) {
   stats_.moved_last = any ? free_.size() : 0;
   stats_.active_nodes = free_.size();
   stats_.peak_active_nodes = std::max(stats_.peak_active_nodes, free_.size());
-  if (config_.energy_check_interval > 0 && ++since_check_ >= static_cast<std::uint64_t>(config_.energy_check_interval)) {
-    since_check_ = 0;
-    const double e = region_energy(sys_, touched_, mark_);
-    if (e > energy_ref_ * (1.0 + config_.energy_tolerance) && e - energy_ref_ > 1e-18) {
-      ++stats_.energy_growth_events;
-      stats_.last_event = "energy grew without input from " + num(energy_ref_) + " J to " + num(e) + " J";
-      if (config_.guard == GuardAction::kSwitchToImplicit) {
-        rollback({}, stats_.last_event);
-        for (const std::uint32_t t : free_) sys_.velocity[t] = Vec3d{};
-        restart_energy_reference();
-      }
-    }
-  }
+  check_energy_growth(free_);
   stats_.complete = !any;
   return any;
 }

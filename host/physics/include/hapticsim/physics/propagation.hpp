@@ -125,6 +125,7 @@ class Propagator {
   void touch(std::uint32_t n);
   void add_next(std::uint32_t n, std::uint32_t from_level);
   void restart_energy_reference();
+  void check_energy_growth(std::span<const std::uint32_t> stop);
   void rollback(std::span<const std::uint32_t> moved, std::string why);
   bool iterate_full(double h);
   bool iterate_active(double h);
