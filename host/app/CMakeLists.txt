@@ -8,7 +8,7 @@ add_library(hapticsim_app STATIC
 )
 target_include_directories(hapticsim_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hapticsim_app
-  PUBLIC hapticsim_mesh hapticsim_physics hapticsim_transport hapticsim_protocol hapticsim_dds hapticsim_core
+  PUBLIC hapticsim_mesh hapticsim_physics hapticsim_contact hapticsim_cutting hapticsim_transport hapticsim_protocol hapticsim_dds hapticsim_core
   PRIVATE hapticsim_warnings)
 
 add_executable(hapticsim apps/main.cpp)

@@ -26,7 +26,8 @@ def test_short_demo_prints_the_summary(tmp_path: Path) -> None:
                         "--no-record", "--quiet"], capture_output=True, text=True, timeout=110)
     assert r.returncode == 0, r.stdout + r.stderr
     for want in ("== summary ==", "rates: board loop", "latency tool sample -> ring update: p50",
-                 "bus load:", "force error vs full-mesh reference", "plots: none", "emulator done"):
+                 "bus load:", "force error |F_board - F_ref|", "F_ref: the whole mesh", "cuts:",
+                 "plots: none", "emulator done"):
         assert want in r.stdout, r.stdout
     assert (tmp_path / "summary.json").is_file()
 

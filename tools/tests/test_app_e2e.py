@@ -110,6 +110,16 @@ def test_host_against_emulator_on_every_example_scene(vbus: VbusServer, tmp_path
     assert s["force_samples"] > 0
     assert "latency tool sample -> ring update" in out
     assert erc == 0, eerr
+    if scenario == "cut":
+        # The cautery's strokes pass the default disc's threshold: the host cut the faces (the mesh grew),
+        # sent the patch again on the new topology, and kept running to the end (rc 0, summary written).
+        assert s["cuts_started"] >= 1, err
+        assert s["cut_transitions"] >= 1, err
+        assert s["faces_end"] > s["faces_start"] and s["nodes_end"] > s["nodes_start"], s
+        assert s["cut_downloads"] >= 1, s
+        assert "cut started on face" in err and "faces 864 -> " in out
+    else:
+        assert s["faces_end"] == s["faces_start"]
 
 
 def test_default_scene_enables_cutting_and_the_grid_friction(vbus: VbusServer, tmp_path: Path) -> None:
@@ -195,6 +205,12 @@ def test_dds_topics_read_by_the_python_binding(vbus: VbusServer, tmp_path: Path)
                                  "--domain", str(domain), "--seconds", "60"],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
+        # The recorder opens its file once its reader and its SIGINT handler are in place: wait for that
+        # (importing the binding takes seconds on a loaded machine), so the Ctrl-C below cannot come first.
+        import time
+        deadline = time.monotonic() + 60
+        while not rec_file.exists() and recorder.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.1)
         host = start_host(vbus, scene, 60, tmp_path / "s.json", "--dds", "--dds-domain", str(domain))
         emu = start_emulator(vbus, "press", contact_point(scene), 2.0)
         finish(emu)

@@ -1,5 +1,6 @@
 // The host step's time broken down (issue 10 item 7) at 1 kHz on 10k- and 100k-node grids: contact search
-// (the free-tool line test over every face), propagation (block 310 displace of a 12-node patch + one step
+// (the free-tool search: the ContactFinder broad phase, with the brute-force line test over every face
+// as its baseline in the same run, and the broad phase's refit, which the host runs at 10 Hz), propagation (block 310 displace of a 12-node patch + one step
 // of loop 301 on the active set), bus I/O (a patch_state update decoded from a loopback transport and a
 // ring update encoded and sent), DDS (one positions sample; the host sends it at 60 Hz, so its per-step
 // share is 60/1000 of that). Baseline measured in the same run: one propagation step in full-mesh mode
@@ -8,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -42,7 +44,8 @@ double median_us(int reps, Fn&& fn) {
 
 struct Row {
   std::size_t nodes;
-  double contact, prop, bus, dds, full;
+  double contact, brute, refit, prop, bus, dds, full;
+  std::size_t candidates;
 };
 
 Row run(unsigned side, dds::StatePublisher* pub) {
@@ -78,8 +81,17 @@ Row run(unsigned side, dds::StatePublisher* pub) {
   std::vector<std::uint32_t> ids(patch.board_nodes.begin(), patch.board_nodes.end());
   std::vector<physics::Vec3d> pos(ids.size());
 
-  Row r{m.node_count(), 0, 0, 0, 0, 0};
-  r.contact = median_us(21, [&](int) { (void)app::find_contact(objects, tool, {0, 0, 1}, 0.006, 0.02); });
+  Row r{m.node_count(), 0, 0, 0, 0, 0, 0, 0, 0};
+  std::vector<std::span<const mesh::Vec3d>> views{std::span<const mesh::Vec3d>(sys.position)};
+  app::ContactFinder finder;
+  finder.build(objects, views);
+  // The free tool wanders over the grid: a different query point each call.
+  auto wander = [&](int i) { return tool + mesh::Vec3d{0.0007 * (i % 37), 0.0005 * (i % 53), 0}; };
+  r.contact = median_us(401, [&](int i) { (void)finder.find(objects, views, wander(i), {0, 0, 1}, 0.006, 0.02); });
+  (void)finder.find(objects, views, tool, {0, 0, 1}, 0.006, 0.02);
+  r.candidates = finder.last_candidates();
+  r.brute = median_us(21, [&](int i) { (void)app::find_contact(objects, views, wander(i), {0, 0, 1}, 0.006, 0.02); });
+  r.refit = median_us(21, [&](int) { finder.refit(0, views[0]); });
   auto press = [&](int i) {
     const double depth = 0.002 * std::min(1.0, (i + 1) / 200.0);  // a press ramp over 200 ms
     for (std::size_t k = 0; k < ids.size(); ++k) pos[k] = m.home[ids[k]] - physics::Vec3d{0, 0, k < 3 ? depth : depth * 0.5};
@@ -150,14 +162,19 @@ int main() {
   std::string err;
   auto pub = dds::StatePublisher::create(po, &err);
   if (!pub) std::fprintf(stderr, "DDS unavailable (%s): DDS column is 0\n", err.c_str());
-  std::printf("host step at 1 kHz, median us per call (DDS positions once per 60 Hz frame; share per 1 ms step = /16.7)\n");
-  std::printf("| nodes | contact search (free tool) | propagation (active set) | bus I/O | DDS positions | step total in contact | baseline: full-mesh propagation | active/full |\n");
-  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf("host step at 1 kHz, median us per call (DDS positions once per 60 Hz frame; share per 1 ms step = /16.7;\n"
+              "broad-phase refit at 10 Hz: share per step = /100)\n");
+  std::printf("| nodes | contact search, broad phase (faces tested) | baseline: brute force | grid/brute | refit | "
+              "propagation (active set) | bus I/O | DDS positions | step total in contact | step total free | "
+              "baseline: full-mesh propagation | active/full |\n");
+  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (unsigned side : {100u, 317u}) {
     const Row r = run(side, pub.get());
     const double total = r.prop + r.bus + r.dds * 60.0 / 1000.0;
-    std::printf("| %zu | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.3f |\n", r.nodes, r.contact, r.prop, r.bus, r.dds, total,
-                r.full, r.full > 0 ? r.prop / r.full : 0.0);
+    const double free_total = r.contact + r.refit / 100.0 + r.bus + r.dds * 60.0 / 1000.0;
+    std::printf("| %zu | %.1f (%zu) | %.1f | %.4f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.3f |\n", r.nodes,
+                r.contact, r.candidates, r.brute, r.brute > 0 ? r.contact / r.brute : 0.0, r.refit, r.prop, r.bus, r.dds,
+                total, free_total, r.full, r.full > 0 ? r.prop / r.full : 0.0);
   }
   return 0;
 }

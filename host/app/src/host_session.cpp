@@ -1,8 +1,10 @@
 #include "hapticsim/app/host_session.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <type_traits>
@@ -10,7 +12,10 @@
 #include "core/line_triangle.hpp"
 #include "core/spring_force.hpp"
 #include "hapticsim/app/contact_finder.hpp"
+#include "hapticsim/cutting/error.hpp"
+#include "hapticsim/cutting/session.hpp"
 #include "hapticsim/dds/state_publisher.hpp"
+#include "hapticsim/physics/mesh_adapter.hpp"
 #include "hapticsim/physics/propagation.hpp"
 #include "hapticsim/physics/spring_system.hpp"
 #include "protocol/node_stream.hpp"
@@ -45,6 +50,21 @@ hapticsim_dds_Vec3f v3f(double x, double y, double z) {
 struct ObjectPhysics {
   physics::SpringSystem sys;
   std::unique_ptr<physics::Propagator> prop;
+  // The full-mesh reference for the force error: a second copy of the whole mesh in which only the
+  // nodes the board's technique constrains are held (at the streamed positions); every other node,
+  // the board's level-one nodes and ring included, is free and relaxes under method 300.
+  physics::SpringSystem ref_sys;
+  std::unique_ptr<physics::Propagator> ref_prop;
+  // Cutting (only for a cuttable object when the driven tool cuts): host/cutting's face subdivision.
+  std::unique_ptr<cutting::CutSession> cut;
+};
+
+// How the board turns the net spring forces on the constrained nodes into one haptic force (blocks
+// 650/655): the technique's held nodes and their weights.
+struct HeldNodes {
+  std::array<mesh::Index, 3> node{};
+  std::array<double, 3> weight{};
+  std::size_t count = 0;
 };
 
 struct HostSession::Impl {
@@ -98,6 +118,34 @@ struct HostSession::Impl {
   double last_dds_positions = -1e9, last_dds_status = -1e9, last_progress = 0, last_dds_tool = -1e9;
   std::string last_error_logged;
 
+  // broad phase (method 500, block 520) over the physics positions
+  ContactFinder finder{0.005};
+  std::vector<std::span<const mesh::Vec3d>> pos_views;
+  std::vector<std::size_t> finder_faces;  // face count per object the physics and broad phase were built for
+  double last_refit = -1e9;
+  double last_handoff = -1e9;
+
+  // protocol 2.0 commands
+  std::uint8_t cmd_seq = 0;
+  double last_arm = -1e9;
+  bool arm_after_patch = false;
+
+  // force error: the board's force report waits for the patch state of the same board tick
+  mesh::Index board_face = mesh::kNone;  // the board's contact face (mesh id) from its contact events
+  bool pending_force = false;
+  std::uint16_t pending_tick = 0;
+  std::uint8_t pending_flags = 0;
+  double pending_f[3] = {0, 0, 0};
+  double pending_fn = 0;
+  std::ofstream force_log;
+  const char* force_log_event = "";
+
+  // cutting
+  mesh::Vec3d last_cut_point{};
+  bool cut_changed = false;   // the running cut changed the topology since the last rebuild
+  int samples_not_cutting = 0;
+  std::uint32_t topology_revision = 0;
+
   Impl(mesh::Scene s, Options o, ht::Transport& b, dds::StatePublisher* d)
       : scene(std::move(s)), opt(std::move(o)), bus(b), dds(d),
         profile(opt.profile == "classic" ? hp::Profile::kClassic : hp::Profile::kFd), rx(profile, 50000) {}
@@ -106,32 +154,69 @@ struct HostSession::Impl {
 
   void log(const std::string& line) { std::cerr << "hapticsim: " << line << "\n"; }
 
+  physics::PropagationConfig propagation_config() const {
+    physics::PropagationConfig pc;
+    pc.integrator = static_cast<physics::Integrator>(static_cast<int>(scene.solver.integrator));
+    pc.dt = scene.solver.dt;
+    pc.substeps = static_cast<int>(scene.solver.substeps);
+    // Nodes whose step moves less than 0.1 um stop ([0060]); the wavefront then stays near the tool.
+    pc.groups[0].min_displacement = 1e-7;
+    return pc;
+  }
+
+  // The physics of object i from its mesh as it is now (positions, velocities, homes, per-edge and
+  // per-node constants): at start and after every cut, so the cut's new nodes and springs take part.
+  std::unique_ptr<ObjectPhysics> make_physics(std::size_t i) {
+    const auto& ob = scene.objects[i];
+    auto op = std::make_unique<ObjectPhysics>();
+    try {
+      op->sys = physics::from_mesh(ob.mesh, physics::ForceLaw::kHooke, 2.0, {}, scene.file + ": object " + ob.name);
+      op->prop = std::make_unique<physics::Propagator>(op->sys, propagation_config());
+      if (req.contact) {
+        op->ref_sys = op->sys;
+        // The reference must be converged, not cheap: nodes keep moving down to 0.1 nm per step, where
+        // the host's own propagation stops at 0.1 um ([0060]) and leaves the far field a little stiff.
+        physics::PropagationConfig rc = propagation_config();
+        rc.groups[0].min_displacement = 1e-10;
+        op->ref_prop = std::make_unique<physics::Propagator>(op->ref_sys, rc);
+      }
+    } catch (const std::exception& e) {
+      throw SessionError(scene.file + ": object[" + std::to_string(i) + "] '" + ob.name + "': " + e.what());
+    }
+    return op;
+  }
+
   void build_physics() {
     for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+      objects.push_back(make_physics(i));
       const auto& ob = scene.objects[i];
-      const auto& mat = ob.material;
-      physics::Material pm;
-      pm.node_mass = mat.node_mass;
-      pm.edge_ks = mat.ks;
-      pm.edge_kd = mat.kd;
-      pm.home_ks = mat.home_ks;
-      pm.home_kd = mat.home_kd;
-      pm.rest_ratio = mat.kr;
-      auto op = std::make_unique<ObjectPhysics>();
-      try {
-        op->sys = physics::build_spring_system(ob.mesh.home, ob.mesh.face_nodes, pm, {}, scene.file + ": object " + ob.name);
-        physics::PropagationConfig pc;
-        pc.integrator = static_cast<physics::Integrator>(static_cast<int>(scene.solver.integrator));
-        pc.dt = scene.solver.dt;
-        pc.substeps = static_cast<int>(scene.solver.substeps);
-        // Nodes whose step moves less than 0.1 um stop ([0060]); the wavefront then stays near the tool.
-        pc.groups[0].min_displacement = 1e-7;
-        op->prop = std::make_unique<physics::Propagator>(op->sys, pc);
-      } catch (const std::exception& e) {
-        throw SessionError(scene.file + ": object[" + std::to_string(i) + "] '" + ob.name + "': " + e.what());
+      // [0112]: only a cuttable material under a cutting tool gets the cutting subsystem.
+      if (req.cutting && ob.material.cut_force_threshold > 0) {
+        objects.back()->cut = std::make_unique<cutting::CutSession>(scene.objects[i].mesh);
       }
-      objects.push_back(std::move(op));
     }
+    refresh_views();
+    finder.build(scene.objects, pos_views);
+    for (const auto& ob : scene.objects) finder_faces.push_back(ob.mesh.face_count());
+    st.faces_start = st.faces_now = total_faces();
+    st.nodes_start = st.nodes_now = total_nodes();
+  }
+
+  std::size_t total_faces() const {
+    std::size_t n = 0;
+    for (const auto& ob : scene.objects) n += ob.mesh.face_count();
+    return n;
+  }
+  std::size_t total_nodes() const {
+    std::size_t n = 0;
+    for (const auto& ob : scene.objects) n += ob.mesh.node_count();
+    return n;
+  }
+
+  // Contact search runs on the physics positions (the mesh's own copy is synced only for patches).
+  void refresh_views() {
+    pos_views.clear();
+    for (const auto& op : objects) pos_views.emplace_back(op->sys.position);
   }
 
   // ---- sending ----
@@ -181,11 +266,38 @@ struct HostSession::Impl {
     last_heartbeat = now();
   }
 
+  // Protocol 2.0: the board drives its motors only once armed by an explicit command (after the
+  // handshake, after a patch, and again after a watchdog expiry or a reconnect left it idle/timeout).
+  void send_command(hp::CommandOp op) {
+    hp::Command c{};
+    c.op = op;
+    c.seq = cmd_seq++;
+    c.arg = 0;
+    if (send(c, tid_other) && op == hp::CommandOp::kArm) {
+      last_arm = now();
+      ++st.arm_commands;
+    }
+  }
+
+  void on_command_reply(const hp::CommandReply& r) {
+    if (r.status == hp::CommandStatus::kOk) return;
+    ++st.command_refusals;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "board refused command op %u seq %u: status %s in state %s, faults 0x%04X",
+                  static_cast<unsigned>(r.op), static_cast<unsigned>(r.seq), hp::to_string(r.status),
+                  hp::to_string(r.state), static_cast<unsigned>(r.faults));
+    if (last_error_logged != buf) log(buf);
+    last_error_logged = buf;
+  }
+
   // ---- patch ----
   void sync_mesh_positions(std::size_t o) {
     auto& m = scene.objects[o].mesh;
-    const auto& p = objects[o]->sys.position;
-    for (std::size_t i = 0; i < m.node_count(); ++i) m.position[i] = p[i];
+    const auto& sys = objects[o]->sys;
+    for (std::size_t i = 0; i < m.node_count(); ++i) m.position[i] = sys.position[i];
+    if (m.velocity.size() == m.node_count()) {
+      for (std::size_t i = 0; i < m.node_count(); ++i) m.velocity[i] = sys.velocity[i];
+    }
   }
 
   void download(std::size_t object, mesh::Index face, bool handoff) {
@@ -219,7 +331,15 @@ struct HostSession::Impl {
     displaced.resize(displaced_ids.size());
     for (std::size_t k = 0; k < displaced_ids.size(); ++k) displaced[k] = objects[object]->sys.position[displaced_ids[k]];
     have_patch = true;
+    board_face = patch.faces.empty() ? mesh::kNone : patch.faces[0];
+    pending_force = false;
     ++st.downloads;
+    force_log_event = handoff ? "handoff" : "download";
+    // The first patch after a handshake: arm now that the board has something to render.
+    if (arm_after_patch) {
+      arm_after_patch = false;
+      send_command(hp::CommandOp::kArm);
+    }
     if (handoff) {
       ++st.handoffs;
       handoff_pending = true;
@@ -249,40 +369,192 @@ struct HostSession::Impl {
     st.last_tick = ts.tick;
     st.last_tick_wall = t;
     (void)frame_ns;
+    if (ts.tool != 0) {
+      // A second tool (feature second_tool) is seen and published, but not driven: patch_download,
+      // patch_state and ring_update carry no tool index, so the board holds one patch (README).
+      ++st.other_tool_states;
+      publish_tool(ts, t, false);
+      return;
+    }
     tool_point = {ts.point[0], ts.point[1], ts.point[2]};
     tool_axis = {ts.axis[0], ts.axis[1], ts.axis[2]};
     tool_in_contact = (ts.flags & hp::tool_flags::kInContact) != 0;
-    if (!req.contact || !identified || scene.objects.empty()) return;
+    if (!req.contact || !identified || scene.objects.empty()) {
+      publish_tool(ts, t, true);
+      return;
+    }
+    // The broad phase's snapshot follows the deformation at 10 Hz: nodes move with the tool, a few
+    // cm/s at most, so they stay within the finder's 5 mm drift bound between refits.
+    if (t - last_refit >= 0.1) {
+      last_refit = t;
+      for (std::size_t o = 0; o < objects.size(); ++o) finder.refit(o, pos_views[o]);
+    }
+    advance_cut(ts);
     if (!have_patch) {
       // Method 500 while free: line test along the tool axis; download when a face is close ahead.
-      const ContactHit h = find_contact(scene.objects, tool_point, tool_axis, opt.approach, 0.02);
+      const ContactHit h = finder.find(scene.objects, pos_views, tool_point, tool_axis, opt.approach, 0.02);
       if (h.hit) download(h.object, h.face, false);
     } else if (tool_in_contact) {
       // Hand-off ahead of the patch edge: once the face under the tool shares no node with the patch's
       // contact face, the tool is one face away from the ring; send the patch centred there now so the
       // board switches (double-buffered, at a tick boundary) before it reaches the edge.
-      const ContactHit h = find_contact(scene.objects, tool_point, tool_axis, 0.03, 0.03);
-      if (h.hit && h.object == patch_object && h.face != patch.faces[0] && nearest_patch_face_node_shared(h.face) == 0) {
+      // At most one hand-off per 100 ms: along a cut the tool sits on the slit, whose two sides share no
+      // node (the split copies), and the line test alternates between them; without this hysteresis the
+      // patch would ping-pong across the cut at the tool-state rate.
+      const ContactHit h = finder.find(scene.objects, pos_views, tool_point, tool_axis, 0.03, 0.03);
+      if (h.hit && h.object == patch_object && h.face != patch.faces[0] && nearest_patch_face_node_shared(h.face) == 0 &&
+          t - last_handoff >= 0.1) {
+        last_handoff = t;
         download(h.object, h.face, true);
       }
     } else {
       // Free again over a patch: move it when the tool is over another face far from it.
-      const ContactHit h = find_contact(scene.objects, tool_point, tool_axis, opt.approach, 0.02);
+      const ContactHit h = finder.find(scene.objects, pos_views, tool_point, tool_axis, opt.approach, 0.02);
       if (h.hit && (h.object != patch_object || (h.face != patch.faces[0] && nearest_patch_face_node_shared(h.face) == 0))) {
         download(h.object, h.face, false);
       }
     }
-    if (dds != nullptr && t - last_dds_tool >= 0.01) {
-      last_dds_tool = t;
-      hapticsim_dds_ToolState s{};
-      s.tool_id = ts.tool;
-      s.sim_time_ns = static_cast<std::uint64_t>(t * 1e9);
-      s.point = v3f(ts.point[0], ts.point[1], ts.point[2]);
-      s.axis = v3f(ts.axis[0], ts.axis[1], ts.axis[2]);
-      s.jaw = ts.jaw;
-      s.in_contact = tool_in_contact;
-      s.contact_face = have_patch ? static_cast<std::int32_t>(patch.faces[0]) : -1;
-      dds->publish_tool(s);
+    publish_tool(ts, t, true);
+  }
+
+  void publish_tool(const hp::ToolState& ts, double t, bool driven) {
+    if (dds == nullptr || (driven && t - last_dds_tool < 0.01)) return;
+    if (driven) last_dds_tool = t;
+    hapticsim_dds_ToolState s{};
+    s.tool_id = ts.tool;
+    s.sim_time_ns = static_cast<std::uint64_t>(t * 1e9);
+    s.point = v3f(ts.point[0], ts.point[1], ts.point[2]);
+    s.axis = v3f(ts.axis[0], ts.axis[1], ts.axis[2]);
+    s.jaw = ts.jaw;
+    s.in_contact = (ts.flags & hp::tool_flags::kInContact) != 0;
+    s.contact_face = driven && have_patch ? static_cast<std::int32_t>(board_face) : -1;
+    dds->publish_tool(s);
+  }
+
+  // ---- cutting ([0112]-[0127]) ----
+  // The cut follows the board's tool point while the board reports cutting; every face transition is a
+  // topology change: the physics, the broad phase and the patch are rebuilt and the topology published.
+  void advance_cut(const hp::ToolState& ts) {
+    if (!have_patch) return;
+    auto* cs = objects[patch_object]->cut.get();
+    if (cs == nullptr || !cs->active()) return;
+    // A freshly downloaded patch restarts the board's cut decision, so a few samples without the cutting
+    // flag are normal right after a re-download; 50 in a row (50 ms at 1 kHz) mean the board stopped.
+    if ((ts.flags & hp::tool_flags::kCutting) != 0) {
+      samples_not_cutting = 0;
+    } else if (++samples_not_cutting >= 50) {
+      end_cut();
+      return;
+    }
+    // Steps shorter than 0.2 mm are merged with the next one: fewer syncs, same cut path.
+    if (core::norm(tool_point - last_cut_point) < 2e-4) return;
+    last_cut_point = tool_point;
+    sync_mesh_positions(patch_object);
+    std::size_t n = 0;
+    try {
+      n = cs->advance(tool_point);
+    } catch (const std::exception& e) {
+      log(std::string("cut advance failed, cut ended: ") + e.what());
+      end_cut();
+      return;
+    }
+    st.cut_transitions += n;
+    if (n > 0 || mesh_changed(patch_object)) topology_changed(patch_object);
+  }
+
+  // The mesh no longer matches the physics built from it (a cut call created or removed elements).
+  bool mesh_changed(std::size_t o) const {
+    const auto& m = scene.objects[o].mesh;
+    return m.node_count() != objects[o]->sys.node_count() || m.face_count() != finder_faces[o];
+  }
+
+  void begin_cut(const hp::CutEvent& ce) {
+    if (!have_patch) return;
+    auto* cs = objects[patch_object]->cut.get();
+    if (cs == nullptr) return;
+    if (cs->active()) return;  // a re-downloaded patch restarts the board's cut decision: same cut
+    sync_mesh_positions(patch_object);
+    // The face under the tool now (the patch face index of the event belongs to the patch that was
+    // running when the board sent it, which may be an older one after a re-download).
+    mesh::Index face = mesh::kNone;
+    if (ce.patch_id == patch.msg.patch_id && ce.face < patch.faces.size()) face = patch.faces[ce.face];
+    const ContactHit h = finder.find(scene.objects, pos_views, tool_point, tool_axis, 0.03, 0.03);
+    if (h.hit && h.object == patch_object) face = h.face;
+    if (face == mesh::kNone) return;
+    try {
+      cs->begin(face, tool_point);
+    } catch (const std::exception& e) {
+      log(std::string("cut not started: ") + e.what());
+      return;
+    }
+    // begin() near an open boundary enters the face from outside at once (Figs. 18C/18D): a change.
+    if (mesh_changed(patch_object)) topology_changed(patch_object);
+    last_cut_point = tool_point;
+    samples_not_cutting = 0;
+    ++st.cuts_started;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "cut started on face %u at (%+.4f, %+.4f, %+.4f) m", static_cast<unsigned>(face),
+                  tool_point.x, tool_point.y, tool_point.z);
+    log(buf);
+  }
+
+  void end_cut() {
+    if (!have_patch) return;
+    auto* cs = objects[patch_object]->cut.get();
+    if (cs == nullptr || !cs->active()) return;
+    sync_mesh_positions(patch_object);
+    const std::size_t before = scene.objects[patch_object].mesh.face_count();
+    try {
+      cs->end();
+    } catch (const std::exception& e) {
+      log(std::string("cut end failed: ") + e.what());
+    }
+    if (cut_changed || scene.objects[patch_object].mesh.face_count() != before || mesh_changed(patch_object)) {
+      topology_changed(patch_object);
+    }
+    cut_changed = false;
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "cut ended: %llu face transitions so far, faces %zu -> %zu, nodes %zu -> %zu",
+                  static_cast<unsigned long long>(st.cut_transitions), st.faces_start, total_faces(), st.nodes_start,
+                  total_nodes());
+    log(buf);
+  }
+
+  // After a cut step: the whole-mesh physics (new nodes and springs), the broad phase, DDS topology and
+  // the patch again ("the patch sent again", issue 10). The cut's new nodes are the originally displaced
+  // nodes of method 300 ([0115]) so the cut opens.
+  void topology_changed(std::size_t o) {
+    cut_changed = true;
+    const auto p0 = Clock::now();
+    auto& mesh_o = scene.objects[o].mesh;
+    auto fresh = make_physics(o);
+    fresh->cut = std::move(objects[o]->cut);
+    objects[o] = std::move(fresh);
+    auto* cs = objects[o]->cut.get();
+    if (cs != nullptr && !cs->displaced_nodes().empty()) {
+      std::vector<std::uint32_t> x(cs->displaced_nodes().begin(), cs->displaced_nodes().end());
+      objects[o]->prop->activate(x);
+    }
+    refresh_views();
+    finder.rebuild(o, mesh_o, pos_views[o]);
+    finder_faces[o] = mesh_o.face_count();
+    st.faces_now = total_faces();
+    st.nodes_now = total_nodes();
+    ++topology_revision;
+    publish_topology();
+    st.cut_rebuild_s += seconds_since(p0);
+    // The patch around the face under the tool, built on the cut mesh.
+    const ContactHit h = finder.find(scene.objects, pos_views, tool_point, tool_axis, 0.03, 0.03);
+    const bool had = have_patch;
+    have_patch = false;  // the old patch's ids name nodes of the old topology: nothing more from it
+    if (h.hit) {
+      download(h.object, h.face, false);
+    } else if (had && cs != nullptr && !cs->current_faces().empty()) {
+      download(o, cs->current_faces().front(), false);
+    }
+    if (have_patch) {
+      ++st.cut_downloads;
+      force_log_event = "cut";
     }
   }
 
@@ -309,6 +581,123 @@ struct HostSession::Impl {
     st.patch_last_wall = t;
     last_state_frame_ns = frame_ns;
     propagate_and_reply(t);
+    reference_step(ps.tick, t);
+  }
+
+  // The technique's held nodes on the board's contact face and the weights of blocks 650/655, as the
+  // device computes them: the tool line meets the face on its HOME positions ([0108]); sticky node
+  // holds the corner nearest that point ([0104]), shrink face the three corners weighted 1/3 ([0099],
+  // [0101]), push face the three corners weighted b_i / sum b_j^2 (the emulator's default for push
+  // face: the tool force that best explains the node forces). Ring corners are never held.
+  HeldNodes held_nodes() const {
+    HeldNodes h;
+    const auto& m = scene.objects[patch_object].mesh;
+    if (board_face == mesh::kNone || board_face >= m.face_count()) return h;
+    const auto& fn = m.face_nodes[board_face];
+    const double len = core::norm(tool_axis);
+    if (!(len > 0)) return h;
+    const mesh::Vec3d dir = tool_axis * (-1.0 / len);
+    const auto hit = core::intersect_line_triangle(tool_point, dir, m.home[fn[0]], m.home[fn[1]], m.home[fn[2]], -1.0, 1.0,
+                                                   core::FaceSide::kEither);
+    std::array<double, 3> b{1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0};  // leaving the patch: the board renders the centre
+    if (hit.hit) b = {hit.bary[0], hit.bary[1], hit.bary[2]};
+    const mesh::Vec3d at = hit.hit ? hit.point : (m.home[fn[0]] + m.home[fn[1]] + m.home[fn[2]]) * (1.0 / 3.0);
+    auto on_board = [&](mesh::Index v) {
+      return std::find(patch.board_nodes.begin(), patch.board_nodes.end(), v) != patch.board_nodes.end();
+    };
+    const std::string& tech = scene.tools[req.tool].technique;
+    if (tech == "sticky_node") {
+      double best = 1e300;
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (!on_board(fn[k])) continue;
+        const double d = core::norm(m.home[fn[k]] - at);
+        if (d < best) {
+          best = d;
+          h.node[0] = fn[k];
+        }
+      }
+      if (best < 1e300) {
+        h.weight[0] = 1.0;
+        h.count = 1;
+      }
+      return h;
+    }
+    double bb = 0;
+    for (auto& x : b) {
+      x = std::max(x, 0.0);
+      bb += x * x;
+    }
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (!on_board(fn[k])) continue;
+      h.node[h.count] = fn[k];
+      h.weight[h.count] = tech == "push_face" ? (bb > 0 ? b[k] / bb : 0.0) : 1.0 / 3.0;
+      ++h.count;
+    }
+    return h;
+  }
+
+  // One step of the full-mesh reference at the board tick of the patch state just propagated, and the
+  // force error when the board's force report of that same tick is waiting (issue 10 item 4).
+  void reference_step(std::uint16_t tick, double t) {
+    auto& op = *objects[patch_object];
+    if (!op.ref_prop) return;
+    if (!tool_in_contact) {
+      if (!op.ref_prop->held_nodes().empty()) op.ref_prop->release();
+      (void)op.ref_prop->step();
+      pending_force = false;
+      return;
+    }
+    const HeldNodes h = held_nodes();
+    std::array<std::uint32_t, 3> ids{};
+    std::array<physics::Vec3d, 3> at{};
+    for (std::size_t k = 0; k < h.count; ++k) {
+      ids[k] = h.node[k];
+      at[k] = op.sys.position[h.node[k]];  // the streamed position of the board node
+    }
+    op.ref_prop->displace(std::span<const std::uint32_t>(ids.data(), h.count),
+                          std::span<const physics::Vec3d>(at.data(), h.count));
+    (void)op.ref_prop->step();
+    if (!pending_force) return;
+    const auto lag = static_cast<std::uint16_t>(tick - pending_tick);
+    if (lag != 0) {
+      if (lag < 0x8000) {  // that tick's patch state never completed: no aligned reference
+        pending_force = false;
+        ++st.force_unaligned;
+      }
+      return;
+    }
+    pending_force = false;
+    if ((pending_flags & (hp::tool_flags::kCutting | hp::tool_flags::kSaturated)) != 0 || h.count == 0) {
+      ++st.force_skipped;  // the cut's give ([0112]) or the force limit changed the board's force on purpose
+      return;
+    }
+    physics::Vec3d net{};
+    for (std::size_t k = 0; k < h.count; ++k) net += static_force(op.ref_sys, h.node[k]) * h.weight[k];
+    const auto& m = scene.objects[patch_object].mesh;
+    const auto& fn = m.face_nodes[board_face];
+    physics::Vec3d nrm = core::unit_face_normal(m.home[fn[0]], m.home[fn[1]], m.home[fn[2]]);
+    if (core::dot(nrm, tool_axis) < 0) nrm = nrm * -1.0;  // outward, towards the handle, as the board takes it
+    const double ref_n = core::dot(net, nrm);
+    // Rendered the way the board renders: a board whose force is its normal component times the normal
+    // (blocks 650/655 feedback along the face normal) is compared with the reference's normal component
+    // times the same normal; a board that sends the whole net force, with the whole reference force.
+    const physics::Vec3d board{pending_f[0], pending_f[1], pending_f[2]};
+    const bool normal_only = core::norm(board - nrm * pending_fn) < 2e-3;  // 2 LSB of the force fields
+    const physics::Vec3d ref = normal_only ? nrm * ref_n : net;
+    const double dx = ref.x - pending_f[0], dy = ref.y - pending_f[1], dz = ref.z - pending_f[2];
+    st.force_err_n.add(std::sqrt(dx * dx + dy * dy + dz * dz));
+    st.force_ref_n.add(core::norm(ref));
+    st.force_board_n.add(std::sqrt(pending_f[0] * pending_f[0] + pending_f[1] * pending_f[1] + pending_f[2] * pending_f[2]));
+    st.force_normal_err_n.add(std::abs(ref_n - pending_fn));
+    if (force_log.is_open()) {
+      char buf[320];
+      std::snprintf(buf, sizeof buf, "%.6f,%u,%u,%u,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%s\n", t,
+                    static_cast<unsigned>(tick), static_cast<unsigned>(patch.msg.patch_id),
+                    static_cast<unsigned>(board_face), pending_f[0], pending_f[1], pending_f[2], pending_fn, ref.x,
+                    ref.y, ref.z, ref_n, force_log_event);
+      force_log << buf;
+      force_log_event = "";
+    }
   }
 
   void propagate_and_reply(double t) {
@@ -375,22 +764,15 @@ struct HostSession::Impl {
       st.handoff_step_n.add(std::abs(mag - force_before));
       handoff_pending = handoff_running = false;
     }
-    if (have_patch && (fr.flags & hp::tool_flags::kInContact) != 0 && st.propagation_steps > 0) {
-      // Reference from the whole mesh at the streamed state, weighted as the board weights its force
-      // (blocks 650/655: the mean of the net spring forces on the contact face's three nodes, normal
-      // component along the face's outward home normal). The ring the board holds lags by one ring
-      // update, the rest of the mesh is the host's: the difference is the patch approximation's error.
-      const auto& sys = objects[patch_object]->sys;
-      const auto& m = scene.objects[patch_object].mesh;
-      physics::Vec3d mean{};
-      for (std::size_t k = 0; k < 3 && k < patch.board_nodes.size(); ++k) mean += static_force(sys, patch.board_nodes[k]);
-      mean *= 1.0 / 3.0;
-      const auto& fn = m.face_nodes[patch.faces[0]];
-      const physics::Vec3d nrm = core::unit_face_normal(m.home[fn[0]], m.home[fn[1]], m.home[fn[2]]);
-      const physics::Vec3d ref = nrm * core::dot(mean, nrm);
-      const double dx = ref.x - last_force[0], dy = ref.y - last_force[1], dz = ref.z - last_force[2];
-      st.force_err_n.add(std::sqrt(dx * dx + dy * dy + dz * dz));
-      st.force_ref_n.add(core::norm(ref));
+    if (have_patch && (fr.flags & hp::tool_flags::kInContact) != 0) {
+      // Compared in reference_step() with the full-mesh reference at the patch state of the same board
+      // tick (the board sends both on that tick, the force first), not with whatever state is newest.
+      if (pending_force) ++st.force_unaligned;
+      pending_force = true;
+      pending_tick = fr.tick;
+      pending_flags = fr.flags;
+      pending_fn = fr.normal;
+      for (int i = 0; i < 3; ++i) pending_f[i] = last_force[i];
     }
     if (dds != nullptr) {
       hapticsim_dds_ForceState s{};
@@ -405,11 +787,19 @@ struct HostSession::Impl {
 
   void on_contact(const hp::ContactEvent& ce) {
     ++st.contact_events;
+    if ((ce.kind == hp::ContactKind::kContactMade || ce.kind == hp::ContactKind::kFaceChanged) && have_patch &&
+        ce.patch_id == patch.msg.patch_id && ce.face < patch.faces.size()) {
+      board_face = patch.faces[ce.face];  // block 540 on the board: the face it renders now
+      if (ce.kind == hp::ContactKind::kFaceChanged && force_log_event[0] == '\0') force_log_event = "face";
+    }
     if (ce.kind == hp::ContactKind::kLeavingPatch && have_patch) {
       const ContactHit h = find_contact(scene.objects, tool_point, tool_axis, 0.03, 0.03);
       if (h.hit) download(h.object, h.face, true);
     }
-    if (ce.kind == hp::ContactKind::kContactLost && have_patch) objects[patch_object]->prop->release();
+    if (ce.kind == hp::ContactKind::kContactLost && have_patch) {
+      objects[patch_object]->prop->release();
+      end_cut();
+    }
     if (dds != nullptr) {
       hapticsim_dds_ContactEvent s{};
       s.tool_id = ce.tool;
@@ -432,6 +822,10 @@ struct HostSession::Impl {
     if (!req.cutting) {
       log("cut event from the board while the scene has no cutting: ignored");
       return;
+    }
+    if (ce.tool == 0) {
+      if (ce.kind == hp::CutKind::kCutStart || ce.kind == hp::CutKind::kFaceTransition) begin_cut(ce);
+      if (ce.kind == hp::CutKind::kCutStop) end_cut();
     }
     if (dds != nullptr) {
       hapticsim_dds_CutEvent s{};
@@ -468,6 +862,10 @@ struct HostSession::Impl {
     identified = true;
     ++st.handshakes;
     send_heartbeat(hp::HostState::kRunning);
+    // Protocol 2.0: arm explicitly (also clears a latched watchdog expiry), and again once a patch is on
+    // the board.
+    send_command(hp::CommandOp::kArm);
+    arm_after_patch = true;
     // After a re-handshake (fault cleared or link back) the board has no patch: send it again.
     if (have_patch) {
       const auto face = patch.faces[0];
@@ -497,7 +895,7 @@ struct HostSession::Impl {
     // Host-to-board messages from another host on the bus are not ours to decode.
     if (id == hp::HeartbeatHost::kId || id == hp::RingUpdate::kId || id == hp::PatchDownload::kId ||
         id == hp::RegisterWrite::kId || id == hp::RegisterRead::kId || id == hp::IdentityRequest::kId ||
-        id == hp::TimeSyncRequest::kId) {
+        id == hp::TimeSyncRequest::kId || id == hp::Command::kId) {
       return;
     }
     const auto r = rx.feed(id, std::span<const std::uint8_t>(f.data.data(), f.len),
@@ -508,21 +906,40 @@ struct HostSession::Impl {
     }
     if (!r.complete) return;
     const hp::Error e = hp::decode_any(r.id, r.payload, [&](const auto& msg) {
-      using M = std::decay_t<decltype(msg)>;
+      // The decoder's visitor is noexcept: a handler that throws (a physics or cutting error on input
+      // the checks missed) is logged and the message dropped, never a terminate.
+      try {
+        handle(msg, f);
+      } catch (const std::exception& ex) {
+        ++st.handler_errors;
+        log(std::string("message ") + std::string(std::decay_t<decltype(msg)>::kName) + " dropped: " + ex.what());
+      }
+    });
+    if (e != hp::Error::kOk) ++st.decode_errors;
+  }
+
+  template <typename M>
+  void handle(const M& msg, const ht::CanFrame& f) {
+    {
       if constexpr (std::is_same_v<M, hp::ToolState>) on_tool(msg, f.timestamp_ns);
       else if constexpr (std::is_same_v<M, hp::PatchState>) on_patch_state(msg, f.timestamp_ns);
       else if constexpr (std::is_same_v<M, hp::ForceReport>) on_force(msg);
       else if constexpr (std::is_same_v<M, hp::ContactEvent>) on_contact(msg);
       else if constexpr (std::is_same_v<M, hp::CutEvent>) on_cut(msg);
       else if constexpr (std::is_same_v<M, hp::Identity>) on_identity(msg);
+      else if constexpr (std::is_same_v<M, hp::CommandReply>) on_command_reply(msg);
       else if constexpr (std::is_same_v<M, hp::HeartbeatBoard>) {
         board_state = msg.state;
         on_fault_bits(msg.faults);
+        // Re-arm a board left idle or timed out (watchdog) while the host still runs it.
+        if (identified && rehandshake_at < 0 && (msg.state == hp::BoardState::kIdle || msg.state == hp::BoardState::kTimeout) &&
+            now() - last_arm > 0.5) {
+          send_command(hp::CommandOp::kArm);
+        }
       } else if constexpr (std::is_same_v<M, hp::Fault>) {
         on_fault_bits(msg.faults);
       }
-    });
-    if (e != hp::Error::kOk) ++st.decode_errors;
+    }
   }
 
   void publish_periodic(double t) {
@@ -538,7 +955,7 @@ struct HostSession::Impl {
           xyz[3 * i + 1] = static_cast<float>(p[i].y);
           xyz[3 * i + 2] = static_cast<float>(p[i].z);
         }
-        dds->publish_positions(static_cast<std::uint32_t>(o), 0, static_cast<std::uint64_t>(t * 1e9), xyz);
+        dds->publish_positions(static_cast<std::uint32_t>(o), topology_revision, static_cast<std::uint64_t>(t * 1e9), xyz);
       }
     }
     if (t - last_dds_status >= 0.5) {
@@ -556,7 +973,8 @@ struct HostSession::Impl {
       std::vector<std::uint32_t> tri;
       tri.reserve(3 * m.face_count());
       for (const auto& f : m.face_nodes) tri.insert(tri.end(), f.begin(), f.end());
-      dds->publish_topology(static_cast<std::uint32_t>(o), scene.objects[o].name, 0, static_cast<std::uint32_t>(m.node_count()), tri);
+      dds->publish_topology(static_cast<std::uint32_t>(o), scene.objects[o].name, topology_revision,
+                            static_cast<std::uint32_t>(m.node_count()), tri);
     }
   }
 
@@ -585,6 +1003,11 @@ struct HostSession::Impl {
 
   RunStats run(const std::atomic<bool>& stop) {
     t0 = Clock::now();
+    if (!opt.force_log.empty()) {
+      force_log.open(opt.force_log);
+      if (!force_log) throw SessionError("--force-log " + opt.force_log + ": cannot write the file");
+      force_log << "t_s,tick,patch_id,face,board_fx,board_fy,board_fz,board_fn,ref_fx,ref_fy,ref_fz,ref_fn,event\n";
+    }
     publish_topology();
     std::array<ht::CanFrame, 256> frames{};
     const double deadline = opt.seconds > 0 ? opt.seconds : 1e18;
@@ -659,7 +1082,7 @@ HostSession::HostSession(mesh::Scene scene, Options options, transport::Transpor
   } else {
     e += ", no contact search (the scene has no tools)";
   }
-  e += im.req.cutting ? ", cutting" : ", no cutting";
+  e += im.req.cutting ? ", cutting (face subdivision, Figs. 18A-19H)" : ", no cutting";
   e += im.req.friction ? ", friction" : ", no friction";
   e += im.dds != nullptr ? ", DDS" : ", no DDS";
   im.enabled = e;
@@ -677,26 +1100,40 @@ std::string summary_text(const RunStats& s) {
   const double w = std::max(s.wall_s, 1e-9);
   const double loop = s.last_tick_wall > s.first_tick_wall ? static_cast<double>(s.last_tick - s.first_tick) / (s.last_tick_wall - s.first_tick_wall) : 0;
   const double stream = s.patch_last_wall > s.patch_first_wall ? static_cast<double>(s.patch_updates - 1) / (s.patch_last_wall - s.patch_first_wall) : 0;
-  char b[2048];
+  char b[4096];
   std::snprintf(b, sizeof b,
                 "run: %.1f s, device: %s\n"
                 "enabled: %s\n"
                 "rates: board loop %.0f Hz (tool-sample ticks), state stream %.0f Hz, host propagation %.0f steps/s (%.1f us/step)\n"
                 "latency tool sample -> ring update: p50 %.2f ms, p99 %.2f ms (%zu samples)\n"
                 "bus load: %.1f %% (modelled CAN %s frame time of %llu rx + %llu tx frames)\n"
-                "force error vs full-mesh reference: p50 %.4f N, p99 %.4f N (reference p50 %.4f N, %zu samples)\n"
-                "patches: %llu downloads, %llu hand-offs (force step p50 %.4f N, max %.4f N), cuts events %llu, contact events %llu\n"
-                "faults %llu, handshakes %llu, reconnects %llu, decode errors %llu\n",
+                "force error |F_board - F_ref|: p50 %.4f N, p99 %.4f N; normal component p50 %.4f N, p99 %.4f N "
+                "(|F_ref| p50 %.4f N, |F_board| p50 %.4f N; %zu samples, %llu while cutting/saturated and %llu unaligned left out)\n"
+                "  F_ref: the whole mesh with only the board technique's held nodes at their streamed positions (same\n"
+                "  nodes, weights and tool point, same board tick, workspace frame, elastic spring force, no safety stage)\n"
+                "patches: %llu downloads, %llu hand-offs (force step p50 %.4f N, max %.4f N), contact events %llu\n"
+                "cuts: %llu cut events, %llu cuts, %llu face transitions applied, faces %zu -> %zu, nodes %zu -> %zu, "
+                "%llu patch re-downloads after cuts (%.1f ms rebuilding)\n"
+                "faults %llu, handshakes %llu, arm commands %llu (%llu refused), reconnects %llu, decode errors %llu, "
+                "handler errors %llu, "
+                "second-tool samples %llu (not driven)\n",
                 s.wall_s, s.identity.c_str(), s.enabled.c_str(), loop, stream, static_cast<double>(s.propagation_steps) / w,
                 s.propagation_steps ? s.prop_time_s / static_cast<double>(s.propagation_steps) * 1e6 : 0.0,
                 s.latency_ms.percentile(50), s.latency_ms.percentile(99), s.latency_ms.size(), 100.0 * s.bus_time_s / w, "FD/classic",
                 static_cast<unsigned long long>(s.frames_rx), static_cast<unsigned long long>(s.frames_tx),
-                s.force_err_n.percentile(50), s.force_err_n.percentile(99), s.force_ref_n.percentile(50), s.force_err_n.size(),
-                static_cast<unsigned long long>(s.downloads), static_cast<unsigned long long>(s.handoffs),
-                s.handoff_step_n.percentile(50), s.handoff_step_n.max(), static_cast<unsigned long long>(s.cut_events),
-                static_cast<unsigned long long>(s.contact_events), static_cast<unsigned long long>(s.faults),
-                static_cast<unsigned long long>(s.handshakes), static_cast<unsigned long long>(s.reconnects),
-                static_cast<unsigned long long>(s.decode_errors));
+                s.force_err_n.percentile(50), s.force_err_n.percentile(99), s.force_normal_err_n.percentile(50),
+                s.force_normal_err_n.percentile(99), s.force_ref_n.percentile(50), s.force_board_n.percentile(50),
+                s.force_err_n.size(), static_cast<unsigned long long>(s.force_skipped),
+                static_cast<unsigned long long>(s.force_unaligned), static_cast<unsigned long long>(s.downloads),
+                static_cast<unsigned long long>(s.handoffs), s.handoff_step_n.percentile(50), s.handoff_step_n.max(),
+                static_cast<unsigned long long>(s.contact_events), static_cast<unsigned long long>(s.cut_events),
+                static_cast<unsigned long long>(s.cuts_started), static_cast<unsigned long long>(s.cut_transitions),
+                s.faces_start, s.faces_now, s.nodes_start, s.nodes_now, static_cast<unsigned long long>(s.cut_downloads),
+                s.cut_rebuild_s * 1e3, static_cast<unsigned long long>(s.faults),
+                static_cast<unsigned long long>(s.handshakes), static_cast<unsigned long long>(s.arm_commands),
+                static_cast<unsigned long long>(s.command_refusals), static_cast<unsigned long long>(s.reconnects),
+                static_cast<unsigned long long>(s.decode_errors), static_cast<unsigned long long>(s.handler_errors),
+                static_cast<unsigned long long>(s.other_tool_states));
   o << b;
   return o.str();
 }
@@ -712,6 +1149,14 @@ std::string summary_json(const RunStats& s) {
     << ", \"latency_samples\": " << s.latency_ms.size() << ", \"bus_load\": " << s.bus_time_s / w
     << ", \"force_error_p50_n\": " << s.force_err_n.percentile(50) << ", \"force_error_p99_n\": " << s.force_err_n.percentile(99)
     << ", \"force_reference_p50_n\": " << s.force_ref_n.percentile(50) << ", \"force_samples\": " << s.force_err_n.size()
+    << ", \"force_board_p50_n\": " << s.force_board_n.percentile(50)
+    << ", \"force_normal_error_p50_n\": " << s.force_normal_err_n.percentile(50)
+    << ", \"force_normal_error_p99_n\": " << s.force_normal_err_n.percentile(99)
+    << ", \"force_skipped\": " << s.force_skipped << ", \"force_unaligned\": " << s.force_unaligned
+    << ", \"cuts_started\": " << s.cuts_started << ", \"cut_transitions\": " << s.cut_transitions
+    << ", \"cut_downloads\": " << s.cut_downloads << ", \"faces_start\": " << s.faces_start
+    << ", \"faces_end\": " << s.faces_now << ", \"nodes_start\": " << s.nodes_start << ", \"nodes_end\": " << s.nodes_now
+    << ", \"handler_errors\": " << s.handler_errors << ", \"arm_commands\": " << s.arm_commands << ", \"command_refusals\": " << s.command_refusals
     << ", \"downloads\": " << s.downloads << ", \"handoffs\": " << s.handoffs
     << ", \"handoff_step_max_n\": " << s.handoff_step_n.max() << ", \"tool_states\": " << s.tool_states
     << ", \"patch_updates\": " << s.patch_updates << ", \"ring_updates\": " << s.ring_updates

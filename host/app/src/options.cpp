@@ -21,7 +21,8 @@ double number(const std::string& opt, const std::string& v, double lo, double hi
 std::string usage() {
   return "usage: hapticsim [--scene FILE] --bus socketcand://127.0.0.1:PORT/CHANNEL | socketcan://IFACE\n"
          "       [--profile fd|classic] [--tool NAME] [--seconds S] [--ring-rate HZ] [--approach M]\n"
-         "       [--handshake-timeout S] [--dds] [--dds-config FILE] [--dds-domain N] [--summary-json FILE] [--progress]\n"
+         "       [--handshake-timeout S] [--dds] [--dds-config FILE] [--dds-domain N] [--summary-json FILE] [--force-log FILE.csv]\n"
+         "       [--progress]\n"
          "       hapticsim --scene FILE --suggest-contact   (prints x,y,z of a surface point to press)\n";
 }
 
@@ -47,6 +48,7 @@ Options parse_options(const std::vector<std::string>& args) {
     else if (a == "--dds-config") { o.dds_config = value(); o.dds = true; }
     else if (a == "--dds-domain") o.dds_domain = static_cast<unsigned>(number(a, value(), 0, 230));
     else if (a == "--summary-json") o.summary_json = value();
+    else if (a == "--force-log") o.force_log = value();
     else if (a == "--progress") o.progress = true;
     else if (a == "--suggest-contact") o.suggest_contact = true;
     else throw UsageError("unknown option '" + a + "'");

@@ -1,6 +1,8 @@
 #include "hapticsim/app/patch_builder.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <string>
 
 namespace hapticsim::app {
@@ -8,6 +10,22 @@ namespace {
 
 std::array<float, 3> rel(const mesh::Vec3d& p, const mesh::Vec3d& o) {
   return {static_cast<float>(p.x - o.x), static_cast<float>(p.y - o.y), static_cast<float>(p.z - o.z)};
+}
+
+// A position as the board decodes it: i16 steps of 10 um relative to the origin (protocol patch_node).
+std::array<std::int64_t, 3> on_wire(const mesh::Vec3d& p, const mesh::Vec3d& o) {
+  auto q = [](double v) {
+    return static_cast<std::int64_t>(std::clamp(std::llround(v / 1e-5), -32768LL, 32767LL));
+  };
+  return {q(p.x - o.x), q(p.y - o.y), q(p.z - o.z)};
+}
+
+// Twice the area of the triangle in wire steps squared is zero: the board would reject the patch.
+bool degenerate_on_wire(const std::array<std::int64_t, 3>& a, const std::array<std::int64_t, 3>& b,
+                        const std::array<std::int64_t, 3>& c) {
+  const std::int64_t ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+  const std::int64_t vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+  return uy * vz - uz * vy == 0 && uz * vx - ux * vz == 0 && ux * vy - uy * vx == 0;
 }
 
 void capacity(const char* what, std::size_t n, std::size_t cap, mesh::Index face) {
@@ -45,7 +63,9 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, mesh::Index contact_face, co
     }
   }
   capacity("ring nodes", out.ring_nodes.size(), msg.ring.size(), contact_face);
-  const std::size_t springs = inner_.size() + crossing_.size() + n;
+  // Protocol 2.0: home springs travel in the node records ([0044]), not as springs, so the spring
+  // capacity is spent on edge springs only.
+  const std::size_t springs = inner_.size() + crossing_.size();
   capacity("springs", springs, msg.springs.size(), contact_face);
 
   msg.patch_id = spec.patch_id;
@@ -53,7 +73,9 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, mesh::Index contact_face, co
   msg.origin = {static_cast<float>(out.origin.x), static_cast<float>(out.origin.y), static_cast<float>(out.origin.z)};
   for (std::size_t k = 0; k < n; ++k) {
     const mesh::Index v = out.board_nodes[k];
-    msg.nodes[k] = {rel(m.position[v], out.origin), rel(m.home[v], out.origin), static_cast<float>(m.mass[v])};
+    // Per-node home spring constants ([0044]: each node may have its own), as the scene set them.
+    msg.nodes[k] = {rel(m.position[v], out.origin), rel(m.home[v], out.origin), static_cast<float>(m.mass[v]),
+                    static_cast<float>(m.home_ks[v]), static_cast<float>(m.home_kd[v])};
   }
   msg.node_count = static_cast<std::uint8_t>(n);
   std::size_t s = 0;
@@ -63,14 +85,6 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, mesh::Index contact_face, co
   };
   for (const mesh::Index e : inner_) add(m.hs_origin[mesh::half_of(e)], m.hs_origin[mesh::half_of(e) ^ 1u], e);
   for (const mesh::Index h : crossing_) add(m.hs_origin[h], mesh::terminal_node(m, h), mesh::edge_of(h));
-  // Home springs travel as springs from a node to itself (rest 0, [0037]).
-  for (std::size_t k = 0; k < n; ++k) {
-    const mesh::Index v = out.board_nodes[k];
-    if (m.home_ks[v] > 0 || m.home_kd[v] > 0) {
-      msg.springs[s++] = {static_cast<std::uint8_t>(k), static_cast<std::uint8_t>(k), static_cast<float>(m.home_ks[v]),
-                          static_cast<float>(m.home_kd[v]), 0.0f};
-    }
-  }
   msg.spring_count = static_cast<std::uint8_t>(s);
   // Faces whose three nodes the board knows, the contact face first; those with more board nodes first
   // when the capacity cuts the list (the board follows the contact only over faces it has, block 540).
@@ -91,6 +105,23 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, mesh::Index contact_face, co
     for (const mesh::Index v : m.face_nodes[f]) if (local_[v] < 0) return true;
     return false;
   });
+  // The board checks every face at its "home" positions as it decodes them (board nodes: home, ring
+  // nodes: the ring position) and rejects a patch with a zero-area face. Cuts make such faces: the two
+  // copies of a split node (E/F, D/D', Figs. 18-19) share a home, and a ring copy's position can equal
+  // its twin's home. Such a face cannot carry contact anyway: leave it out (not the contact face).
+  auto wire_home = [&](mesh::Index v) {
+    const auto k = static_cast<std::size_t>(local_[v]);
+    return k < n ? on_wire(m.home[v], out.origin) : on_wire(m.position[v], out.origin);
+  };
+  auto flat = [&](mesh::Index f) {
+    const auto& t = m.face_nodes[f];
+    return degenerate_on_wire(wire_home(t[0]), wire_home(t[1]), wire_home(t[2]));
+  };
+  if (flat(contact_face)) {
+    throw PatchError("patch for face " + std::to_string(contact_face) +
+                     ": the contact face has zero area at its home positions (10 um wire resolution)");
+  }
+  std::erase_if(faces_scratch_, flat);
   std::stable_sort(faces_scratch_.begin(), faces_scratch_.end(), [&](mesh::Index a, mesh::Index b) {
     if ((a == contact_face) != (b == contact_face)) return a == contact_face;
     return board_count(a) > board_count(b);

@@ -61,23 +61,59 @@ class FakeBoard {
         } else if constexpr (std::is_same_v<M, hp::PatchDownload>) {
           patch = msg;
           ++downloads;
+          // As a board checks it: every face has non-zero area at the decoded home positions (board
+          // nodes: home; ring nodes: their position), or the whole patch is rejected.
+          for (std::size_t k = 0; k < msg.face_count; ++k) {
+            std::array<std::array<double, 3>, 3> p{};
+            for (std::size_t c = 0; c < 3; ++c) {
+              const std::size_t v = msg.faces[k].n[c];
+              const auto& src = v < msg.node_count ? msg.nodes[v].home : msg.ring[v - msg.node_count].pos;
+              for (std::size_t d = 0; d < 3; ++d) p[c][d] = static_cast<double>(src[d]);
+            }
+            const double ux = p[1][0] - p[0][0], uy = p[1][1] - p[0][1], uz = p[1][2] - p[0][2];
+            const double vx = p[2][0] - p[0][0], vy = p[2][1] - p[0][1], vz = p[2][2] - p[0][2];
+            const double cx = uy * vz - uz * vy, cy = uz * vx - ux * vz, cz = ux * vy - uy * vx;
+            if (!(cx * cx + cy * cy + cz * cz > 0.0)) ++flat_faces;
+          }
         } else if constexpr (std::is_same_v<M, hp::RingUpdate>) {
           last_ring = msg;
           ++rings;
         } else if constexpr (std::is_same_v<M, hp::HeartbeatHost>) {
           ++heartbeats;
+        } else if constexpr (std::is_same_v<M, hp::Command>) {
+          if (msg.op == hp::CommandOp::kArm) {
+            ++arms;
+            if (downloads > 0) ++arms_with_patch;
+          }
+          hp::CommandReply rep{};
+          rep.op = msg.op;
+          rep.seq = msg.seq;
+          rep.status = hp::CommandStatus::kOk;
+          rep.state = hp::BoardState::kReady;
+          send(rep);
         }
       });
     }
   }
 
-  void tool(std::uint32_t tick, float z, bool contact) {
+  void tool(std::uint32_t tick, float z, bool contact, float x = 0.0012f, std::uint8_t extra_flags = 0) {
     hp::ToolState ts{};
     ts.tick = tick;
-    ts.point = {0.0012f, 0.0021f, z};
+    ts.point = {x, 0.0021f, z};
     ts.axis = {0, 0, 1};
-    ts.flags = contact ? hp::tool_flags::kInContact : std::uint8_t{0};
+    ts.flags = static_cast<std::uint8_t>((contact ? hp::tool_flags::kInContact : 0) | extra_flags);
     send(ts);
+  }
+
+  void cut(hp::CutKind kind, float x, float z) {
+    hp::CutEvent ce{};
+    ce.kind = kind;
+    ce.patch_id = patch.patch_id;
+    ce.face = 0;
+    ce.flags = static_cast<std::uint8_t>(hp::tool_flags::kInContact | (kind == hp::CutKind::kCutStop ? 0 : hp::tool_flags::kCutting));
+    ce.point = {x - patch.origin[0], 0.0021f - patch.origin[1], z - patch.origin[2]};
+    ce.force = 2.5f;
+    send(ce);
   }
 
   // All patch nodes pressed down by `depth` (m), in slices of 19.
@@ -96,7 +132,7 @@ class FakeBoard {
   }
 
   bool answer = true;
-  int identity_requests = 0, downloads = 0, rings = 0, heartbeats = 0;
+  int identity_requests = 0, downloads = 0, rings = 0, heartbeats = 0, arms = 0, arms_with_patch = 0, flat_faces = 0;
   hp::PatchDownload patch{};
   hp::RingUpdate last_ring{};
 
@@ -122,7 +158,8 @@ TEST(HostSession, PressDownloadsThePatchAndPropagatesTheStreamIntoRingUpdates) {
   transport::LoopbackBus bus;
   auto host_ep = bus.connect(8192);
   FakeBoard board(bus, hp::feature_bits::kAll);
-  app::HostSession session(mesh::load_scene(scene_path("default.toml")), options(20), *host_ep, nullptr);
+  // A long run limit: the test stops the host itself; under sanitizers on a loaded machine it is slow.
+  app::HostSession session(mesh::load_scene(scene_path("default.toml")), options(600), *host_ep, nullptr);
   std::atomic<bool> stop{false};
   app::RunStats st;
   std::thread host([&] { st = session.run(stop); });
@@ -153,6 +190,76 @@ TEST(HostSession, PressDownloadsThePatchAndPropagatesTheStreamIntoRingUpdates) {
   EXPECT_LT(d[2], 0.0f);
   EXPECT_GT(st.propagation_steps, 0u);
   EXPECT_EQ(st.downloads, 1u);
+  EXPECT_EQ(st.decode_errors, 0u);
+  // Protocol 2.0: an explicit arm after the handshake and another once the patch is on the board.
+  EXPECT_GE(board.arms, 2);
+  EXPECT_GE(board.arms_with_patch, 1);
+  EXPECT_EQ(st.command_refusals, 0u);
+  // Protocol 2.0 patches: home springs in the node records, none as a spring from a node to itself.
+  for (std::size_t k = 0; k < board.patch.spring_count; ++k) EXPECT_NE(board.patch.springs[k].a, board.patch.springs[k].b);
+  for (std::size_t k = 0; k < board.patch.node_count; ++k) EXPECT_FLOAT_EQ(board.patch.nodes[k].home_k_s, 10.0f);
+}
+
+// A cut sequence from the board (cut_start, the tool moving while the board reports cutting, cut_stop):
+// the host subdivides the faces the tool crossed (host/cutting), the mesh grows, the patch is rebuilt on
+// the new topology and downloaded again, and the run goes on (ring updates for the new patch).
+TEST(HostSession, CutEventsChangeTheTopologyAndThePatchIsSentAgain) {
+  transport::LoopbackBus bus;
+  auto host_ep = bus.connect(8192);
+  FakeBoard board(bus, hp::feature_bits::kAll);
+  app::HostSession session(mesh::load_scene(scene_path("default.toml")), options(600), *host_ep, nullptr);
+  std::atomic<bool> stop{false};
+  app::RunStats st;
+  std::thread host([&] { st = session.run(stop); });
+  for (int i = 0; i < 2000 && board.heartbeats == 0; ++i) board.service();
+  ASSERT_GT(board.heartbeats, 0);
+  std::uint32_t tick = 0;
+  for (int i = 0; i < 2000 && board.downloads == 0; ++i) {
+    board.tool(++tick, 0.002f, false);
+    board.service();
+  }
+  ASSERT_EQ(board.downloads, 1);
+  for (int i = 0; i < 50; ++i) {
+    board.tool(++tick, -0.001f, true);
+    board.patch_state(0.001f, static_cast<std::uint8_t>(i));
+    board.service();
+  }
+  const int before_cut = board.downloads;
+  board.cut(hp::CutKind::kCutStart, 0.0012f, -0.001f);
+  board.service();
+  // 14 mm along +x in 0.1 mm steps: several faces of the 4 mm disc mesh.
+  float x = 0.0012f;
+  for (int i = 0; i < 140; ++i) {
+    x += 0.0001f;
+    board.tool(++tick, -0.001f, true, x, hp::tool_flags::kCutting);
+    board.service();
+  }
+  board.cut(hp::CutKind::kCutStop, x, -0.001f);
+  board.tool(++tick, -0.001f, true, x);
+  // The host may lag (sanitizers, a loaded machine): wait until the re-download after the cut arrives.
+  const auto give_up = std::chrono::steady_clock::now() + 180s;  // generous: no timing is asserted
+  while (board.downloads == before_cut && std::chrono::steady_clock::now() < give_up) board.service();
+  ASSERT_GT(board.downloads, before_cut);
+  for (int i = 0; i < 200; ++i) board.service();  // the rest of the cut's re-downloads
+  const int rings_after_cut = board.rings;
+  // The host keeps running on the cut mesh: the new patch's stream still turns into ring updates.
+  for (int i = 0; board.rings < rings_after_cut + 10 && std::chrono::steady_clock::now() < give_up; ++i) {
+    board.tool(++tick, -0.001f, true, x);
+    board.patch_state(0.001f, static_cast<std::uint8_t>(i));
+    board.service();
+  }
+  stop = true;
+  host.join();
+  EXPECT_EQ(st.cuts_started, 1u);
+  EXPECT_GT(st.cut_transitions, 1u);
+  EXPECT_GT(st.faces_now, st.faces_start);
+  EXPECT_GT(st.nodes_now, st.nodes_start);
+  EXPECT_GT(board.downloads, before_cut);
+  EXPECT_GE(st.cut_downloads, 1u);
+  EXPECT_GE(board.rings, rings_after_cut + 10);
+  EXPECT_EQ(board.last_ring.patch_id, board.patch.patch_id);
+  EXPECT_EQ(board.flat_faces, 0) << "a patch after the cut has a zero-area face the board would reject";
+  EXPECT_EQ(st.handler_errors, 0u);
   EXPECT_EQ(st.decode_errors, 0u);
 }
 

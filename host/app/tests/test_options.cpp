@@ -8,12 +8,14 @@ using hapticsim::app::UsageError;
 
 TEST(Options, ParsesTheDemoCommandLine) {
   const auto o = parse_options({"--scene", "s.toml", "--bus", "socketcand://127.0.0.1:4000/can0", "--seconds", "2.5",
-                                "--dds-config", "lab.xml", "--progress"});
+                                "--dds-config", "lab.xml", "--progress", "--force-log", "f.csv"});
   EXPECT_EQ(o.scene, "s.toml");
   EXPECT_DOUBLE_EQ(o.seconds, 2.5);
   EXPECT_TRUE(o.dds);
   EXPECT_EQ(o.dds_config, "lab.xml");
   EXPECT_TRUE(o.progress);
+  EXPECT_EQ(o.force_log, "f.csv");
+  EXPECT_THROW((void)parse_options({"--bus", "socketcand://127.0.0.1:4000/can0", "--force-log"}), UsageError);
 }
 
 TEST(Options, BadValuesNameTheOptionAndTheValue) {

@@ -39,17 +39,21 @@ TEST(PatchBuilder, InteriorFacePatchHasLevelOneNodesRingAndHomeSprings) {
   EXPECT_EQ(p.faces.front(), face);
   std::set<mesh::Index> corners(m.face_nodes[face].begin(), m.face_nodes[face].end());
   for (int k = 0; k < 3; ++k) EXPECT_TRUE(corners.count(p.board_nodes[static_cast<std::size_t>(k)]));
-  // Every ring node is outside the board set; every spring's a is a board node; home springs one per node.
+  // Every ring node is outside the board set; every spring's a is a board node; protocol 2.0: no spring
+  // joins a node to itself, the home springs are in the node records with the mesh's per-node constants.
   std::set<mesh::Index> board(p.board_nodes.begin(), p.board_nodes.end());
   for (auto r : p.ring_nodes) EXPECT_FALSE(board.count(r));
   EXPECT_FALSE(p.ring_nodes.empty());
-  int home = 0;
   for (std::size_t s = 0; s < msg.spring_count; ++s) {
     EXPECT_LT(msg.springs[s].a, msg.node_count);
     EXPECT_LT(msg.springs[s].b, msg.node_count + msg.ring_count);
-    home += msg.springs[s].a == msg.springs[s].b ? 1 : 0;
+    EXPECT_NE(msg.springs[s].a, msg.springs[s].b) << "spring " << s;
   }
-  EXPECT_EQ(home, msg.node_count);
+  for (std::size_t k = 0; k < msg.node_count; ++k) {
+    EXPECT_EQ(msg.nodes[k].home_k_s, static_cast<float>(m.home_ks[p.board_nodes[k]])) << "node " << k;
+    EXPECT_EQ(msg.nodes[k].home_k_d, static_cast<float>(m.home_kd[p.board_nodes[k]])) << "node " << k;
+    EXPECT_GT(msg.nodes[k].home_k_s, 0.0f);
+  }
   for (std::size_t f = 0; f < msg.face_count; ++f) {
     for (auto v : msg.faces[f].n) EXPECT_LT(v, msg.node_count + msg.ring_count);
   }
@@ -64,6 +68,30 @@ TEST(PatchBuilder, InteriorFacePatchHasLevelOneNodesRingAndHomeSprings) {
   const auto r = protocol::send(msg, protocol::Profile::kFd, tid, [&](const protocol::Frame&) { ++frames; });
   EXPECT_EQ(r.error, protocol::Error::kOk);
   EXPECT_GT(frames, 1);
+}
+
+TEST(PatchBuilder, PerNodeHomeSpringsFollowTheMeshNotOneGlobalValue) {
+  // [0044]: each node may carry its own home spring. Stiff and zero extremes on neighbouring nodes must
+  // reach the board unchanged, and a node without a home spring sends zeros rather than a stand-in.
+  mesh::Mesh m = disc();
+  app::PatchBuilder b;
+  const mesh::Index face = 0;
+  const auto& fn = m.face_nodes[face];
+  m.home_ks[fn[0]] = 1.0e5;
+  m.home_kd[fn[0]] = 3.5;
+  m.home_ks[fn[1]] = 0.0;
+  m.home_kd[fn[1]] = 0.0;
+  const auto p = b.build(m, face, {2, protocol::feature_bits::kPushFace, 0, 0});
+  bool seen_stiff = false, seen_zero = false;
+  for (std::size_t k = 0; k < p.msg.node_count; ++k) {
+    const mesh::Index v = p.board_nodes[k];
+    EXPECT_EQ(p.msg.nodes[k].home_k_s, static_cast<float>(m.home_ks[v]));
+    EXPECT_EQ(p.msg.nodes[k].home_k_d, static_cast<float>(m.home_kd[v]));
+    seen_stiff = seen_stiff || (v == fn[0] && p.msg.nodes[k].home_k_s == 1.0e5f);
+    seen_zero = seen_zero || (v == fn[1] && p.msg.nodes[k].home_k_s == 0.0f);
+  }
+  EXPECT_TRUE(seen_stiff);
+  EXPECT_TRUE(seen_zero);
 }
 
 TEST(PatchBuilder, BoundaryFaceAndRepeatedBuildsAreConsistent) {

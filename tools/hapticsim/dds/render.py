@@ -29,8 +29,12 @@ class FrameState:
     def set_positions(self, object_id: int, xyz: np.ndarray) -> None:
         pts = np.asarray(xyz, dtype=float).reshape(-1, 3)
         rest = self.rest.get(object_id)
-        if rest is None or rest.shape != pts.shape:
+        if rest is None:
             self.rest[object_id] = pts.copy()
+        elif rest.shape != pts.shape:
+            # A cut added (or compacted) nodes: the old ones keep their rest, new ones start where they are.
+            n_old = min(len(rest), len(pts))
+            self.rest[object_id] = np.concatenate([rest[:n_old], pts[n_old:]])
         self.positions[object_id] = pts
 
 

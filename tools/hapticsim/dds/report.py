@@ -1,9 +1,13 @@
 """Plots force and deformation over time from a recording (hapticsim.dds.recorder).
 
-    python -m hapticsim.dds.report run.jsonl [--out DIR]
+    python -m hapticsim.dds.report run.jsonl [--out DIR] [--force-log force.csv]
 
 Writes DIR/force_deformation.png (force magnitude and normal component per tool, largest node displacement
-per object, contact and cut events marked) and DIR/summary.md.
+per object, face count per object, contact and cut events marked), DIR/cut_topology.png when the topology
+changed (the mesh before and after, seen from above) and DIR/summary.md. With the host's --force-log CSV
+it also writes DIR/force_vs_reference.png (the board's force next to the host's full-mesh reference at
+the same board tick) and a table of the force steps at patch hand-offs, board face changes and cuts in
+both, which tells whether a spike is the device's or the reference's.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ import argparse
 import sys
 from collections import defaultdict
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -24,7 +29,102 @@ from hapticsim.dds.record_format import RecordingError, read_records  # noqa: E4
 __all__ = ["summarise", "read_records", "RecordingError", "main"]
 
 
-def summarise(recording: Path, out_dir: Path) -> dict[str, float]:
+def read_force_log(path: Path) -> dict[str, Any]:
+    """The host's --force-log CSV: columns t_s, tick, patch_id, face, board_f{x,y,z}, board_fn, ref_f{x,y,z},
+    ref_fn, event. Raises RecordingError naming the file, line and column on a malformed row."""
+    cols: dict[str, list[float]] = defaultdict(list)
+    events: list[str] = []
+    numeric = ("t_s", "tick", "patch_id", "face", "board_fx", "board_fy", "board_fz", "board_fn",
+               "ref_fx", "ref_fy", "ref_fz", "ref_fn")
+    with path.open(encoding="utf-8") as f:
+        header = f.readline().strip().split(",")
+        if header != [*numeric, "event"]:
+            raise RecordingError(f"{path}:1: header {header!r}: expected {[*numeric, 'event']!r}")
+        for lineno, line in enumerate(f, start=2):
+            parts = line.rstrip("\n").split(",")
+            if len(parts) != len(numeric) + 1:
+                raise RecordingError(f"{path}:{lineno}: {len(parts)} fields, expected {len(numeric) + 1}")
+            for name, v in zip(numeric, parts):
+                try:
+                    cols[name].append(float(v))
+                except ValueError as exc:
+                    raise RecordingError(f"{path}:{lineno}: column {name} = {v!r}: expected a number") from exc
+            events.append(parts[-1])
+    out: dict[str, Any] = {k: np.asarray(cols[k], dtype=float) for k in numeric}
+    out["event"] = events
+    return out
+
+
+def _magnitudes(log: dict[str, Any], who: str) -> np.ndarray:
+    return np.linalg.norm(np.stack([log[f"{who}_fx"], log[f"{who}_fy"], log[f"{who}_fz"]], axis=1), axis=1)
+
+
+def steps_at_events(log: dict[str, Any], window: int = 3, floor_n: float = 0.05) -> dict[str, dict[str, float]]:
+    """Per event kind: the largest change of |F| from the sample before the event to the `window` samples
+    from it on, for the board force and the reference, relative to |F| before (p50 and max). Events where
+    |F| before is below `floor_n` (the tool barely touching, where any change is a huge ratio) are left out."""
+    fb, fr = _magnitudes(log, "board"), _magnitudes(log, "ref")
+    kinds: dict[str, list[tuple[float, float]]] = defaultdict(list)
+    for i, kind in enumerate(log["event"]):
+        if not kind or i == 0 or i + window > len(fb) or min(float(fb[i - 1]), float(fr[i - 1])) < floor_n:
+            continue
+        jb = float(np.max(np.abs(fb[i:i + window] - fb[i - 1])))
+        jr = float(np.max(np.abs(fr[i:i + window] - fr[i - 1])))
+        kinds[str(kind)].append((jb / float(fb[i - 1]), jr / float(fr[i - 1])))
+    out: dict[str, dict[str, float]] = {}
+    for kind, v in kinds.items():
+        a = np.asarray(v)
+        out[kind] = {"count": float(len(v)), "board_p50": float(np.median(a[:, 0])), "board_max": float(a[:, 0].max()),
+                     "ref_p50": float(np.median(a[:, 1])), "ref_max": float(a[:, 1].max())}
+    return out
+
+
+def plot_force_log(log: dict[str, Any], out_dir: Path) -> Path:
+    t = np.asarray(log["t_s"])
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    a1.plot(t, _magnitudes(log, "board"), lw=0.8, label="board |F| (force report)")
+    a1.plot(t, _magnitudes(log, "ref"), lw=0.8, label="full-mesh reference |F_ref| (same board tick)")
+    a1.set_ylabel("force (N)")
+    err = np.linalg.norm(np.stack([log["board_fx"] - log["ref_fx"], log["board_fy"] - log["ref_fy"],
+                                   log["board_fz"] - log["ref_fz"]], axis=1), axis=1)
+    a2.plot(t, err, lw=0.8, color="k", label="|F_board - F_ref|")
+    a2.set_ylabel("error (N)")
+    a2.set_xlabel("host time (s)")
+    colours = {"handoff": "tab:red", "face": "tab:green", "cut": "tab:purple", "download": "tab:grey"}
+    seen: set[str] = set()
+    for ti, kind in zip(t, log["event"]):
+        if not kind:
+            continue
+        for a in (a1, a2):
+            a.axvline(float(ti), color=colours.get(str(kind), "grey"), lw=0.5,
+                      label=str(kind) if a is a1 and kind not in seen else None)
+        seen.add(str(kind))
+    a1.legend(fontsize=7)
+    a2.legend(fontsize=7)
+    fig.tight_layout()
+    png = out_dir / "force_vs_reference.png"
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    return png
+
+
+def plot_cut_topology(first: tuple[np.ndarray, np.ndarray], last: tuple[np.ndarray, np.ndarray], out_dir: Path) -> Path:
+    """The mesh before and after the cuts, seen from above (x-y), as triangle edges."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 5), sharex=True, sharey=True)
+    for ax, (pts, tri), title in zip(axes, (first, last), ("before", "after")):
+        ax.triplot(pts[:, 0] * 1e3, pts[:, 1] * 1e3, tri, lw=0.3, color="k")
+        ax.set_title(f"{title}: {len(tri)} faces, {len(pts)} nodes")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (mm)")
+    axes[0].set_ylabel("y (mm)")
+    fig.tight_layout()
+    png = out_dir / "cut_topology.png"
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    return png
+
+
+def summarise(recording: Path, out_dir: Path, force_log: Path | None = None) -> dict[str, float]:
     force_t: dict[int, list[float]] = defaultdict(list)
     force_mag: dict[int, list[float]] = defaultdict(list)
     force_n: dict[int, list[float]] = defaultdict(list)
@@ -32,24 +132,38 @@ def summarise(recording: Path, out_dir: Path) -> dict[str, float]:
     disp_max: dict[int, list[float]] = defaultdict(list)
     rest: dict[int, np.ndarray] = {}
     events: list[tuple[float, str]] = []
-    for topic, _wall, s in read_records(recording):
+    # topology per object: (wall time, face count, triangles); the first positions seen per node count
+    topo: dict[int, list[tuple[float, int, np.ndarray]]] = defaultdict(list)
+    pos_by_count: dict[tuple[int, int], np.ndarray] = {}
+    wall_to_sim: float | None = None
+    for topic, wall, s in read_records(recording):
         if topic == "hapticsim_force":
             f = s["force"]
             tid = int(s["tool_id"])
             force_t[tid].append(s["sim_time_ns"] * 1e-9)
             force_mag[tid].append(float(np.linalg.norm([f["x"], f["y"], f["z"]])))
             force_n[tid].append(float(s["normal"]))
+        elif topic == "hapticsim_mesh_topology":
+            tri = np.asarray(s["triangles"], dtype=np.int64).reshape(-1, 3)
+            topo[int(s["object_id"])].append((wall, len(tri), tri))
         elif topic == "hapticsim_mesh_positions":
             oid = int(s["object_id"])
             pts = np.asarray(s["xyz"], dtype=float).reshape(-1, 3)
-            if oid not in rest or rest[oid].shape != pts.shape:
+            if wall_to_sim is None:
+                wall_to_sim = wall - s["sim_time_ns"] * 1e-9
+            pos_by_count.setdefault((oid, len(pts)), pts)
+            if oid not in rest:
                 rest[oid] = pts
+            elif rest[oid].shape != pts.shape:
+                # A cut added nodes: the old ones keep their rest positions, the new ones start where they are.
+                n_old = min(len(rest[oid]), len(pts))
+                rest[oid] = np.concatenate([rest[oid][:n_old], pts[n_old:]])
             disp_t[oid].append(s["sim_time_ns"] * 1e-9)
             disp_max[oid].append(float(np.linalg.norm(pts - rest[oid], axis=1).max()))
         elif topic in ("hapticsim_contact_event", "hapticsim_cut_event"):
             events.append((s["sim_time_ns"] * 1e-9, str(s["kind"])))
     out_dir.mkdir(parents=True, exist_ok=True)
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     for tid in sorted(force_t):
         a1.plot(force_t[tid], force_mag[tid], label=f"tool {tid} |F|")
         a1.plot(force_t[tid], force_n[tid], "--", label=f"tool {tid} normal")
@@ -58,11 +172,18 @@ def summarise(recording: Path, out_dir: Path) -> dict[str, float]:
     for oid in sorted(disp_t):
         a2.plot(disp_t[oid], np.asarray(disp_max[oid]) * 1e3, label=f"object {oid}")
     a2.set_ylabel("largest displacement (mm)")
-    a2.set_xlabel("simulated time (s)")
     a2.legend(fontsize=8)
+    off = wall_to_sim or 0.0
+    for oid in sorted(topo):
+        a3.step([w - off for w, _n, _t in topo[oid]], [n for _w, n, _t in topo[oid]], where="post",
+                label=f"object {oid} faces")
+    a3.set_ylabel("faces (cuts add faces)")
+    a3.set_xlabel("simulated time (s)")
+    if topo:
+        a3.legend(fontsize=8)
     for t, kind in events:
-        for a in (a1, a2):
-            a.axvline(t, color="grey", lw=0.5)
+        for a in (a1, a2, a3):
+            a.axvline(t, color="tab:purple" if kind.startswith("CUT") else "grey", lw=0.5)
         a1.annotate(kind, (t, a1.get_ylim()[1]), fontsize=6, rotation=90, va="top")
     fig.tight_layout()
     png = out_dir / "force_deformation.png"
@@ -73,10 +194,41 @@ def summarise(recording: Path, out_dir: Path) -> dict[str, float]:
         "peak_force_n": max((max(v) for v in force_mag.values() if v), default=0.0),
         "peak_displacement_m": max((max(v) for v in disp_max.values() if v), default=0.0),
         "events": float(len(events)),
+        "cut_events": float(sum(1 for _t, k in events if k.startswith("CUT"))),
     }
+    extra = f"\n\n![force and deformation]({png.name})\n"
+    for oid in sorted(topo):
+        first, last = topo[oid][0], topo[oid][-1]
+        figures[f"object{oid}_faces_first"] = float(first[1])
+        figures[f"object{oid}_faces_last"] = float(last[1])
+        if last[1] == first[1]:
+            continue
+        n_first, n_last = int(first[2].max()) + 1, int(last[2].max()) + 1
+        counts = sorted(n for (o, n) in pos_by_count if o == oid)
+        c_first = next((n for n in counts if n >= n_first), None)
+        c_last = next((n for n in reversed(counts) if n >= n_last), None)
+        if c_first is not None and c_last is not None:
+            cut_png = plot_cut_topology((pos_by_count[(oid, c_first)], first[2]), (pos_by_count[(oid, c_last)], last[2]),
+                                        out_dir)
+            extra += f"\n![the mesh before and after the cuts]({cut_png.name})\n"
+    if force_log is not None and force_log.is_file() and force_log.stat().st_size > 0:
+        log = read_force_log(force_log)
+        if len(log["t_s"]) > 1:
+            fl_png = plot_force_log(log, out_dir)
+            extra += f"\n![board force against the full-mesh reference]({fl_png.name})\n"
+            table = ["", "Force steps at events (largest |F| change over the 3 aligned samples from the event on, "
+                     "relative to |F| just before; events with |F| < 0.05 N before left out):", "",
+                     "| event | count | board p50 | board max | reference p50 | reference max |",
+                     "| --- | --- | --- | --- | --- | --- |"]
+            for kind, v in sorted(steps_at_events(log).items()):
+                table.append(f"| {kind} | {v['count']:.0f} | {v['board_p50']:.1%} | {v['board_max']:.1%} | "
+                             f"{v['ref_p50']:.1%} | {v['ref_max']:.1%} |")
+                figures[f"step_{kind}_board_max"] = v["board_max"]
+                figures[f"step_{kind}_ref_max"] = v["ref_max"]
+            extra += "\n".join(table) + "\n"
     lines = ["| figure | value |", "| --- | --- |"] + [f"| {k} | {v:.6g} |" for k, v in figures.items()]
-    (out_dir / "summary.md").write_text(f"# Recording {recording.name}\n\n" + "\n".join(lines) +
-                                        f"\n\n![force and deformation]({png.name})\n", encoding="utf-8")
+    (out_dir / "summary.md").write_text(f"# Recording {recording.name}\n\n" + "\n".join(lines) + extra,
+                                        encoding="utf-8")
     return figures
 
 
@@ -84,9 +236,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("recording", type=Path)
     ap.add_argument("--out", type=Path, default=Path("build/report"))
+    ap.add_argument("--force-log", type=Path, default=None, help="the host's --force-log CSV")
     args = ap.parse_args(argv)
     try:
-        figures = summarise(args.recording, args.out)
+        figures = summarise(args.recording, args.out, args.force_log)
     except (RecordingError, OSError) as exc:
         print(f"report: {exc}", file=sys.stderr)
         return 2

@@ -138,13 +138,15 @@ def main(argv: list[str] | None = None) -> int:
     children: list[Child] = []
     summary_path = out / "summary.json"
     summary_path.unlink(missing_ok=True)
+    (out / "force.csv").unlink(missing_ok=True)
     try:
         with VbusServer(channels=("can0",)) as vbus:
             url = f"socketcand://127.0.0.1:{vbus.port}/can0"
             print(f"demo: scene {scene.name}, scenario {scenario} at {point}, {args.seconds:g} s, "
                   f"virtual bus on 127.0.0.1:{vbus.port}, output in {out}", flush=True)
             host_args = [str(host_bin), "--scene", str(scene), "--bus", url, "--seconds", f"{args.seconds + 60.0:g}",
-                         "--handshake-timeout", "20", "--summary-json", str(summary_path)]
+                         "--handshake-timeout", "20", "--summary-json", str(summary_path),
+                         "--force-log", str(out / "force.csv")]
             if not args.quiet:
                 host_args.append("--progress")
             if not args.no_dds:
@@ -185,12 +187,13 @@ def main(argv: list[str] | None = None) -> int:
     plots: list[str] = []
     if record and (out / "run.jsonl").is_file() and (out / "run.jsonl").stat().st_size > 0:
         rep = subprocess.run([sys.executable, "-m", "hapticsim.dds.report", str(out / "run.jsonl"), "--out",
-                              str(out / "report")], capture_output=True, text=True, timeout=120)
+                              str(out / "report"), "--force-log", str(out / "force.csv")],
+                             capture_output=True, text=True, timeout=120)
         plots = sorted(str(p) for p in (out / "report").glob("*.png")) if rep.returncode == 0 else []
         if rep.returncode != 0:
             print(f"report failed: {rep.stderr.strip()[-500:]}")
     print("plots: " + (", ".join(plots) if plots else "none"))
-    print(f"logs: {out}/host.log, emulator.log, emulator.csv" + (", run.jsonl" if record else ""))
+    print(f"logs: {out}/host.log, emulator.log, emulator.csv, force.csv" + (", run.jsonl" if record else ""))
     if summary is None:
         print("demo: the host wrote no summary (see host.log)", file=sys.stderr)
         return 1

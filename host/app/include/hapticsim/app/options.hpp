@@ -21,6 +21,7 @@ struct Options {
   std::string dds_config;           // file with the Cyclone XML (the lab configuration)
   unsigned dds_domain = 0;          // DDS domain id (tests use their own)
   std::string summary_json;         // write the run summary there as JSON
+  std::string force_log;            // CSV: every aligned board force next to the full-mesh reference
   bool progress = false;            // a status line on stderr once a second
   bool suggest_contact = false;     // print a surface point of the scene for the tool to press, then exit
 };

@@ -35,13 +35,24 @@ struct RunStats {
   std::uint64_t tool_states = 0, patch_updates = 0, force_reports = 0, ring_updates = 0;
   std::uint64_t propagation_steps = 0, downloads = 0, handoffs = 0, cut_events = 0, contact_events = 0;
   std::uint64_t faults = 0, handshakes = 0, reconnects = 0, decode_errors = 0;
+  std::uint64_t arm_commands = 0, command_refusals = 0, other_tool_states = 0, handler_errors = 0;
+  // cutting: cuts started, face transitions applied, patch re-downloads after a topology change
+  std::uint64_t cuts_started = 0, cut_transitions = 0, cut_downloads = 0;
+  std::size_t faces_start = 0, faces_now = 0, nodes_start = 0, nodes_now = 0;
+  double cut_rebuild_s = 0;             // time spent rebuilding physics, broad phase and patch after cuts
   std::uint32_t first_tick = 0, last_tick = 0;
   double first_tick_wall = 0, last_tick_wall = 0;
   double patch_first_wall = 0, patch_last_wall = 0;
   double prop_time_s = 0;               // time spent in propagation
   Samples latency_ms;                   // tool sample (bus time of the patch-state frame) -> ring update sent
-  Samples force_err_n;                  // |board force - host full-mesh force| (N)
-  Samples force_ref_n;                  // |host full-mesh force| (N)
+  // Force error (host_session.cpp reference_step): the board's force report against the full-mesh
+  // reference at the same board tick, same technique, held nodes and weights, workspace frame, N.
+  Samples force_err_n;                  // |F_board - F_ref| (vectors)
+  Samples force_normal_err_n;           // |F_board . n - F_ref . n| along the outward contact-face normal
+  Samples force_ref_n;                  // |F_ref|
+  Samples force_board_n;                // |F_board|
+  std::uint64_t force_unaligned = 0;    // force reports whose tick's patch state never completed
+  std::uint64_t force_skipped = 0;      // reports while cutting (scaled by the cut's give) or saturated
   Samples handoff_step_n;               // |force after - before| at each hand-off (N)
   std::string identity;
   std::string enabled;
