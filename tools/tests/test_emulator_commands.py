@@ -189,7 +189,9 @@ def test_home_spring_stiffness_changes_the_force(rig: Rig) -> None:
     assert forces[1] > forces[0] > 0.0
 
 
-def test_legacy_self_spring_still_adds_to_the_home_spring(rig: Rig) -> None:
+def test_legacy_self_spring_is_refused_with_its_index(rig: Rig) -> None:
+    """Protocol 1.0 sent a home spring as a spring with a == b; the host sends per-node home springs now and
+    the firmware refuses the old form, so the board answers patch_invalid naming the spring."""
     r = rig
     p = grid_patch(home_ks=0.0, home_kd=0.0)
     msg = patch_to_message(p, ORIGIN)
@@ -197,8 +199,11 @@ def test_legacy_self_spring_still_adds_to_the_home_spring(rig: Rig) -> None:
     r.host.heartbeat()
     r.host.send(msg)
     r.step(2)
-    assert r.device.loop.patch.home_ks[0] == pytest.approx(33.0)
-    assert r.device.state == State.READY
+    assert r.device.state == State.FAULT and r.device.faults & P.FaultBits.PATCH_INVALID
+    fault = r.host.last(P.Fault)
+    assert fault.raised & P.FaultBits.PATCH_INVALID and fault.detail == len(msg.springs) - 1
+    assert "springs" in r.device.last_reason and "home_k_s" in r.device.last_reason
+    assert r.device.loop is None
 
 
 def test_runner_command_clock_ticks_only_on_step() -> None:
@@ -239,3 +244,44 @@ def test_runner_command_clock_ticks_only_on_step() -> None:
         host_bus.shutdown()
         dev_bus.shutdown()
     assert result["ticks"] == 30.0
+
+
+def test_identity_request_does_not_feed_the_watchdog(rig: Rig) -> None:
+    """A host that only handshakes is not driving the board (firmware/app/bus_endpoint.hpp): identity requests
+    every 20 ticks do not keep an armed board alive, while heartbeats at the same period do."""
+    r = rig.armed_with_patch()
+    timeout = r.device.watchdog.timeout_ticks
+    assert timeout > 40
+    for _ in range(timeout // 20 + 2):
+        r.host.identity_request()
+        r.step(20)
+    assert r.device.state == State.TIMEOUT and r.device.faults & P.FaultBits.WATCHDOG_EXPIRED
+    assert r.host.take(P.Identity)  # each request was still answered
+    r.host.command(C.ARM)
+    r.step(1)
+    assert reply(r).status == S.OK
+    r.step(3 * timeout, heartbeat_every=20)
+    assert r.device.state == State.READY and not r.device.faults
+
+
+def test_time_sync_request_feeds_the_watchdog_and_is_answered(rig: Rig) -> None:
+    r = rig.armed_with_patch()
+    timeout = r.device.watchdog.timeout_ticks
+    for k in range(3 * timeout // 20):
+        r.host.send(P.TimeSyncRequest(host_time=1000 + k))
+        r.step(20)
+    assert r.device.state == State.READY and not r.device.faults
+    reps = r.host.take(P.TimeSyncReply)
+    assert [m.host_time for m in reps] == [1000 + k for k in range(3 * timeout // 20)]
+    assert all(b.board_tick > a.board_tick for a, b in zip(reps, reps[1:]))
+
+
+def test_board_messages_on_the_bus_do_not_feed_the_watchdog(rig: Rig) -> None:
+    """Another board's traffic (or an echo) is not the host: it must not keep the output alive."""
+    r = rig.armed_with_patch()
+    timeout = r.device.watchdog.timeout_ticks
+    for k in range(timeout // 10 + 2):
+        r.host.send(P.HeartbeatBoard(state=P.BoardState.READY, seq=k & 0xFF, faults=P.FaultBits(0), uptime=k,
+                                     rx_frames=0, tx_frames=0, rx_errors=0, tx_dropped=0))
+        r.step(10)
+    assert r.device.state == State.TIMEOUT

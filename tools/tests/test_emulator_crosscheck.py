@@ -41,11 +41,12 @@ def press_hold_slide_hold(c: np.ndarray) -> np.ndarray:
     return np.array(pts)
 
 
-def both(replay: Path, technique: Technique, combine: Combine) -> tuple[np.ndarray, np.ndarray]:
+def both(replay: Path, technique: Technique, combine: Combine,
+         push_on_current: bool = True) -> tuple[np.ndarray, np.ndarray]:
     patch = grid_patch(rows=6, cols=6)
     pts = press_hold_slide_hold(patch.homes[patch.faces[patch.contact_face]].mean(axis=0))
     axes = np.tile(UP, (len(pts), 1))
-    cfg = LoopConfig(technique=technique, combine=combine, iterations=8)
+    cfg = LoopConfig(technique=technique, combine=combine, iterations=8, push_on_current=push_on_current)
     ours = run_numpy(patch, cfg, pts, axes)
     r = subprocess.run([str(replay)], input=write_replay(patch, cfg, pts, axes), capture_output=True, text=True,
                        timeout=300)
@@ -59,7 +60,7 @@ def test_replay_writer_covers_the_patch() -> None:
     patch = grid_patch(rows=6, cols=6)
     pts = press_hold_slide_hold(patch.homes[patch.faces[patch.contact_face]].mean(axis=0))
     text = write_replay(patch, LoopConfig(), pts, np.tile(UP, (len(pts), 1)))
-    assert text.count("\n") == 1 + 36 + 1 + len(patch.springs) + 1 + len(patch.faces) + 6 + len(pts)
+    assert text.count("\n") == 1 + 36 + 1 + len(patch.springs) + 1 + len(patch.faces) + 7 + len(pts)
     assert "np." not in text  # plain numbers a C++ stream can read
 
 
@@ -77,16 +78,44 @@ def test_emulator_and_firmware_core_agree(replay: Path, technique: Technique, co
         assert f > 0.1
 
 
-@pytest.mark.xfail(strict=True, reason="known divergence: the 'desired push face node locations' of [0100] are "
-                   "the smallest geometric move along the tool axis in the emulator, a stiffness-weighted move "
-                   "in the core; the held forces differ by 3-25 %")
+# Push face, one reading of [0100] on both sides (the core's statement of it, implemented here
+# independently in numpy): the desired push face node locations are the least-energy patch under the
+# constraint "the face point with the intersection weights b is at the tool point", so each face node
+# carries the share b_i of one point force at the fixed point. The core takes a block-Newton step of
+# each node's 3x3 stiffness and converges every tick; the emulator an isotropic (sum of spring constants)
+# step per tick and converges over ticks. Same fixed point, so the holds agree as tightly as the other
+# techniques when the face is chosen on home positions: the weights b are then a function of the tool
+# point alone and the constrained equilibrium is unique (measured 0.017 % / 0.006 %).
 @pytest.mark.parametrize("combine", [Combine.MEAN, Combine.WEIGHTED])
-def test_push_face_agrees(replay: Path, combine: Combine) -> None:
-    ours, theirs = both(replay, Technique.PUSH_FACE, combine)
+def test_push_face_agrees_face_on_home(replay: Path, combine: Combine) -> None:
+    ours, theirs = both(replay, Technique.PUSH_FACE, combine, push_on_current=False)
+    assert np.array_equal(ours[:, 4], theirs[:, 4])
     assert np.array_equal(ours[:, 5], theirs[:, 5])
     for a, b in HOLDS:
         f = np.abs(theirs[a:b, 3]).max()
-        assert np.abs(ours[a:b, :4] - theirs[a:b, :4]).max() <= REL * f + ABS
+        diff = np.abs(ours[a:b, :4] - theirs[a:b, :4]).max()
+        assert diff <= REL * f + ABS, f"ticks {a}-{b}: force differs by {diff:.3g} N of {f:.3g} N"
+        assert f > 0.1
+
+
+# As the board runs it, the face (and b) chosen on the current, deformed positions ([0108]): then every
+# b on the moved face is a fixed point, and which one a hold settles on depends on the path. After the
+# press both agree as above; after the 3 mm slide the emulator, which lags the tool by a few ticks
+# while the core converges on each tick, comes to rest at a slightly different point of the face:
+# measured 0.27 % of the force. Stated tolerance there: 0.5 % + 10 uN.
+PATH_REL = 5e-3
+
+
+@pytest.mark.parametrize("combine", [Combine.MEAN, Combine.WEIGHTED])
+def test_push_face_agrees_face_on_current(replay: Path, combine: Combine) -> None:
+    ours, theirs = both(replay, Technique.PUSH_FACE, combine, push_on_current=True)
+    assert np.array_equal(ours[:, 4], theirs[:, 4])
+    assert np.array_equal(ours[:, 5], theirs[:, 5])
+    for (a, b), rel in zip(HOLDS, (REL, PATH_REL)):
+        f = np.abs(theirs[a:b, 3]).max()
+        diff = np.abs(ours[a:b, :4] - theirs[a:b, :4]).max()
+        assert diff <= rel * f + ABS, f"ticks {a}-{b}: force differs by {diff:.3g} N of {f:.3g} N"
+        assert f > 0.1
 
 
 def test_through_the_protocol_the_device_matches_the_core(replay: Path) -> None:

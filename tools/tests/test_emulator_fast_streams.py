@@ -6,7 +6,7 @@ import pytest
 
 from hapticsim import protocol as P
 from hapticsim.emulator.device import pack_delta_array, pack_deltas
-from hapticsim.emulator.fast_streams import patch_state_frame, tool_state_frame
+from hapticsim.emulator.fast_streams import force_report_frame, patch_state_frame, tool_state_frame
 from hapticsim.protocol import node_stream
 
 
@@ -50,3 +50,19 @@ def test_tool_state_edge_values_equal_the_codec(point: tuple[float, float, float
     [(_, data)] = P.encode(P.ToolState(tool=0, flags=P.ToolFlags(0), tick=1, point=point, axis=(0.0, 0.0, 1.0)),
                            "fd")
     assert fast.data == data
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_force_report_bytes_equal_the_codec(seed: int) -> None:
+    rng = np.random.default_rng(500 + seed)
+    force = (rng.normal(size=3) * 10 ** rng.uniform(-3, 2)).astype(np.float32)  # up to 100 N: saturates +-32.8
+    if seed % 11 == 0:
+        force[2] = np.nan
+    normal = float(rng.normal() * 10 ** rng.uniform(-3, 2))
+    flags = int(rng.integers(0, 0x3F))
+    tick = int(rng.integers(0, 2**32))
+    fast = force_report_frame(0, flags, tick, force, normal)
+    msg = P.ForceReport(tool=0, flags=P.ToolFlags(flags), tick=tick & 0xFFFF, force=tuple(float(v) for v in force),
+                        normal=normal)
+    [(can_id, data)] = P.encode(msg, "fd")
+    assert (fast.can_id, fast.data) == (can_id, data)

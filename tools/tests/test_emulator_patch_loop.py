@@ -105,16 +105,38 @@ def test_shrink_face_puts_all_three_nodes_on_the_tool_point() -> None:
 
 
 def test_push_face_touches_without_penetrating() -> None:
+    """[0100] read as the least-energy patch with the face point of weights b on the tool point: at
+    convergence the tool point lies on the moved face at those weights, and the face nodes carry the
+    shares b_i of one point force (F_i = -b_i L), so the barycentric combination is that force L."""
     p = grid_patch()
-    loop = PatchLoop(p, LoopConfig(technique=Technique.PUSH_FACE))
+    loop = PatchLoop(p, LoopConfig(technique=Technique.PUSH_FACE, combine=Combine.WEIGHTED, iterations=8,
+                                   push_on_current=False))
     tool = centre(p) + np.array([0.001, -0.0005, -0.003])
-    out = press(loop, tool, 50)
-    tri = loop.x[p.faces[loop.face]]
+    out = press(loop, tool, 1500)
+    tri_nodes = p.faces[loop.face]
+    tri = loop.x[tri_nodes]
     n = np.cross(tri[1] - tri[0], tri[2] - tri[0])
-    assert abs(np.dot(tool - tri[0], n / np.linalg.norm(n))) < 1e-12  # tool point on the moved face
-    # The face moved along the tool axis only (the smallest motion that makes it touch).
-    assert np.allclose(tri[:, :2], p.homes[p.faces[loop.face]][:, :2], atol=1e-15)
+    assert abs(np.dot(tool - tri[0], n / np.linalg.norm(n))) < 1e-9  # tool point on the moved face
+    b = np.array(out.intersection_bary)
+    assert np.allclose(b @ tri, tool, atol=1e-9)  # ... at the intersection point's weights
+    f = loop._elastic_forces()[tri_nodes]
+    lam = -(b @ f) / (b @ b)  # the tool force on the face, least squares over the three
+    assert np.allclose(f, -b[:, None] * lam[None, :], atol=1e-6 * np.linalg.norm(lam))
     assert out.normal_force > 0.0
+    assert out.normal_force == pytest.approx(float(-lam @ out.normal), rel=1e-4)
+    # Not the geometric move along the axis (session 1's reading): the nodes also move sideways.
+    assert np.abs(tri[:, :2] - p.homes[tri_nodes][:, :2]).max() > 1e-5
+
+
+def test_push_face_stiff_light_patch_converges_without_oscillation() -> None:
+    p = grid_patch(rows=7, cols=7, ks=1e6, kd=0.0, home_ks=1e5, home_kd=0.0, mass=1e-5)
+    loop = PatchLoop(p, LoopConfig(technique=Technique.PUSH_FACE, combine=Combine.WEIGHTED))
+    tool = centre(p) - 0.008 * UP
+    hist = [press(loop, tool, 1).normal_force for _ in range(800)]
+    assert all(math.isfinite(h) for h in hist) and np.all(np.isfinite(loop.x))
+    tail = np.array(hist[-100:])
+    assert tail.min() > 0.0 and tail.std() < 1e-3 * tail.mean()
+    assert np.all(np.abs(np.diff(tail)) <= 1e-3 * tail.mean())
 
 
 def test_combine_weights_sum_is_three_times_mean() -> None:
@@ -178,12 +200,19 @@ def test_sliding_changes_face_and_force_stays_continuous(technique: Technique, c
     assert jump < 0.03
 
 
-def test_push_face_mean_weighting_jumps_at_face_changes() -> None:
-    # The patent's unweighted 1/3 average ([0101]) switches a node in or out at full weight when the face
-    # changes (measured 44 %); the barycentric weighting gives that node zero weight at the shared edge.
+def test_push_face_mean_is_a_third_of_the_weighted_force_and_both_are_continuous() -> None:
+    # At the push face fixed point the node forces are F_i = -b_i L and sum b_i = 1, so the patent's 1/3
+    # average ([0101]) is L / 3 and the barycentric combination is L: both are continuous across edges
+    # (measured 3.4 % and 0.5 % of the mean; under session 1's geometric reading the mean jumped 44 %).
     mean_jump, _, _ = slide_jump(Technique.PUSH_FACE, Combine.MEAN)
     weighted_jump, _, _ = slide_jump(Technique.PUSH_FACE, Combine.WEIGHTED)
-    assert mean_jump > 10 * weighted_jump
+    assert mean_jump < 0.05 and weighted_jump < 0.02
+    forces = {}
+    for c in (Combine.MEAN, Combine.WEIGHTED):
+        p = grid_patch(rows=8, cols=8)
+        loop = PatchLoop(p, LoopConfig(technique=Technique.PUSH_FACE, combine=c, iterations=8, push_on_current=False))
+        forces[c] = press(loop, centre(p) + np.array([0.0012, 0.0007, -0.003]), 1500).normal_force
+    assert forces[Combine.WEIGHTED] == pytest.approx(3.0 * forces[Combine.MEAN], rel=1e-3)
 
 
 def test_lift_off_loses_contact_and_frees_the_nodes() -> None:

@@ -1,20 +1,24 @@
 """Emulator benchmarks (never run by the tests): `python -m hapticsim.emulator.bench [--quick]`.
 
-Table 1, real time. What loop rate the emulator reaches, next to a baseline measured in the same run:
-an empty 1 kHz loop on the same clock (the jitter the OS alone gives). Rows: the bare patch loop and
-the whole device tick (patch loop, safety, codec, python-can virtual bus, mechanism and hand) as fast
-as they go, then the whole emulator paced at 1 kHz, with its jitter and missed deadlines.
+Table 1, real time: the whole emulator (patch loop, safety, codec, python-can virtual bus, mechanism and
+hand; 9 board nodes) paced at 1 kHz by the loop of timebase.py, next to the session-1 loop as the
+baseline row, measured in the same run and interleaved (old, new, old, new) so a change of machine load
+hits both: rate reached, lateness of each tick's start (p50/p99/max), missed ticks (started a period or
+more late), periods lost, CPU time per tick. The machine load is printed with the table.
 
-Table 2, force agreement against run time. The reference is a full mesh (a 15 x 15 grid, all nodes
-simulated, 20 propagation passes a tick so it is converged each tick), a numpy stand-in for the host's
-full-mesh reference (the C++ host physics is not callable from here yet). The emulator runs only the
-local patch around the contact, its ring held where the "host" last said: never (ring at home), at
-20 Hz, or every tick, copied from the reference. Error of the haptic normal force (RMS and max, N and
-% of the peak) next to the cost per tick. Same trajectory for all rows: press 4 mm, hold, slide 6 mm.
+Table 2, force agreement against run time, per scenario (press-slide, jerk, tremor of scenarios.py, an
+ideal position-controlled tool): the reference is the host's C++ full-mesh solve (host/contact
+`hapticsim-contact-reference`, reference.py: the whole 15 x 15 grid in static equilibrium with the
+sticky node on the tool, Newton-converged at every sample). Baseline row: the emulator's own numpy full
+mesh (all nodes, 20 passes a tick). Then the emulator's local patch (7 x 7) with 1 or 4 passes a
+tick and its ring held at home, updated at 20 Hz or every tick from the numpy full mesh (standing in for
+the host's propagation). Error of the haptic normal force (p50/p95/max, N, and max as % of the peak)
+next to the cost per tick; the reference's own cost per sample is its wall time (process included).
 """
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import time
 import uuid
@@ -29,79 +33,95 @@ from .emulator import Emulator  # noqa: E402
 from .host_stub import HostStub  # noqa: E402
 from .patch import Patch, grid_patch  # noqa: E402
 from .patch_loop import LoopConfig, PatchLoop, Technique  # noqa: E402
+from .reference import find_reference, reference_forces  # noqa: E402
 from .scenarios import make_scenario  # noqa: E402
 from .timebase import RealTimeClock  # noqa: E402
 
 UP = np.array([0.0, 0.0, 1.0])
 
 
-def _rate_row(name: str, seconds_per_tick: float, base: float) -> str:
-    """base: the bare 9-node patch loop measured in the same run (the ratio column)."""
-    return (f"| {name:<46} | {seconds_per_tick * 1e6:10.1f} | {1.0 / seconds_per_tick:9.0f} | "
-            f"{seconds_per_tick / 1e-3:8.2f} | {seconds_per_tick / base:9.2f} |")
+class Session1Clock:
+    """The session-1 real-time loop, kept here only as the baseline row of Table 1: float perf_counter
+    deadlines, a 0.2 ms spin, and a re-anchored schedule after every tick more than one period late (the
+    lost periods are never made up), lateness appended to a list."""
+
+    def __init__(self, period_s: float = 1e-3, spin_s: float = 2e-4) -> None:
+        self.period_s, self.spin_s = period_s, spin_s
+        self.t0 = time.perf_counter()
+        self.ticks = 0
+        self.missed = 0
+        self.late_s: list[float] = []
+
+    def wait_next(self) -> None:
+        self.ticks += 1
+        deadline = self.t0 + self.ticks * self.period_s
+        now = time.perf_counter()
+        if now > deadline + self.period_s:
+            self.missed += 1
+            self.t0 = now - self.ticks * self.period_s
+            deadline = now
+        remaining = deadline - now - self.spin_s
+        if remaining > 0:
+            time.sleep(remaining)
+        while time.perf_counter() < deadline:
+            pass
+        self.late_s.append(time.perf_counter() - deadline)
 
 
-def table_real_time(quick: bool) -> None:
-    n_rt = 500 if quick else 2000
-    # Baseline: the empty paced loop.
-    rt = RealTimeClock(1e-3)
-    t0 = time.perf_counter()
-    for _ in range(n_rt):
-        rt.wait_next()
-    base_wall = (time.perf_counter() - t0) / n_rt
-    base = rt.stats.summary()
-    print("\nTable 1: loop rate (machine load average %.1f)" % os.getloadavg()[0])
-    print("| loop                                           | us / tick  | max Hz    | x 1 ms   | x base    |")
-    print("|------------------------------------------------|------------|-----------|----------|-----------|")
-    rows_out: list[tuple[str, float]] = [("empty loop paced at 1 kHz", base_wall)]
-    for rows in (5, 6, 7):
-        p = grid_patch(rows=rows, cols=rows)
-        loop = PatchLoop(p, LoopConfig())
-        c = p.homes[p.faces[p.contact_face]].mean(axis=0) - 0.003 * UP
-        n = 300 if quick else 1500
-        loop.tick(c, UP)
-        t0 = time.perf_counter()
-        for _ in range(n):
-            loop.tick(c, UP)
-        per = (time.perf_counter() - t0) / n
-        board = int((~p.ring).sum())
-        rows_out.append((f"patch loop only, {board} board + {rows * 4 - 4} ring nodes", per))
-    for rows in (5, 6):  # 7 x 7 has 72 faces, more than the protocol's 64
-        emu, host, hb = _device_rig(rows)
-        n = 300 if quick else 1500
-        t0 = time.perf_counter()
-        for k in range(n):
-            emu.step()
-            if k % 50 == 0:
-                host.heartbeat()
-                _drain(hb)
-        per = (time.perf_counter() - t0) / n
-        rows_out.append((f"device + codec + bus + hand, {int((rows - 2) ** 2)} board nodes", per))
-        emu.link.bus.shutdown()
-        hb.shutdown()
-    emu, host, hb = _device_rig(5)
-    rt = RealTimeClock(1e-3)
-    t0 = time.perf_counter()
-    for k in range(n_rt):
+def _paced(emu: Emulator, host: HostStub, hb: can.BusABC, clock: str, seconds: float) -> dict[str, float]:
+    """The whole emulator (patch loop, safety, codec, bus, mechanism and hand) paced at 1 kHz."""
+    n = int(round(seconds * 1000))
+    gc.collect()
+    if clock == "new":
+        gc.freeze()
+    rt: RealTimeClock | Session1Clock = RealTimeClock(1e-3) if clock == "new" else Session1Clock(1e-3)
+    cpu0, t0 = time.thread_time(), time.perf_counter()
+    for k in range(n):
         rt.wait_next()
         emu.step()
         if k % 50 == 0:
             host.heartbeat()
             _drain(hb)
-    wall = (time.perf_counter() - t0) / n_rt
-    s = rt.stats.summary()
-    rows_out.append(("whole emulator paced at 1 kHz, 9 board nodes", wall))
-    base_loop = rows_out[1][1]  # baseline: the bare 9-node patch loop of this run
-    for name, per in rows_out:
-        print(_rate_row(name, per, base_loop))
-    print("\n| paced loop                  | ticks | missed | late p50 us | late p99 us | late max us |")
-    print("|-----------------------------|-------|--------|-------------|-------------|-------------|")
-    print(f"| baseline (empty)            | {base['ticks']:5.0f} | {base['missed']:6.0f} | {base['p50_us']:11.1f} | "
-          f"{base['p99_us']:11.1f} | {base['max_us']:11.1f} |")
-    print(f"| emulator (9 board nodes)    | {s['ticks']:5.0f} | {s['missed']:6.0f} | {s['p50_us']:11.1f} | "
-          f"{s['p99_us']:11.1f} | {s['max_us']:11.1f} |")
-    emu.link.bus.shutdown()
-    hb.shutdown()
+    wall = time.perf_counter() - t0
+    cpu = time.thread_time() - cpu0
+    gc.unfreeze()
+    if isinstance(rt, RealTimeClock):
+        st = rt.stats.summary()
+        late = np.array(rt.stats.late_s[:n]) * 1e6
+        missed, skipped = st["missed"], st["skipped"]
+    else:
+        late = np.array(rt.late_s) * 1e6
+        # The session-1 loop counted a missed tick only when it re-anchored; count both ways here.
+        missed, skipped = float(np.sum(late >= 1000.0)), float(rt.missed)
+    return {"rate": n / wall, "p50": float(np.percentile(late, 50)), "p99": float(np.percentile(late, 99)),
+            "max": float(late.max()), "missed": missed, "lost": 1000.0 * wall - n if clock == "old" else skipped,
+            "cpu_us": cpu / n * 1e6}
+
+
+def table_real_time(quick: bool) -> None:
+    seconds = 2.0 if quick else 10.0
+    load0 = os.getloadavg()[0]
+    rows: list[tuple[str, dict[str, float]]] = []
+    for clock in ("old", "new", "old", "new"):  # interleaved, so a change of machine load hits both
+        emu, host, hb = _device_rig(5)
+        rows.append((clock, _paced(emu, host, hb, clock, seconds)))
+        emu.link.bus.shutdown()
+        hb.shutdown()
+    load1 = os.getloadavg()[0]
+    print(f"\nTable 1: the whole emulator paced at 1 kHz, 9 board nodes, {seconds:.0f} s per row, python-can "
+          f"virtual bus; machine load average {load0:.1f} -> {load1:.1f} (2 cores)")
+    print("| loop                                     | rate Hz | x base | late p50 us | late p99 us | late max us |"
+          " missed | lost/skipped | CPU us/tick |")
+    print("|------------------------------------------|---------|--------|-------------|-------------|-------------|"
+          "--------|--------------|-------------|")
+    base = next(r for c, r in rows if c == "old")["rate"]
+    for i, (clock, r) in enumerate(rows):
+        name = ("baseline: session-1 loop (re-anchors)" if clock == "old" else "new loop (sleep+spin, catch-up)") + \
+            f" #{i // 2 + 1}"
+        print(f"| {name:<40} | {r['rate']:7.1f} | {r['rate'] / base:6.3f} | {r['p50']:11.1f} | {r['p99']:11.1f} | "
+              f"{r['max']:11.1f} | {r['missed']:6.0f} | {r['lost']:12.0f} | {r['cpu_us']:11.1f} |")
+    print("(missed: ticks that started a period or more late; lost/skipped: periods the old loop dropped by "
+          "re-anchoring, deadlines the new one gave up after a stall of > 20 periods)")
 
 
 def _drain(bus: can.BusABC) -> None:
@@ -131,14 +151,6 @@ def _device_rig(rows: int) -> tuple[Emulator, HostStub, can.BusABC]:
     return emu, host, hb
 
 
-def _trajectory(c: np.ndarray, quick: bool) -> np.ndarray:
-    n_press, n_hold, n_slide = (150, 50, 150) if quick else (300, 200, 300)
-    pts = [c + 0.001 * UP - min(1.0, k / n_press) * 0.005 * UP for k in range(n_press + n_hold)]
-    end = pts[-1]
-    pts += [end + np.array([0.006 * k / n_slide, 0.0, 0.0]) for k in range(1, n_slide + 1)]
-    return np.array(pts)
-
-
 def _sub_patch(rows: int, spacing: float, full_rows: int) -> tuple[Patch, np.ndarray]:
     """A rows x rows patch aligned on the centre cell of the full grid; returns it and, per patch node,
     the index of the same node in the full grid."""
@@ -150,47 +162,77 @@ def _sub_patch(rows: int, spacing: float, full_rows: int) -> tuple[Patch, np.nda
     return p, idx
 
 
+def _errors(f: np.ndarray, ref: np.ndarray, peak: float) -> str:
+    e = np.abs(f - ref)
+    return (f"{np.percentile(e, 50):9.4f} | {np.percentile(e, 95):9.4f} | {e.max():9.4f} | "
+            f"{e.max() / peak * 100:8.1f} |")
+
+
 def table_agreement(quick: bool) -> None:
+    """Table 2: the emulator's haptic normal force against the host's C++ full-mesh reference."""
+    exe, why = find_reference()
+    if exe is None:
+        print(f"\nTable 2 skipped: {why}")
+        return
     full_rows, spacing = 15, 0.01
     full = grid_patch(rows=full_rows, cols=full_rows, spacing=spacing)
-    cap = (400, 2000, 1000)
-    ref = PatchLoop(full, LoopConfig(iterations=20, capacity=cap))
     c = full.homes[full.faces[full.contact_face]].mean(axis=0)
-    pts = _trajectory(c, quick)
-    t0 = time.perf_counter()
-    ref_f, ref_x = [], []
-    for p in pts:
-        ref_f.append(ref.tick(p, UP).normal_force)
-        ref_x.append(ref.x.copy())
-    ref_cost = (time.perf_counter() - t0) / len(pts)
-    ref_f = np.array(ref_f)
-    peak = np.abs(ref_f).max()
-    print(f"\nTable 2: haptic normal force vs the full-mesh reference ({full_rows}x{full_rows} grid, "
-          f"{len(pts)} ticks, peak {peak:.3f} N, sticky node)")
-    print("| configuration                          | us / tick | x ref  | RMS err N | max err N | max err % |")
-    print("|----------------------------------------|-----------|--------|-----------|-----------|-----------|")
-    print(f"| reference: full mesh, 20 passes/tick   | {ref_cost * 1e6:9.0f} | {1.0:6.3f} | {0.0:9.4f} | "
-          f"{0.0:9.4f} | {0.0:9.2f} |")
-    for rows in (5, 7):
-        for iters in (1, 4):
-            for ring_every in (0, 50, 1):
-                sub, idx = _sub_patch(rows, spacing, full_rows)
-                loop = PatchLoop(sub, LoopConfig(iterations=iters))
-                ring_nodes = np.flatnonzero(sub.ring)
-                f = []
-                cost = 0.0
-                for k, p in enumerate(pts):
-                    if ring_every and k % ring_every == 0:
-                        loop.set_ring(ring_nodes, ref_x[k - 1][idx[ring_nodes]] if k else sub.homes[ring_nodes])
-                    t1 = time.perf_counter()
-                    f.append(loop.tick(p, UP).normal_force)
-                    cost += time.perf_counter() - t1
-                err = np.array(f) - ref_f
-                ring = {0: "ring at home", 50: "ring at 20 Hz", 1: "ring every tick"}[ring_every]
-                name = f"patch {rows}x{rows}, {iters} pass, {ring}"
-                per = cost / len(pts)
-                print(f"| {name:<38} | {per * 1e6:9.0f} | {per / ref_cost:6.3f} | {np.sqrt(np.mean(err ** 2)):9.4f} | "
-                      f"{np.abs(err).max():9.4f} | {np.abs(err).max() / peak * 100:9.2f} |")
+    every = 20 if quick else 10
+    scenarios = ("press-slide",) if quick else ("press-slide", "jerk", "tremor")
+    for scen in scenarios:
+        traj = make_scenario(scen, c)
+        ticks = int(traj.end_time * 1000)
+        pts = np.array([traj.position((k + 1) * 1e-3) for k in range(ticks)])
+        sample = np.arange(every - 1, ticks, every)          # ticks the reference is evaluated on
+        axes = np.tile(UP, (len(sample), 1))
+        t0 = time.perf_counter()
+        ref = reference_forces(exe, full, Technique.STICKY_NODE, (sample + 1) * 1e-3, pts[sample], axes)
+        ref_cost = (time.perf_counter() - t0) / len(sample)
+        ref_fn = ref[:, 3]                                    # outward normal of the flat grid: +z
+        peak = float(np.abs(ref_fn).max())
+        print(f"\nTable 2 ({scen}): haptic normal force vs the host's C++ full-mesh reference "
+              f"({exe.name}, {full_rows}x{full_rows} grid, sticky node, Newton-converged every sample), "
+              f"{len(sample)} samples (every {every} ticks of {ticks}), peak {peak:.3f} N; "
+              f"load average {os.getloadavg()[0]:.1f}")
+        print("| configuration                                 | us / tick | x base | err p50 N | err p95 N | "
+              "err max N | max % pk |")
+        print("|-----------------------------------------------|-----------|--------|-----------|-----------|"
+              "-----------|----------|")
+        print(f"| {'reference: C++ full mesh (host/contact)':<45} | {ref_cost * 1e6:9.0f} |      - |         0 |"
+              f"         0 |         0 |      0.0 |")
+        # Baseline: the emulator's own numpy full mesh (all 225 nodes, 20 passes a tick).
+        loop = PatchLoop(full.copy(), LoopConfig(iterations=20, capacity=(400, 2000, 1000)))
+        f_full, x_full = np.zeros(ticks), np.zeros((ticks, full.node_count, 3))
+        cost = 0.0
+        for k in range(ticks):
+            t1 = time.perf_counter()
+            f_full[k] = loop.tick(pts[k], UP).normal_force
+            cost += time.perf_counter() - t1
+            x_full[k] = loop.x
+        base = cost / ticks
+        print(f"| baseline: numpy full mesh, 20 passes/tick     | {base * 1e6:9.0f} | {1.0:6.3f} | "
+              f"{_errors(f_full[sample], ref_fn, peak)}")
+        # 7 x 7 only: the slides go 15 mm from the centre, onto faces of a 5 x 5 patch's ring, where a
+        # host would have handed off the next patch long before (the bench has no hand-off).
+        for rows in (7,):
+            for iters in (1, 4):
+                for ring_every in (0, 50, 1):
+                    sub, idx = _sub_patch(rows, spacing, full_rows)
+                    loop = PatchLoop(sub, LoopConfig(iterations=iters))
+                    ring_nodes = np.flatnonzero(sub.ring)
+                    f = np.zeros(ticks)
+                    cost = 0.0
+                    for k in range(ticks):
+                        if ring_every and k % ring_every == 0 and k:
+                            # The host's ring update: where the full mesh had those nodes a tick ago.
+                            loop.set_ring(ring_nodes, x_full[k - 1][idx[ring_nodes]])
+                        t1 = time.perf_counter()
+                        f[k] = loop.tick(pts[k], UP).normal_force
+                        cost += time.perf_counter() - t1
+                    ring = {0: "ring at home", 50: "ring at 20 Hz", 1: "ring every tick"}[ring_every]
+                    name = f"patch {rows}x{rows}, {iters} pass/tick, {ring}"
+                    per = cost / ticks
+                    print(f"| {name:<45} | {per * 1e6:9.0f} | {per / base:6.3f} | {_errors(f[sample], ref_fn, peak)}")
 
 
 def main() -> None:

@@ -58,11 +58,23 @@ class ClosedLoop:
         # The hand's intent changes slowly next to a tick: sample it once at the tick midpoint and
         # interpolate, then let only the impedance (fast) part follow the substeps.
         xd0, vd = self.hand.target(self.t + 0.5 * self.dt)
+        # The substeps in plain floats: the hand impedance k (xd - x) + b (vd - v) on three-element
+        # numpy arrays costs more in call overhead than the arithmetic, four times a tick.
+        k_h, b_h = self.hand.impedance.stiffness, self.hand.impedance.damping
+        x0, v0 = xd0.tolist(), vd.tolist()
+        motor = self.force.tolist()
+        mech = self.mech
+        r = mech.p.drum_radius_m
+        org = mech.p.origin_m.tolist()
+        fh_l = [0.0, 0.0, 0.0]
         for k in range(self.substeps):
-            xd = xd0 + vd * ((k + 0.5) * h - 0.5 * self.dt)
-            fh = self.hand.force_towards(xd, vd, self.mech.position(), self.mech.velocity())
-            self.mech.step(self.force, fh, h)
+            off = (k + 0.5) * h - 0.5 * self.dt
+            q, qd = mech.q, mech.qd
+            fh_l = [k_h * (x0[i] + v0[i] * off - (org[i] + r * float(q[i]))) + b_h * (v0[i] - r * float(qd[i]))
+                    for i in range(3)]
+            mech.step(motor, fh_l, h)
             self.t += h
+        fh = np.array(fh_l)
         tr = self.trace
         tr.t.append(self.t)
         tr.target.append(self.hand.trajectory.position(self.t))

@@ -12,6 +12,7 @@ text format on stdin and prints one line per tick:
     technique T                     0 sticky node, 1 shrink face, 2 push face
     combine C                       0 mean (1/3), 2 barycentric b_i / sum b_j^2
     iterations I                    propagation passes per tick ([0130] first bullet)
+    push_on_current P               1: push face chooses its face on the current positions, 0: on home
     dt S                            tick period (s)
     ticks T                         then T lines: px py pz ax ay az
   output, per tick:                 fx fy fz fn in_contact face
@@ -71,7 +72,8 @@ def write_replay(patch: Patch, cfg: LoopConfig, points: npt.NDArray[np.float64],
     out.append(f"faces {len(patch.faces)}")
     out += [f"{int(a)} {int(b)} {int(c)}" for a, b, c in patch.faces]
     out += [f"contact_face {patch.contact_face}", f"technique {int(cfg.technique)}", f"combine {int(cfg.combine)}",
-            f"iterations {cfg.iterations}", f"dt {float(cfg.dt)!r}", f"ticks {len(points)}"]
+            f"iterations {cfg.iterations}", f"push_on_current {int(cfg.push_on_current)}", f"dt {float(cfg.dt)!r}",
+            f"ticks {len(points)}"]
     out += [num(*p, *a) for p, a in zip(points, axes)]
     return "\n".join(out) + "\n"
 

@@ -16,7 +16,7 @@ Protocol 2.0 choices (protocol/README.md, "Commands"):
   * `step` runs only on a lock-step board (DeviceConfig.lockstep): the runner ticks while
     `steps_remaining` > 0 and the reply goes out after the last tick.
   * Home springs: `home_k_s` / `home_k_d` of each patch_node ([0044]). A spring with a == b (the 1.0
-    stand-in) is still added to its node's home spring until every host sends the node fields.
+    stand-in) is refused with patch_invalid, as the firmware does.
   * Ring node home positions: the `pos` of each ring entry in the download; ring_update deltas are
     displacements from it, the same node_delta encoding as patch_state.
 """
@@ -31,7 +31,7 @@ import numpy.typing as npt
 from hapticsim.protocol import _spec as P
 from hapticsim.protocol import node_stream
 
-from .fast_streams import patch_state_frame, tool_state_frame
+from .fast_streams import force_report_frame, patch_state_frame, tool_state_frame
 from .patch import Patch, PatchError
 from .patch_loop import Combine, LoopConfig, LoopEvent, PatchLoop, Technique
 from .registers import RegisterFile
@@ -50,17 +50,21 @@ _TECHNIQUE_FEATURE = {Technique.STICKY_NODE: P.FeatureBits.STICKY_NODE,
 
 def pack_delta_array(d: npt.NDArray[np.float64]) -> tuple[int, npt.NDArray[np.int64]]:
     """node_stream.pack vectorised (the same bytes; a test pins the equality): block scale chosen so the
-    largest component fits 127 LSB, round half away from zero, saturating at +-127 with bit 7 set."""
-    finite = np.isfinite(d)
-    largest = float(np.max(np.abs(np.where(finite, d, 0.0)))) if d.size else 0.0
+    largest component fits 127 LSB, round half away from zero, saturating at +-127 with bit 7 set.
+    The all-finite case (every tick) takes one pass less than the general one."""
+    finite_all = bool(np.isfinite(d).all())
+    x = d if finite_all else np.where(np.isfinite(d), d, 0.0)
+    largest = float(np.abs(x).max()) if x.size else 0.0
     shift = 0
     while shift < node_stream.MAX_SHIFT and largest / node_stream.resolution(shift) > 127.49:
         shift += 1
-    q = np.where(finite, d, 0.0) / node_stream.resolution(shift)
-    r = np.sign(q) * np.floor(np.abs(q) + 0.5)
-    sat = bool(np.any(np.abs(r) > 127)) or not bool(finite.all())
-    r = np.clip(r, -127, 127).astype(np.int64)
-    return shift | (node_stream.SATURATED if sat else 0), r
+    q = x / node_stream.resolution(shift)
+    r = np.trunc(q + np.copysign(0.5, q))  # half away from zero
+    over = r.size > 0 and float(np.abs(r).max()) > 127.0
+    sat = over or not finite_all
+    if over:
+        r = np.clip(r, -127, 127)
+    return shift | (node_stream.SATURATED if sat else 0), r.astype(np.int64)
 
 
 def pack_deltas(d: npt.NDArray[np.float64]) -> tuple[int, list[P.NodeDelta]]:
@@ -77,12 +81,12 @@ class DeviceConfig:
     tool_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     watchdog_ramp_ms: float = 20.0       # force reaches zero this long after the expiry (the bound)
     cutting_tool: bool = True
-    # None: per technique. Push face uses the barycentric weights: the unweighted 1/3 mean jumps by ~40 %
-    # when the face changes under a sliding tool, the weighted one ~1 %; shrink face the other way round
-    # (11 % vs 24 %). tools/tests/test_emulator_patch_loop.py measures them.
+    # None: per technique. Push face uses the barycentric weights (the tool force itself; the 1/3 mean is a
+    # third of it): 0.5 % largest step when the face changes under a sliding tool, the mean 3.4 %; shrink
+    # face the 1/3 mean (11 %; the weighted one 24 %). tools/tests/test_emulator_patch_loop.py measures them.
     combine: Combine | None = None
     iterations: int = 1
-    max_node_step_m: float = 0.002
+    max_node_step_m: float = 0.015   # a jerk cannot throw a node across the patch; a hand-over completes in a tick
     # Lock-step board: time advances only by `command step` (tests, bus-clock runs). A real-time board
     # answers step with `unsupported`.
     lockstep: bool = False
@@ -169,10 +173,14 @@ class Device:
 
     def receive(self, msg: object) -> None:
         self.rx_frames += 1
-        self.watchdog.feed()
         if isinstance(msg, P.IdentityRequest):
+            # A handshake alone does not feed the watchdog (as in firmware/app/bus_endpoint.hpp): a host that
+            # only handshakes is not driving the board, so it must not keep an armed output alive.
             self._on_identity(msg)
-        elif isinstance(msg, P.HeartbeatHost):
+            return
+        if getattr(msg, "DIR", "") == "h2b":
+            self.watchdog.feed()  # any other valid host frame does (messages.yaml, heartbeat_host)
+        if isinstance(msg, P.HeartbeatHost):
             self._on_heartbeat(msg)
         elif isinstance(msg, P.RegisterRead):
             self._on_register_read(msg)
@@ -351,10 +359,10 @@ class Device:
             if b >= n + r:
                 raise PatchError("springs", i, (a, b), f"b: a node index < {n} or a ring index < {n + r}")
             if a == b:
-                # Protocol 1.0 stand-in for a home spring, kept until every host sends the node fields.
-                home_ks[a] += s.k_s
-                home_kd[a] += s.k_d * gain_kd
-                continue
+                # Protocol 1.0's stand-in for a home spring. Every host now sends the node fields (host/app,
+                # host_stub), and the firmware refuses it (firmware/app/patch_download.cpp): so does the board.
+                raise PatchError("springs", i, (a, b), "a != b (home springs travel in the patch_node's "
+                                 "home_k_s / home_k_d since protocol 2.0)")
             edges.append((a, b))
             ks.append(s.k_s)
             kd.append(s.k_d * gain_kd)
@@ -490,8 +498,12 @@ class Device:
                                        point=tuple(float(v) for v in self.tool_point),
                                        axis=tuple(float(v) for v in self.cfg.tool_axis), jaw=0.0))
         if self._due(self.regs["force_report_rate"]):
-            self._send(P.ForceReport(tool=0, flags=flags, tick=self.tick_count & 0xFFFF,
-                                     force=tuple(float(v) for v in self.last_force), normal=float(self.last_normal)))
+            if self.fast_streams:
+                self._send(force_report_frame(0, int(flags), self.tick_count, self.last_force, self.last_normal))
+            else:
+                self._send(P.ForceReport(tool=0, flags=flags, tick=self.tick_count & 0xFFFF,
+                                         force=tuple(float(v) for v in self.last_force),
+                                         normal=float(self.last_normal)))
         if self.loop is not None and self._due(self.regs["patch_state_rate"]):
             self._patch_state()
         if self._due(self.regs["heartbeat_rate"]):
@@ -522,8 +534,8 @@ class Device:
         while i < len(sel):
             chunk = sel[i:i + cap]
             # Slices carry consecutive indices: split where round-robin wraps.
-            brk = np.nonzero(np.diff(chunk) != 1)[0]
-            if brk.size:
+            if int(chunk[-1]) - int(chunk[0]) != len(chunk) - 1:
+                brk = np.nonzero(np.diff(chunk) != 1)[0]
                 chunk = chunk[:brk[0] + 1]
             if self.fast_streams:
                 scale, q = pack_delta_array(d[chunk])

@@ -16,6 +16,7 @@ SI units (s, m, N); state is the board_state value; face is -1 when not in conta
 """
 from __future__ import annotations
 
+import gc
 import io
 import logging
 import math
@@ -121,6 +122,11 @@ class Emulator:
         next_status = 0.0
         bus_t0: float | None = None
         last_frame = time.perf_counter()
+        if rt is not None:
+            # Everything built so far is long-lived: freeze it out of the collector, so the cyclic GC's
+            # occasional full pass over the heap (milliseconds) does not land inside a 1 ms tick.
+            gc.collect()
+            gc.freeze()
         try:
             while ticks is None or n < ticks:
                 if clock == "command":
@@ -161,8 +167,8 @@ class Emulator:
                 if status is not None and self.t >= next_status:
                     next_status = self.t + status_period
                     extra = ""
-                    if rt is not None and rt.stats.late_s:
-                        s = rt.stats.summary()
+                    if rt is not None and rt.stats.ticks:
+                        s = rt.stats.summary(last=1000)
                         extra = f" jitter p99={s['p99_us']:.0f}us missed={int(s['missed'])}"
                     status.write("\r" + self.device.status_line() + extra + "   ")
                     status.flush()

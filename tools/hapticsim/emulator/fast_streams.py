@@ -1,4 +1,4 @@
-"""Byte-exact fast paths for the two 1 kHz streams (tool_state and patch_state) on CAN FD.
+"""Byte-exact fast paths for the 1 kHz streams (tool_state, patch_state, force_report) on CAN FD.
 
 The generated Python codec interprets its layout tables field by field, which costs ~0.3 ms a message in
 CPython: two such messages per tick would eat most of a 1 ms real-time tick. These functions pack the
@@ -27,6 +27,11 @@ assert [(f.name, f.base, f.count) for f in P.ToolState.LAYOUT] == [
 assert [(f.name, f.base) for f in P.PatchState.LAYOUT][:6] == [
     ("patch_id", "u8"), ("seq", "u8"), ("tick", "u16"), ("first_node", "u8"), ("scale", "u8"), ("count", "u8")], \
     "patch_state layout changed: update fast_streams.py"
+assert [(f.name, f.base, f.count) for f in P.ForceReport.LAYOUT] == [
+    ("tool", "u8", 1), ("flags", "u8", 1), ("tick", "u16", 1), ("force", "i16", 3), ("normal", "i16", 1)], \
+    "force_report layout changed: update fast_streams.py"
+_FORCE = struct.Struct("<BBH3hh")
+_RES_FORCE = {f.name: f.scale for f in P.ForceReport.LAYOUT}
 _SAT_TOOL = int(P.ToolFlags.SATURATED)
 _I16 = (-0x8000, 0x7FFF)
 
@@ -79,3 +84,13 @@ def patch_state_frame(patch_id: int, seq: int, tick: int, first_node: int, scale
     head = struct.pack("<BBHBBB", patch_id & 0xFF, seq & 0xFF, tick & 0xFFFF, first_node, scale, k)
     data = head + deltas.astype(np.int8).tobytes()
     return RawFrame(P.PatchState.ID, data + bytes(fd_round_up(len(data)) - len(data)))
+
+
+def force_report_frame(tool: int, flags: int, tick: int, force: npt.ArrayLike, normal: float) -> RawFrame:
+    """force_report (its rate register goes up to 1 kHz: the HIL bench reads it every tick)."""
+    f, s1 = _quantize(force, _RES_FORCE["force"])
+    n, s2 = _quantize((normal,), _RES_FORCE["normal"])
+    if s1 or s2:
+        flags |= _SAT_TOOL
+    data = _FORCE.pack(tool, flags, tick & 0xFFFF, *f, n[0])
+    return RawFrame(P.ForceReport.ID, data + bytes(fd_round_up(len(data)) - len(data)))

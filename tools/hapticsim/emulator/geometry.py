@@ -82,7 +82,8 @@ class FixedFaces:
 
     Everything that depends only on the triangles is computed once at patch load: the normal N, N . a0,
     and the dual basis G1, G2 of the edges (G_i . e_j = delta_ij within the plane), so a tick's test of
-    every face is four matrix-vector products: t = (N.a0 - N.p) / (N.d), and the barycentric
+    every face is two matrix-vector products (N, G1, G2 stacked, against p and d): t = (N.a0 - N.p) / (N.d),
+    and the barycentric
     u = G1.(p - a0) + t G1.d, v likewise. A patch has at most a few dozen faces, so testing them all costs
     less than selecting the candidates first; block 540's preference for the current face and then its
     neighbours is applied to the result."""
@@ -100,15 +101,20 @@ class FixedFaces:
         self.g1a0 = np.einsum("ij,ij->i", self.g1, a0)
         self.g2a0 = np.einsum("ij,ij->i", self.g2, a0)
         self.a0 = a0
+        # n, g1, g2 stacked: a tick's test is two matrix-vector products (point and direction) instead of six.
+        self.stack = np.concatenate([self.n, self.g1, self.g2])
+        self.f = len(faces)
 
     def test(self, p: FloatArray, d: FloatArray, eps: float = 1e-9) -> tuple[FloatArray, FloatArray,
                                                                             FloatArray, FloatArray]:
         """(hit mask, t, u, v) for every face; hit needs t >= 0 (the tool point below the face)."""
-        nd = self.n @ d
+        f = self.f
+        sp, sd = self.stack @ p, self.stack @ d
+        nd = sd[:f]
         ok = np.abs(nd) > 1e-12
-        t = (self.na0 - self.n @ p) / np.where(ok, nd, 1.0)
-        u = self.g1 @ p - self.g1a0 + t * (self.g1 @ d)
-        v = self.g2 @ p - self.g2a0 + t * (self.g2 @ d)
+        t = (self.na0 - sp[:f]) / np.where(ok, nd, 1.0)
+        u = sp[f:2 * f] - self.g1a0 + t * sd[f:2 * f]
+        v = sp[2 * f:] - self.g2a0 + t * sd[2 * f:]
         hit = ok & (t >= 0.0) & (u >= -eps) & (v >= -eps) & (u + v <= 1.0 + eps)
         return hit, t, u, v
 

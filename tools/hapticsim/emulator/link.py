@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import can
 
 from hapticsim import protocol as P
+from hapticsim.vbus.python_can_plugin import VirtualBusFd
+from hapticsim.vbus.wire import WireFrame, format_send
 
 from .device import Device
 from .fast_streams import RawFrame
@@ -29,7 +31,8 @@ class LinkStats:
 
 
 class BusLink:
-    def __init__(self, bus: can.BusABC, device: Device, profile: str = "fd", reassembly_timeout: float = 0.05) -> None:
+    def __init__(self, bus: can.BusABC, device: Device, profile: str = "fd", reassembly_timeout: float = 0.05,
+                 batch_io: bool = True) -> None:
         self.bus = bus
         self.device = device
         self.profile = profile
@@ -38,6 +41,9 @@ class BusLink:
         self.sender = P.Sender(profile)
         self.stats = LinkStats()
         device.fast_streams = self.fd
+        # The virtual bus's own python-can interface: its socket takes a tick's frames in one write.
+        sock = getattr(bus, "_sock", None) if isinstance(bus, VirtualBusFd) else None
+        self._batch_sock = sock if batch_io else None
 
     def poll(self, max_frames: int = 1000) -> int:
         """Drains the frames waiting on the bus into the device; returns how many were read."""
@@ -73,21 +79,40 @@ class BusLink:
         self.device.rx_error(reason)
 
     def flush(self) -> int:
-        """Sends everything the device queued; returns the number of frames sent."""
-        sent = 0
+        """Sends everything the device queued; returns the number of frames sent.
+
+        On the project's virtual bus (the hapticsim_vbus interface) a tick's frames go out in one socket
+        write: the server reads its socketcand elements as a stream, and one system call a tick instead
+        of one a frame is what lets the 1 kHz loop keep its budget. Other buses get one send per frame."""
+        frames: list[tuple[int, bytes]] = []
         for msg in self.device.take_outbox():
             if isinstance(msg, RawFrame):
-                sent += self._send_frame(msg.can_id, msg.data)
+                frames.append((msg.can_id, msg.data))
                 continue
             try:
-                frames = self.sender.encode(msg)
+                frames += self.sender.encode(msg)
             except P.CodecError as e:
                 log.error("cannot encode %s: %s", type(msg).__name__, e)
                 self.device.tx_dropped += 1
-                continue
-            for can_id, data in frames:
-                sent += self._send_frame(can_id, data)
-        return sent
+        if not frames:
+            return 0
+        if self._batch_sock is not None:
+            return self._send_batch(frames)
+        return sum(self._send_frame(can_id, data) for can_id, data in frames)
+
+    def _send_batch(self, frames: list[tuple[int, bytes]]) -> int:
+        text = "".join(format_send(WireFrame(arbitration_id=can_id, data=data, is_extended_id=False, is_fd=self.fd,
+                                             bitrate_switch=self.fd)) for can_id, data in frames)
+        try:
+            self._batch_sock.sendall(text.encode("ascii"))  # type: ignore[union-attr]
+        except OSError as e:
+            self.device.tx_dropped += len(frames)
+            self.stats.tx_dropped += len(frames)
+            log.warning("send of %d frames failed: %s", len(frames), e)
+            return 0
+        self.device.tx_frames += len(frames)
+        self.stats.tx_frames += len(frames)
+        return len(frames)
 
     def _send_frame(self, can_id: int, data: bytes) -> int:
         try:

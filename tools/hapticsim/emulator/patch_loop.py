@@ -8,18 +8,24 @@ Per tick (DESIGN.md, patent [0087]-[0112]):
      on the HOME positions, which [0108] allows for every technique and which keeps the decision stable
      while the face itself is being moved by the tool. No hit and the tool point above the face plane:
      contact lost ([0106]). No hit but still below: the tool is leaving the patch; the board keeps
-     rendering on the last face and tells the host, which sends the next patch.
+     rendering on the last face and tells the host, which sends the next patch. Push face then picks
+     its face and weights on the CURRENT positions (`push_on_current`, as the firmware board does): the
+     axis line through the moved face, current face first, then edge, then node neighbours.
   2. Block 610: the constrained node(s). Sticky node: the face node whose home position is nearest the
-     tool-mesh intersection point, re-selected every tick ([0104]). Shrink face: all three ([0099]).
-     Push face: all three, at the "desired push face node locations" ([0100]) found geometrically: the
-     face (current positions) is moved along the tool axis so the tool point lies on it, each node by its
-     barycentric weight over the sum of squared weights, the smallest such motion.
+     tool-mesh intersection point, re-selected every tick ([0104]); a ring node only if the face has
+     no other. Shrink face: all three ([0099]). Push face: all three, at the "desired push face node
+     locations" ([0100]) read as the least-energy patch with the face point of the intersection's
+     barycentric weights b on the tool point; one constrained step of it per tick (`_push_targets`).
+     A ring node of the contact face (a face at the patch border) is held like the others.
   3. Blocks 620-635: the constrained nodes move to their targets. [0098] treats method 600 as converging
      faster than the hand moves; we take the converged step each tick, bounded by `max_node_step` so a
      jerk or a stiff patch cannot throw a node across the patch in one tick (block 645 then reports
      not-yet-converged and the next ticks finish the approach).
   4. Block 640 with the [0130] first-bullet variant: `iterations` propagation passes per tick (default 1)
-     over the free patch nodes; ring nodes stay where the host put them, constrained nodes are held.
+     over the free patch nodes; ring nodes stay where the host put them, constrained nodes are held. On a
+     tick where the held set changes (a new sticky node, a new face) or a held node jumps, blocks
+     640/645 first run to convergence (`_settle`, static relaxation passes), so the force does not spike
+     or dip while the one-pass dynamics would catch up over tens of ticks.
   5. Blocks 650/655: the haptic force is the net spring force (edge springs and home spring, eqs. (1)-(2))
      on the constrained node(s), evaluated in the last pass; for three nodes the mean (the patent's 1/3
      weighting, [0099] and [0101]), the sum, or the barycentric weighting. Its component along the outward
@@ -42,7 +48,7 @@ from enum import IntEnum
 import numpy as np
 import numpy.typing as npt
 
-from .geometry import FixedFaces, RayHit, face_normals
+from .geometry import FixedFaces, RayHit, face_normals, ray_triangles
 from .patch import Patch
 from .springs import spring_vectors
 
@@ -83,6 +89,16 @@ class LoopConfig:
     cut_release: float = 0.8             # the cut stops below this fraction of the threshold
     capacity: tuple[int, int, int] = (64, 256, 128)  # nodes, springs, faces accepted at load
     friction_v0: float = 2e-3            # m/s: below this sliding speed friction fades out (regularised stick)
+    # Push face chooses its contact face on the current (deformed) positions, as the firmware board does;
+    # False: on home, like the other techniques ([0108] allows both). On home the constrained equilibrium
+    # is a function of the tool position alone; on current it also depends on the path (where on the
+    # moved face the tool came to rest).
+    push_on_current: bool = True
+    # Convergence on hand-over ticks (see PatchLoop._settle): static passes when the held set changes or
+    # a held node moves more than settle_step in one tick. 0 passes: off (the plain dynamic loop).
+    settle_passes: int = 40
+    settle_step: float = 1e-4
+    settle_omega: float = 0.9
 
 
 @dataclass
@@ -95,6 +111,9 @@ class TickOutput:
     intersection: npt.NDArray[np.float64]    # tool-mesh intersection point (506) on the home face
     converged: bool                          # block 645
     events: list[tuple[LoopEvent, int]] = field(default_factory=list)  # (event, face)
+    # Barycentric weights of the intersection point on the contact face (home, or the moved face for push
+    # face on current positions); NaN when not in contact.
+    intersection_bary: tuple[float, float, float] = (math.nan, math.nan, math.nan)
 
 
 class PatchLoop:
@@ -139,7 +158,9 @@ class PatchLoop:
         # Node-neighbour faces of each face ([0110]): faces sharing at least one node.
         share = np.zeros((len(self.faces), n), dtype=bool)
         share[np.repeat(np.arange(len(self.faces)), 3), self.faces.ravel()] = True
-        self.neighbours = (share.astype(np.int32) @ share.T.astype(np.int32)) > 0
+        shared = share.astype(np.int32) @ share.T.astype(np.int32)
+        self.neighbours = shared > 0
+        self.edge_neighbours = shared == 2
         self.home_faces = FixedFaces(self.home, self.faces)
         # Signed incidence (node x spring): the net force is one product B @ f (f on i, -f on j; a home
         # spring's far end is not a node).
@@ -150,7 +171,9 @@ class PatchLoop:
         # Previous lengths L(n-1) of eq. (1): start at the current lengths (no damping kick at load).
         d = self.xe[self.ej] - self.xe[self.ei]
         self.prev_len = np.sqrt(np.einsum("ij,ij->i", d, d))
+        self._no_kd = np.zeros_like(self.ekd)
         self.constrained = np.zeros(n, dtype=bool)
+        self._held: tuple[int, ...] = ()
         self.face = -1
         self.in_contact = False
         self.leaving = False
@@ -208,11 +231,14 @@ class PatchLoop:
         nodes = np.zeros(0, dtype=np.int64)
         if hit is not None:
             tri = self.faces[self.face]
-            # Ring nodes belong to the host: a technique never moves them, even on a face that has one.
-            movable = ~self.ring[tri]
+            # A face that reaches the ring (the tool about to leave the patch, the host about to hand off
+            # the next one): its ring node is held like the others, as the firmware core does, so the
+            # force does not step when the face changes; the host's ring updates move it back where its
+            # whole-mesh propagation has it until the new patch arrives.
             if cfg.technique == Technique.STICKY_NODE:
                 dh = self.home[tri] - hit.point
-                d2 = np.where(movable, np.einsum("ij,ij->i", dh, dh), np.inf)
+                # A ring node's force is not known on the board: it is chosen only if the face has no other.
+                d2 = np.einsum("ij,ij->i", dh, dh) + np.where(self.ring[tri], 1e30, 0.0)
                 k = int(np.argmin(d2))
                 nodes = tri[k:k + 1]
                 targets = p[None, :]
@@ -221,13 +247,24 @@ class PatchLoop:
                 if cfg.technique == Technique.SHRINK_FACE:
                     targets = np.repeat(p[None, :], 3, axis=0)
                 else:
-                    targets = self._push_targets(p, a, tri)
+                    targets = self._push_targets(p, np.array(hit.bary), tri)
                 weights = self._combine_weights(np.array(hit.bary))
-                nodes, targets, weights = tri[movable], targets[movable], weights[movable]
+                nodes = tri
+                ring = self.ring[tri]
+                if cfg.technique == Technique.SHRINK_FACE and ring.any() and not ring.all():
+                    # The ring node's own force is not known on the board (its springs beyond the patch
+                    # are the host's), so the combination runs over the board nodes, renormalised
+                    # (measured on a slide onto such a face: 2.9 % step instead of 36 %). Push face needs
+                    # no such care: its node forces are shares b_i of one force within the patch.
+                    w = np.where(ring, 0.0, weights)
+                    weights = w * (weights.sum() / w.sum()) if w.sum() > 0.0 else w
 
         # [0107]: nodes no longer constrained move freely again.
+        held = tuple(nodes.tolist())
+        changed, self._held = held != self._held, held
         self.constrained[:] = False
         converged = True
+        jump = 0.0
         if targets is not None:
             self.constrained[nodes] = True
             step = targets - self.x[nodes]
@@ -240,6 +277,9 @@ class PatchLoop:
             else:
                 converged = True
             self.x[nodes] += step
+            jump = float(np.minimum(dist, limit).max()) if dist.size else 0.0
+        if cfg.settle_passes > 0 and (jump > cfg.settle_step or changed):
+            self._settle()
 
         f = self._propagate()
 
@@ -248,7 +288,7 @@ class PatchLoop:
         fn = 0.0
         if nodes.size:
             normal = self._outward_normal(self.face, a)
-            total = (weights[:, None] * f[nodes]).sum(axis=0)
+            total = weights @ f[nodes]
             fn = float(total @ normal)
             force = fn * normal if cfg.normal_only else total
             force = force + self._friction(p, normal, fn)
@@ -260,8 +300,9 @@ class PatchLoop:
                 events.append((LoopEvent.CUT_STOP, self.face))
         self.last_force = force
         point = hit.point if hit is not None else np.full(3, np.nan)
+        bary = hit.bary if hit is not None else (math.nan, math.nan, math.nan)
         return TickOutput(force, fn, normal, self.in_contact, self.face if self.in_contact else -1, point,
-                          converged, events)
+                          converged, events, bary)
 
     # ---- pieces of the tick ---------------------------------------------------------------------
     def _track(self, p: npt.NDArray[np.float64], a: npt.NDArray[np.float64],
@@ -272,13 +313,17 @@ class PatchLoop:
         if self.in_contact:
             f = self._pick(hit, t, self.face, self.neighbours[self.face])
             if f >= 0:
+                rh = self._hit(f, p, a, t, u, v)
+                if self.config.technique == Technique.PUSH_FACE and self.config.push_on_current:
+                    rh = self._on_current(p, a, self.face) or rh
+                    f = rh.face
                 if f != self.face:
                     events.append((LoopEvent.FACE_CHANGED, f))
                     if self.cutting:
                         events.append((LoopEvent.CUT_FACE_TRANSITION, f))
                 self.face = f
                 self.leaving = False
-                return self._hit(f, p, a, t, u, v)
+                return rh
             depth = float(self.home_faces.na0[self.face] - self.home_faces.n[self.face] @ p)
             if depth > 0.0:
                 # Under the surface but beyond every face the board has: hold the last face (keep
@@ -295,10 +340,33 @@ class PatchLoop:
         f = self._pick(hit, t, self.patch.contact_face, None)
         if f < 0:
             return None
+        rh = self._hit(f, p, a, t, u, v)
+        if self.config.technique == Technique.PUSH_FACE and self.config.push_on_current:
+            rh = self._on_current(p, a, f) or rh
         self.in_contact = True
-        self.face = f
-        events.append((LoopEvent.CONTACT_BEGIN, f))
-        return self._hit(f, p, a, t, u, v)
+        self.face = rh.face
+        events.append((LoopEvent.CONTACT_BEGIN, rh.face))
+        return rh
+
+    def _on_current(self, p: npt.NDArray[np.float64], a: npt.NDArray[np.float64], start: int,
+                    reach: float = 1.0) -> RayHit | None:
+        """Push face chooses its face on the CURRENT positions ([0108] allows it): the tool stays on the
+        moved face, so the line along the axis, in both directions (within `reach`), through the deformed
+        face decides. The face `start` if the line passes through it, else its edge neighbours, else its
+        node neighbours (the nearest along the line within a class); None: no deformed face is hit, and
+        the home decision stands. Whether contact continues at all is decided on home ([0108])."""
+        for mask in (None, self.edge_neighbours[start], self.neighbours[start]):
+            cand = np.array([start]) if mask is None else np.flatnonzero(mask)
+            tri = self.faces[cand]
+            x = self.x
+            hit, t, u, v = ray_triangles(p, a, x[tri[:, 0]], x[tri[:, 1]], x[tri[:, 2]])
+            hit &= np.abs(t) <= reach
+            if hit.any():
+                idx = np.flatnonzero(hit)
+                k = int(idx[np.argmin(np.abs(t[idx]))])
+                uf, vf, tf = float(u[k]), float(v[k]), float(t[k])
+                return RayHit(int(cand[k]), tf, (1.0 - uf - vf, uf, vf), p + tf * a)
+        return None
 
     @staticmethod
     def _pick(hit: npt.NDArray[np.bool_], t: npt.NDArray[np.float64], prefer: int,
@@ -332,30 +400,59 @@ class PatchLoop:
             return b / float(b @ b)
         return np.full(3, 1.0 / 3.0)
 
-    def _push_targets(self, p: npt.NDArray[np.float64], a: npt.NDArray[np.float64],
+    def _push_targets(self, p: npt.NDArray[np.float64], bary: npt.NDArray[np.float64],
                       tri: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
-        """[0100] desired push face node locations: the current face moved along the tool line so its
-        point on that line coincides with the tool point (the tool touches but does not penetrate)."""
+        """[0100] desired push face node locations, read as: the three face nodes at the least-energy
+        position of the patch under the constraint that the face point with the intersection point's
+        barycentric weights b lies on the tool point, sum_i b_i x_i = p ("touches but does not
+        penetrate", [0089]). The constraint's multiplier L is the force the tool puts on the face; at the
+        solution each node carries its share, F_i = -b_i L, so the barycentric combination
+        sum b_i F_i / sum b_j^2 is exactly the tool force and a node whose weight reaches 0 at an edge
+        is at its free equilibrium when the face changes (no force step).
+
+        One step of that constrained problem per tick, with each node's stiffness replaced by the sum k_i
+        of its spring constants (an isotropic upper bound of its tangent stiffness, so the step never
+        overshoots): minimise sum_i (k_i/2 |d_i|^2 - F_i . d_i) subject to sum_i b_i (x_i + d_i) = p,
+            d_i = (F_i + b_i L) / k_i,   L = (p - sum b_i x_i - sum b_i F_i / k_i) / sum b_i^2 / k_i.
+        F_i are the elastic net spring forces at the current positions (the damping of eq. (1) is left
+        out: it answers the face's own jump of the last tick and would feed it back). Repeated every tick
+        with the propagation in between, it converges to the
+        constrained equilibrium (the fixed point d = 0 is F_i = -b_i L with the constraint met)."""
         xs = self.x[tri]
-        e1, e2 = xs[1] - xs[0], xs[2] - xs[0]
-        nrm = np.cross(e1, e2)
-        den = float(nrm @ a)
-        if abs(den) < 1e-18 * max(float(nrm @ nrm), 1e-300):
-            # The moved face is edge-on to the tool line: fall back to shrinking it onto the point.
-            return np.repeat(p[None, :], 3, axis=0)
-        t = float(nrm @ (xs[0] - p)) / den            # the line p + t a meets the face plane
-        q = p + t * a
-        # Barycentric coordinates of q in the current face (may lie slightly outside after sliding).
-        d = q - xs[0]
-        d00, d01, d11 = e1 @ e1, e1 @ e2, e2 @ e2
-        d20, d21 = d @ e1, d @ e2
-        den2 = d00 * d11 - d01 * d01
-        bv = (d11 * d20 - d01 * d21) / den2
-        bw = (d00 * d21 - d01 * d20) / den2
-        b = np.clip(np.array([1.0 - bv - bw, bv, bw]), 0.0, 1.0)
-        b /= b.sum()
-        w = b / float(b @ b)
-        return xs + w[:, None] * (p - q)[None, :]
+        f = self._elastic_forces()[tri]
+        inv_k = 1.0 / np.maximum(self.dk[tri], 1e-300)
+        b = np.clip(bary, 0.0, None)
+        b = b / b.sum()
+        den = float(b * b @ inv_k)
+        lam = (p - b @ xs - (b * inv_k) @ f) / den
+        return xs + inv_k[:, None] * (f + b[:, None] * lam[None, :])
+
+    def _elastic_forces(self) -> npt.NDArray[np.float64]:
+        """Net elastic spring force (edge and home springs, no damping) on every node at the current positions."""
+        xe = self.xe
+        fij, _ = spring_vectors(xe.take(self.ei, axis=0), xe.take(self.ej, axis=0), self.eks, self._no_kd, self.erest,
+                                self.prev_len, 1.0)
+        return self.incidence @ fij
+
+    def _settle(self) -> None:
+        """Blocks 640/645 run to convergence on the ticks where the held set changes ([0104] a new sticky
+        node, [0107] a new face) or a held node jumps: static relaxation passes of the free nodes
+        (x += omega F / k, F the elastic net force, k the sum of the node's spring constants) until no
+        node moves more than `converge_tol`, at most `settle_passes`. Without it the dynamic one-pass
+        propagation leaves the neighbours where the old held node had them, and the new held node's
+        springs are stretched for tens of ticks: a force spike at every sticky-node hand-over and a dip
+        (even a sign change) at shrink-face face changes. The free nodes then start again from rest."""
+        cfg = self.config
+        free = ~(self.ring | self.constrained)
+        gain = np.where(free, cfg.settle_omega / np.maximum(self.dk, 1e-300), 0.0)[:, None]
+        for _ in range(cfg.settle_passes):
+            move = gain * self._elastic_forces()
+            self.x += move
+            if float(np.abs(move).max()) <= cfg.converge_tol:
+                break
+        self.v[free] = 0.0
+        d = self.xe[self.ej] - self.xe[self.ei]
+        self.prev_len = np.sqrt(np.einsum("ij,ij->i", d, d))  # the settle is not a velocity: no damping kick
 
     def _propagate(self) -> npt.NDArray[np.float64]:
         """Block 640, `iterations` passes; returns the net forces of the last pass (blocks 650)."""

@@ -4,9 +4,10 @@ VirtualClock: lock-step virtual time for deterministic tests; time advances only
 it (from a test, from a step message, or to follow the bus clock's frame timestamps). Nothing reads the
 wall clock, so a run gives the same numbers on a loaded CI machine as on an idle one.
 
-RealTimeClock: a fixed-rate loop (1 kHz by default) against time.perf_counter with absolute deadlines
-(no drift accumulates) and a final short spin for precision; it records each tick's lateness so the run
-can report its jitter (p50/p99/max) and the missed deadlines.
+RealTimeClock: a fixed-rate loop (1 kHz by default) on time.perf_counter_ns with absolute deadlines
+(no drift accumulates), a sleep to just before each deadline and a spin for the rest; late ticks are
+caught up rather than dropped; it records each tick's lateness so the run can report its jitter
+(p50/p99/max) and the missed deadlines.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
 
 class VirtualClock:
@@ -38,47 +40,83 @@ class VirtualClock:
 
 @dataclass
 class JitterStats:
+    """Lateness of each tick's start against its deadline, kept in a preallocated array (no per-tick
+    allocation); `missed`: ticks that started a whole period or more late (they ran in a later slot);
+    `skipped`: deadlines given up when the loop re-anchored after a stall."""
+    keep: int = 100_000
     ticks: int = 0
     missed: int = 0
-    late_s: list[float] = field(default_factory=list)
+    skipped: int = 0
+    late_ns: npt.NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
-    def summary(self) -> dict[str, float]:
-        a = np.asarray(self.late_s) if self.late_s else np.zeros(1)
-        return {"ticks": float(self.ticks), "missed": float(self.missed),
-                "p50_us": float(np.percentile(a, 50) * 1e6), "p99_us": float(np.percentile(a, 99) * 1e6),
-                "max_us": float(a.max() * 1e6)}
+    def __post_init__(self) -> None:
+        if self.late_ns.size == 0:
+            self.late_ns = np.zeros(self.keep, dtype=np.int64)
+
+    def record(self, late_ns: int, period_ns: int) -> None:
+        if self.ticks < self.keep:
+            self.late_ns[self.ticks] = late_ns
+        self.ticks += 1
+        if late_ns >= period_ns:
+            self.missed += 1
+
+    @property
+    def late_s(self) -> list[float]:
+        return (self.late_ns[:min(self.ticks, self.keep)] * 1e-9).tolist()
+
+    def summary(self, last: int | None = None) -> dict[str, float]:
+        """Over every kept tick, or the `last` ones (the live status line: cheap enough for 10 Hz)."""
+        n = min(self.ticks, self.keep)
+        lo = 0 if last is None else max(0, n - last)
+        a = self.late_ns[lo:n] * 1e-3 if n > lo else np.zeros(1)
+        return {"ticks": float(self.ticks), "missed": float(self.missed), "skipped": float(self.skipped),
+                "p50_us": float(np.percentile(a, 50)), "p99_us": float(np.percentile(a, 99)),
+                "max_us": float(a.max())}
 
 
 class RealTimeClock:
-    def __init__(self, period_s: float = 1e-3, spin_s: float = 2e-4, keep: int = 100_000) -> None:
+    """A fixed-rate loop on integer nanoseconds (time.perf_counter_ns, no float drift).
+
+    Each tick has an absolute deadline t0 + k * period. The loop sleeps until `spin_s` before it (the OS
+    wakes a sleeper up to a few hundred microseconds late) and spins the rest on the clock, so the tick
+    starts within microseconds of its deadline when the machine lets it. A late tick does not move the
+    schedule: the next deadline is still one period after this one's, so a tick that overran is caught up
+    by the next ones starting at once and the average rate stays at 1 kHz (the session-1 loop re-anchored
+    after every late tick and lost those periods for good: 988 Hz with 52 missed ticks in 10 s). Only a
+    stall of more than `max_lag_ticks` periods (a suspended process, a machine far overloaded) re-anchors,
+    counting the deadlines it gives up as `skipped`, so the loop never bursts through a long backlog."""
+
+    def __init__(self, period_s: float = 1e-3, spin_s: float = 3e-4, max_lag_ticks: int = 20,
+                 keep: int = 100_000) -> None:
         self.period_s = period_s
-        self.spin_s = spin_s
-        self.keep = keep
-        self.t0 = time.perf_counter()
+        self.period_ns = int(round(period_s * 1e9))
+        self.spin_ns = int(round(spin_s * 1e9))
+        self.max_lag_ns = max_lag_ticks * self.period_ns
+        self.t0_ns = time.perf_counter_ns()
+        self.deadline_ns = self.t0_ns
         self.ticks = 0
-        self.stats = JitterStats()
+        self.stats = JitterStats(keep)
 
     @property
     def now(self) -> float:
-        return time.perf_counter() - self.t0
+        return (time.perf_counter_ns() - self.t0_ns) * 1e-9
 
     def wait_next(self) -> float:
-        """Sleeps until the next deadline; a deadline already past counts as missed and the loop
-        re-anchors instead of bursting to catch up (a haptic loop must not run ticks back to back)."""
+        """Waits for the next deadline; returns the time since start (s)."""
+        clock = time.perf_counter_ns
         self.ticks += 1
-        deadline = self.t0 + self.ticks * self.period_s
-        now = time.perf_counter()
-        if now > deadline + self.period_s:
-            self.stats.missed += 1
-            self.t0 = now - self.ticks * self.period_s
-            deadline = now
-        remaining = deadline - now - self.spin_s
-        if remaining > 0:
-            time.sleep(remaining)
-        while time.perf_counter() < deadline:
-            pass
-        late = time.perf_counter() - deadline
-        self.stats.ticks += 1
-        if len(self.stats.late_s) < self.keep:
-            self.stats.late_s.append(late)
-        return self.now
+        deadline = self.deadline_ns + self.period_ns
+        now = clock()
+        if now - deadline > self.max_lag_ns:
+            behind = (now - deadline) // self.period_ns
+            self.stats.skipped += int(behind)
+            deadline += behind * self.period_ns
+        else:
+            remaining = deadline - now - self.spin_ns
+            if remaining > 0:
+                time.sleep(remaining * 1e-9)
+            while clock() < deadline:
+                pass
+        self.deadline_ns = deadline
+        self.stats.record(clock() - deadline, self.period_ns)
+        return (deadline - self.t0_ns) * 1e-9

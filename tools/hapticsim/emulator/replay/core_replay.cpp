@@ -62,11 +62,12 @@ int main() {
     }
   }
   p.finalize();
-  long contact_face = 0, technique = 0, combine = 0, iterations = 1, ticks = 0;
+  long contact_face = 0, technique = 0, combine = 0, iterations = 1, push_on_current = 1, ticks = 0;
   T dt = T(1e-3);
   std::string key;
   if (!expect(std::cin, "contact_face", contact_face) || !expect(std::cin, "technique", technique) ||
-      !expect(std::cin, "combine", combine) || !expect(std::cin, "iterations", iterations)) {
+      !expect(std::cin, "combine", combine) || !expect(std::cin, "iterations", iterations) ||
+      !expect(std::cin, "push_on_current", push_on_current)) {
     return 2;
   }
   std::cin >> key >> dt;
@@ -86,7 +87,9 @@ int main() {
       std::fprintf(stderr, "tick %ld: bad tool line\n", t);
       return 2;
     }
-    const bool on_current = prm.technique == core::Technique::kPushFace;
+    // Push face may choose its face on the current (deformed) positions, as the board does, or on home
+    // ([0108] allows both); the other techniques always decide on home.
+    const bool on_current = prm.technique == core::Technique::kPushFace && push_on_current != 0;
     const core::ContactTrack<T> tr = core::track_contact(p, face, tool, axis, on_current, T(1));
     if (!tr.in_contact) {
       st.release();
