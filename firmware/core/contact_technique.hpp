@@ -28,11 +28,13 @@
 
 #include <cmath>
 
+#include "core/features.hpp"
 #include "core/haptic_force.hpp"
 #include "core/line_triangle.hpp"
 #include "core/patch.hpp"
 #include "core/patch_relaxation.hpp"
 #include "core/push_face.hpp"
+#include "core/scalar.hpp"
 #include "core/status.hpp"
 
 namespace hapticsim::core {
@@ -57,6 +59,11 @@ struct TechniqueParams {
   bool return_feedback_with_home = true;  // claim 44: the home spring counts in return feedback
   Propagation propagation = Propagation::kFullLoop;
   int max_iterations = 50;                // method 600 iterations per call
+  // Bounded work per tick (0 = unbounded): block 640 moves at most this many free nodes per call. A pass
+  // cut short continues where it stopped on the next tick (the patch is warm-started by construction: its
+  // positions persist), so at 10 kHz the solve converges over ticks; fw_report.py prints the force error
+  // of a bounded configuration against a converged solve next to its cost.
+  int node_budget = 0;
   T tolerance = T(1e-6);                  // block 645: constrained nodes within this of their targets (m)
   bool limit_step = true;                 // see the file comment
   T omega = T(1);                         // fraction of the block 630 Newton step, in (0, 1]
@@ -70,7 +77,7 @@ struct TechniqueParams {
 
 template <typename T>
 constexpr Status validate(const TechniqueParams<T>& p) {
-  const bool ok = p.max_iterations >= 1 && p.tolerance >= T(0) && p.omega > T(0) && p.omega <= T(1) &&
+  const bool ok = p.max_iterations >= 1 && p.node_budget >= 0 && p.tolerance >= T(0) && p.omega > T(0) && p.omega <= T(1) &&
                   p.dt > T(0) && p.relax.omega > T(0) && p.relax.omega <= T(1) && p.relax.max_passes >= 1 &&
                   p.relax.stop_displacement >= T(0) && p.friction_v_eps > T(0) && p.select_hysteresis >= T(0) &&
                   p.cut_feedback_scale >= T(0);
@@ -113,6 +120,16 @@ struct ContactState {
   bool held_mask[MaxNodes]{};
   signed char level[MaxNodes]{};
   int frontier = 0;  // one-pass variant: deepest level moved so far
+  // Block 640's node order (compute_order), cached when the held set changes: free nodes by level.
+  int order[MaxNodes]{};
+  int level_end[MaxNodes + 1]{};
+  int order_count = 0;
+  int max_level = 0;
+  int cursor = 0;         // node_budget: where the interrupted pass continues
+  int pass_limit = 0;     // node_budget: end of the pass in progress (its frontier prefix)
+  bool pass_open = false; // node_budget: a pass is in progress
+  T pass_max{};           // node_budget: largest move so far in the pass in progress
+  bool lengths_committed = false;  // prev_length holds the previous tick's lengths (damping in feedback)
 
   // Contact ended or the face changed: every constrained node moves freely again ([0106]-[0107]).
   void release() {
@@ -121,6 +138,12 @@ struct ContactState {
     held[0] = held[1] = held[2] = -1;
     face = -1;
     frontier = 0;
+    order_count = 0;
+    max_level = 0;
+    cursor = 0;
+    pass_limit = 0;
+    pass_open = false;
+    pass_max = T(0);
   }
   bool holds(int i) const { return i >= 0 && i < MaxNodes && held_mask[i]; }
 };
@@ -158,10 +181,12 @@ inline typename P::Scalar move_held_node(P& p, int i, const Vec3<typename P::Sca
   const Vec3<T> to_target = target - x;
   const T dist = norm(to_target);
   if (!(dist > T(0))) return T(0);
-  const Vec3<T> df = static_net_force(p, i, x) - static_net_force(p, i, target);  // block 620 and F(x)
+  // Block 620 (the force with the node at its target) and F(x), K(x) in one walk at x.
+  const NodeTerms<T> at_x = node_terms(p, i, x);
+  const Vec3<T> df = at_x.force - static_net_force(p, i, target);
   Vec3<T> d;
   if (prm.limit_step) {
-    bool ok = solve_spd3(node_stiffness(p, i, x), df, d);
+    bool ok = solve_spd3(at_x.stiffness, df, d);
     if (ok) {
       d *= prm.omega;
       const T nd = norm(d);
@@ -186,8 +211,10 @@ inline typename P::Scalar move_held_node(P& p, int i, const Vec3<typename P::Sca
 // is at its free equilibrium when the face changes and the force is continuous across faces. When
 // a block is not positive definite the least-change projection of push_face_targets is used.
 // Returns the largest node move (the block 645 measure).
+// Not inlined: its 3x3 inverses are a ~450-byte frame that would otherwise land in the caller's frame on
+// every tick, also for the sticky node (the MPU stack guard is 1 KiB; fw_report.py checks the largest frame).
 template <class P>
-inline typename P::Scalar push_face_step(P& p, const int (&fn)[3], const typename P::Scalar (&b)[3],
+[[gnu::noinline]] inline typename P::Scalar push_face_step(P& p, const int (&fn)[3], const typename P::Scalar (&b)[3],
                                          const Vec3<typename P::Scalar>& tool_point,
                                          const RelaxParams<typename P::Scalar>& relax, Vec3<typename P::Scalar> (&target)[3]) {
   using T = typename P::Scalar;
@@ -236,40 +263,81 @@ inline typename P::Scalar push_face_step(P& p, const int (&fn)[3], const typenam
     }
     push_face_targets(x, b, tool_point, target);
   }
-  for (int k = 0; k < 3; ++k) moved = std::fmax(moved, norm(target[k] - p.pos[fn[k]]));
+  for (int k = 0; k < 3; ++k) moved = max_of(moved, norm(target[k] - p.pos[fn[k]]));
   return moved;
 }
 
 }  // namespace detail
 
 // Block 650: the combined force on the constrained node(s), its normal component, friction, cut.
-template <class P, int MaxNodes>
+// Friction and cutting exist only when the FeatureSet has them (`if constexpr`: no code otherwise).
+template <FeatureSet F = kAllFeatures, class P, int MaxNodes>
 inline void contact_force(const P& p, const ContactState<typename P::Scalar, MaxNodes>& st, const ContactInput<typename P::Scalar>& in,
                           const TechniqueParams<typename P::Scalar>& prm, ContactOutput<typename P::Scalar>& out) {
   using T = typename P::Scalar;
-  Vec3<T> f[3];
-  T w[3] = {T(1), T(0), T(0)};
   const bool use_return = prm.feedback == FeedbackSource::kReturnHalfSprings;
   const bool with_home = use_return ? prm.return_feedback_with_home : true;
   const T dt = prm.damping_in_feedback ? prm.dt : T(0);
-  for (int k = 0; k < st.held_count; ++k) f[k] = node_force(p, st.held[k], dt, use_return, with_home);
-  if (st.held_count == 3) {
-    for (int k = 0; k < 3; ++k) w[k] = in.bary[k];
+  if constexpr (F.multi_node()) {
+    Vec3<T> f[3];
+    T w[3] = {T(1), T(0), T(0)};
+    for (int k = 0; k < st.held_count; ++k) f[k] = node_force(p, st.held[k], dt, use_return, with_home);
+    if (st.held_count == 3) {
+      for (int k = 0; k < 3; ++k) w[k] = in.bary[k];
+    }
+    out.spring_force = combine_forces(f, w, st.held_count, prm.combine);
+  } else {
+    out.spring_force = st.held_count > 0 ? node_force(p, st.held[0], dt, use_return, with_home) : Vec3<T>{};
   }
-  out.spring_force = combine_forces(f, w, st.held_count, prm.combine);
   const int* fn = p.face_node[in.face];
   out.unit_normal = unit_face_normal(p.home[fn[0]], p.home[fn[1]], p.home[fn[2]]);
   out.normal = normal_component(out.spring_force, out.unit_normal);
-  out.friction = friction_force(in.tool_velocity, out.unit_normal, out.normal, p.face_friction[in.face],
-                                prm.friction_v_eps);
-  out.cut = should_cut(in.cutting_tool, in.cut_threshold, out.normal);
-  out.force = (out.spring_force + out.friction) * (out.cut ? prm.cut_feedback_scale : T(1));
+  if constexpr (F.friction) {
+    out.friction = friction_force(in.tool_velocity, out.unit_normal, out.normal, p.face_friction[in.face],
+                                  prm.friction_v_eps);
+  }
+  if constexpr (F.cutting) {
+    out.cut = should_cut(in.cutting_tool, in.cut_threshold, out.normal);
+    out.force = (out.spring_force + out.friction) * (out.cut ? prm.cut_feedback_scale : T(1));
+  } else {
+    out.force = out.spring_force + out.friction;
+  }
 }
+
+namespace detail {
+
+// Block 640 for one iteration, within the tick's node budget. Moves the nodes of the current pass
+// (order[0 .. limit), limit = the whole order or the one-pass frontier prefix) from st.cursor on, at most
+// `*budget` of them (negative: unlimited). Returns true when a pass completed in this call; then
+// *pass_move is the largest move of that whole pass (which may have started on an earlier tick).
+template <class P, int MaxNodes>
+inline bool propagate_bounded(P& p, ContactState<typename P::Scalar, MaxNodes>& st, int limit, int* budget,
+                              const RelaxParams<typename P::Scalar>& prm, typename P::Scalar* pass_move) {
+  using T = typename P::Scalar;
+  if (!st.pass_open) {
+    st.pass_open = true;
+    st.pass_limit = limit;
+    st.cursor = 0;
+    st.pass_max = T(0);
+  }
+  const int remaining = st.pass_limit - st.cursor;
+  const int n = *budget < 0 ? remaining : (remaining < *budget ? remaining : *budget);
+  st.pass_max = max_of(st.pass_max, relax_ordered(p, st.order, st.cursor, st.cursor + n, prm));
+  st.cursor += n;
+  if (*budget >= 0) *budget -= n;
+  if (st.cursor < st.pass_limit) return false;
+  st.pass_open = false;
+  *pass_move = st.pass_max;
+  return true;
+}
+
+}  // namespace detail
 
 // One tick of method 600. Preconditions: p.finalized, `in.face` a patch face found by contact
 // search or face tracking. The patch positions are updated in place; `st` keeps the constrained
-// nodes between ticks.
-template <class P, int MaxNodes>
+// nodes between ticks. F (default: everything) leaves disabled techniques and features out of the
+// code; asking for a technique the FeatureSet lacks gives Status{kUnsupported, kTechniqueParams}.
+template <FeatureSet F = kAllFeatures, class P, int MaxNodes>
 inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P::Scalar, MaxNodes>& st,
                                                    const ContactInput<typename P::Scalar>& in,
                                                    const TechniqueParams<typename P::Scalar>& prm) {
@@ -278,6 +346,11 @@ inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P
   ContactOutput<T> out;
   out.status = validate(prm);
   if (!out.status.ok()) return out;
+  if ((!F.push_face && prm.technique == Technique::kPushFace) ||
+      (!F.shrink_face && prm.technique == Technique::kShrinkFace)) {
+    out.status = {StatusCode::kUnsupported, Field::kTechniqueParams, static_cast<int>(prm.technique)};
+    return out;
+  }
   if (!p.finalized || in.face < 0 || in.face >= p.face_count) {
     out.status = {StatusCode::kBadIndex, Field::kFaceNodes, in.face};
     return out;
@@ -287,11 +360,12 @@ inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P
     return out;
   }
   const int(&fn)[3] = p.face_node[in.face];
+  const bool push = F.push_face && prm.technique == Technique::kPushFace;
 
   // Block 610 (and [0104] re-selection, [0107] face change).
   int want[3] = {-1, -1, -1};
   int want_count = 0;
-  if (prm.technique == Technique::kStickyNode) {
+  if (!F.multi_node() || prm.technique == Technique::kStickyNode) {
     const int current = (st.face == in.face || st.held_count == 1) ? st.held[0] : -1;
     want[0] = detail::select_sticky(p, fn, in.bary, current, prm.select_hysteresis);
     want_count = 1;
@@ -309,38 +383,61 @@ inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P
     }
     st.held_count = want_count;
     compute_levels(p, st.held_mask, st.level);
+    st.order_count = compute_order(p, st.held_mask, st.level, st.order, st.level_end, &st.max_level);
   }
   st.face = in.face;
   out.constrained_changed = changed;
 
   // Targets (block 605 data): the tool point, or the push face locations ([0100]).
-  if (prm.technique != Technique::kPushFace) {
+  if (!push) {
     for (int k = 0; k < st.held_count; ++k) st.target[k] = in.tool_point;
   }
 
-  int max_level = 0;
-  for (int i = 0; i < p.node_count; ++i) {
-    if (st.level[i] != kUnreached && st.level[i] > max_level) max_level = st.level[i];
-  }
-
+  int budget = prm.node_budget > 0 ? prm.node_budget : -1;
   for (int it = 0; it < prm.max_iterations; ++it) {
     T dist = T(0);
-    if (prm.technique == Technique::kPushFace) {
-      dist = detail::push_face_step(p, fn, in.bary, in.tool_point, prm.relax, st.target);
+    if constexpr (F.push_face) {
+      if (push) dist = detail::push_face_step(p, fn, in.bary, in.tool_point, prm.relax, st.target);
     }
     for (int k = 0; k < st.held_count; ++k) {
-      dist = std::fmax(dist, detail::move_held_node(p, st.held[k], st.target[k], prm));  // 620-635
+      dist = max_of(dist, detail::move_held_node(p, st.held[k], st.target[k], prm));  // 620-635
     }
     bool settled = false;  // block 640
     if (prm.propagation == Propagation::kFullLoop) {
-      const RelaxResult<T> rr = relax(p, st.held_mask, st.level, kUnreached - 1, prm.relax);
-      out.passes += rr.passes;
-      settled = rr.settled;
+      if (budget < 0) {
+        RelaxResult<T> rr;
+        while (rr.passes < prm.relax.max_passes) {
+          rr.last_max_move = relax_ordered(p, st.order, 0, st.order_count, prm.relax);
+          ++rr.passes;
+          if (rr.last_max_move <= prm.relax.stop_displacement) {
+            rr.settled = true;
+            break;
+          }
+        }
+        out.passes += rr.passes;
+        settled = rr.settled;
+      } else {
+        // Bounded: passes continue across ticks until the budget runs out.
+        int passes = 0;
+        while (budget > 0 && passes < prm.relax.max_passes) {
+          T move = T(0);
+          if (detail::propagate_bounded(p, st, st.order_count, &budget, prm.relax, &move)) {
+            ++passes;
+            if (move <= prm.relax.stop_displacement) {
+              settled = true;
+              break;
+            }
+          }
+        }
+        out.passes += passes;
+      }
     } else {
-      if (st.frontier < max_level) ++st.frontier;
-      const T move = relax_pass(p, st.held_mask, st.level, st.frontier, prm.relax);
-      out.passes += 1;
-      settled = st.frontier >= max_level && move <= prm.relax.stop_displacement;
+      if (!st.pass_open && st.frontier < st.max_level) ++st.frontier;
+      const int limit = st.level_end[st.frontier];
+      T move = T(0);
+      const bool done = detail::propagate_bounded(p, st, limit, &budget, prm.relax, &move);
+      out.passes += done ? 1 : 0;
+      settled = done && st.frontier >= st.max_level && move <= prm.relax.stop_displacement;
     }
     ++out.iterations;
     out.max_target_distance = dist;
@@ -348,9 +445,19 @@ inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P
       out.converged = true;
       break;
     }
+    if (budget == 0) break;  // this tick's work is done; the next tick continues
   }
-  contact_force(p, st, in, prm, out);  // blocks 650/655
-  p.commit_lengths();
+  // Equation (1) damping in the feedback needs L(n-1): the lengths of the previous tick. They are only
+  // kept when that damping is on (committing every spring each tick is a full pass of square roots,
+  // measured at ~1/3 of the 32-node tick); the first tick after turning it on feels no damping.
+  if (prm.damping_in_feedback && !st.lengths_committed) p.commit_lengths();
+  contact_force<F>(p, st, in, prm, out);  // blocks 650/655
+  if (prm.damping_in_feedback) {
+    p.commit_lengths();
+    st.lengths_committed = true;
+  } else {
+    st.lengths_committed = false;
+  }
   return out;
 }
 

@@ -1,11 +1,12 @@
 // A symmetric 3x3 block (the stiffness of one node against its own motion) and its solve by
-// Cholesky factorisation. Fixed size, no allocation; about 30 flops. The solve refuses (returns
+// LDL^T factorisation. Fixed size, no allocation; about 30 flops. The solve refuses (returns
 // false) when the block is not clearly positive definite, so callers can fall back to a step that
 // needs no inverse (compressed springs can make a node's block indefinite: buckling).
 #pragma once
 
 #include <cmath>
 
+#include "core/scalar.hpp"
 #include "core/vec3.hpp"
 
 namespace hapticsim::core {
@@ -26,30 +27,33 @@ struct Sym3 {
 };
 
 // Solves K x = b for symmetric positive definite K. Returns false (x untouched) when a pivot is not
-// above `rel_eps` times the largest diagonal entry or the input is not finite.
+// above `rel_eps` times the largest diagonal entry or the input is not finite. Root-free LDL^T: K is
+// positive definite exactly when the three pivots d_i are positive, which is the Cholesky test without its
+// square roots, and the solve needs three reciprocals instead of six divisions (VSQRT and VDIV each take 14
+// cycles on the Cortex-M4F, and this runs once per node update).
 template <typename T>
 inline bool solve_spd3(const Sym3<T>& k, const Vec3<T>& b, Vec3<T>& x, T rel_eps = T(1e-6)) {
-  const T scale = std::fmax(std::fabs(k.xx), std::fmax(std::fabs(k.yy), std::fabs(k.zz)));
+  const T scale = max_of(std::fabs(k.xx), max_of(std::fabs(k.yy), std::fabs(k.zz)));
   if (!(scale > T(0)) || !std::isfinite(scale)) return false;
   const T floor = rel_eps * scale;
   const T d0 = k.xx;
   if (!(d0 > floor)) return false;
-  const T l00 = std::sqrt(d0);
-  const T l10 = k.xy / l00, l20 = k.xz / l00;
-  const T d1 = k.yy - l10 * l10;
+  const T i0 = T(1) / d0;
+  const T l10 = k.xy * i0, l20 = k.xz * i0;
+  const T d1 = k.yy - l10 * k.xy;
   if (!(d1 > floor)) return false;
-  const T l11 = std::sqrt(d1);
-  const T l21 = (k.yz - l20 * l10) / l11;
-  const T d2 = k.zz - l20 * l20 - l21 * l21;
+  const T i1 = T(1) / d1;
+  const T l21 = (k.yz - l20 * k.xy) * i1;
+  const T d2 = k.zz - l20 * k.xz - l21 * l21 * d1;
   if (!(d2 > floor)) return false;
-  const T l22 = std::sqrt(d2);
-  // Forward then back substitution.
-  const T y0 = b.x / l00;
-  const T y1 = (b.y - l10 * y0) / l11;
-  const T y2 = (b.z - l20 * y0 - l21 * y1) / l22;
-  const T x2 = y2 / l22;
-  const T x1 = (y1 - l21 * x2) / l11;
-  const T x0 = (y0 - l10 * x1 - l20 * x2) / l00;
+  const T i2 = T(1) / d2;
+  // L y = b, then D z = y, then L^T x = z.
+  const T y0 = b.x;
+  const T y1 = b.y - l10 * y0;
+  const T y2 = b.z - l20 * y0 - l21 * y1;
+  const T x2 = y2 * i2;
+  const T x1 = y1 * i1 - l21 * x2;
+  const T x0 = y0 * i0 - l10 * x1 - l20 * x2;
   const Vec3<T> r{x0, x1, x2};
   if (!is_finite(r)) return false;
   x = r;

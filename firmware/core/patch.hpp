@@ -22,6 +22,7 @@
 #include <limits>
 
 #include "core/mat3.hpp"
+#include "core/scalar.hpp"
 #include "core/spring_force.hpp"
 #include "core/status.hpp"
 #include "core/vec3.hpp"
@@ -57,7 +58,10 @@ struct Patch {
   int face_count = 0;
   bool finalized = false;
   ForceLaw law = ForceLaw::kHooke;
-  T power = T(2);
+  // Exponent of the [0130] power law, read only when law == kPower. Its default is 0 (not 2) so that a
+  // default patch is all zero bytes: a static patch then sits in .bss instead of costing its size twice
+  // (flash image + RAM copy) in .data. Set it with set_law(), which checks it.
+  T power = T(0);
 
   // Nodes.
   Vec3<T> pos[MaxNodes]{};
@@ -83,10 +87,21 @@ struct Patch {
   // Incidence: the springs of node i are inc[inc_begin[i] .. inc_begin[i+1]).
   int inc_begin[MaxNodes + 1]{};
   int inc[2 * MaxSprings]{};
+  int inc_other[2 * MaxSprings]{};  // the far node of inc[m] (saves the other_end() compare in hot loops)
 
   void clear() {
     node_count = spring_count = face_count = 0;
     finalized = false;
+  }
+
+  // The spring law of the whole patch: Hooke (equation (1)) or the [0130] power law with exponent >= 1.
+  Status set_law(ForceLaw l, T exponent = T(2)) {
+    if (l == ForceLaw::kPower && !(std::isfinite(exponent) && exponent >= T(1))) {
+      return {StatusCode::kBadValue, Field::kForceLaw, -1};
+    }
+    law = l;
+    power = l == ForceLaw::kPower ? exponent : T(0);
+    return {};
   }
 
   Status add_node(const NodeInit<T>& n, int* index_out = nullptr) {
@@ -156,7 +171,9 @@ struct Patch {
     int fill[MaxNodes];
     for (int i = 0; i < node_count; ++i) fill[i] = inc_begin[i];
     for (int s = 0; s < spring_count; ++s) {
+      inc_other[fill[spring_a[s]]] = spring_b[s];
       inc[fill[spring_a[s]]++] = s;
+      inc_other[fill[spring_b[s]]] = spring_a[s];
       inc[fill[spring_b[s]]++] = s;
     }
     finalized = true;
@@ -199,9 +216,9 @@ inline T stiffness_bound(const Vec3<T>& xi, const Vec3<T>& xt, const SpringParam
   }
   // Below rest length and near zero length the transverse term grows like rest/L; bound it by
   // using at least a tenth of the rest length (a spring this short is already a crushed element).
-  const T l_safe = std::fmax(length, T(0.1) * s.rest);
+  const T l_safe = max_of(length, T(0.1) * s.rest);
   const T transverse = l_safe > T(0) ? std::fabs(force) / l_safe : T(0);
-  return std::fmax(axial, transverse);
+  return max_of(axial, transverse);
 }
 
 // The 3x3 stiffness block of one spring at its current geometry: axial stiffness along the spring
@@ -241,14 +258,26 @@ inline Sym3<typename P::Scalar> node_stiffness(const P& p, int i, const Vec3<typ
 }
 
 // Net spring force on node i if it were at `xi` (edge springs with their forward parameters and the
-// home spring), elastic part only. O(degree).
+// home spring), elastic part only. O(degree). Hooke springs take a path without the law switch, and a
+// Hooke home spring of rest length zero (the usual case, [0044]) is just ks (home - x): no square root.
 template <class P>
 inline Vec3<typename P::Scalar> static_net_force(const P& p, int i, const Vec3<typename P::Scalar>& xi) {
   using T = typename P::Scalar;
-  Vec3<T> f = elastic_force(xi, p.home[i], p.home_spring[i], p.law, p.power);
+  if (p.law != ForceLaw::kHooke) {
+    Vec3<T> f = elastic_force(xi, p.home[i], p.home_spring[i], p.law, p.power);
+    for (int k = p.inc_begin[i]; k < p.inc_begin[i + 1]; ++k) {
+      f += elastic_force(xi, p.pos[p.inc_other[k]], p.params[p.inc[k]], p.law, p.power);
+    }
+    return f;
+  }
+  const SpringParams<T>& hs = p.home_spring[i];
+  Vec3<T> f = hs.rest == T(0) ? (p.home[i] - xi) * hs.ks : elastic_force(xi, p.home[i], hs, ForceLaw::kHooke, T(0));
   for (int k = p.inc_begin[i]; k < p.inc_begin[i + 1]; ++k) {
-    const int s = p.inc[k];
-    f += elastic_force(xi, p.pos[p.other_end(s, i)], p.params[s], p.law, p.power);
+    const SpringParams<T>& s = p.params[p.inc[k]];
+    const Vec3<T> d = p.pos[p.inc_other[k]] - xi;
+    const T length = norm(d);
+    if (!(length > std::numeric_limits<T>::min())) continue;
+    f += d * (s.ks - s.ks * s.rest / length);  // ks (L - rest) / L along d
   }
   return f;
 }
@@ -275,39 +304,66 @@ struct NodeTerms {
   T shortest = std::numeric_limits<T>::infinity();
 };
 
-template <class P>
-inline NodeTerms<typename P::Scalar> node_terms(const P& p, int i, const Vec3<typename P::Scalar>& xi) {
+namespace detail {
+
+// One spring's contribution to NodeTerms. `Power` selects the [0130] law at compile time, so the Hooke
+// walk has no law switch and no pow() in it (the board's case; measured under QEMU in fw_report.py).
+template <bool Power, typename T>
+inline void add_node_term(NodeTerms<T>& r, const Vec3<T>& xi, const Vec3<T>& xt, const SpringParams<T>& s, T power,
+                          bool edge) {
+  const Vec3<T> d = xt - xi;
+  const T length = norm(d);
+  if (edge) r.shortest = min_of(r.shortest, length);
+  const T e = length - s.rest;
+  T axial = s.ks;
+  T force = s.ks * e;
+  if constexpr (Power) {
+    const T ae = std::fabs(e);
+    const T pw = std::pow(ae, power - T(1));
+    axial = power * s.ks * pw;
+    force = s.ks * e * pw;
+  }
+  if (!(length > std::numeric_limits<T>::min() * T(1e6))) {
+    // No direction: stiff like a rest-length-zero spring in every direction, no force.
+    r.bound += max_of(axial, s.rest > T(0) ? std::fabs(force) / (T(0.1) * s.rest) : T(0));
+    r.stiffness.add_iso_axial(s.ks, T(0), Vec3<T>{});
+    return;
+  }
+  const T inv_length = T(1) / length;
+  const T transverse = force * inv_length;
+  // Bound of this spring's block: max(axial, |F| / max(L, rest/10)) (see stiffness_bound()).
+  const T geo = length >= T(0.1) * s.rest ? std::fabs(transverse) : std::fabs(force) / (T(0.1) * s.rest);
+  r.bound += max_of(axial, geo);
+  const Vec3<T> u = d * inv_length;
+  r.force += u * force;
+  r.stiffness.add_iso_axial(transverse, axial - transverse, u);
+}
+
+template <bool Power, class P>
+inline NodeTerms<typename P::Scalar> node_terms_law(const P& p, int i, const Vec3<typename P::Scalar>& xi) {
   using T = typename P::Scalar;
   NodeTerms<T> r;
-  auto one = [&](const Vec3<T>& xt, const SpringParams<T>& s, bool edge) {
-    const Vec3<T> d = xt - xi;
-    const T length = norm(d);
-    if (edge) r.shortest = std::fmin(r.shortest, length);
-    const T e = length - s.rest;
-    T axial = s.ks;
-    T force = s.ks * e;
-    if (p.law == ForceLaw::kPower) {
-      const T ae = std::fabs(e);
-      axial = p.power * s.ks * std::pow(ae, p.power - T(1));
-      force = s.ks * e * std::pow(ae, p.power - T(1));
-    }
-    const T l_safe = std::fmax(length, T(0.1) * s.rest);
-    r.bound += std::fmax(axial, l_safe > T(0) ? std::fabs(force) / l_safe : T(0));
-    if (!(length > std::numeric_limits<T>::min() * T(1e6))) {
-      r.stiffness.add_iso_axial(s.ks, T(0), Vec3<T>{});
-      return;
-    }
-    const Vec3<T> u = d / length;
-    r.force += u * force;
-    const T transverse = force / length;
-    r.stiffness.add_iso_axial(transverse, axial - transverse, u);
-  };
-  one(p.home[i], p.home_spring[i], false);
+  const SpringParams<T>& hs = p.home_spring[i];
+  if (!Power && hs.rest == T(0)) {
+    // Hooke home spring of rest length zero: force ks (home - x), block ks I, bound ks, exactly what the
+    // general term gives, without the square root and division.
+    r.force = (p.home[i] - xi) * hs.ks;
+    r.stiffness.add_iso_axial(hs.ks, T(0), Vec3<T>{});
+    r.bound = hs.ks;
+  } else {
+    add_node_term<Power>(r, xi, p.home[i], hs, p.power, false);
+  }
   for (int m = p.inc_begin[i]; m < p.inc_begin[i + 1]; ++m) {
-    const int s = p.inc[m];
-    one(p.pos[p.other_end(s, i)], p.params[s], true);
+    add_node_term<Power>(r, xi, p.pos[p.inc_other[m]], p.params[p.inc[m]], p.power, true);
   }
   return r;
+}
+
+}  // namespace detail
+
+template <class P>
+inline NodeTerms<typename P::Scalar> node_terms(const P& p, int i, const Vec3<typename P::Scalar>& xi) {
+  return p.law == ForceLaw::kPower ? detail::node_terms_law<true>(p, i, xi) : detail::node_terms_law<false>(p, i, xi);
 }
 
 // Net force on node i at its current position including the damping of equation (1) over one tick
@@ -326,7 +382,7 @@ inline Vec3<typename P::Scalar> node_force(const P& p, int i, typename P::Scalar
   for (int k = p.inc_begin[i]; k < p.inc_begin[i + 1]; ++k) {
     const int s = p.inc[k];
     const SpringParams<T>& sp = use_return ? p.ret[s] : p.params[s];
-    const Vec3<T>& xt = p.pos[p.other_end(s, i)];
+    const Vec3<T>& xt = p.pos[p.inc_other[k]];
     f += damp ? spring_force(p.pos[i], xt, sp, p.prev_length[s], dt, static_cast<T*>(nullptr), p.law, p.power)
               : elastic_force(p.pos[i], xt, sp, p.law, p.power);
   }

@@ -14,7 +14,7 @@
 // overshoot. Every step is also capped at half the node's shortest spring (a trust region for the
 // non-linear springs), never below the safe step. `mass_step` additionally limits the step to the
 // equation (3) displacement, so soft, heavy tissue moves at the rate Newton's law gives.
-// Cost: O(degree) per node and pass, a 3x3 Cholesky per node and pass, no allocation.
+// Cost: O(degree) per node and pass, a 3x3 LDL^T solve per node and pass, no allocation.
 #pragma once
 
 #include <cmath>
@@ -55,7 +55,7 @@ inline void compute_levels(const P& p, const bool* held, signed char* level) {
   while (head < tail) {
     const int i = queue[head++];
     for (int k = p.inc_begin[i]; k < p.inc_begin[i + 1]; ++k) {
-      const int j = p.other_end(p.inc[k], i);
+      const int j = p.inc_other[k];
       if (level[j] == kUnreached) {
         level[j] = static_cast<signed char>(level[i] + 1);
         queue[tail++] = j;
@@ -76,7 +76,7 @@ inline Vec3<typename P::Scalar> node_step(const P& p, int i, const NodeTerms<typ
   Vec3<T> d;
   if (solve_spd3(nt.stiffness, nt.force, d)) {
     d *= prm.omega;
-    const T cap = std::fmax(safe, std::isfinite(nt.shortest) ? T(0.5) * nt.shortest : safe);
+    const T cap = max_of(safe, std::isfinite(nt.shortest) ? T(0.5) * nt.shortest : safe);
     const T dn = norm(d);
     if (dn > cap) d *= cap / dn;
   } else {
@@ -100,7 +100,56 @@ inline typename P::Scalar relax_pass(P& p, const bool* held, const signed char* 
     if (p.fixed[i] || held[i] || level[i] > level_limit) continue;
     const Vec3<T> d = node_step(p, i, node_terms(p, i, p.pos[i]), prm);
     p.pos[i] += d;
-    max_move = std::fmax(max_move, norm(d));
+    max_move = max_of(max_move, norm(d));
+  }
+  return max_move;
+}
+
+// The nodes block 640 moves, in the order it moves them: free, unheld nodes reached from the held set,
+// sorted by level (a stable counting sort, so within a level by index). level_end[l] is the number of
+// them with level <= l, for l = 0 .. max level; the [0130] one-pass variant moves the prefix
+// order[0 .. level_end[frontier]). Moving outward from the held nodes is the order of method 300
+// ([0063]-[0065]) and lets one Gauss-Seidel pass carry the held nodes' move all the way out.
+// Returns the number of nodes in `order`; writes the maximum level to *max_level. O(nodes + levels).
+template <class P>
+inline int compute_order(const P& p, const bool* held, const signed char* level, int* order, int* level_end,
+                         int* max_level) {
+  int count_at[P::kMaxNodes + 1] = {};
+  int top = 0;
+  for (int i = 0; i < p.node_count; ++i) {
+    const int l = level[i];
+    if (l == kUnreached) continue;
+    if (l > top) top = l;
+    if (p.fixed[i] || held[i] || l > P::kMaxNodes) continue;
+    ++count_at[l];
+  }
+  int start[P::kMaxNodes + 1];
+  int n = 0;
+  for (int l = 0; l <= top; ++l) {
+    start[l] = n;
+    n += count_at[l];
+    level_end[l] = n;
+  }
+  for (int i = 0; i < p.node_count; ++i) {
+    const int l = level[i];
+    if (l == kUnreached || p.fixed[i] || held[i] || l > P::kMaxNodes) continue;
+    order[start[l]++] = i;
+  }
+  *max_level = top;
+  return n;
+}
+
+// Moves order[from .. to) once each (Gauss-Seidel, in place). Returns the largest move. No allocation.
+template <class P>
+inline typename P::Scalar relax_ordered(P& p, const int* order, int from, int to,
+                                        const RelaxParams<typename P::Scalar>& prm) {
+  using T = typename P::Scalar;
+  T max_move = T(0);
+  for (int k = from; k < to; ++k) {
+    const int i = order[k];
+    const Vec3<T> d = node_step(p, i, node_terms(p, i, p.pos[i]), prm);
+    p.pos[i] += d;
+    max_move = max_of(max_move, norm(d));
   }
   return max_move;
 }

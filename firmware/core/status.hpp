@@ -11,6 +11,8 @@ enum class StatusCode : unsigned char {
   kBadIndex,      // an index is out of range or repeats a node where distinct nodes are needed
   kBadValue,      // a value is not finite or outside its documented range
   kDegenerate,    // geometry without a defined answer (zero-area face, zero axis)
+  kBusy,          // the request must wait (a published patch not yet taken by the tick)
+  kUnsupported,   // the build leaves this feature out (core/features.hpp)
 };
 
 enum class Field : unsigned char {
@@ -27,6 +29,9 @@ enum class Field : unsigned char {
   kToolAxis,
   kToolPoint,
   kTechniqueParams,
+  kForceLaw,
+  kNodeId,
+  kPatch,
 };
 
 struct Status {
@@ -43,6 +48,8 @@ constexpr const char* to_string(StatusCode c) {
     case StatusCode::kBadIndex: return "index out of range";
     case StatusCode::kBadValue: return "value not finite or out of range";
     case StatusCode::kDegenerate: return "degenerate geometry";
+    case StatusCode::kBusy: return "busy";
+    case StatusCode::kUnsupported: return "not in this build";
   }
   return "unknown";
 }
@@ -62,6 +69,9 @@ constexpr const char* to_string(Field f) {
     case Field::kToolAxis: return "tool.axis (expected finite, non-zero)";
     case Field::kToolPoint: return "tool.point (expected finite)";
     case Field::kTechniqueParams: return "technique params";
+    case Field::kForceLaw: return "patch.law (expected Hooke, or the power law with a finite exponent >= 1)";
+    case Field::kNodeId: return "node.id (expected unique host ids)";
+    case Field::kPatch: return "patch (expected >= 3 nodes, >= 1 face, >= 1 free node, finalized)";
   }
   return "unknown";
 }

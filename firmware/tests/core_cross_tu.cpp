@@ -2,12 +2,16 @@
 // and instantiates the float code paths the board uses, with the board's default capacities.
 #include "core/contact_technique.hpp"
 #include "core/face_tracking.hpp"
+#include "core/fast_loop.hpp"
+#include "core/features.hpp"
 #include "core/haptic_force.hpp"
 #include "core/line_triangle.hpp"
 #include "core/motion_box.hpp"
 #include "core/patch.hpp"
+#include "core/patch_store.hpp"
 #include "core/patch_relaxation.hpp"
 #include "core/push_face.hpp"
+#include "core/scalar.hpp"
 #include "core/spring_force.hpp"
 #include "core/status.hpp"
 #include "core/tool.hpp"
@@ -48,4 +52,20 @@ extern "C" float hapticsim_core_cross_tick(float x, float y, float z) {
   int displaced[BoardPatch::kMaxNodes];
   const int nd = hc::displaced_nodes(g_patch, 1e-6f, displaced, BoardPatch::kMaxNodes);
   return out.normal + hc::force_bar_fraction(out.normal, 5.0f) + static_cast<float>(nd);
+}
+
+// The board's fast loop with a reduced feature set (sticky node only), through the patch store.
+static hc::PatchStore<hc::Patch<float, 32, 128, 64>> g_store;
+static hc::FastLoop<hc::Patch<float, 32, 128, 64>, hc::FeatureSet{false, false, false, false, false}> g_loop;
+
+extern "C" float hapticsim_core_cross_fast_loop(float x, float y, float z) {
+  if (!g_store.has_active()) {
+    hc::TechniqueParams<float> prm;
+    prm.node_budget = 4;
+    if (!g_loop.configure(prm).ok()) return -1.0f;
+  }
+  hc::TickInput<float> in;
+  in.tool_point = {x, y, z};
+  const auto o = g_loop.tick(g_store, in);
+  return o.normal + (o.left_patch ? 1.0f : 0.0f);
 }

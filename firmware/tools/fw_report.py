@@ -205,7 +205,9 @@ def run_cycles(elf: Path) -> tuple[float, list[tuple[str, int, float]], list[str
     if cal is None or not cases:
         raise SystemExit(f"fw_report: no CYCLES lines in QEMU output:\n{out}")
     stats = re.findall(r"CORESTATS (.*)", out)
-    return float(cal.group(1)), cases, stats
+    errs = re.findall(r"FORCEERR case=(\S+) scene=(\S+) nodes=(\d+) rms_uN=(\d+) max_uN=(\d+) ref_peak_uN=(\d+) "
+                      r"finite=(\d)", out)
+    return float(cal.group(1)), cases, stats + [("ERR",) + e for e in errs]  # type: ignore[list-item]
 
 
 def cycles_report(elf: Path) -> tuple[str, bool]:
@@ -228,9 +230,28 @@ def cycles_report(elf: Path) -> tuple[str, bool]:
             f"us = instructions x CPI / 170 MHz, CPI {CPI_TYPICAL} typical, {CPI_PESSIMISTIC} pessimistic.\n"
             "Every case is one full FirmwareApp tick (safety layer included); baseline = safety_layer_only\n"
             "(no contact engine work). standin_spring_sweep = every patch spring's force + node update;\n"
-            "core_method600_* = firmware/core face tracking + method 600 (sticky node, default TechniqueParams)\n"
-            "on flat patches with a fixed boundary ring, the tool pressing 0.5..1.5 mm (triangle wave).\n")
+            "core_* = core::FastLoop (patch store, face tracking, method 600, sticky node) on flat patches\n"
+            "with a fixed boundary ring, the tool pressing 0.5..1.5 mm (triangle wave). *_50it_s1: the\n"
+            "session-1 parameters (up to 50 iterations/tick, full loop or one pass per iteration), kept as\n"
+            "the before-rows; *_1it: one [0130] pass and one iteration per tick, warm-started over ticks;\n"
+            "*_1it_4nodes: the same with at most 4 node moves per tick (node_budget).\n")
+    errs = [s for s in stats if isinstance(s, tuple)]
+    stats = [s for s in stats if not isinstance(s, tuple)]
     tail = "\n" + "\n".join("core " + s for s in stats) if stats else ""
+    if errs:
+        instr = {(n, nodes): i for n, nodes, i in cases}
+        erows = []
+        for _tag, name, scene, nodes, rms, mx, peak, finite in errs:
+            it = instr.get((name, int(nodes)))
+            erows.append([name, scene, nodes, f"{it:.0f}" if it and scene == "normal" else "-",
+                          f"{int(rms) / 1e3:.3f}", f"{int(mx) / 1e3:.3f}", f"{int(peak) / 1e3:.1f}",
+                          f"{100 * int(rms) / max(int(peak), 1):.2f}", f"{100 * int(mx) / max(int(peak), 1):.2f}",
+                          "yes" if finite == "1" else "NO"])
+        tail += ("\n\nForce error of each per-tick configuration against a converged solve (full loop to 1e-9 m)\n"
+                 "on the same patch and trajectory, every tick from the first touch (400 ticks), float32 on the\n"
+                 "target; stiff = ks 2e4 N/m, home 2e3 N/m, nodes 10 mg, presses 1..5 mm (dt^2 K/2m = 70).\n")
+        tail += table(["case", "scene", "nodes", "instr/tick", "rms err mN", "max err mN", "ref peak mN",
+                       "rms % of peak", "max % of peak", "finite"], erows)
     return head + table(["case", "nodes", "instr/tick", "x baseline", "us (CPI typ)", "us (CPI pess)",
                          "% of 100 us tick", "target @32"], rows) + tail, ok
 

@@ -1,40 +1,57 @@
-// The contact core (firmware/core: block 540 face tracking + method 600, sticky node) behind the app's
-// ContactEngine interface, on test patches of 7, 16, 32 and 64 nodes, for the cycle measurement. The
-// patches are flat triangulated sheets whose boundary is the fixed level-two ring (a hexagon - one node and
-// its six neighbours - for 7 nodes, grids 4x4, 8x4, 8x8 for the others). Until the patch download is wired
-// in, this is how the board image runs the real technique.
+// The contact core behind the app's ContactEngine interface, as the board runs it: a PatchStore (the
+// double-buffered patch the download fills) and core::FastLoop (patch swap at the tick boundary, block 540
+// face tracking, method 600, force, events), with the image's feature switches (app/features.hpp) as the
+// core's FeatureSet. For the cycle measurement it builds its own test patches of 7, 16, 32 and 64 nodes
+// through the same begin/publish path the download uses: flat triangulated sheets whose boundary is the
+// fixed level-two ring (a hexagon - one node and its six neighbours - for 7 nodes, grids 4x4, 8x4, 8x8 for
+// the others), in a normal and a stiff variant (stiff springs, light nodes, deep presses).
 #pragma once
 
 #include "app/contact_engine.hpp"
-#include "core/contact_technique.hpp"
-#include "core/face_tracking.hpp"
+#include "app/features.hpp"
+#include "core/fast_loop.hpp"
 
 namespace hapticsim::board {
+
+inline constexpr core::FeatureSet kBoardFeatures{fw::kFeatureCutting, fw::kFeaturePushFace, fw::kFeatureShrinkFace,
+                                                 fw::kFeatureFriction, fw::kFeatureSecondTool};
+// What the board reports over the bus is what the core was compiled with.
+static_assert(core::capability_bits(kBoardFeatures) == fw::kCapabilities, "capabilities must follow the core build");
+
+// How the technique is run per tick (the rows of fw_report.py's cost and error tables).
+enum class LoopVariant : unsigned char {
+  kFullLoopS1 = 0,   // session-1 default: full block 640 loop, up to 50 iterations per tick
+  kOnePassS1 = 1,    // session-1 [0130] variant: one pass per iteration, up to 50 iterations per tick
+  kOnePass1 = 2,     // [0130] one pass per iteration, ONE iteration per tick (warm-started over ticks)
+  kBudget4 = 3,      // one iteration per tick, at most 4 node moves per tick (a pass spans several ticks)
+  kReference = 4,    // converged solve: full loop to tight thresholds (the error reference)
+};
 
 class CoreContactEngine final : public fw::ContactEngine {
  public:
   using P = core::Patch<float, 64, 224, 128>;
+  using Store = core::PatchStore<P>;
 
-  // Builds the patch for `nodes` (7, 16, 32 or 64; anything else gives the 64-node grid). `one_pass`
-  // selects the [0130] variant: one propagation pass per method-600 iteration instead of a full loop.
-  void configure(int nodes, bool one_pass = false);
+  // Builds the patch for `nodes` (7, 16, 32 or 64; anything else gives the 64-node grid) and publishes it.
+  void configure(int nodes, LoopVariant variant, bool stiff = false);
   fw::ContactResult step(const fw::ToolState& tool, float dt) override;
-  // The tool tip of tick k: pressing into the middle face, depth a triangle wave of 0.5..1.5 mm.
+  // The tool tip of tick k: pressing into a face near the middle, depth a triangle wave (0.5..1.5 mm, stiff:
+  // 1..5 mm) with a period of 400 ticks.
   core::Vec3<float> tip(unsigned k) const;
-  int node_count() const { return p_.node_count; }
-  int last_iterations() const { return iterations_; }
-  // Sum of method-600 iterations and relaxation passes since the last reset (for the report's averages).
+  int node_count() const { return store_.active().node_count; }
   unsigned long long total_iterations() const { return total_iterations_; }
   unsigned long long total_passes() const { return total_passes_; }
   void reset_totals() { total_iterations_ = total_passes_ = 0; }
+  float last_normal() const { return last_normal_; }
 
  private:
-  P p_{};
-  core::ContactState<float, P::kMaxNodes> st_{};
-  core::TechniqueParams<float> prm_{};
+  Store& store_ = storage();
+  static Store& storage();
+  core::FastLoop<P, kBoardFeatures> loop_{};
   core::Vec3<float> centre_{};
-  int face_ = -1;
-  int iterations_ = 0;
+  bool stiff_ = false;
+  float last_normal_ = 0.0f;
+  unsigned generation_ = 0;
   unsigned long long total_iterations_ = 0;
   unsigned long long total_passes_ = 0;
 };

@@ -13,6 +13,20 @@ namespace hapticsim::board {
 namespace {
 
 constexpr int kIterations = 2000;
+// Ticks of the force-error comparison: one period of the pressing trajectory from the first touch.
+constexpr unsigned kErrTicks = 400;
+core::Vec3<float> g_ref[kErrTicks];  // the converged solve's force per tick (.bss)
+
+const char* variant_name(LoopVariant v) {
+  switch (v) {
+    case LoopVariant::kFullLoopS1: return "core_fullloop_50it_s1";
+    case LoopVariant::kOnePassS1: return "core_onepass_50it_s1";
+    case LoopVariant::kOnePass1: return "core_onepass_1it";
+    case LoopVariant::kBudget4: return "core_onepass_1it_4nodes";
+    case LoopVariant::kReference: return "core_reference";
+  }
+  return "?";
+}
 
 std::uint32_t now() { return systick::val(); }
 // SysTick counts down, 24 bits.
@@ -103,38 +117,80 @@ int run_cycle_bench() {
         kIterations);
     print_case("standin_spring_sweep", nodes, c, empty, milli_ipc);
   }
-  // The core's method 600 (sticky node) with face tracking, the tool pressing into the patch.
+  // The core's fast loop (patch store + block 540 face tracking + method 600, sticky node) through the app.
   static CoreContactEngine core_engine;
   static fw::FirmwareApp core_app(core_engine, build);
   core_app.boot(true);
   core_app.command(fw::Command::kArm);
-  for (int variant = 0; variant < 2; ++variant) {
-  for (int nodes : {7, 16, 32, 64}) {
-    core_engine.configure(nodes, variant == 1);
-    unsigned k = 0;
-    // Settle into contact first so the measurement is the steady pressing, not the first touch.
-    for (int i = 0; i < 400; ++i) {
-      core_app.on_host_traffic();
-      (void)core_app.tick(fw::ToolState{core_engine.tip(k++), {0.0f, 0.0f, 1.0f}});
+  constexpr LoopVariant kTimed[] = {LoopVariant::kFullLoopS1, LoopVariant::kOnePassS1, LoopVariant::kOnePass1,
+                                    LoopVariant::kBudget4};
+  for (const LoopVariant variant : kTimed) {
+    for (int nodes : {7, 16, 32, 64}) {
+      core_engine.configure(nodes, variant);
+      unsigned k = 0;
+      // Settle into contact first so the measurement is the steady pressing, not the first touch.
+      for (int i = 0; i < 400; ++i) {
+        core_app.on_host_traffic();
+        (void)core_app.tick(fw::ToolState{core_engine.tip(k++), {0.0f, 0.0f, 1.0f}});
+      }
+      core_engine.reset_totals();
+      const std::uint64_t c = measure(
+          [&] {
+            core_app.on_host_traffic();
+            (void)core_app.tick(fw::ToolState{core_engine.tip(k++), {0.0f, 0.0f, 1.0f}});
+          },
+          kIterations);
+      const char* name = variant_name(variant);
+      print_case(core_app.state() == fw::State::kInContact ? name : "core_NOT_IN_CONTACT", nodes, c, empty, milli_ipc);
+      semihost::write("CORESTATS case=");
+      semihost::write(name);
+      semihost::write(" nodes=");
+      semihost::write_u32(static_cast<std::uint32_t>(nodes));
+      semihost::write(" iterations_per_tick=");
+      semihost::write_fixed(core_engine.total_iterations() * 1000u / kIterations);
+      semihost::write(" passes_per_tick=");
+      semihost::write_fixed(core_engine.total_passes() * 1000u / kIterations);
+      semihost::write("\n");
     }
-    core_engine.reset_totals();
-    const std::uint64_t c = measure(
-        [&] {
-          core_app.on_host_traffic();
-          (void)core_app.tick(fw::ToolState{core_engine.tip(k++), {0.0f, 0.0f, 1.0f}});
-        },
-        kIterations);
-    const char* name = variant == 0 ? "core_method600_sticky_fullloop" : "core_method600_sticky_onepass";
-    print_case(core_app.state() == fw::State::kInContact ? name : "core_NOT_IN_CONTACT", nodes, c, empty, milli_ipc);
-    semihost::write("CORESTATS nodes=");
-    semihost::write_u32(static_cast<std::uint32_t>(nodes));
-    semihost::write(variant == 0 ? " variant=fullloop" : " variant=onepass");
-    semihost::write(" iterations_per_tick=");
-    semihost::write_fixed(core_engine.total_iterations() * 1000u / kIterations);
-    semihost::write(" passes_per_tick=");
-    semihost::write_fixed(core_engine.total_passes() * 1000u / kIterations);
-    semihost::write("\n");
   }
+  // Error of each per-tick configuration against a converged solve on the same patch and trajectory
+  // (untimed): the force on the hand of every tick from the first touch, RMS and max over kErrTicks.
+  for (int stiff = 0; stiff < 2; ++stiff) {
+    // (64 nodes left out: its converged reference costs minutes of QEMU time per run.)
+    for (int nodes : {7, 16, 32}) {
+      if (stiff == 1 && nodes != 32) continue;
+      core_engine.configure(nodes, LoopVariant::kReference, stiff == 1);
+      float peak = 0.0f;
+      for (unsigned k = 0; k < kErrTicks; ++k) {
+        g_ref[k] = core_engine.step(fw::ToolState{core_engine.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force;
+        peak = peak > core::norm(g_ref[k]) ? peak : core::norm(g_ref[k]);
+      }
+      for (const LoopVariant variant : kTimed) {
+        core_engine.configure(nodes, variant, stiff == 1);
+        float sum2 = 0.0f, worst = 0.0f;
+        bool finite = true;
+        for (unsigned k = 0; k < kErrTicks; ++k) {
+          const core::Vec3<float> f = core_engine.step(fw::ToolState{core_engine.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force;
+          finite = finite && core::is_finite(f);
+          const float e = core::norm(f - g_ref[k]);
+          sum2 += e * e;
+          worst = worst > e ? worst : e;
+        }
+        const float rms = __builtin_sqrtf(sum2 / static_cast<float>(kErrTicks));
+        semihost::write("FORCEERR case=");
+        semihost::write(variant_name(variant));
+        semihost::write(stiff == 1 ? " scene=stiff" : " scene=normal");
+        semihost::write(" nodes=");
+        semihost::write_u32(static_cast<std::uint32_t>(nodes));
+        semihost::write(" rms_uN=");
+        semihost::write_u32(static_cast<std::uint32_t>(rms * 1e6f));
+        semihost::write(" max_uN=");
+        semihost::write_u32(static_cast<std::uint32_t>(worst * 1e6f));
+        semihost::write(" ref_peak_uN=");
+        semihost::write_u32(static_cast<std::uint32_t>(peak * 1e6f));
+        semihost::write(finite ? " finite=1\n" : " finite=0\n");
+      }
+    }
   }
   systick::ctrl() = 0;
   return 0;

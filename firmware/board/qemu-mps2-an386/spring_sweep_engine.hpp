@@ -35,9 +35,10 @@ class SpringSweepEngine final : public fw::ContactEngine {
   std::uint8_t a_[kMaxSprings]{};
   std::uint8_t b_[kMaxSprings]{};
   float len_[kMaxSprings]{};
-  core::SpringParams<float> edge_{200.0f, 0.5f, 0.01f};
-  core::SpringParams<float> home_spring_{50.0f, 0.2f, 0.0f};
-  float mass_ = 0.002f;
+  // Constants, not members with initialisers: a static engine is then all zero bytes and sits in .bss.
+  static constexpr core::SpringParams<float> edge_{200.0f, 0.5f, 0.01f};
+  static constexpr core::SpringParams<float> home_spring_{50.0f, 0.2f, 0.0f};
+  static constexpr float mass_ = 0.002f;
 };
 
 }  // namespace hapticsim::board
