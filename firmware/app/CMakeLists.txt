@@ -24,6 +24,7 @@ add_library(hapticsim_fw_app STATIC
   firmware_app.cpp
   host_watchdog.cpp
   output_stage.cpp
+  patch_contact_engine.cpp
   registers.cpp
   self_test.cpp
   state_machine.cpp
@@ -34,7 +35,7 @@ target_compile_features(hapticsim_fw_app PUBLIC cxx_std_20)
 # The bus glue needs the generated protocol codec; without protocol/ in the build (a partial
 # HAPTICSIM_COMPONENTS list) the app is built without it.
 if(TARGET hapticsim_protocol)
-  target_sources(hapticsim_fw_app PRIVATE bus_endpoint.cpp uart_frame_link.cpp)
+  target_sources(hapticsim_fw_app PRIVATE bus_endpoint.cpp patch_download.cpp pose_sample.cpp uart_frame_link.cpp)
   target_link_libraries(hapticsim_fw_app PUBLIC hapticsim_protocol)
   target_compile_definitions(hapticsim_fw_app PUBLIC HAPTICSIM_HAVE_PROTOCOL=1)
 endif()

@@ -1,24 +1,34 @@
 // The board's end of the CAN protocol (protocol/, generated header-only codec): decodes the host's
-// frames into FirmwareApp calls and encodes the board's replies and status messages.
+// frames into FirmwareApp calls and encodes the board's replies and status messages. It is meant to be
+// indistinguishable from the Python emulator (tools/hapticsim/emulator/device.py) except by its identity.
 //
-//   host -> board   heartbeat_host, time_sync_request   feed the watchdog (once decoded without error)
-//                   register_read / register_write      -> register_reply (feeds the watchdog too)
-//                   identity_request                    -> identity (capabilities from the build switches)
-//   board -> host   heartbeat_board                     every heartbeat tick (TickOutput::heartbeat_due)
-//                   fault                               when a fault bit is raised, and with each heartbeat
-//                                                       while one is latched
-// Only a frame that decodes without error counts as host traffic: a babbling or corrupted bus must not keep
-// the watchdog alive. Multi-frame messages (patch_download, ring_update) belong to the patch store.
+//   host -> board   heartbeat_host       feeds the watchdog; `running` arms a clean idle board, paused/stopping disarm
+//                   command              arm / disarm / clear_fault / step -> command_reply (step: after the ticks)
+//                   time_sync_request    -> time_sync_reply (board tick when it arrived)
+//                   register_read/write  -> register_reply
+//                   patch_download       multi-frame; validated into the engine's back buffer, swapped at the next
+//                                        tick; a bad patch -> fault patch_invalid with the element index in detail
+//                   ring_update          ring node positions of the running patch
+//                   identity_request     -> identity; clears latched faults like clear_fault (never the watchdog
+//                                        latch) and does NOT feed the watchdog: a host that only handshakes is
+//                                        not driving the board
+//   board -> host   heartbeat_board, fault, contact_event, cut_event, tool_state, force_report, patch_state
+// Only a message that decodes without error feeds the watchdog (a babbling or corrupted bus must not keep it
+// alive); only `command arm` re-arms it after an expiry.
 //
 // Registers: the protocol's register table (ids, types, ranges, defaults) is the bus contract. Registers
 // with a safety meaning map onto RegisterFile, so a write must pass both the protocol's range and the
-// firmware's own (safety) range; the others are kept in a shadow store for the contact core.
-// All work is O(1) per frame; no allocation; replies go to a caller-supplied sink.
+// firmware's own (safety) range; the others are kept in a shadow store and applied to the engine.
+// Work per frame: O(frame) plus O(patch) for a completed patch_download; no allocation; replies go to a
+// caller-supplied sink. Memory: one decoded PatchDownload (~4 KiB) and the reassembler's slots.
 #pragma once
 
 #include <cstdint>
+#include <span>
 
 #include "app/firmware_app.hpp"
+#include "app/patch_contact_engine.hpp"
+#include "protocol/reassembler.hpp"
 #include "protocol/spec_messages.hpp"
 #include "protocol/spec_registers.hpp"
 #include "protocol/transport.hpp"
@@ -38,7 +48,15 @@ struct BusCounters {
 class BusEndpoint {
  public:
   // Applies the protocol's register defaults to the app (call before boot(), while not driving).
-  BusEndpoint(FirmwareApp& app, const BuildInfo& build, protocol::Profile profile);
+  // `engine` (may be null: no patch support) is the engine the app runs.
+  BusEndpoint(FirmwareApp& app, const BuildInfo& build, protocol::Profile profile,
+              PatchContactEngine* engine = nullptr);
+
+  // Lock-step board: time advances only by `command step` (the board calls run_tick while steps_pending()). A
+  // real-time board answers step with `unsupported`.
+  void set_lockstep(bool on) { lockstep_ = on; }
+  bool lockstep() const { return lockstep_; }
+  std::uint32_t steps_pending() const { return steps_remaining_; }
 
   void on_frame(const protocol::Frame& f, FrameSink sink, void* ctx);
   // After each tick: the heartbeat and fault messages the tick made due.
@@ -57,6 +75,17 @@ class BusEndpoint {
  private:
   template <typename Msg>
   void emit(const Msg& m, FrameSink sink, void* ctx);
+  void dispatch(std::uint16_t id, std::span<const std::uint8_t> in, FrameSink sink, void* ctx);
+  void on_command(const protocol::Command& m, FrameSink sink, void* ctx);
+  void on_patch(FrameSink sink, void* ctx);
+  void on_ring(const protocol::RingUpdate& m, FrameSink sink, void* ctx);
+  void on_heartbeat(const protocol::HeartbeatHost& m);
+  void patch_fault(int detail, FrameSink sink, void* ctx);
+  void streams(const TickOutput& o, FrameSink sink, void* ctx);
+  void patch_state(FrameSink sink, void* ctx);
+  bool due(protocol::Register rate_reg, std::uint32_t phase) const;
+  void apply_engine_config();
+  std::uint32_t now_ms() const;
 
   FirmwareApp& app_;
   BuildInfo build_;
@@ -65,6 +94,15 @@ class BusEndpoint {
   std::uint32_t shadow_[32]{};  // by protocol register id (ids are < 32)
   std::uint8_t transfer_id_[4]{};
   std::uint32_t last_faults_ = 0;
+  PatchContactEngine* engine_ = nullptr;
+  protocol::Reassembler<2, protocol::PatchDownload::kMaxSize> reasm_;
+  protocol::PatchDownload download_{};
+  bool lockstep_ = false;
+  std::uint32_t steps_remaining_ = 0;
+  bool step_reply_pending_ = false;
+  std::uint8_t step_seq_ = 0;
+  std::uint8_t patch_seq_ = 0;
+  std::uint32_t patch_updates_ = 0;
 };
 
 }  // namespace hapticsim::fw

@@ -4,20 +4,36 @@
 // tests and the cycle benchmark plug in stand-ins.
 #pragma once
 
+#include <cstdint>
+
 #include "core/vec3.hpp"
 
 namespace hapticsim::fw {
 
 struct ToolState {
-  core::Vec3<float> point{};  // tool tip (m), board frame
-  core::Vec3<float> axis{};   // unit tool axis
+  core::Vec3<float> point{};  // tool tip (m), board (workspace) frame
+  core::Vec3<float> axis{};   // unit tool axis, from the tool point towards the handle
+};
+
+// Contact changes found in one tick (block 540 inside the patch), as bits so one tick can report several.
+enum ContactEventBit : std::uint8_t {
+  kEventContactMade = 1u << 0,
+  kEventFaceChanged = 1u << 1,
+  kEventLeavingPatch = 1u << 2,  // under the surface beyond every face of the patch: the host sends the next one
+  kEventContactLost = 1u << 3,
 };
 
 struct ContactResult {
   core::Vec3<float> force{};  // haptic force requested on the hand (N), before any safety stage
   bool in_contact = false;
-  // Magnitude of the force on the contacted node(s) that the cut threshold is compared with ([0112]).
+  // Signed normal component of the force on the contacted node(s) (> 0 pushes the tool out); the cut threshold
+  // is compared with it ([0112]).
   float cut_force_n = 0.0f;
+  std::uint8_t events = 0;     // ContactEventBit
+  int face = -1;               // patch face in contact (-1 when none)
+  // The patch's own cutting threshold (N); 0: use the board's cut_threshold register.
+  float patch_cut_threshold_n = 0.0f;
+  core::Vec3<float> point{};   // tool point relative to the patch origin (cut events)
 };
 
 class ContactEngine {

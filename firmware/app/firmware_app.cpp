@@ -41,22 +41,26 @@ void FirmwareApp::boot(bool self_check_ok) {
   handle(self_check_ok ? Event::kBootOk : Event::kBootFailed);
 }
 
-bool FirmwareApp::command(Command c) {
-  const State before = sm_.state();
+CommandStatus FirmwareApp::execute(Command c) {
   switch (c) {
     case Command::kArm:
+      if ((faults_ & ~kFaultWatchdogExpired) != 0) return CommandStatus::kFaultsLatched;
+      if (drives_outputs(sm_.state())) return CommandStatus::kOk;
       handle(Event::kArm);
-      if (sm_.state() == State::kReady) watchdog_.arm();
-      break;
-    case Command::kDisarm: handle(Event::kDisarm); break;
+      if (sm_.state() != State::kReady) return CommandStatus::kWrongState;
+      faults_ &= ~kFaultWatchdogExpired;  // the only way out of the latch ([issue 9] latching watchdog)
+      watchdog_.arm();
+      regs_.set_live(sm_.state(), faults_);
+      return CommandStatus::kOk;
+    case Command::kDisarm: handle(Event::kDisarm); return CommandStatus::kOk;
     case Command::kClearFault:
-      if ((faults_ & kNonClearableFaults) != 0) return false;
-      if (sm_.state() != State::kFault) return false;
-      faults_ = 0;
+      if (sm_.state() != State::kFault) return CommandStatus::kWrongState;
+      if ((faults_ & kNonClearableFaults) != 0) return CommandStatus::kFaultsLatched;
+      faults_ &= kFaultWatchdogExpired;
       handle(Event::kClearFault);
-      break;
+      return CommandStatus::kOk;
   }
-  return sm_.state() != before;
+  return CommandStatus::kWrongState;
 }
 
 void FirmwareApp::raise_fault(std::uint32_t flags) {
@@ -70,7 +74,10 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
   // Configuration changes take effect at a tick boundary only, never half-way through a tick.
   if (regs_.take_dirty()) apply_config();
 
-  if (watchdog_.tick()) handle(Event::kWatchdogExpired);
+  if (watchdog_.tick()) {
+    faults_ |= kFaultWatchdogExpired;
+    handle(Event::kWatchdogExpired);
+  }
 
   ContactResult contact{};
   const State s = sm_.state();
@@ -79,16 +86,38 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
   if (contact.in_contact && sm_.state() == State::kReady) handle(Event::kContactBegin);
   if (!contact.in_contact && sm_.state() == State::kInContact) handle(Event::kContactEnd);
 
+  Vec3f requested = contact.force;
+  float normal = contact.cut_force_n;
   if constexpr (kFeatureCutting) {
-    // The crossing is an edge: one cut event per excursion above the threshold ([0112]).
-    const bool above = contact.cut_force_n > regs_.config().cut_threshold_n;
-    out.cut_event = above && !above_cut_ && sm_.state() == State::kInContact;
-    if (out.cut_event) ++cuts_;
-    above_cut_ = above;
+    // [0112]: the cut starts when the normal force passes the threshold (the patch's own, else the register's)
+    // and stops below kCutReleaseFraction of it or when contact ends: one cut per excursion. While cutting, the
+    // feedback gives (kCutFeedbackScale).
+    const float thr =
+        contact.patch_cut_threshold_n > 0.0f ? contact.patch_cut_threshold_n : regs_.config().cut_threshold_n;
+    const bool touching = sm_.state() == State::kInContact;
+    if (!cutting_ && touching && thr > 0.0f && contact.cut_force_n > thr) {
+      cutting_ = true;
+      out.cut_event = true;
+      ++cuts_;
+    } else if (cutting_ && (!touching || contact.cut_force_n < kCutReleaseFraction * thr)) {
+      cutting_ = false;
+      out.cut_stop = true;
+    }
+    if (cutting_) {
+      requested = requested * kCutFeedbackScale;
+      normal *= kCutFeedbackScale;
+    }
   }
+  out.cutting = cutting_;
+  out.contact_events = contact.events;
+  out.face = contact.face;
+  out.normal_n = normal;
+  out.cut_force_n = contact.cut_force_n;
+  out.contact_point = contact.point;
+  out.tool = tool;
 
   const bool driving = sm_.state() != State::kFault;
-  const OutputResult r = output_.step(contact.force, driving ? watchdog_.enable() : 0.0f);
+  const OutputResult r = output_.step(requested, driving ? watchdog_.enable() : 0.0f);
   if (r.rejected_non_finite) raise_fault(kFaultNonFiniteForce);
   out.force = sm_.state() == State::kFault ? Vec3f{} : r.force;
   out.duty = force_to_duty(out.force, regs_.config().force_at_full_duty_n);

@@ -20,15 +20,30 @@
 namespace hapticsim::fw {
 
 enum class Command : std::uint8_t { kArm = 0, kDisarm = 1, kClearFault = 2 };
+// Why a command was refused (the protocol's command_status maps onto it).
+enum class CommandStatus : std::uint8_t { kOk = 0, kWrongState = 1, kFaultsLatched = 2 };
 
 struct TickOutput {
   Vec3f force{};           // commanded force (N), finite and limited
   AxisDuty duty{};         // per-axis PWM duty in [-1, 1]
   bool heartbeat_due = false;
   HeartbeatPayload heartbeat{};
-  bool cut_event = false;  // rising edge of the cut-threshold crossing (cutting builds)
+  bool cut_event = false;  // rising edge of the cut-threshold crossing (cutting builds): the cut starts
+  bool cut_stop = false;   // the normal force fell below the release fraction of the threshold, or contact ended
+  bool cutting = false;    // between cut_event and cut_stop
+  std::uint8_t contact_events = 0;  // ContactEventBit from the engine
+  int face = -1;           // patch face in contact
+  float normal_n = 0.0f;   // normal force on the contacted node(s), after the cut scale (N)
+  float cut_force_n = 0.0f;  // the same before the cut scale: what the cut threshold is compared with (N)
+  core::Vec3<float> contact_point{};  // tool point relative to the patch origin
+  ToolState tool{};        // the tool state this tick ran on (streamed as tool_state)
   State state = State::kBoot;
 };
+
+// [0112] the give of the tissue while it is being cut, and the hysteresis that makes one cut per excursion;
+// the same values as the Python emulator (tools/hapticsim/emulator/patch_loop.py).
+inline constexpr float kCutFeedbackScale = 0.5f;
+inline constexpr float kCutReleaseFraction = 0.8f;
 
 class FirmwareApp {
  public:
@@ -41,7 +56,16 @@ class FirmwareApp {
 
   // Any valid frame from the host feeds the watchdog.
   void on_host_traffic() { watchdog_.feed(); }
-  bool command(Command c);
+  // True when the command changed the state.
+  bool command(Command c) {
+    const State before = sm_.state();
+    (void)execute(c);
+    return sm_.state() != before;
+  }
+  // The command with its status, as the bus answers it. Arm while driving is kOk (nothing to do); arm with a
+  // latched fault other than the watchdog's is kFaultsLatched; clear_fault outside `fault` is kWrongState.
+  // Arm clears the watchdog latch; clear_fault never does.
+  CommandStatus execute(Command c);
   // Faults found outside the tick (stack canary, driver errors): latched, outputs cut.
   void raise_fault(std::uint32_t flags);
 
@@ -75,7 +99,7 @@ class FirmwareApp {
   std::uint32_t faults_ = 0;
   std::uint32_t ticks_ = 0;
   std::uint32_t cuts_ = 0;
-  bool above_cut_ = false;
+  bool cutting_ = false;
 };
 
 }  // namespace hapticsim::fw

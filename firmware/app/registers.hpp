@@ -59,6 +59,10 @@ enum FaultFlag : std::uint32_t {
   kFaultStackGuard = 1u << 1,      // the stack canary was overwritten (not clearable: needs a reset)
   kFaultSelfTest = 1u << 2,        // the start-up self check failed (not clearable)
   kFaultConfig = 1u << 3,          // an applied configuration was inconsistent
+  kFaultPatchInvalid = 1u << 4,    // a downloaded patch failed validation (indices, ranges, finite values)
+  // Not a fault state: the latch of the host watchdog (state timeout, or idle after a disarm). Only an explicit
+  // arm clears it; clear_fault and a new handshake keep it (the protocol's watchdog_expired bit).
+  kFaultWatchdogExpired = 1u << 5,
 };
 inline constexpr std::uint32_t kNonClearableFaults = kFaultStackGuard | kFaultSelfTest;
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Firmware images: build both cross targets, run the QEMU image's self test and fault scenarios under
-# semihosting (each with a timeout; the exit status is the verdict), check the image layouts, and print
+# semihosting (each with a timeout; the exit status is the verdict), the bus smoke test and the software-in-the-loop
+# test through the virtual bus (firmware/tools/qemu_sil.py, run and lock-step), check the image layouts, and print
 # the size / stack / cycle report (firmware/tools/fw_report.py).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -55,6 +56,12 @@ echo "ok   stack overflow caught by the MPU guard"
 if grep -q "HAPTICSIM_HAVE_PROTOCOL=1" build/fw-qemu/compile_commands.json 2>/dev/null; then
   echo "-- bus smoke test: identity, registers and heartbeat over UART0 in the virtual bus's framing"
   timeout 120 "$PY" firmware/tools/qemu_bus_smoke.py "$QEMU_ELF" --timeout 60
+  # Software in the loop through the virtual bus server (needs hapticsim-vbus from the host build; the script
+  # says SKIP without it): handshake, arm, patch download, tool pose over the sensor link (UART1), contact and
+  # force, bad patch fault, watchdog latch and re-arm; then the lock-step image with exact ticks.
+  echo "-- software in the loop: QEMU image <-> virtual bus <-> host driver"
+  timeout 150 "$PY" firmware/tools/qemu_sil.py "$QEMU_ELF" --timeout 120
+  timeout 150 "$PY" firmware/tools/qemu_sil.py "$QEMU_ELF" --timeout 120 --lockstep
 fi
 
 echo "-- image layout checks"

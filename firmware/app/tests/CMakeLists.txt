@@ -14,6 +14,7 @@ add_executable(firmware_app_tests
 )
 target_link_libraries(firmware_app_tests PRIVATE hapticsim_fw_app hapticsim_warnings GTest::gtest_main)
 if(TARGET hapticsim_protocol)
-  target_sources(firmware_app_tests PRIVATE test_bus_endpoint.cpp test_uart_frame_link.cpp)
+  target_sources(firmware_app_tests PRIVATE test_bus_commands.cpp test_bus_endpoint.cpp test_patch_session.cpp
+                                            test_pose_sample.cpp test_uart_frame_link.cpp)
 endif()
 gtest_discover_tests(firmware_app_tests DISCOVERY_TIMEOUT 60)

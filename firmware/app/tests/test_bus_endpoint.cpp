@@ -162,13 +162,13 @@ TEST(BusEndpoint, HeartbeatAndFaultMessages) {
   const p::Fault fm = r.reply<p::Fault>();
   EXPECT_EQ(fm.state, p::BoardState::kFault);
   EXPECT_EQ(fm.raised, p::fault_bits::kNonFinite);
-  EXPECT_EQ(fm.detail, fw::kFaultNonFiniteForce);
+  EXPECT_EQ(fm.detail, 255u);  // no element to name (the spec's "255 if none")
   // Not raised again on the next tick without a heartbeat.
   r.out.clear();
   o = r.app.tick(fw::ToolState{});
   if (!o.heartbeat_due) {
     r.ep.on_tick(o, Rig::sink, &r);
-    EXPECT_TRUE(r.out.empty());
+    for (const p::Frame& f : r.out) EXPECT_NE(f.id, p::Fault::kId);  // (status streams may be due)
   }
 }
 

@@ -1,5 +1,6 @@
 // ARM CMSDK APB UART (UART0 of the MPS2 FPGA images; QEMU's cmsdk-apb-uart). Polled, byte at a time.
-// QEMU connects UART0 to the host side (a TCP socket served by the virtual bus, or a file in the tests).
+// QEMU connects UART0 to the host side (a TCP socket served by the virtual bus, or a file in the tests) and
+// UART1 to the bench's sensor link (the second -serial option).
 #pragma once
 
 #include <cstdint>
@@ -23,6 +24,7 @@ class CmsdkUart {
   std::uintptr_t base_;
 };
 
-inline constexpr std::uintptr_t kUart0Base = 0x40004000u;
+inline constexpr std::uintptr_t kUart0Base = 0x40004000u;  // CAN frames (virtual bus)
+inline constexpr std::uintptr_t kUart1Base = 0x40005000u;  // tool-pose samples (SENSOR_LINK.md)
 
 }  // namespace hapticsim::board

@@ -5,8 +5,11 @@
 //   heap               calls malloc: the heap trap must fire (exit 102)
 //   stack              recurses without bound: the overflow must end in the fault handler (exit 101)
 //   cycles             the fast-loop cost measurement (CYCLES lines for firmware/tools/fw_report.py)
-//   run                the 10 kHz fast loop forever; CAN frames over UART0 in the virtual bus's framing
-//                      (software in the loop, with hapticsim.vbus.uart_bridge on the other end)
+//   run                the 10 kHz fast loop forever (SysTick); CAN frames over UART0 in the virtual bus's
+//                      framing (software in the loop, with hapticsim.vbus.uart_bridge on the other end), tool
+//                      poses over UART1 (SENSOR_LINK.md; the bench plays the mechanism and the hand)
+//   lockstep           as run, but the fast loop ticks only when the host says so (`command step N` runs N
+//                      ticks, then answers): deterministic time for tests, whatever QEMU's speed
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -14,8 +17,10 @@
 #include "app/build_info.hpp"
 #if HAPTICSIM_HAVE_PROTOCOL
 #include "app/bus_endpoint.hpp"
+#include "app/pose_sample.hpp"
 #include "app/uart_frame_link.hpp"
 #endif
+#include "app/patch_contact_engine.hpp"
 #include "app/firmware_app.hpp"
 #include "app/self_test.hpp"
 #include "app/stack_guard.hpp"
@@ -26,6 +31,7 @@
 #include "qemu-mps2-an386/cmsdk_uart.hpp"
 #include "qemu-mps2-an386/cycle_bench.hpp"
 #include "qemu-mps2-an386/semihosting.hpp"
+#include "qemu-mps2-an386/tx_ring.hpp"
 
 namespace hb = hapticsim::board;
 namespace fw = hapticsim::fw;
@@ -42,7 +48,8 @@ void report(const char* name, bool ok) {
   if (!ok) ++g_failures;
 }
 
-fw::NullContactEngine g_engine;
+fw::PatchBuffers g_patches;  // zero-initialised: .bss
+fw::PatchContactEngine g_engine(g_patches);
 fw::FirmwareApp g_app(g_engine, fw::firmware_build_info());
 hb::CmsdkUart g_uart(hb::kUart0Base);
 volatile std::uint32_t g_app_ticks = 0;
@@ -151,38 +158,80 @@ __attribute__((noinline)) int recurse(int depth) {
 }
 
 #if HAPTICSIM_HAVE_PROTOCOL
-// Software in the loop: CAN frames cross UART0 in the framing of tools/hapticsim/vbus/UART_FRAMING.md.
-fw::BusEndpoint g_bus(g_app, fw::firmware_build_info(), hapticsim::protocol::Profile::kFd);
+// Software in the loop: CAN frames cross UART0 in the framing of tools/hapticsim/vbus/UART_FRAMING.md; tool poses
+// arrive on UART1 (SENSOR_LINK.md).
+fw::BusEndpoint g_bus(g_app, fw::firmware_build_info(), hapticsim::protocol::Profile::kFd, &g_engine);
 fw::UartFrameDecoder g_rx;
-volatile bool g_report_pending = false;
-fw::TickOutput g_report{};
-std::uint32_t g_reported_faults = 0;
+fw::UartFrameDecoder g_sensor_rx;
+hb::CmsdkUart g_sensor(hb::kUart1Base);
+hb::TxRing<8192> g_tx;
+hb::TxRing<1024> g_sensor_tx;
+// The latest pose sample, written by the main loop with the tick masked, read by the tick.
+fw::ToolState g_tool{{0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.0f}};  // no sample yet: the engine touches nothing
+std::uint32_t g_pose_seq = 0;
+bool g_pose_ack_due = false;
+std::uint32_t g_pose_errors = 0;
 
 void uart_send_frame(void*, const hapticsim::protocol::Frame& f) {
   std::uint8_t wire[fw::kUartMaxWire];
   const std::size_t n = fw::uart_encode_frame(f, wire);
-  for (std::size_t i = 0; i < n; ++i) g_uart.put(wire[i]);
+  if (n == 0 || !g_tx.push(wire, n)) g_bus.note_tx_dropped();
 }
 
-void run_tick() {
-  const fw::TickOutput o = g_app.tick(fw::ToolState{});
+// One fast-loop tick with its bus output (the SysTick interrupt in `run`, the main loop in `lockstep`).
+void bus_tick() {
+  const fw::TickOutput o = g_app.tick(g_tool);
   for (int i = 0; i < 3; ++i) hb::g_outputs.duty[i] = o.duty.d[i];
-  const std::uint32_t faults = g_app.fault_flags();
-  if ((o.heartbeat_due || faults != g_reported_faults) && !g_report_pending) {
-    g_report = o;
-    g_report_pending = true;
-    g_reported_faults = faults;
+  g_bus.on_tick(o, uart_send_frame, nullptr);
+  if (g_pose_ack_due) {
+    // Acknowledged after the first tick that ran on the sample: a lock-step bench can wait for it.
+    g_pose_ack_due = false;
+    std::uint8_t wire[fw::kUartMaxWire];
+    const std::size_t n = fw::uart_encode_frame(fw::encode_pose_ack(g_pose_seq, g_app.uptime_ticks()), wire);
+    (void)g_sensor_tx.push(wire, n);
+  }
+}
+
+void drain(hb::CmsdkUart& uart, hb::TxRing<8192>* ring16, hb::TxRing<1024>* ring1) {
+  std::uint8_t byte = 0;
+  // Bounded per call so the receive side is served between bursts.
+  for (int i = 0; i < 512; ++i) {
+    const bool got = ring16 != nullptr ? ring16->pop(&byte) : ring1->pop(&byte);
+    if (!got) return;
+    uart.put(byte);
+  }
+}
+
+void poll_sensor() {
+  std::uint8_t byte = 0;
+  while (g_sensor.get(&byte)) {
+    hapticsim::protocol::Frame f{};
+    if (!g_sensor_rx.push(byte, &f)) continue;
+    fw::PoseSample s;
+    if (fw::decode_pose_sample(f, &s) != fw::PoseError::kOk) {
+      ++g_pose_errors;  // a broken sample keeps the previous pose
+      continue;
+    }
+    hb::IrqLock lock;  // the tick reads the pose
+    g_tool = s.tool;
+    g_pose_seq = s.seq;
+    g_pose_ack_due = true;
   }
 }
 #endif
 
-[[noreturn]] void run_forever() {
+[[noreturn]] void run_forever(bool lockstep) {
   g_uart.init(hb::kSysClkHz, 115200);
   g_app.boot(true);
 #if HAPTICSIM_HAVE_PROTOCOL
+  g_sensor.init(hb::kSysClkHz, 115200);
+  g_bus.set_lockstep(lockstep);
   g_uart.put(0x00);  // a lone delimiter resynchronises the bridge's decoder after reset
-  hb::start_tick(run_tick);
+  g_sensor.put(0x00);
+  // In lock-step SysTick only counts time for the stack check; the fast loop runs on `command step`.
+  hb::start_tick(lockstep ? nullptr : bus_tick);
 #else
+  (void)lockstep;
   hb::start_tick(app_tick);
 #endif
   std::uint32_t last_check = 0;
@@ -201,12 +250,18 @@ void run_tick() {
 #endif
     }
 #if HAPTICSIM_HAVE_PROTOCOL
-    if (g_report_pending) {
-      hb::IrqLock lock;
-      const fw::TickOutput o = g_report;
-      g_report_pending = false;
-      g_bus.on_tick(o, uart_send_frame, nullptr);
+    poll_sensor();
+    if (lockstep) {
+      // The owed ticks back to back, draining the Tx ring between them so no status frame is dropped.
+      while (g_bus.steps_pending() > 0) {
+        poll_sensor();
+        bus_tick();
+        while (!g_tx.empty()) drain(g_uart, &g_tx, nullptr);
+        drain(g_sensor, nullptr, &g_sensor_tx);
+      }
     }
+    drain(g_uart, &g_tx, nullptr);
+    drain(g_sensor, nullptr, &g_sensor_tx);
 #endif
     if (hb::tick_count() - last_check >= 1000u) {
       last_check = hb::tick_count();
@@ -214,7 +269,11 @@ void run_tick() {
         hb::fatal(hb::FatalCause::kStackGuard, 0);
       }
     }
+#if HAPTICSIM_HAVE_PROTOCOL
+    if (g_tx.empty() && g_sensor_tx.empty()) hb::wfi();
+#else
     hb::wfi();
+#endif
   }
 }
 
@@ -245,7 +304,9 @@ int hb::board_main() {
   } else if (std::strcmp(scenario, "cycles") == 0) {
     sh::exit(hb::run_cycle_bench());
   } else if (std::strcmp(scenario, "run") == 0) {
-    run_forever();
+    run_forever(false);
+  } else if (std::strcmp(scenario, "lockstep") == 0) {
+    run_forever(true);
   }
   hb::g_outputs.duty[0] = 0.0f;
   sh::exit(selftest());

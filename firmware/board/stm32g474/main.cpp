@@ -1,9 +1,11 @@
 // The STM32G474 actuator-board image: clock, encoders, PWM, FDCAN1 and the 10 kHz TIM6 tick running the
 // fast loop; the main loop serves the bus and the stack guard.
 //
-// Until the contact core's patch technique is wired in, the engine is the NullContactEngine (no force).
-// The bus goes through BusEndpoint (protocol/ codec): register access, identity, heartbeat and faults.
-// Built without protocol/ (a partial HAPTICSIM_COMPONENTS), any frame counts as host traffic instead.
+// The engine is the PatchContactEngine: the core's technique on the patch the host downloads. The bus goes
+// through BusEndpoint (protocol/ codec): commands, registers, identity, patch download, ring updates, time
+// sync; the tick interrupt emits the status streams, events, heartbeat and faults straight into the FDCAN Tx
+// FIFO (a full FIFO drops the frame and counts it). Built without protocol/ (a partial HAPTICSIM_COMPONENTS),
+// any frame counts as host traffic instead.
 #include <cstddef>
 #include <cstdint>
 
@@ -12,6 +14,7 @@
 #include "app/bus_endpoint.hpp"
 #endif
 #include "app/firmware_app.hpp"
+#include "app/patch_contact_engine.hpp"
 #include "app/self_test.hpp"
 #include "app/stack_guard.hpp"
 #include "cortex_m/cortex_m.hpp"
@@ -32,17 +35,14 @@ namespace {
 // Mechanism model placeholder: a Cartesian stage, 10 um per encoder count on every axis.
 constexpr float kMetresPerCount = 1.0e-5f;
 
-fw::NullContactEngine g_engine;
+fw::PatchBuffers g_patches;  // zero-initialised: .bss
+fw::PatchContactEngine g_engine(g_patches);
 fw::FirmwareApp g_app(g_engine, fw::firmware_build_info());
 st::Fdcan1 g_can;
 int g_selftest_failures = 0;
 
-// Single-slot mailbox from the tick interrupt to the main loop: the latest tick output that has a
-// heartbeat due or a fault to report (the bus is served outside the interrupt).
-volatile bool g_report_pending = false;
-fw::TickOutput g_report{};
 #if HAPTICSIM_HAVE_PROTOCOL
-fw::BusEndpoint g_bus(g_app, fw::firmware_build_info(), hapticsim::protocol::Profile::kFd);
+fw::BusEndpoint g_bus(g_app, fw::firmware_build_info(), hapticsim::protocol::Profile::kFd, &g_engine);
 
 void send_frame(void*, const hapticsim::protocol::Frame& pf) {
   st::CanFrame f;
@@ -53,8 +53,11 @@ void send_frame(void*, const hapticsim::protocol::Frame& pf) {
   for (std::size_t i = 0; i < pf.len; ++i) f.data[i] = pf.data[i];
   if (!g_can.send(f)) g_bus.note_tx_dropped();
 }
+#else
+// Single-slot mailbox from the tick interrupt to the main loop for the heartbeat of the protocol-less build.
+volatile bool g_report_pending = false;
+fw::TickOutput g_report{};
 #endif
-std::uint32_t g_last_faults = 0;
 
 void on_tick() {
   std::int32_t counts[3];
@@ -69,12 +72,14 @@ void on_tick() {
   } else {
     st::pwm_set(o.duty.d);
   }
-  const std::uint32_t faults = g_app.fault_flags();
-  if ((o.heartbeat_due || faults != g_last_faults) && !g_report_pending) {
+#if HAPTICSIM_HAVE_PROTOCOL
+  g_bus.on_tick(o, send_frame, nullptr);
+#else
+  if (o.heartbeat_due && !g_report_pending) {
     g_report = o;
     g_report_pending = true;
-    g_last_faults = faults;
   }
+#endif
 }
 
 void count_failure(const char*, bool ok) {
@@ -127,6 +132,7 @@ int hb::board_main() {
       g_app.on_host_traffic();
 #endif
     }
+#if !HAPTICSIM_HAVE_PROTOCOL
     if (g_report_pending) {
       fw::TickOutput o;
       {
@@ -134,13 +140,9 @@ int hb::board_main() {
         o = g_report;
         g_report_pending = false;
       }
-#if HAPTICSIM_HAVE_PROTOCOL
-      hb::IrqLock lock;
-      g_bus.on_tick(o, send_frame, nullptr);
-#else
-      if (o.heartbeat_due) send_heartbeat(o.heartbeat);
-#endif
+      send_heartbeat(o.heartbeat);
     }
+#endif
     if ((++loops & 0x3FFu) == 0 && !fw::stack_canary_intact(hb::stack_canary_bottom(), hb::stack_canary_words())) {
       hb::fatal(hb::FatalCause::kStackGuard, 0);
     }

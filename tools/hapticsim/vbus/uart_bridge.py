@@ -9,6 +9,10 @@ so no early byte is lost); the bridge is the client and retries until QEMU liste
 
 Each UART packet (uart_framing.py, UART_FRAMING.md) becomes one bus frame and each bus frame one packet.
 Packets that fail COBS/CRC/length checks are dropped and counted (a real CAN controller would not see them either).
+
+The bridge exits (status 0) when QEMU closes the serial socket, which is what a test that owns one QEMU wants; with
+``--reconnect`` it waits for the next QEMU on the same port instead (a bench that restarts the image, e.g. after a
+fault scenario). Losing the bus server ends it with status 2 and a one-line reason.
 """
 
 from __future__ import annotations
@@ -26,6 +30,10 @@ import can
 from hapticsim.vbus.python_can_plugin import VirtualBusFd
 from hapticsim.vbus.uart_framing import PacketDecoder, encode_packet
 from hapticsim.vbus.wire import WireFrame
+
+
+class BusLost(RuntimeError):
+    """The virtual bus server closed the connection or failed: the bridge cannot go on."""
 
 
 @dataclass
@@ -75,7 +83,7 @@ class UartBridge:
                 self._open = False
                 return False
             for wf in self._decoder.feed(data):
-                self._bus.send(can.Message(arbitration_id=wf.arbitration_id, data=wf.data,
+                self._bus_send(can.Message(arbitration_id=wf.arbitration_id, data=wf.data,
                                            is_extended_id=wf.is_extended_id, is_fd=wf.is_fd,
                                            bitrate_switch=wf.bitrate_switch,
                                            error_state_indicator=wf.error_state_indicator))
@@ -84,14 +92,14 @@ class UartBridge:
             self.stats.last_uart_error = self._decoder.last_error
         if self._bus.fileno() in ready:
             out = bytearray()
-            msg = self._bus.recv(0)
+            msg = self._bus_recv()
             while msg is not None:
                 out += encode_packet(WireFrame(arbitration_id=msg.arbitration_id, data=bytes(msg.data),
                                                is_extended_id=msg.is_extended_id, is_fd=msg.is_fd,
                                                bitrate_switch=msg.bitrate_switch,
                                                error_state_indicator=msg.error_state_indicator))
                 self.stats.bus_to_uart += 1
-                msg = self._bus.recv(0)
+                msg = self._bus_recv()
             if out:
                 try:
                     self._serial.sendall(out)
@@ -99,6 +107,30 @@ class UartBridge:
                     self._open = False
                     return False
         return True
+
+    def _bus_recv(self) -> can.Message | None:
+        try:
+            return self._bus.recv(0)
+        except (can.CanError, OSError) as exc:
+            raise BusLost(f"virtual bus: {exc}") from exc
+
+    def _bus_send(self, msg: can.Message) -> None:
+        try:
+            self._bus.send(msg)
+        except (can.CanError, OSError) as exc:
+            raise BusLost(f"virtual bus: {exc}") from exc
+
+    @property
+    def serial_open(self) -> bool:
+        return self._open
+
+    def reconnect_serial(self, host: str, port: int, timeout: float) -> None:
+        """After QEMU closed the serial socket: waits for the next QEMU on host:port (TimeoutError after
+        `timeout` s). The decoder starts afresh, as the new image's first byte is a resynchronising 0x00."""
+        self._serial.close()
+        self._serial = connect_with_retry(host, port, timeout)
+        self._decoder = PacketDecoder()
+        self._open = True
 
     def run(self, stop: threading.Event | None = None) -> None:
         while (stop is None or not stop.is_set()) and self.step():
@@ -118,18 +150,33 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--bus-port", type=int, required=True, help="the port hapticsim-vbus printed (VBUS_PORT=)")
     ap.add_argument("--channel", default="can0")
     ap.add_argument("--connect-timeout", type=float, default=30.0)
+    ap.add_argument("--reconnect", action="store_true",
+                    help="when QEMU closes the serial socket, wait for the next QEMU on the same port (--connect-timeout)")
     args = ap.parse_args(argv)
     bridge = UartBridge(args.serial_port, args.bus_port, args.channel, args.serial_host, args.bus_host,
                         args.connect_timeout)
     print("BRIDGE_READY", flush=True)
+    status = 0
     try:
-        bridge.run()
+        while True:
+            bridge.run()
+            if not args.reconnect:
+                break
+            print("serial socket closed: waiting for the next QEMU", file=sys.stderr, flush=True)
+            bridge.reconnect_serial(args.serial_host, args.serial_port, args.connect_timeout)
+            print("BRIDGE_READY", flush=True)
     except KeyboardInterrupt:
         pass
+    except BusLost as exc:
+        print(f"uart_bridge: {exc}", file=sys.stderr)
+        status = 2
+    except TimeoutError as exc:
+        print(f"uart_bridge: {exc}", file=sys.stderr)
+        status = 3
     finally:
         bridge.close()
     print(f"bridge closed: {bridge.stats}", file=sys.stderr)
-    return 0
+    return status
 
 
 if __name__ == "__main__":

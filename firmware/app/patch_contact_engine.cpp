@@ -1,0 +1,179 @@
+#include "app/patch_contact_engine.hpp"
+
+#include <cmath>
+
+#include "app/features.hpp"
+#include "core/features.hpp"
+
+namespace hapticsim::fw {
+namespace {
+
+using V = core::Vec3<float>;
+
+// The core is compiled with exactly the image's feature switches (a switched-off technique costs no code), and
+// the capabilities the board reports are the same bits.
+constexpr core::FeatureSet kBoardFeatures{kFeatureCutting, kFeaturePushFace, kFeatureShrinkFace, kFeatureFriction,
+                                          kFeatureSecondTool};
+static_assert(core::capability_bits(kBoardFeatures) == kCapabilities, "reported capabilities = compiled features");
+
+// Outward normal of face f on home positions (counter-clockwise seen from outside).
+V home_normal(const PatchContactEngine::PatchT& p, int f) {
+  const V& a = p.home[p.face_node[f][0]];
+  const V n = core::cross(p.home[p.face_node[f][1]] - a, p.home[p.face_node[f][2]] - a);
+  const float len = core::norm(n);
+  return len > 0.0f ? n / len : V{};
+}
+
+}  // namespace
+
+PatchContactEngine::PatchT& PatchContactEngine::begin_load() {
+  // A published patch no tick has taken yet is superseded by this download: take it now (the caller runs
+  // between ticks, with the tick masked), so the store's back buffer is free again.
+  if (b_.store.pending()) swap_in();
+  // Generation 0 means "none" to the store.
+  generation_ = generation_ == 0xFFFFFFFFu ? 1u : generation_ + 1u;
+  (void)b_.store.begin(generation_);
+  return b_.store.back();
+}
+
+void PatchContactEngine::abandon_load() { b_.store.abandon(); }
+
+core::Status PatchContactEngine::commit(const PatchMeta& m) {
+  PatchT& p = b_.store.back();
+  if (m.board_nodes < 1 || m.ring_nodes < 0 || m.ring_nodes > kPatchMaxRing ||
+      m.board_nodes + m.ring_nodes != p.node_count) {
+    b_.store.abandon();
+    return {core::StatusCode::kBadValue, core::Field::kPatch, -1};
+  }
+  if (m.contact_face < 0 || m.contact_face >= p.face_count) {
+    b_.store.abandon();
+    return {core::StatusCode::kBadIndex, core::Field::kFaceNodes, m.contact_face};
+  }
+  const core::Status s = b_.store.publish();
+  if (!s.ok()) return s;
+  for (int k = 0; k < m.ring_nodes; ++k) b_.ring_home[1][k] = p.pos[m.board_nodes + k];
+  meta_[1] = m;
+  return s;
+}
+
+void PatchContactEngine::clear() {
+  if (b_.store.pending()) swap_in();
+  active_ = false;
+  state_.release();
+  in_contact_ = leaving_ = false;
+  face_ = -1;
+}
+
+bool PatchContactEngine::set_ring(int first, int count, const float (*delta)[3]) {
+  if (!active_) return false;
+  const PatchMeta& m = meta_[0];
+  if (first < 0 || count < 0 || first + count > m.ring_nodes) return false;
+  PatchT& p = b_.store.active();
+  for (int k = 0; k < count; ++k) {
+    const V d{delta[k][0], delta[k][1], delta[k][2]};
+    p.pos[m.board_nodes + first + k] = b_.ring_home[0][first + k] + d;
+  }
+  return true;
+}
+
+void PatchContactEngine::set_technique(core::Technique t) {
+  prm_.technique = t;
+  // Block 650's combination of the held nodes' forces. Shrink face ([0099]): the unweighted average of the three
+  // sticky nodes, which is what the host's full-mesh reference and the emulator render, so all three agree. Push
+  // face ([0101]): weights b_i / sum b_j^2 by the intersection point, continuous across edges. Sticky node holds
+  // one node, where both are the same.
+  prm_.combine = t == core::Technique::kShrinkFace ? core::ForceCombine::kAverage : core::ForceCombine::kBarycentric;
+}
+
+void PatchContactEngine::swap_in() {
+  int tracked = face_;
+  (void)b_.store.take_pending(state_, tracked);
+  meta_[0] = meta_[1];
+  for (int k = 0; k < meta_[0].ring_nodes; ++k) b_.ring_home[0][k] = b_.ring_home[1][k];
+  active_ = true;
+  // Without host ids the store cannot map the contact state: the constrained nodes are chosen afresh, on the
+  // face the host built the new patch around.
+  state_.release();
+  leaving_ = false;
+  if (in_contact_) face_ = meta_[0].contact_face;
+}
+
+V PatchContactEngine::displacement(int i) const {
+  if (!active_ || i < 0 || i >= meta_[0].board_nodes) return V{};
+  const PatchT& p = b_.store.active();
+  return p.pos[i] - p.home[i];
+}
+
+ContactResult PatchContactEngine::step(const ToolState& tool, float dt) {
+  ContactResult r;
+  if (b_.store.pending()) swap_in();
+  if (!active_) return r;
+  // No usable tool pose (no sample yet, a broken sensor): nothing touches. The axis must be a direction and the
+  // point finite, or the line test has nothing to test.
+  const float axis_len = core::norm(tool.axis);
+  if (!(axis_len > 0.5f && axis_len < 2.0f) || !std::isfinite(tool.point.x) || !std::isfinite(tool.point.y) ||
+      !std::isfinite(tool.point.z)) {
+    return r;
+  }
+  PatchT& p = b_.store.active();
+  const PatchMeta& m = meta_[0];
+  const V x = tool.point - m.origin;
+  r.point = x;
+  r.patch_cut_threshold_n = m.cut_threshold_n;
+  prm_.dt = dt;
+  // [0130] first bullet: one propagation pass per method-600 iteration keeps the tick bounded; at 10 kHz the
+  // solve converges over a few ticks.
+  prm_.propagation = core::Propagation::kOnePassPerIteration;
+  const bool on_current = prm_.technique == core::Technique::kPushFace;
+  const core::ContactTrack<float> tr =
+      core::track_contact(p, in_contact_ ? face_ : m.contact_face, x, tool.axis, on_current, 1.0f);
+
+  core::ContactInput<float> in;
+  in.tool_point = x;
+  if (tr.in_contact) {
+    if (!in_contact_) {
+      r.events |= kEventContactMade;
+    } else if (tr.face != face_) {
+      r.events |= kEventFaceChanged;
+    }
+    in_contact_ = true;
+    leaving_ = false;
+    face_ = tr.face;
+    in.face = face_;
+    for (int k = 0; k < 3; ++k) in.bary[k] = tr.bary[k];
+  } else if (in_contact_) {
+    const V n = home_normal(p, face_);
+    const float depth = core::dot(n, p.home[p.face_node[face_][0]] - x);
+    if (depth > 0.0f) {
+      // Under the surface beyond every face we hold: keep rendering on the last face, tell the host once.
+      if (!leaving_) r.events |= kEventLeavingPatch;
+      leaving_ = true;
+      in.face = face_;
+      for (int k = 0; k < 3; ++k) in.bary[k] = 1.0f / 3.0f;
+    } else {
+      r.events |= kEventContactLost;
+      in_contact_ = leaving_ = false;
+      face_ = -1;
+      state_.release();
+      return r;
+    }
+  } else {
+    return r;
+  }
+
+  const core::ContactOutput<float> out = core::method600<kBoardFeatures>(p, state_, in, prm_);
+  last_iterations_ = out.iterations;
+  r.in_contact = true;
+  r.face = face_;
+  r.force = out.force * stiffness_gain_;
+  r.cut_force_n = out.normal * stiffness_gain_;
+  if (!out.status.ok()) {
+    // A failed tick (bad parameters) must not leave a stale force on the hand: the output stage's finite guard
+    // faults on NaN, and a zero force is the safe request.
+    r.force = V{};
+    r.cut_force_n = 0.0f;
+  }
+  return r;
+}
+
+}  // namespace hapticsim::fw

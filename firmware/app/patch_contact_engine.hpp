@@ -1,0 +1,108 @@
+// The board's contact engine on the downloaded local patch: block 540 face tracking inside the patch, then
+// method 600 (sticky node / shrink face / push face, [0087]-[0101]) of firmware/core, then the haptic force.
+//
+// Double buffer: the core's PatchStore (core/patch_store.hpp). The download fills its back buffer (begin_load,
+// the add_* calls, commit -> publish with the whole-patch validation) while the front one runs; step() takes the
+// pending patch at the start of the next tick, never mid-tick. If the tool was in contact, it stays in contact on
+// the new patch's contact face (the host built the patch around it), so a hand-off is not a
+// contact_lost/contact_made pair. Protocol 2.0's patch_node carries no host node id, so the store's id-based
+// carry-over of node positions cannot apply: the nodes get id -1, the constrained nodes are re-selected on the
+// new patch, and the output stage's slew limit bounds any force step at the swap.
+//
+// Face tracking (block 540, [0108]-[0110]): while in contact the current face and its neighbours are tested on
+// home positions; no hit while the tool point is still under the current face's home plane means the tool is
+// leaving the patch: the engine keeps rendering on the last face and reports kEventLeavingPatch once (the host
+// answers with the next patch). No hit above the plane: contact lost ([0106]).
+//
+// Memory: the two Patch buffers live in a PatchBuffers object the caller owns (a zero-initialised static, so
+// ~20 KiB of .bss rather than .data: nothing to copy from flash at start-up); the engine holds the contact
+// state. No heap. Time per tick: face tracking O(faces) worst case, method 600 as firmware/core/README.md states.
+#pragma once
+
+#include <cstdint>
+
+#include "app/contact_engine.hpp"
+#include "core/contact_technique.hpp"
+#include "core/face_tracking.hpp"
+#include "core/patch.hpp"
+#include "core/patch_store.hpp"
+#include "core/status.hpp"
+
+namespace hapticsim::fw {
+
+// Capacities follow the protocol's (32 board nodes + 32 ring nodes, 128 springs, 64 faces).
+inline constexpr int kPatchMaxNodes = 64;
+inline constexpr int kPatchMaxSprings = 128;
+inline constexpr int kPatchMaxFaces = 64;
+inline constexpr int kPatchMaxRing = 32;
+
+struct PatchMeta {
+  std::uint8_t patch_id = 0;
+  core::Vec3<float> origin{};  // patch origin in the workspace frame (m)
+  int contact_face = 0;
+  int board_nodes = 0;         // nodes 0..board_nodes-1 are simulated; the ring follows them
+  int ring_nodes = 0;
+  float cut_threshold_n = 0.0f;  // 0: the board's register
+};
+
+using BoardPatch = core::Patch<float, kPatchMaxNodes, kPatchMaxSprings, kPatchMaxFaces>;
+
+// The patch store, and the download positions of the ring nodes of the active [0] and the back [1] patch
+// (ring_update deltas are relative to them). All zero bytes by default: a static one sits in .bss.
+struct PatchBuffers {
+  core::PatchStore<BoardPatch> store;
+  core::Vec3<float> ring_home[2][kPatchMaxRing];
+};
+
+class PatchContactEngine final : public ContactEngine {
+ public:
+  using PatchT = BoardPatch;
+
+  explicit PatchContactEngine(PatchBuffers& buffers) : b_(buffers) {}
+
+  // Loading (between ticks, never from the tick itself): the cleared back buffer to fill; commit() checks the
+  // meta data against it and publishes it (whole-patch validation) for the next tick; on failure nothing is
+  // pending and the Status names the field and element. A patch published but not yet taken (no tick ran since,
+  // as in lock-step) is superseded: it is taken here, between ticks, and never runs.
+  PatchT& begin_load();
+  core::Status commit(const PatchMeta& meta);
+  void abandon_load();
+  // Drops the running and the pending patch (clear_fault: the host must download again).
+  void clear();
+
+  // ring_update: ring entries first..first+count-1 move to their download position + delta (m). False when the
+  // range is outside the running patch's ring (nothing is changed).
+  bool set_ring(int first, int count, const float (*delta)[3]);
+
+  void set_technique(core::Technique t);
+  void set_stiffness_gain(float g) { stiffness_gain_ = g; }
+
+  ContactResult step(const ToolState& tool, float dt) override;
+
+  bool has_patch() const { return active_; }
+  bool pending() const { return b_.store.pending(); }
+  const PatchMeta& meta() const { return meta_[0]; }
+  const PatchT& patch() const { return b_.store.active(); }
+  // Displacement of board node i from its home position (m), for the patch_state stream.
+  core::Vec3<float> displacement(int i) const;
+  bool in_contact() const { return in_contact_; }
+  int face() const { return face_; }
+  int last_iterations() const { return last_iterations_; }
+
+ private:
+  void swap_in();
+
+  PatchBuffers& b_;
+  PatchMeta meta_[2]{};  // [0] active, [1] back (published)
+  bool active_ = false;  // a patch runs (false before the first one and after clear())
+  std::uint32_t generation_ = 0;
+  core::ContactState<float, kPatchMaxNodes> state_{};
+  core::TechniqueParams<float> prm_{};
+  float stiffness_gain_ = 1.0f;
+  bool in_contact_ = false;
+  bool leaving_ = false;
+  int face_ = -1;
+  int last_iterations_ = 0;
+};
+
+}  // namespace hapticsim::fw

@@ -1,0 +1,479 @@
+// Patch download, the engine on the patch and the streams, end to end through the bus endpoint: frames in
+// through the generated codec (multi-frame patch_download), frames out decoded with the same codec.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "app/bus_endpoint.hpp"
+#include "app/patch_download.hpp"
+#include "protocol/node_stream.hpp"
+
+namespace fw = hapticsim::fw;
+namespace p = hapticsim::protocol;
+
+namespace {
+
+constexpr float kSpacing = 0.005f;
+
+// A 5 x 5 grid sheet in z = 0 (outward normal +z): the inner 3 x 3 nodes are board nodes, the 16 around them
+// the held ring. Every cell is two counter-clockwise faces; the contact face is the centre node's cell.
+p::PatchDownload grid_patch(std::uint8_t id, float ks = 200.0f, float home_ks = 20.0f, float mass = 0.002f) {
+  p::PatchDownload m{};
+  m.patch_id = id;
+  m.origin = {0.1f, 0.0f, 0.0f};
+  int index[5][5];
+  int n = 0, r = 0;
+  for (int j = 1; j < 4; ++j) {
+    for (int i = 1; i < 4; ++i) index[j][i] = n++;
+  }
+  for (int j = 0; j < 5; ++j) {
+    for (int i = 0; i < 5; ++i) {
+      if (i == 0 || j == 0 || i == 4 || j == 4) index[j][i] = 9 + r++;
+    }
+  }
+  for (int j = 0; j < 5; ++j) {
+    for (int i = 0; i < 5; ++i) {
+      const std::array<float, 3> x{kSpacing * static_cast<float>(i - 2), kSpacing * static_cast<float>(j - 2), 0.0f};
+      const int k = index[j][i];
+      if (k < 9) {
+        m.nodes[static_cast<std::size_t>(k)] = p::PatchNode{x, x, mass, home_ks, 0.01f};
+      } else {
+        m.ring[static_cast<std::size_t>(k - 9)] = p::RingNode{static_cast<std::uint8_t>(k), x};
+      }
+    }
+  }
+  m.node_count = 9;
+  m.ring_count = 16;
+  auto spring = [&](int a, int b) {
+    if (a >= 9 && b >= 9) return;
+    if (a >= 9) std::swap(a, b);
+    p::PatchSpring& s = m.springs[m.spring_count++];
+    s.a = static_cast<std::uint8_t>(a);
+    s.b = static_cast<std::uint8_t>(b);
+    s.k_s = ks;
+    s.k_d = 0.0f;
+    s.rest = 0.0f;  // filled below from the geometry
+  };
+  for (int j = 0; j < 5; ++j) {
+    for (int i = 0; i < 5; ++i) {
+      if (i + 1 < 5) spring(index[j][i], index[j][i + 1]);
+      if (j + 1 < 5) spring(index[j][i], index[j + 1][i]);
+      if (i + 1 < 5 && j + 1 < 5) spring(index[j][i], index[j + 1][i + 1]);
+    }
+  }
+  for (std::size_t s = 0; s < m.spring_count; ++s) {
+    const bool diagonal = [&] {
+      auto pos = [&](int k) { return k < 9 ? m.nodes[static_cast<std::size_t>(k)].pos : m.ring[static_cast<std::size_t>(k - 9)].pos; };
+      const auto a = pos(m.springs[s].a), b = pos(m.springs[s].b);
+      return std::fabs(a[0] - b[0]) > 1e-6f && std::fabs(a[1] - b[1]) > 1e-6f;
+    }();
+    m.springs[s].rest = diagonal ? kSpacing * std::sqrt(2.0f) : kSpacing;
+  }
+  for (int j = 0; j < 4; ++j) {
+    for (int i = 0; i < 4; ++i) {
+      if (i == 2 && j == 2) m.contact_face = m.face_count;  // the cell up-right of the centre node
+      m.faces[m.face_count++] = p::PatchFace{{static_cast<std::uint8_t>(index[j][i]), static_cast<std::uint8_t>(index[j][i + 1]),
+                                             static_cast<std::uint8_t>(index[j + 1][i + 1])}};
+      m.faces[m.face_count++] = p::PatchFace{{static_cast<std::uint8_t>(index[j][i]), static_cast<std::uint8_t>(index[j + 1][i + 1]),
+                                             static_cast<std::uint8_t>(index[j + 1][i])}};
+    }
+  }
+  m.features = p::feature_bits::kStickyNode;
+  return m;
+}
+
+struct Rig {
+  fw::PatchBuffers buffers{};
+  fw::PatchContactEngine engine{buffers};
+  fw::BuildInfo build{0x000102u, 0xC0FFEE11u, 10000u};
+  fw::FirmwareApp app{engine, build};
+  fw::BusEndpoint ep{app, build, p::Profile::kFd, &engine};
+  std::vector<p::Frame> out;
+  // Above the sheet, just off the centre node (the sticky node) inside the contact face.
+  fw::ToolState tool{{0.1f + 0.0003f, 0.0001f, 0.002f}, {0.0f, 0.0f, 1.0f}};
+  std::uint8_t tid = 0;
+
+  static void sink(void* ctx, const p::Frame& f) { static_cast<Rig*>(ctx)->out.push_back(f); }
+
+  template <typename Msg>
+  void send(const Msg& m) {
+    const p::EncodeResult r = p::send(m, p::Profile::kFd, tid, [&](const p::Frame& f) { ep.on_frame(f, sink, this); });
+    ASSERT_EQ(r.error, p::Error::kOk);
+  }
+  template <typename Msg>
+  std::vector<Msg> all() const {
+    std::vector<Msg> v;
+    for (const p::Frame& f : out) {
+      if (f.id != Msg::kId) continue;
+      Msg m{};
+      EXPECT_EQ(p::decode(f.bytes(), m), p::Error::kOk);
+      v.push_back(m);
+    }
+    return v;
+  }
+  fw::TickOutput tick(int n = 1) {
+    fw::TickOutput o{};
+    for (int i = 0; i < n; ++i) {
+      app.on_host_traffic();
+      o = app.tick(tool);
+      ep.on_tick(o, sink, this);
+    }
+    return o;
+  }
+  void start() {
+    app.boot(true);
+    send(p::RegisterWrite{p::Register::kForceReportRate, 1, 1000});
+    ASSERT_TRUE(app.command(fw::Command::kArm));
+  }
+};
+
+}  // namespace
+
+TEST(PatchSession, DownloadSwapsAtTheNextTick) {
+  Rig r;
+  r.start();
+  const p::PatchDownload m = grid_patch(5);
+  r.send(m);
+  EXPECT_FALSE(r.engine.has_patch());  // the back buffer is pending, the loop has not seen it
+  EXPECT_TRUE(r.engine.pending());
+  r.tick();
+  ASSERT_TRUE(r.engine.has_patch());
+  EXPECT_EQ(r.engine.meta().patch_id, 5u);
+  EXPECT_EQ(r.engine.meta().board_nodes, 9);
+  EXPECT_EQ(r.engine.patch().node_count, 25);
+  EXPECT_TRUE(r.engine.patch().fixed[9]);
+  EXPECT_FALSE(r.engine.patch().fixed[8]);
+}
+
+TEST(PatchSession, PressingGivesAnOutwardForceAndEvents) {
+  Rig r;
+  r.start();
+  r.send(grid_patch(3));
+  r.tick(5);
+  EXPECT_EQ(r.app.state(), fw::State::kReady);
+  r.out.clear();
+  r.tool.point.z = -0.002f;  // 2 mm into the sheet
+  fw::TickOutput o = r.tick(200);
+  EXPECT_EQ(o.state, fw::State::kInContact);
+  EXPECT_GT(o.force.z, 0.05f);  // the tissue pushes the hand out along the outward normal
+  // Sticky node: the held node follows the tool point 0.3 mm to +x too, and its springs pull it back.
+  EXPECT_LT(o.force.x, 0.0f);
+  const auto events = r.all<p::ContactEvent>();
+  ASSERT_GE(events.size(), 1u);
+  EXPECT_EQ(events.front().kind, p::ContactKind::kContactMade);
+  EXPECT_EQ(events.front().patch_id, 3u);
+  const auto reports = r.all<p::ForceReport>();
+  ASSERT_FALSE(reports.empty());
+  EXPECT_NEAR(reports.back().force[2], o.force.z, 2e-3f);
+  EXPECT_NE(reports.back().flags & p::tool_flags::kInContact, 0u);
+  // patch_state: 9 board nodes in one slice; the pressed node moved down.
+  const auto states = r.all<p::PatchState>();
+  ASSERT_FALSE(states.empty());
+  const p::PatchState& ps = states.back();
+  EXPECT_EQ(ps.count, 9u);
+  float lowest = 0.0f;
+  for (std::size_t k = 0; k < ps.count; ++k) lowest = std::fmin(lowest, p::unpack_node_delta(ps.nodes[k], ps.scale)[2]);
+  EXPECT_LT(lowest, -0.0005f);
+
+  // Lifting the tool ends the contact.
+  r.out.clear();
+  r.tool.point.z = 0.003f;
+  o = r.tick(3);
+  EXPECT_EQ(o.state, fw::State::kReady);
+  const auto lost = r.all<p::ContactEvent>();
+  ASSERT_EQ(lost.size(), 1u);
+  EXPECT_EQ(lost[0].kind, p::ContactKind::kContactLost);
+  EXPECT_EQ(lost[0].face, 255u);
+}
+
+TEST(PatchSession, SlidingOffTheEdgeIsLeavingThePatchOnce) {
+  Rig r;
+  r.start();
+  r.send(grid_patch(1));
+  r.tool.point.z = -0.001f;
+  r.tick(20);
+  ASSERT_EQ(r.app.state(), fw::State::kInContact);
+  r.out.clear();
+  // Beyond the sheet (x > 10 mm from the origin) but still under its plane.
+  for (int i = 0; i < 40; ++i) {
+    r.tool.point.x = 0.1f + 0.0015f + 0.0004f * static_cast<float>(i);
+    r.tick();
+  }
+  const auto ev = r.all<p::ContactEvent>();
+  int leaving = 0;
+  for (const auto& e : ev) {
+    if (e.kind == p::ContactKind::kLeavingPatch) {
+      ++leaving;
+      EXPECT_EQ(e.face, 255u);
+    }
+    EXPECT_NE(e.kind, p::ContactKind::kContactLost);
+  }
+  EXPECT_EQ(leaving, 1);
+  EXPECT_EQ(r.app.state(), fw::State::kInContact);  // still rendering on the last face
+  const fw::Vec3f f = r.app.output_stage().last_output();
+  EXPECT_TRUE(std::isfinite(f.x) && std::isfinite(f.y) && std::isfinite(f.z));
+}
+
+TEST(PatchSession, BadPatchIsRefusedWithTheOffendingIndex) {
+  struct Case {
+    const char* what;
+    void (*spoil)(p::PatchDownload&);
+    int detail;
+  };
+  const Case cases[] = {
+      {"spring index beyond the ring", [](p::PatchDownload& m) { m.springs[5].b = 60; }, 5},
+      {"spring between a node and itself", [](p::PatchDownload& m) { m.springs[7].b = m.springs[7].a; }, 7},
+      {"spring from a ring node", [](p::PatchDownload& m) { m.springs[2].a = 12; }, 2},
+      {"negative stiffness", [](p::PatchDownload& m) { m.springs[11].k_s = -1.0f; }, 11},
+      {"zero mass", [](p::PatchDownload& m) { m.nodes[4].mass = 0.0f; }, 4},
+      {"negative home damping", [](p::PatchDownload& m) { m.nodes[6].home_k_d = -0.5f; }, 6},
+      {"face index beyond the patch", [](p::PatchDownload& m) { m.faces[9].n[1] = 40; }, 9},
+      {"degenerate face", [](p::PatchDownload& m) { m.faces[4].n[2] = m.faces[4].n[0]; }, 4},
+      {"contact face beyond the faces", [](p::PatchDownload& m) { m.contact_face = 200; }, 200},
+      {"feature the image lacks", [](p::PatchDownload& m) { m.features |= p::feature_bits::kJaw; }, 255},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    Rig r;
+    r.start();
+    r.send(grid_patch(1));
+    r.tick();
+    ASSERT_TRUE(r.engine.has_patch());
+    r.out.clear();
+    p::PatchDownload bad = grid_patch(2);
+    c.spoil(bad);
+    r.send(bad);
+    const auto faults = r.all<p::Fault>();
+    ASSERT_EQ(faults.size(), 1u);
+    EXPECT_EQ(faults[0].detail, c.detail);
+    EXPECT_NE(faults[0].raised & p::fault_bits::kPatchInvalid, 0u);
+    EXPECT_EQ(faults[0].state, p::BoardState::kFault);
+    EXPECT_EQ(r.app.state(), fw::State::kFault);
+    r.tick();
+    EXPECT_EQ(r.engine.meta().patch_id, 1u);  // the bad patch never ran
+    EXPECT_EQ(r.app.output_stage().last_output().z, 0.0f);
+  }
+}
+
+TEST(PatchSession, NonFiniteValuesAreRefusedByTheLoaderAndOnTheWire) {
+  // The codec cannot encode NaN/Inf, so the loader is checked directly ...
+  fw::PatchBuffers buffers{};
+  fw::PatchContactEngine engine{buffers};
+  p::PatchDownload m = grid_patch(1);
+  m.nodes[6].home_k_s = NAN;
+  fw::PatchLoadResult res = fw::load_patch_download(m, engine, p::feature_bits::kAll, 1.0f);
+  EXPECT_FALSE(res.ok);
+  EXPECT_EQ(res.field, fw::PatchField::kNode);
+  EXPECT_EQ(res.index, 6);
+  m = grid_patch(1);
+  m.springs[3].k_d = INFINITY;
+  res = fw::load_patch_download(m, engine, p::feature_bits::kAll, 1.0f);
+  EXPECT_EQ(res.field, fw::PatchField::kSpring);
+  EXPECT_EQ(res.index, 3);
+  EXPECT_FALSE(engine.pending());
+  EXPECT_STREQ(fw::patch_field_name(res.field), "springs");
+
+  // ... and a raw transfer with an infinite k_d (intact CRC) gets the fault reply too.
+  Rig r;
+  r.start();
+  std::array<std::uint8_t, p::PatchDownload::kMaxSize> buf{};
+  const p::EncodeResult enc = p::encode(grid_patch(2), std::span<std::uint8_t>(buf));
+  ASSERT_EQ(enc.error, p::Error::kOk);
+  // 21 header bytes, 9 nodes of 24 bytes, then springs of 12 bytes: spring 3's k_d follows a, b and k_s.
+  const std::size_t off = 21 + 9 * 24 + 3 * 12 + 2 + 4;
+  const std::uint32_t inf = 0x7F800000u;
+  for (int k = 0; k < 4; ++k) buf[off + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(inf >> (8 * k));
+  p::Segmenter seg(p::PatchDownload::kId, std::span<const std::uint8_t>(buf.data(), enc.size), 0, p::Profile::kFd);
+  p::Frame f{};
+  while (seg.next(f)) r.ep.on_frame(f, Rig::sink, &r);
+  const auto faults = r.all<p::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_NE(faults[0].raised & p::fault_bits::kPatchInvalid, 0u);
+  EXPECT_EQ(r.app.state(), fw::State::kFault);
+}
+
+TEST(PatchSession, RingUpdateMovesTheHeldNodes) {
+  Rig r;
+  r.start();
+  r.send(grid_patch(4));
+  r.tick();
+  p::RingUpdate u{};
+  u.patch_id = 4;
+  u.first_node = 2;
+  u.count = 3;
+  std::array<float, 3> d[3] = {{0, 0, -0.001f}, {0, 0, -0.0012f}, {0, 0, 0.0005f}};
+  u.scale = p::pack_node_deltas(std::span<const std::array<float, 3>>(d, 3), std::span<p::NodeDelta>(u.nodes.data(), 3));
+  const float before = r.engine.patch().pos[9 + 3].z;
+  r.send(u);
+  EXPECT_NEAR(r.engine.patch().pos[9 + 3].z, before - 0.0012f, 1e-5f);
+  EXPECT_NEAR(r.engine.patch().pos[9 + 2].z, before - 0.001f, 1e-5f);
+  // A stale ring (another patch id) is ignored; one beyond the ring is a patch fault.
+  u.patch_id = 9;
+  r.send(u);
+  EXPECT_EQ(r.app.state(), fw::State::kReady);
+  u.patch_id = 4;
+  u.first_node = 15;
+  r.out.clear();
+  r.send(u);
+  EXPECT_EQ(r.app.state(), fw::State::kFault);
+  const auto faults = r.all<p::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].detail, 17u);
+}
+
+TEST(PatchSession, HandOffWhileInContactKeepsTheContact) {
+  Rig r;
+  r.start();
+  r.send(grid_patch(1));
+  r.tool.point.z = -0.0015f;
+  const fw::TickOutput before = r.tick(100);
+  ASSERT_EQ(before.state, fw::State::kInContact);
+  r.out.clear();
+  r.send(grid_patch(2));
+  const fw::TickOutput after = r.tick(1);
+  EXPECT_EQ(r.engine.meta().patch_id, 2u);
+  EXPECT_EQ(after.state, fw::State::kInContact);
+  for (const auto& e : r.all<p::ContactEvent>()) EXPECT_NE(e.kind, p::ContactKind::kContactMade);
+  // The slew limit bounds the step whatever the new patch's first tick computes.
+  EXPECT_LE(std::fabs(after.force.z - before.force.z), 500.0f * 1e-4f + 1e-5f);
+}
+
+TEST(PatchSession, CutStartsAboveTheThresholdAndStopsBelowTheRelease) {
+  if (!fw::kFeatureCutting) GTEST_SKIP() << "cutting is switched off in this build";
+  Rig r;
+  r.start();
+  p::PatchDownload m = grid_patch(7);
+  m.features |= p::feature_bits::kCutting;
+  m.cut_threshold = 0.05f;
+  r.send(m);
+  r.tool.point.z = -0.003f;
+  r.tick(300);
+  auto cuts = r.all<p::CutEvent>();
+  ASSERT_GE(cuts.size(), 2u);
+  EXPECT_EQ(cuts[0].kind, p::CutKind::kThresholdCrossed);
+  EXPECT_EQ(cuts[1].kind, p::CutKind::kCutStart);
+  EXPECT_EQ(cuts[1].patch_id, 7u);
+  EXPECT_GT(cuts[1].force, 0.05f * fw::kCutFeedbackScale - 1e-3f);
+  EXPECT_EQ(r.app.cut_count(), 1u);
+  r.out.clear();
+  r.tool.point.z = 0.003f;  // lifted: contact ends, the cut stops
+  r.tick(3);
+  cuts = r.all<p::CutEvent>();
+  ASSERT_EQ(cuts.size(), 1u);
+  EXPECT_EQ(cuts[0].kind, p::CutKind::kCutStop);
+}
+
+TEST(PatchSession, StiffLightPatchStaysFiniteAndLimited) {
+  Rig r;
+  r.start();
+  r.send(grid_patch(1, 1.0e5f, 1.0e4f, 1.0e-5f));
+  r.tool.point.z = -0.02f;  // 20 mm: a large penetration into very stiff tissue
+  for (int i = 0; i < 300; ++i) {
+    const fw::TickOutput o = r.tick();
+    ASSERT_TRUE(std::isfinite(o.force.x) && std::isfinite(o.force.y) && std::isfinite(o.force.z));
+    ASSERT_LE(std::sqrt(o.force.x * o.force.x + o.force.y * o.force.y + o.force.z * o.force.z), 8.0f + 1e-4f);
+  }
+  EXPECT_EQ(r.app.fault_flags() & fw::kFaultNonFiniteForce, 0u);
+  EXPECT_GT(r.app.output_stage().last_output().z, 1.0f);
+}
+
+TEST(PatchSession, ClassicProfileReassemblesThePatchToo) {
+  fw::PatchBuffers buffers{};
+  fw::PatchContactEngine engine{buffers};
+  fw::BuildInfo build{1u, 2u, 10000u};
+  fw::FirmwareApp app{engine, build};
+  fw::BusEndpoint ep{app, build, p::Profile::kClassic, &engine};
+  std::uint8_t tid = 0;
+  int frames = 0;
+  const p::EncodeResult res = p::send(grid_patch(8), p::Profile::kClassic, tid, [&](const p::Frame& f) {
+    ++frames;
+    ep.on_frame(f, [](void*, const p::Frame&) {}, nullptr);
+  });
+  ASSERT_EQ(res.error, p::Error::kOk);
+  EXPECT_GT(frames, 50);
+  app.boot(true);
+  app.tick(fw::ToolState{});
+  ASSERT_TRUE(engine.has_patch());
+  EXPECT_EQ(engine.meta().patch_id, 8u);
+}
+
+TEST(PatchSession, StreamsFollowTheirRateRegisters) {
+  Rig r;
+  r.start();
+  r.send(p::RegisterWrite{p::Register::kToolStateRate, 2, 100});
+  r.send(p::RegisterWrite{p::Register::kPatchStateRate, 3, 0});  // 0 stops the stream
+  r.send(grid_patch(1));
+  r.out.clear();
+  r.tick(1000);  // 0.1 s
+  EXPECT_EQ(r.all<p::ToolState>().size(), 10u);
+  EXPECT_TRUE(r.all<p::PatchState>().empty());
+  EXPECT_EQ(r.all<p::ForceReport>().size(), 100u);  // 1 kHz, set by start()
+  const p::ToolState ts = r.all<p::ToolState>().back();
+  EXPECT_NEAR(ts.point[0], r.tool.point.x, 1e-5f);
+  EXPECT_NEAR(ts.axis[2], 1.0f, 1e-4f);
+}
+
+TEST(PatchSession, PatchStateIsRoundRobinWhenFewerNodesPerUpdate) {
+  Rig r;
+  r.start();
+  r.send(p::RegisterWrite{p::Register::kNodesPerUpdate, 2, 4});
+  r.send(grid_patch(1));
+  r.out.clear();
+  r.tick(40);  // 1 kHz: four updates
+  const auto states = r.all<p::PatchState>();
+  ASSERT_GE(states.size(), 4u);
+  // 9 nodes, 4 per update: 0-3, 4-7, 8 + 0-2 (split at the wrap), ...
+  EXPECT_EQ(states[0].first_node, 0u);
+  EXPECT_EQ(states[0].count, 4u);
+  EXPECT_EQ(states[1].first_node, 4u);
+  EXPECT_EQ(states[2].first_node, 8u);
+  EXPECT_EQ(states[2].count, 1u);
+  EXPECT_EQ(states[3].first_node, 0u);
+  EXPECT_EQ(states[3].count, 3u);
+  EXPECT_EQ(states[2].seq, states[3].seq);  // slices of one update share its number
+}
+
+TEST(PatchSession, SlidingAcrossAnEdgeChangesTheFace) {
+  Rig r;
+  r.start();
+  r.send(grid_patch(1));
+  r.tool.point = {0.1f + 0.0030f, 0.0010f, -0.001f};  // lower face of the contact cell (below its diagonal)
+  r.tick(20);
+  ASSERT_EQ(r.app.state(), fw::State::kInContact);
+  const int first = r.engine.face();
+  r.out.clear();
+  r.tool.point = {0.1f + 0.0010f, 0.0030f, -0.001f};  // across the diagonal: the upper face
+  r.tick(5);
+  const auto ev = r.all<p::ContactEvent>();
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, p::ContactKind::kFaceChanged);
+  EXPECT_EQ(ev[0].face, r.engine.face());
+  EXPECT_NE(r.engine.face(), first);
+}
+
+TEST(PatchSession, WholePatchChecksOfTheStoreNameTheElement) {
+  // A zero-area face (three collinear home positions) passes the element checks but not the store's publish().
+  Rig r;
+  r.start();
+  p::PatchDownload m = grid_patch(1);
+  m.faces[6].n = {m.faces[6].n[0], 9, 10};  // ring nodes 9 and 10 are (-10,-10) and (-5,-10) mm: collinear with
+  m.faces[6].n[0] = 11;                     // ring node 11 at (0,-10) mm
+  r.send(m);
+  const auto faults = r.all<p::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].detail, 6u);
+  EXPECT_FALSE(r.engine.pending());
+}
+
+TEST(PatchSession, ASecondDownloadBeforeAnyTickSupersedesThePending) {
+  // Lock-step boards can receive two patches with no tick between them: the later one runs.
+  Rig r;
+  r.start();
+  r.send(grid_patch(1));
+  r.send(grid_patch(2));
+  EXPECT_TRUE(r.all<p::Fault>().empty());
+  r.tick();
+  EXPECT_EQ(r.engine.meta().patch_id, 2u);
+  EXPECT_EQ(r.app.state(), fw::State::kReady);
+}
