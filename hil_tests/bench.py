@@ -32,6 +32,13 @@ TECHNIQUE_FEATURE = {P.Technique.STICKY_NODE: P.FeatureBits.STICKY_NODE,
 # Outside the watchdog tests the host relaxes the watchdog: a loaded 2-core CI machine can leave the host
 # process unscheduled for longer than the 200 ms default, and that is not what those tests examine.
 RELAXED_WATCHDOG_MS = 2000
+# Wall seconds the host keeps retrying the handshake to resynchronise with a board after a bus fault: the
+# no-hang bound (a board that needs longer fails the test that left it so).
+RESYNC_S = 30.0
+# Stream rates of the bench (Hz). The protocol defaults (tool_state and patch_state at 1 kHz, ~3000 frames/s)
+# swamp a Python host and the QEMU image's UART bridge: replies then queue behind stream frames for seconds.
+# The figures the tests take do not depend on the rates.
+BENCH_RATES = {P.Register.FORCE_REPORT_RATE: 500, P.Register.TOOL_STATE_RATE: 100, P.Register.PATCH_STATE_RATE: 50}
 
 
 def make_patch(patch_id: int = 1, cut_threshold: float = 0.0, ks: float = 200.0) -> Patch:
@@ -71,6 +78,7 @@ class Bench:
         self.patch = make_patch()
         self.patch_msg: P.PatchDownload | None = None
         self.has_commands: bool | None = None
+        self.hold_magnitude = 0.0   # |F| of the last hold a test recorded (safety tests)
 
     def close(self) -> None:
         self.host.close()
@@ -86,17 +94,27 @@ class Bench:
         if self.has_commands is not False:
             try:
                 h.command(P.CommandOp.DISARM, timeout=1.5)
+            except HostTimeout:
+                # Either a board without `command` (protocol 1.0: it arms on the running heartbeat), or one
+                # still draining what a bus-fault test left queued in front of it (the QEMU image behind its
+                # UART bridge after a babbling node): resynchronise first, then ask once more.
+                h.handshake(timeout=RESYNC_S / 3)
+                try:
+                    h.command(P.CommandOp.DISARM, timeout=3.0)
+                except HostTimeout:
+                    if self.has_commands:
+                        raise
+                    self.has_commands = False
+            if self.has_commands is not False:
                 h.command(P.CommandOp.CLEAR_FAULT)   # wrong_state when there is nothing to clear: fine
                 self.has_commands = True
-            except HostTimeout:
-                # A board on protocol 1.0 without `command`: it arms on the running heartbeat instead.
-                self.has_commands = False
         if self.device.can_move:
             self.device.move(tuple(float(v) for v in contact_centre(make_patch()) + 0.01 * UP), 0.05)
-        self.identity = h.handshake()
+        self.identity = h.handshake(timeout=RESYNC_S / 3)
         for rid, (_name, rtype, _u, _lo, _hi, default, writable) in P.REGISTERS.items():
             if writable:
-                self.expect_ok(h.write_register(P.Register(rid), default if rtype == "f32" else int(default)))
+                value = BENCH_RATES.get(P.Register(rid), default if rtype == "f32" else int(default))
+                self.expect_ok(h.write_register(P.Register(rid), value))
         h.stop_heartbeat()
         h.clear()
         self.patch = make_patch()
@@ -117,8 +135,9 @@ class Bench:
 
     def require_motion(self) -> None:
         if not self.device.can_move:
-            pytest.skip(f"device {self.device.name}: the bench cannot move its instrument (no scripted tool "
-                        "input), so contact cannot be made")
+            why = getattr(self.device, "no_motion", None) or (
+                f"device {self.device.name}: the bench cannot move its instrument (no scripted tool input)")
+            pytest.skip(f"{why}, so contact cannot be made")
 
     def require_faults(self) -> None:
         if self.ctl is None:
@@ -132,13 +151,14 @@ class Bench:
 
     # ---- sequences ----------------------------------------------------------------------------------
     def bring_up(self, technique: P.Technique = P.Technique.STICKY_NODE, patch: Patch | None = None,
-                 watchdog_ms: int = RELAXED_WATCHDOG_MS, rates: bool = True, load: bool = True) -> None:
+                 watchdog_ms: int = RELAXED_WATCHDOG_MS, rates: bool = True, load: bool = True,
+                 force_rate: int = 500) -> None:
         h = self.host
         self.identity = h.handshake()
         self.expect_ok(h.write_register(P.Register.WATCHDOG_TIMEOUT, watchdog_ms))
         if rates:
             # 1 kHz streams would swamp a Python host on a loaded machine; the figures are rate independent.
-            self.expect_ok(h.write_register(P.Register.FORCE_REPORT_RATE, 500))
+            self.expect_ok(h.write_register(P.Register.FORCE_REPORT_RATE, force_rate))
             self.expect_ok(h.write_register(P.Register.TOOL_STATE_RATE, 100))
             self.expect_ok(h.write_register(P.Register.PATCH_STATE_RATE, 50))
             self.expect_ok(h.write_register(P.Register.HEARTBEAT_RATE, 50))
@@ -172,6 +192,26 @@ class Bench:
             return  # protocol 1.0 board: the running heartbeat arms a clean idle board
         rep = self.host.command(P.CommandOp.ARM)
         assert rep.status == P.CommandStatus.OK, f"arm: {rep.status!r} in state {rep.state!r}, faults {rep.faults!r}"
+
+    def write_config(self, reg: P.Register, value: float | int) -> None:
+        """A configuration write that works on boards that take it only without force (the firmware refuses
+        every register but the stream rates while it drives the motors, with wrong_state): disarm, write,
+        re-arm. The tool may press meanwhile; the force ramps back after the arm."""
+        h = self.host
+        rep = h.write_register(reg, value)
+        if rep.status == P.RegisterStatus.WRONG_STATE:
+            # A running host heartbeat re-arms a clean idle board: pause it while the board is disarmed.
+            hb = h.heartbeat_state
+            h.heartbeat_state = P.HostState.PAUSED
+            assert h.command(P.CommandOp.DISARM).status == P.CommandStatus.OK
+            rep = h.write_register(reg, value)
+            h.heartbeat_state = hb
+            self.expect_ok(rep)
+            self.arm()
+            h.wait_until(lambda: h.board_state() in (P.BoardState.READY, P.BoardState.IN_CONTACT), 5.0,
+                         f"board re-armed after writing {reg.name}")
+            return
+        self.expect_ok(rep)
 
     @staticmethod
     def expect_ok(rep: P.RegisterReply) -> P.RegisterReply:
@@ -221,6 +261,13 @@ class Bench:
             if n["port"] != mine:
                 return int(n["port"])
         raise AssertionError("no device node on the virtual bus")
+
+
+def xfail_on(request: pytest.FixtureRequest, bench: Bench, device: str, reason: str) -> None:
+    """A known disagreement of one device with the bench (measured, reported to its owner): a non-strict xfail
+    for that device only, so the log keeps the figures and the other devices keep asserting."""
+    if bench.device.name == device:
+        request.applymarker(pytest.mark.xfail(reason=f"{device}: {reason}", strict=False))
 
 
 def _tick_diff(a: int, b: int) -> int:

@@ -19,8 +19,10 @@ import can
 import pytest
 
 
+from . import can_config
 from .bench import Bench, contact_centre, make_patch
 from .devices import DeviceUnavailable, DeviceUnderTest, EmulatorDevice, QemuDevice, RealCanDevice
+from .host_driver import HostTimeout
 from .report import BenchReport
 
 REPO = Path(__file__).resolve().parents[1]
@@ -31,17 +33,18 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     g = parser.getgroup("hil", "hardware-in-the-loop bench")
     g.addoption("--device", choices=("emulator", "qemu", "can"), default="emulator",
                 help="device under test (default emulator)")
-    g.addoption("--hil-report", default=None, help="report directory (default build/hil-report)")
+    g.addoption("--hil-report", default=None, help="report directory (default build/hil-report/<device>)")
     g.addoption("--can-interface", default=None, help="python-can interface of the real bus (--device can)")
     g.addoption("--can-channel", default=None, help="python-can channel of the real bus")
-    g.addoption("--can-bitrate", type=int, default=1_000_000)
-    g.addoption("--can-data-bitrate", type=int, default=5_000_000)
+    g.addoption("--can-bitrate", default=None, help="arbitration bitrate, bit/s (default 1000000)")
+    g.addoption("--can-data-bitrate", default=None, help="CAN FD data bitrate, bit/s (default 5000000)")
     g.addoption("--can-fd", action="store_true", help="the real bus runs CAN FD")
+    # The same as one string: HAPTICSIM_HIL_CAN="interface=socketcan,channel=can0,fd=1" (hil_tests/can_config.py)
 
 
 def _report_dir(config: pytest.Config) -> Path:
     d = config.getoption("--hil-report")
-    return Path(d) if d else REPO / "build" / "hil-report"
+    return Path(d) if d else REPO / "build" / "hil-report" / str(config.getoption("--device"))
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -87,11 +90,12 @@ def device_kind(request: pytest.FixtureRequest) -> str:
 
 
 def _make_device(kind: str) -> DeviceUnderTest:
+    c = contact_centre(make_patch())
+    above = (float(c[0]), float(c[1]), float(c[2]) + 0.01)   # power-up pose: 10 mm above the contact face
     if kind == "emulator":
-        c = contact_centre(make_patch())
-        return EmulatorDevice((float(c[0]), float(c[1]), float(c[2]) + 0.01))
+        return EmulatorDevice(above)
     if kind == "qemu":
-        return QemuDevice()
+        return QemuDevice(above)
     return RealCanDevice()
 
 
@@ -160,15 +164,14 @@ def rig(request: pytest.FixtureRequest, device_kind: str) -> Iterator[_Rig | Non
 @pytest.fixture
 def bench(request: pytest.FixtureRequest, device_kind: str, rig: _Rig | None) -> Iterator[Bench]:
     if device_kind == "can":
-        iface = request.config.getoption("--can-interface")
-        chan = request.config.getoption("--can-channel")
-        if not iface or not chan:
-            pytest.skip("--device can needs --can-interface and --can-channel (a real board on a real bus); "
-                        "not configured")
-        fd = bool(request.config.getoption("--can-fd"))
-        bus = can.Bus(interface=iface, channel=chan, fd=fd, bitrate=request.config.getoption("--can-bitrate"),
-                      data_bitrate=request.config.getoption("--can-data-bitrate"))
-        b = Bench(RealCanDevice(), bus, "fd" if fd else "classic", None, None)
+        try:
+            cfg = can_config.from_pytest(request.config)
+        except can_config.CanConfigError as e:
+            pytest.fail(str(e), pytrace=False)
+        if cfg is None:
+            pytest.skip("--device can: no real bus configured (--can-interface and --can-channel, or "
+                        f"{can_config.ENV}); a real board on a real bus is needed")
+        b = Bench(RealCanDevice(), cfg.open_bus(), cfg.profile, None, None)
         try:
             b.reset()
             yield b
@@ -181,7 +184,15 @@ def bench(request: pytest.FixtureRequest, device_kind: str, rig: _Rig | None) ->
         rig.stop()
         rig.start()
     assert rig.bench is not None
-    rig.bench.reset()
+    try:
+        rig.bench.reset()
+    except HostTimeout:
+        # The device runs but no longer answers (a previous test left it so, and failed on it): this test
+        # gets a new device rather than inheriting the fault.
+        rig.stop()
+        rig.start()
+        assert rig.bench is not None
+        rig.bench.reset()
     yield rig.bench
     assert rig.device is not None
     alive = rig.device.alive()

@@ -195,14 +195,19 @@ class HostDriver:
 
     def _register(self, msg_fn: Callable[[int], Any], reg: P.Register, timeout: float, retry: float) -> P.RegisterReply:
         deadline = time.monotonic() + timeout
+        # A reply to any of this call's tries counts: a board slower than `retry` (QEMU under load, behind its
+        # UART bridge) answers an earlier try after the next one was sent.
+        seqs: set[int] = set()
+        t_first = time.monotonic()
         while True:
             self._reg_seq = (self._reg_seq + 1) & 0xFF
             seq = self._reg_seq
+            seqs.add(seq)
             t0 = time.monotonic()
             self.send(msg_fn(seq))
             try:
-                return self.wait_for(P.RegisterReply, lambda r: r.seq == seq and int(r.reg) == int(reg),
-                                     timeout=min(retry, max(deadline - t0, 0.01)), since=t0)
+                return self.wait_for(P.RegisterReply, lambda r: r.seq in seqs and int(r.reg) == int(reg),
+                                     timeout=min(retry, max(deadline - t0, 0.01)), since=t_first)
             except HostTimeout:
                 if time.monotonic() > deadline:
                     raise HostTimeout(f"host: no register_reply for {reg.name} within {timeout:.1f} s") from None
@@ -218,14 +223,17 @@ class HostDriver:
     def command(self, op: int, arg: int = 0, timeout: float = 3.0, retry: float = 0.3) -> Any:
         """An explicit command (arm, disarm, clear_fault), retried until its command_reply arrives."""
         deadline = time.monotonic() + timeout
+        seqs: set[int] = set()      # as in _register: a late reply to an earlier try counts
+        t_first = time.monotonic()
         while True:
             self._cmd_seq = (self._cmd_seq + 1) & 0xFF
             seq = self._cmd_seq
+            seqs.add(seq)
             t0 = time.monotonic()
             self.send(P.Command(op=int(op), seq=seq, arg=int(arg)))
             try:
-                return self.wait_for(P.CommandReply, lambda r: r.seq == seq and int(r.op) == int(op),
-                                     timeout=min(retry, max(deadline - t0, 0.01)), since=t0)
+                return self.wait_for(P.CommandReply, lambda r: r.seq in seqs and int(r.op) == int(op),
+                                     timeout=min(retry, max(deadline - t0, 0.01)), since=t_first)
             except HostTimeout:
                 if time.monotonic() > deadline:
                     raise HostTimeout(f"host: no command_reply for op {int(op)} within {timeout:.1f} s") from None

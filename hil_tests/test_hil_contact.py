@@ -10,7 +10,7 @@ import pytest
 from hapticsim import protocol as P
 from hapticsim.emulator.host_stub import patch_to_message
 
-from .bench import UP, Bench, contact_centre, make_patch, reference_normal, tick_diff
+from .bench import UP, Bench, contact_centre, make_patch, reference_normal, tick_diff, xfail_on
 from .report import BenchReport
 
 DEPTH = 0.003
@@ -75,8 +75,8 @@ CASES = [(P.Technique.STICKY_NODE, 200.0), (P.Technique.SHRINK_FACE, 200.0), (P.
 
 
 @pytest.mark.parametrize("technique,ks", CASES, ids=["sticky_node", "shrink_face", "push_face", "sticky_node-stiff"])
-def test_contact_force_matches_host_reference(bench: Bench, bench_report: BenchReport, technique: P.Technique,
-                                              ks: float) -> None:
+def test_contact_force_matches_host_reference(request: pytest.FixtureRequest, bench: Bench, bench_report: BenchReport,
+                                              technique: P.Technique, ks: float) -> None:
     bench.require_motion()
     bench.require_feature(P.FeatureBits(int({0: 1, 1: 2, 2: 4}[int(technique)])))
     patch = make_patch(ks=ks)
@@ -97,36 +97,58 @@ def test_contact_force_matches_host_reference(bench: Bench, bench_report: BenchR
     tail = hold[len(hold) // 2:]
     measured = float(np.mean([r.normal for r in tail]))
     commanded = float(np.mean([np.linalg.norm(r.force) for r in tail]))
+    # The commanded force's component along the outward normal (+z on this flat patch). A board may feed
+    # back the normal component only or the whole net force on the held node(s) ([0095]: "based at least in
+    # part on" the normal component); the emulator does the first, firmware/core the second. Both must
+    # command the requested normal, bounded by the force limit.
+    commanded_n = float(np.mean([r.force[2] for r in tail]))
+    tangential = float(np.mean([np.hypot(r.force[0], r.force[1]) for r in tail]))
     name = f"contact[{technique.name.lower()},ks={ks:g}]"
     bench_report.figure(name, "host reference normal force", ref, "N")
     bench_report.figure(name, "board normal force (hold mean)", measured, "N",
                         f"error {100 * (measured - ref) / ref:+.2f} %")
     bench_report.figure(name, "commanded |F| (after safety stage)", commanded, "N", f"limit {limit:g} N")
+    bench_report.figure(name, "commanded tangential |F_t|", tangential, "N",
+                        "0 when the board feeds back the normal only")
     rate = bench.loop_rate()
     xs, ys = _trace(h.all(P.ForceReport, t0), rate)
     bench_report.plot(name, f"contact_{technique.name.lower()}_{int(ks)}", f"Press 3 mm, {technique.name.lower()}, "
                       f"k_s = {ks:g} N/m", "device time (s)", "normal force (N)", [("board", xs, ys)],
                       [("host reference", ref)])
-    assert measured == pytest.approx(ref, rel=0.03, abs=0.005)
-    assert commanded == pytest.approx(expect, rel=0.03, abs=0.005)
     assert max(float(np.linalg.norm(r.force)) for r in h.all(P.ForceReport, t0)) <= limit * 1.0001
+    if commanded < 0.999 * limit:
+        assert measured == pytest.approx(ref, rel=0.03, abs=0.005)
+        assert commanded_n == pytest.approx(expect, rel=0.03, abs=0.005)
+    else:
+        # Clamped to the force limit: the whole vector is scaled down, so its normal part (and a board that
+        # reports the normal of the commanded force) is at most the request, never above it.
+        assert 0.0 < commanded_n <= expect * 1.0001
+        assert 0.0 < measured <= ref * 1.03 + 0.005
 
 
 SLIDE_CASES = [
     pytest.param(P.Technique.PUSH_FACE, id="push_face"),
-    # Measured on the emulator: the sticky node hands over to the next node with a force spike (~5x the
-    # mean, one tick), and shrink face loses contact (the normal goes negative) late in this slide. Kept as
-    # non-strict xfails so the bench log shows the figures; the host and firmware owners decide.
+    # The sticky node hands over from node 13 (home 30,20 mm) to node 18 (30,30 mm) at the tool point
+    # (30, 25) mm, the edge where the face changes too. Both equilibria are right and differ: node 18 borders
+    # the ring, node 13 does not, so the step is in the technique ([0104] re-selection) on this patch, not in
+    # the bus, the hand-off or the test: the host's quasi-static reference steps 0.106 -> 0.295 N (87 % of its
+    # mean), the converged C++ core 0.106 -> 0.296 N (84 %). Measured on the bench: emulator 274 % (a 5x
+    # one-tick spike, session 1; 38 % after the emulator's session-2 fix), QEMU firmware 4 %.
     pytest.param(P.Technique.STICKY_NODE, id="sticky_node",
-                 marks=pytest.mark.xfail(reason="sticky node: force spike at the node hand-over", strict=False)),
-    pytest.param(P.Technique.SHRINK_FACE, id="shrink_face",
-                 marks=pytest.mark.xfail(reason="shrink face: contact lost during the slide", strict=False)),
+                 marks=pytest.mark.xfail(reason="sticky node: a legitimate step at the node hand-over, 84-87 % of "
+                                         "the mean force in the converged references (see the comment)",
+                                         strict=False)),
+    pytest.param(P.Technique.SHRINK_FACE, id="shrink_face"),
 ]
 
 
 @pytest.mark.parametrize("technique", SLIDE_CASES)
-def test_sliding_across_faces_keeps_the_force_continuous(bench: Bench, bench_report: BenchReport,
-                                                          technique: P.Technique) -> None:
+def test_sliding_across_faces_keeps_the_force_continuous(request: pytest.FixtureRequest, bench: Bench,
+                                                          bench_report: BenchReport, technique: P.Technique) -> None:
+    if technique == P.Technique.PUSH_FACE:
+        xfail_on(request, bench, "qemu", "firmware push face: at the first face change the normal force drops to "
+                 "-0.2 N, spikes to 0.95 N, stays negative (down to -0.54 N) for 0.2 s with 5 face changes, then "
+                 "jumps back to 0.65 N (measured 2026-12-14; reported to the firmware owner)")
     bench.require_motion()
     bench.bring_up(technique)
     c = contact_centre(bench.patch)
@@ -161,6 +183,7 @@ def test_patch_hand_off_in_contact(bench: Bench, bench_report: BenchReport) -> N
     c = contact_centre(bench.patch)
     before = bench.press(c - DEPTH * UP, hold_s=0.3)
     f_before = float(np.mean([r.normal for r in before[len(before) // 2:]]))
+    mag_before = float(np.mean([np.linalg.norm(r.force) for r in before[len(before) // 2:]]))
     h = bench.host
     # The host hands the board a new patch (new id) while the tool presses; the old ring id goes stale.
     t0 = time.monotonic()
@@ -179,10 +202,11 @@ def test_patch_hand_off_in_contact(bench: Bench, bench_report: BenchReport) -> N
     bench_report.figure("hand-off", "smallest normal force across the hand-off", float(fn.min()), "N")
     assert f_after == pytest.approx(f_before, rel=0.05)
     assert fn.min() > 0.0, "contact dropped across the hand-off"
-    assert max(float(np.linalg.norm(r.force)) for r in after) <= 1.2 * f_before + 0.01
+    # No kick: the commanded |F| (normal and, on boards that feed it back, tangential) stays near its level.
+    assert max(float(np.linalg.norm(r.force)) for r in after) <= 1.2 * mag_before + 0.01
 
 
-def test_cut_sequence(bench: Bench, bench_report: BenchReport) -> None:
+def test_cut_sequence(request: pytest.FixtureRequest, bench: Bench, bench_report: BenchReport) -> None:
     bench.require_motion()
     bench.require_feature(P.FeatureBits.CUTTING)
     patch = make_patch(cut_threshold=0.6)

@@ -10,7 +10,7 @@ import pytest
 
 from hapticsim import protocol as P
 
-from .bench import UP, Bench, contact_centre, tick_diff
+from .bench import RESYNC_S, UP, Bench, contact_centre, tick_diff, xfail_on
 from .host_driver import HostTimeout
 from .report import BenchReport
 
@@ -20,11 +20,15 @@ FAULT_WATCHDOG_MS = 500     # bus-fault tests: the watchdog stays on, with room 
 
 
 def _pressed(bench: Bench, watchdog_ms: int) -> float:
+    """Armed and pressing 3 mm; returns the normal force of the hold."""
     bench.require_motion()
     bench.bring_up(watchdog_ms=watchdog_ms)
     c = contact_centre(bench.patch)
     hold = bench.press(c - DEPTH * UP, hold_s=0.3)
-    f = float(np.mean([r.normal for r in hold[len(hold) // 2:]]))
+    tail = hold[len(hold) // 2:]
+    f = float(np.mean([r.normal for r in tail]))
+    # |F| of the hold: on a board that feeds back the whole net force it exceeds the normal.
+    bench.hold_magnitude = float(np.mean([np.linalg.norm(r.force) for r in tail]))
     assert f > 0.05
     return f
 
@@ -76,7 +80,8 @@ def test_watchdog_zeroes_force_latches_and_rearms(bench: Bench, bench_report: Be
     assert expiry_ms <= WATCHDOG_MS + 20.0
     assert tick_diff(fault.tick, silent_tick) < 0x8000, "expiry before the silence"
     assert ramp_ms <= 25.0
-    assert all(np.linalg.norm(r.force) <= f0 * 1.05 + 1e-3 for r in reps), "force rose after the silence"
+    m0 = bench.hold_magnitude
+    assert all(np.linalg.norm(r.force) <= m0 * 1.05 + 1e-3 for r in reps), "force rose after the silence"
     # Latching: heartbeats and a new handshake do not re-arm; force stays zero.
     t_hb = time.monotonic()
     h.start_heartbeat()
@@ -160,7 +165,12 @@ def test_bus_fault_device_stays_safe_host_resynchronises(bench: Bench, bench_rep
     assert f1 == pytest.approx(f0, rel=0.05)
 
 
-def test_babbling_node_at_high_priority(bench: Bench, bench_report: BenchReport) -> None:
+def test_babbling_node_at_high_priority(request: pytest.FixtureRequest, bench: Bench,
+                                        bench_report: BenchReport) -> None:
+    xfail_on(request, bench, "qemu", "after 1.2 s of babble at 0x001 the image stays safe (force zero, watchdog "
+             "latched) but does not hear the host again within 30 s: the UART bridge forwards every bus frame "
+             "(no acceptance filter), ~9650 babble frames queue in front of the host's, and the image ran 78 ms "
+             "of device time during the babble (measured 2026-12-14; reported to the firmware/bridge owner)")
     bench.require_faults()
     f0 = _pressed(bench, FAULT_WATCHDOG_MS)
     h = bench.host
@@ -189,6 +199,12 @@ def test_babbling_node_at_high_priority(bench: Bench, bench_report: BenchReport)
     back = bench.device_ticks(0.3)
     f1 = float(np.mean([r.normal for r in back[len(back) // 2:]]))
     span_ms = tick_diff(back[0].tick, last_before.tick) * 1000.0 / bench.loop_rate()
+    # The host resynchronises: a handshake and a register read answered again (no hang: a bounded wait).
+    t_sync = time.monotonic()
+    h.handshake(timeout=RESYNC_S)
+    assert h.read_register(P.Register.FORCE_LIMIT).status == P.RegisterStatus.OK
+    bench_report.figure("babble", "babble off -> handshake answered again", time.monotonic() - t_off, "s (wall)",
+                        f"handshake itself {time.monotonic() - t_sync:.2f} s")
     bench_report.figure("babble", "babbled frames / bus load while babbling",
                         f"{stats.get('babbled')} / {stats.get('load')}", "")
     bench_report.figure("babble", "host decode errors (babble frames)", float(len(h.decode_errors)), "")
@@ -226,7 +242,7 @@ def _bus_off_sequence(bench: Bench, bench_report: BenchReport, f0: float, dev_po
     # 2. The host's controller goes bus off for longer than the watchdog: the board times out safely.
     # A short watchdog for this phase: the bound is in device time, and the emulated board on a loaded
     # machine can run well below real time (the wall-clock second of bus-off may be fewer board ticks).
-    bench.expect_ok(h.write_register(P.Register.WATCHDOG_TIMEOUT, 100))
+    bench.write_config(P.Register.WATCHDOG_TIMEOUT, 100)
     t2 = time.monotonic()
     ctl.set_node("can0", port=host_port, busoff=True)
     time.sleep(1.0)
@@ -235,7 +251,7 @@ def _bus_off_sequence(bench: Bench, bench_report: BenchReport, f0: float, dev_po
                  or h.board_state() == P.BoardState.TIMEOUT, 10.0, "watchdog expiry during the host's bus-off")
     h.wait_for(P.ForceReport, lambda r: r.force == (0.0, 0.0, 0.0), timeout=5.0, since=t2)
     _rearm(bench)
-    bench.expect_ok(h.write_register(P.Register.WATCHDOG_TIMEOUT, FAULT_WATCHDOG_MS))
+    bench.write_config(P.Register.WATCHDOG_TIMEOUT, FAULT_WATCHDOG_MS)
     back = bench.device_ticks(0.3)
     f1 = float(np.mean([r.normal for r in back[len(back) // 2:]]))
     bench_report.figure("bus-off", "device node while bus off", f"state={node.get('state')} "

@@ -90,11 +90,11 @@ def test_force_and_slew_limits_hold_in_device_time(bench: Bench, bench_report: B
     force_limit, slew_limit = 0.5, 20.0     # N, N/s: both bind on a 6 mm press of the stiff patch
     from .bench import make_patch
     patch = make_patch(ks=5000.0)
-    bench.bring_up(P.Technique.STICKY_NODE, patch)
     h = bench.host
+    # Limits before arming: a board may refuse configuration while it drives (the firmware does).
     bench.expect_ok(h.write_register(P.Register.FORCE_LIMIT, force_limit))
     bench.expect_ok(h.write_register(P.Register.SLEW_LIMIT, slew_limit))
-    bench.expect_ok(h.write_register(P.Register.FORCE_REPORT_RATE, 1000))
+    bench.bring_up(P.Technique.STICKY_NODE, patch, force_rate=1000)
     c = contact_centre(patch)
     t0 = time.monotonic()
     bench.move(c + 0.001 * UP, 0.2)
@@ -121,5 +121,8 @@ def test_force_and_slew_limits_hold_in_device_time(bench: Bench, bench_report: B
                       [("force_limit", force_limit)])
     assert requested.max() > 2 * force_limit, "the jab did not test the limit"
     assert mag.max() <= force_limit * (1 + 1e-4)
-    # |F| is quantised in the report (f32); one LSB of slack per step.
-    assert slew.max() <= slew_limit * (1 + 1e-3) + 1e-4 * rate
+    # |F| travels as three fixed-point components (1 mN): between two reports the quantisation alone can
+    # change |F| by up to sqrt(3) mN, which over a report interval of dt is sqrt(3) mN / dt of apparent slew.
+    slack = np.sqrt(3.0) * 1e-3 / dt[ok]
+    assert np.all(slew <= slew_limit * (1 + 1e-3) + slack), \
+        f"|dF|/dt up to {slew.max():.2f} N/s against slew_limit {slew_limit} N/s (+ quantisation)"

@@ -13,6 +13,8 @@ import time
 from pathlib import Path
 from typing import IO
 
+from .sensor_motion import DeviceTimeMotion, load_sensor_link
+
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -141,16 +143,24 @@ def find_qemu_image() -> Path | None:
 
 
 class QemuDevice(DeviceUnderTest):
-    """The firmware image in qemu-system-arm -M mps2-an386 (scenario `run`), UART0 bridged to the bus."""
+    """The firmware image in qemu-system-arm -M mps2-an386 (scenario `run`, 10 kHz SysTick): UART0 bridged to
+    the bus, UART1 the sensor link that carries the tool pose (the image has no encoders; the bench plays the
+    mechanism and the hand, in device time: hil_tests/devices/sensor_motion.py)."""
 
     name = "qemu"
-    can_move = False   # the image's tool input is not driven from outside (NullContactEngine / fixed tool)
+    patches_known = True
 
-    def __init__(self) -> None:
+    def __init__(self, start_point: tuple[float, float, float], loop_rate_hz: float = 10000.0) -> None:
+        self.start_point = start_point
+        self.loop_rate_hz = loop_rate_hz
         self.qemu: subprocess.Popen[bytes] | None = None
         self.bridge: subprocess.Popen[bytes] | None = None
+        self.motion: DeviceTimeMotion | None = None
+        self.link: object | None = None
+        self.no_motion = "device qemu: not started"
         self.logs: list[IO[bytes]] = []
         self.image: Path | None = None
+        self.can_move = False
 
     def start(self, bus_port: int, channel: str, log_dir: Path) -> None:
         import shutil
@@ -163,32 +173,75 @@ class QemuDevice(DeviceUnderTest):
         if qemu is None:
             raise DeviceUnavailable("qemu-system-arm is not installed")
         log_dir.mkdir(parents=True, exist_ok=True)
-        serial = free_port()
+        uart0, uart1 = free_port(), free_port()
         qlog = open(log_dir / "qemu.log", "wb")
         blog = open(log_dir / "uart-bridge.log", "wb")
         self.logs = [qlog, blog]
-        # DESIGN.md's traps: -nic none; no wait=off on the serial socket (it drops early bytes).
+        # DESIGN.md's traps: -nic none; no wait=off on the serial sockets (it drops early bytes). QEMU serves
+        # both and waits for UART0's client, then UART1's, before the guest starts. -icount shift=0: the
+        # board's clock is the instruction count, so a descheduled QEMU only slows device time down.
         self.qemu = subprocess.Popen(
-            [qemu, "-M", "mps2-an386", "-nographic", "-nic", "none", "-monitor", "none",
-             "-semihosting-config", "enable=on,target=native,arg=run",
-             "-serial", f"tcp:127.0.0.1:{serial},server=on", "-kernel", str(elf)],
+            [qemu, "-M", "mps2-an386", "-nographic", "-nic", "none", "-monitor", "none", "-icount", "shift=0",
+             "-serial", f"tcp:127.0.0.1:{uart0},server=on", "-serial", f"tcp:127.0.0.1:{uart1},server=on",
+             "-semihosting-config", "enable=on,target=native,arg=run", "-kernel", str(elf)],
             stdin=subprocess.DEVNULL, stdout=qlog, stderr=qlog)
         env = dict(os.environ, PYTHONPATH=str(REPO))
         self.bridge = subprocess.Popen(
-            [sys.executable, "-m", "hapticsim.vbus.uart_bridge", "--serial-port", str(serial),
+            [sys.executable, "-m", "hapticsim.vbus.uart_bridge", "--serial-port", str(uart0),
              "--bus-port", str(bus_port), "--channel", channel],
             stdin=subprocess.DEVNULL, stdout=blog, stderr=blog, cwd=REPO, env=env)
-        time.sleep(0.5)
-        if self.qemu.poll() is not None or self.bridge.poll() is not None:
+        try:
+            mod = load_sensor_link()
+        except FileNotFoundError as e:
             self.stop()
-            raise DeviceUnavailable(f"QEMU (exit {self.qemu.poll() if self.qemu else None}) or the UART bridge "
-                                    f"(exit {self.bridge.poll() if self.bridge else None}) stopped at start-up; "
+            raise DeviceUnavailable(f"device qemu: {e}; the bench cannot move the instrument") from None
+        link = mod.SensorLink()
+        try:
+            link.connect("127.0.0.1", uart1, timeout=30.0)
+        except Exception as e:
+            self.stop()
+            raise DeviceUnavailable(f"QEMU did not serve UART1 (127.0.0.1:{uart1}): {e}; "
+                                    f"see {log_dir}/qemu.log") from None
+        self.link = link
+        motion = DeviceTimeMotion(link, self.start_point, self.loop_rate_hz)
+        try:
+            motion.start(timeout=15.0)
+            self.motion = motion
+            self.can_move = True
+        except Exception as e:
+            # An image without the sensor link (older firmware): the link and register tests still run; the
+            # contact tests skip with this reason. The socket stays connected (QEMU's guest waits for it).
+            self.no_motion = (f"device qemu: the image {elf.name} does not acknowledge tool-pose samples on its "
+                              f"sensor link (UART1): {e}")
+        self._wait_started(log_dir)
+
+    def _wait_started(self, log_dir: Path) -> None:
+        time.sleep(0.3)
+        if self.qemu is None or self.bridge is None or self.qemu.poll() is not None or self.bridge.poll() is not None:
+            q, b = (self.qemu.poll() if self.qemu else None), (self.bridge.poll() if self.bridge else None)
+            self.stop()
+            raise DeviceUnavailable(f"QEMU (exit {q}) or the UART bridge (exit {b}) stopped at start-up; "
                                     f"see {log_dir}/qemu.log and uart-bridge.log")
 
     def alive(self) -> bool:
-        return all(p is not None and p.poll() is None for p in (self.qemu, self.bridge))
+        procs_up = all(p is not None and p.poll() is None for p in (self.qemu, self.bridge))
+        return procs_up and (self.motion is None or self.motion.error is None)
+
+    def move(self, point: tuple[float, float, float], seconds: float) -> None:
+        if self.motion is None:
+            raise DeviceUnavailable(self.no_motion)
+        if self.motion.error is not None:
+            raise AssertionError(self.motion.error)
+        self.motion.move(point, seconds)
 
     def stop(self) -> None:
+        if self.motion is not None:
+            self.motion.stop()      # closes the link too
+            self.motion = None
+        elif self.link is not None:
+            self.link.close()       # type: ignore[attr-defined]
+        self.link = None
+        self.can_move = False
         _stop_process(self.bridge)
         _stop_process(self.qemu)
         self.bridge = self.qemu = None
