@@ -4,6 +4,10 @@
 //     double, against one net-force pass over the same patch (the baseline).
 //  3. Force error of a bounded number of iterations against a fully converged solve, with run time
 //     (also written as CSV rows for the error-vs-run-time report).
+//  4. The whole mesh: the force of a press with a rigid ring, and after N ticks of method 300 through
+//     host/physics (PhysicsBridge), against the converged full-mesh reference (FullMeshReference),
+//     with run time. Rows 2-4 go to the CSV, which tools/hapticsim/reports joins into the
+//     error-vs-run-time report.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,7 +20,14 @@
 #include "core/contact_technique.hpp"
 #include "core/face_tracking.hpp"
 #include "hapticsim/contact/contact_search.hpp"
+#include "hapticsim/contact/contact_world.hpp"
+#include "hapticsim/contact/full_mesh_reference.hpp"
+#include "hapticsim/contact/mesh_adapter.hpp"
+#include "hapticsim/contact/physics_bridge.hpp"
 #include "hapticsim/contact/spring_mesh.hpp"
+#include "hapticsim/mesh/build.hpp"
+#include "hapticsim/mesh/generators.hpp"
+#include "hapticsim/physics/mesh_adapter.hpp"
 
 namespace hc = hapticsim::core;
 namespace hcn = hapticsim::contact;
@@ -164,7 +175,7 @@ struct Press {
 };
 
 template <typename T>
-void iteration_cost(const char* scalar) {
+void iteration_cost(const char* scalar, std::FILE* csv) {
   for (const int nodes : {7, 16, 32, 64}) {
     for (const auto tech : {hc::Technique::kStickyNode, hc::Technique::kShrinkFace, hc::Technique::kPushFace}) {
       Press<T> b(nodes, tech, T(0.003));
@@ -191,6 +202,7 @@ void iteration_cost(const char* scalar) {
       }
       std::printf("%8s %6d %6d %8d %12s %14.3f %16.3f %8.2f\n", scalar, nodes, b.p.node_count, b.p.spring_count,
                   name(tech), it * 1e6, base * 1e6, it / base);
+      std::fprintf(csv, "iteration_cost,%s,one_pass,%s,%d,1,%.6g,,,,,%.6g\n", name(tech), scalar, nodes, it, base);
     }
   }
 }
@@ -228,9 +240,79 @@ void error_vs_iterations(const char* scalar, std::FILE* csv) {
         const char* vname = variant == hc::Propagation::kFullLoop ? "full_loop" : "one_pass";
         std::printf("%8s %12s %10s %6d %12.3f %12.6f %12.6f %10.2e %9.3f\n", scalar, name(tech), vname, iters, t * 1e6, f,
                     f_ref, err, 100.0 * err / std::fabs(f_ref));
-        std::fprintf(csv, "contact_technique,%s,%s,%s,32,%d,%.6g,%.9g,%.9g,%.6g,%.6g\n", name(tech), vname, scalar, iters,
+        std::fprintf(csv, "contact_technique,%s,%s,%s,32,%d,%.6g,%.9g,%.9g,%.6g,%.6g,\n", name(tech), vname, scalar, iters,
                      t, f, f_ref, err, 100.0 * err / std::fabs(f_ref));
       }
+    }
+  }
+}
+
+// The press of the physics-bridge tests on a 24 x 24 grid of 5 mm cells (625 nodes).
+hapticsim::mesh::Mesh bench_tissue() {
+  hapticsim::mesh::Material mat;
+  mat.node_mass = 5e-4;
+  mat.ks = 80;
+  mat.kd = 0.2;
+  mat.home_ks = 20;
+  mat.home_kd = 0.1;
+  const auto g = hapticsim::mesh::make_grid(24, 24, 0.12, 0.12);
+  return hapticsim::mesh::build_mesh(g.nodes, g.faces, mat, {});
+}
+
+void whole_mesh(std::FILE* csv) {
+  namespace hp = hapticsim::physics;
+  const hapticsim::mesh::Mesh m = bench_tissue();
+  const hcn::Vec3 tip{0.0012, 0.0009, -0.003}, up{0, 0, 1};
+  const double dt = 5e-4;
+  for (const auto tech : {hc::Technique::kStickyNode, hc::Technique::kShrinkFace, hc::Technique::kPushFace}) {
+    hcn::SessionParams sp;
+    sp.technique.technique = tech;
+    sp.technique.max_iterations = 200;
+    sp.technique.tolerance = 1e-11;
+    sp.technique.relax.stop_displacement = 1e-12;
+    sp.technique.relax.max_passes = 2000;
+    // Reference: the converged whole mesh.
+    hcn::SpringMesh ref_mesh = hcn::spring_mesh_from(m);
+    hcn::ContactWorld ref_world(ref_mesh, m);
+    hcn::FullMeshReference ref(ref_mesh, ref_world, hp::from_mesh(m));
+    hcn::ToolPointSession rs(sp);
+    auto t0 = Clock::now();
+    const hcn::ReferenceSample q = ref.sample(rs, tip, up, dt);
+    const double t_ref = seconds_since(t0);
+    const double f_ref = q.point.out.normal;
+    int free_nodes = 0;
+    for (int i = 0; i < rs.patch().node_count; ++i) free_nodes += rs.patch().fixed[i] ? 0 : 1;
+    auto row = [&](const char* variant, int ticks, double t, double f) {
+      const double err = std::fabs(f - f_ref);
+      std::printf("%12s %14s %6d %12.1f %12.6f %12.6f %10.2e %9.3f\n", name(tech), variant, ticks, t * 1e6, f, f_ref, err,
+                  100.0 * err / f_ref);
+      std::fprintf(csv, "whole_mesh,%s,%s,double,%d,%d,%.6g,%.9g,%.9g,%.6g,%.6g,%.6g\n", name(tech), variant,
+                   free_nodes, ticks, t, f, f_ref, err, 100.0 * err / f_ref, t_ref);
+    };
+    row("reference", q.rounds, t_ref, f_ref);
+    // Rigid ring: the technique converged on the region patch, nothing beyond it moves.
+    {
+      hcn::SpringMesh mesh = hcn::spring_mesh_from(m);
+      hcn::ContactWorld world(mesh, m);
+      hcn::ToolPointSession s(sp);
+      t0 = Clock::now();
+      const auto r = world.tick(s, tip, up, dt);
+      row("rigid_ring", 1, seconds_since(t0), r.out.normal);
+    }
+    // Method 300 through host/physics: N ticks of (technique on the patch + one host step of propagation).
+    for (const int ticks : {1, 4, 16, 64, 256}) {
+      hcn::SpringMesh mesh = hcn::spring_mesh_from(m);
+      hcn::ContactWorld world(mesh, m);
+      hp::PropagationConfig cfg;
+      cfg.dt = dt;
+      cfg.groups[0].min_displacement = 1e-9;
+      hcn::PhysicsBridge bridge(mesh, hp::from_mesh(m), cfg);
+      bridge.attach(world);
+      hcn::ToolPointSession s(sp);
+      hcn::PointResult r;
+      t0 = Clock::now();
+      for (int k = 0; k < ticks; ++k) r = world.tick(s, tip, up, dt);
+      row("method300", ticks, seconds_since(t0), r.out.normal);
     }
   }
 }
@@ -240,25 +322,32 @@ void error_vs_iterations(const char* scalar, std::FILE* csv) {
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
   const std::string csv_path = argc > 1 ? argv[1] : "contact_error_vs_runtime.csv";
-  global_query();
-
-  std::printf("\n== One method 600 iteration (one-pass propagation) vs one net-force pass over the patch ==\n");
-  std::printf("%8s %6s %6s %8s %12s %14s %16s %8s\n", "scalar", "free", "nodes", "springs", "technique", "iteration_us",
-              "force_pass_us", "ratio");
-  iteration_cost<float>("float");
-  iteration_cost<double>("double");
-
   std::FILE* csv = std::fopen(csv_path.c_str(), "w");
   if (csv == nullptr) {
     std::fprintf(stderr, "cannot write %s\n", csv_path.c_str());
     return 1;
   }
-  std::fprintf(csv, "study,technique,variant,scalar,free_nodes,iterations,run_time_s,force_N,reference_N,error_N,error_pct\n");
+  std::fprintf(csv,
+               "study,technique,variant,scalar,free_nodes,iterations,run_time_s,force_N,reference_N,error_N,error_pct,"
+               "baseline_s\n");
+  global_query();
+
+  std::printf("\n== One method 600 iteration (one-pass propagation) vs one net-force pass over the patch ==\n");
+  std::printf("%8s %6s %6s %8s %12s %14s %16s %8s\n", "scalar", "free", "nodes", "springs", "technique", "iteration_us",
+              "force_pass_us", "ratio");
+  iteration_cost<float>("float", csv);
+  iteration_cost<double>("double", csv);
+
   std::printf("\n== Normal force after a bounded number of iterations (first tick of a 3 mm press, 32 free nodes) ==\n");
   std::printf("%8s %12s %10s %6s %12s %12s %12s %10s %9s\n", "scalar", "technique", "variant", "iters", "time_us",
               "force_N", "converged_N", "error_N", "error_%");
   error_vs_iterations<float>("float", csv);
   error_vs_iterations<double>("double", csv);
+
+  std::printf("\n== Whole mesh (625 nodes), 3 mm press: rigid ring and N ticks of method 300 vs the converged full mesh ==\n");
+  std::printf("%12s %14s %6s %12s %12s %12s %10s %9s\n", "technique", "variant", "ticks", "time_us", "normal_N",
+              "reference_N", "error_N", "error_%");
+  whole_mesh(csv);
   std::fclose(csv);
   std::printf("\nCSV rows written to %s\n", csv_path.c_str());
   return static_cast<int>(g_sink * 0.0);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "core/line_triangle.hpp"
 
@@ -47,12 +49,28 @@ ContactHit find_contact_brute(const SurfaceView& s, const Vec3& tool_point, cons
 
 void ContactSearch::build(const SurfaceView& s, double cell_size, const std::string& source) {
   validate_surface(s, source);
+  adj_ = FaceAdjacency(s.positions.size(), s.triangles);
+  build_grid(s, cell_size);
+}
+
+void ContactSearch::build(const SurfaceView& s, const mesh::Mesh& topology, double cell_size,
+                          const std::string& source) {
+  validate_surface(s, source);
+  if (topology.face_count() != s.triangles.size() || topology.node_count() != s.positions.size()) {
+    throw std::invalid_argument(source + ": topology has " + std::to_string(topology.node_count()) + " nodes and " +
+                                std::to_string(topology.face_count()) + " faces: expected " +
+                                std::to_string(s.positions.size()) + " and " + std::to_string(s.triangles.size()));
+  }
+  adj_ = FaceAdjacency(topology);
+  build_grid(s, cell_size);
+}
+
+void ContactSearch::build_grid(const SurfaceView& s, double cell_size) {
   longest_edge_ = 0;
   for (const Triangle& t : s.triangles)
     for (int k = 0; k < 3; ++k)
       longest_edge_ = std::max(longest_edge_, core::norm(s.positions[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])] -
                                                          s.positions[static_cast<std::size_t>(t[static_cast<std::size_t>((k + 1) % 3)])]));
-  adj_ = FaceAdjacency(s.positions.size(), s.triangles);
   face_stamp_.assign(s.triangles.size(), 0);
   stamp_ = 0;
   grid_.build(s.positions, cell_size > 0 ? cell_size : (longest_edge_ > 0 ? longest_edge_ : 1.0));

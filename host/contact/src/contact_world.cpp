@@ -30,8 +30,68 @@ ContactWorld::ContactWorld(SpringMesh& mesh, const std::string& source, double c
     edge_list_[static_cast<std::size_t>(fill[static_cast<std::size_t>(mesh_.edges[e][0])]++)] = static_cast<std::int32_t>(e);
     edge_list_[static_cast<std::size_t>(fill[static_cast<std::size_t>(mesh_.edges[e][1])]++)] = static_cast<std::int32_t>(e);
   }
+  init_common(source);
+}
+
+ContactWorld::ContactWorld(SpringMesh& mesh, const mesh::Mesh& topology, const std::string& source, double cell_size)
+    : mesh_(mesh) {
+  validate_spring_mesh(mesh_, source);
+  if (topology.edge_count() != mesh_.edges.size()) {
+    throw std::invalid_argument(source + ": topology has " + std::to_string(topology.edge_count()) +
+                                " edges: expected the spring mesh's " + std::to_string(mesh_.edges.size()) +
+                                " (build the spring mesh with spring_mesh_from)");
+  }
+  for (std::size_t e = 0; e < mesh_.edges.size(); ++e) {
+    const auto a = static_cast<std::int32_t>(topology.hs_origin[2 * e]);
+    const auto b = static_cast<std::int32_t>(topology.hs_origin[2 * e + 1]);
+    if (mesh_.edges[e][0] != a || mesh_.edges[e][1] != b) {
+      throw std::invalid_argument(source + ": edges[" + std::to_string(e) + "] = (" + std::to_string(mesh_.edges[e][0]) +
+                                  ", " + std::to_string(mesh_.edges[e][1]) + "): expected the topology's edge (" +
+                                  std::to_string(a) + ", " + std::to_string(b) + ")");
+    }
+  }
+  search_.build(mesh_.current(), topology, cell_size, source);
+  // Node -> edge lists from the half-spring rotation around each node (host/mesh navigation).
+  const std::size_t n = mesh_.position.size();
+  edge_begin_.assign(n + 1, 0);
+  edge_list_.clear();
+  edge_list_.reserve(mesh_.edges.size() * 2);
+  std::vector<mesh::Index> around;
+  for (std::size_t i = 0; i < n; ++i) {
+    around.clear();
+    mesh::node_edges(topology, static_cast<mesh::Index>(i), around);
+    for (const mesh::Index e : around) edge_list_.push_back(static_cast<std::int32_t>(e));
+    edge_begin_[i + 1] = static_cast<std::int32_t>(edge_list_.size());
+  }
+  init_common(source);
+}
+
+void ContactWorld::init_common(const std::string&) {
+  const std::size_t n = mesh_.position.size();
   local_.assign(n, -1);
   held_by_.assign(n, 0);
+}
+
+void ContactWorld::hold(std::int32_t g) {
+  if (held_by_[static_cast<std::size_t>(g)]++ == 0) held_list_.push_back(g);
+}
+
+void ContactWorld::unhold(std::int32_t g) {
+  if (--held_by_[static_cast<std::size_t>(g)] == 0) {
+    const auto it = std::find(held_list_.begin(), held_list_.end(), g);
+    if (it != held_list_.end()) {
+      *it = held_list_.back();
+      held_list_.pop_back();
+    }
+  }
+}
+
+void ContactWorld::notify(PropagateEvent ev, std::span<const std::int32_t> nodes) {
+  if (propagate_ev_) {
+    propagate_ev_(ev, nodes, mesh_);
+  } else if (propagate_) {
+    propagate_(nodes, mesh_);
+  }
 }
 
 int ContactWorld::build_patch(std::int32_t f, RegionPatch& p) {
@@ -131,13 +191,13 @@ void ContactWorld::release(ToolPointSession& s, PointResult& r) {
     if (core::norm(p.pos[i] - p.home[i]) > s.prm_.release_eps) r.released.push_back(p.node_id[i]);
   }
   s.st_.release();
-  for (const std::int32_t g : s.held_global_) --held_by_[static_cast<std::size_t>(g)];
+  for (const std::int32_t g : s.held_global_) unhold(g);
   s.held_global_.clear();
   s.in_contact_ = false;
   s.face_ = -1;
   s.local_face_ = -1;
   r.ended = true;
-  if (propagate_ && !r.released.empty()) propagate_(r.released, mesh_);  // method 300 takes over ([0106])
+  if (!r.released.empty()) notify(PropagateEvent::kReleased, r.released);  // method 300 takes over ([0106])
 }
 
 PointResult ContactWorld::tick(ToolPointSession& s, const Vec3& tool_point, const Vec3& axis_in, double dt,
@@ -170,11 +230,12 @@ PointResult ContactWorld::tick(ToolPointSession& s, const Vec3& tool_point, cons
     for (int i = 0; i < p.node_count; ++i) p.pos[i] = mesh_.position[static_cast<std::size_t>(p.node_id[i])];
   }
   // Nodes held by other sessions are fixed here (this session's own held nodes are in held_global_).
-  for (const std::int32_t g : s.held_global_) --held_by_[static_cast<std::size_t>(g)];
+  for (const std::int32_t g : s.held_global_) unhold(g);
   s.held_global_.clear();
   auto apply_fixed = [&] {
     for (int i = 0; i < p.node_count; ++i) {
-      p.fixed[i] = s.ring_[static_cast<std::size_t>(i)] || held_by_[static_cast<std::size_t>(p.node_id[i])] > 0;
+      const auto g = static_cast<std::size_t>(p.node_id[i]);
+      p.fixed[i] = s.ring_[static_cast<std::size_t>(i)] || held_by_[g] > 0 || (!mesh_.pinned.empty() && mesh_.pinned[g] != 0);
     }
   };
   apply_fixed();
@@ -198,12 +259,41 @@ PointResult ContactWorld::tick(ToolPointSession& s, const Vec3& tool_point, cons
   if (tr.face != s.local_face_) {
     // Face change ([0107]): centre a new patch on the new face (it frees the old constrained nodes).
     const std::int32_t g = p.face_id[tr.face];
+    // [0107]: "a change in current contact face is not necessarily accompanied by a change in the
+    // current contact node". Remember the constrained nodes by global id and carry them into the
+    // re-centred patch, so method 600's block 610 can keep them (the sticky node stays stuck unless
+    // [0104] re-selection picks another); dropping them here made the sticky node jump at every
+    // face change.
+    int held_g[3] = {-1, -1, -1};
+    const int held_n = s.st_.held_count;
+    Vec3 held_t[3]{};
+    for (int k = 0; k < held_n; ++k) {
+      held_g[k] = p.node_id[s.st_.held[k]];
+      held_t[k] = s.st_.target[k];
+    }
     write_back(p);
     s.local_face_ = build_patch(g, p);
     s.ring_.assign(p.fixed, p.fixed + p.node_count);
     apply_fixed();
     s.face_ = g;
     s.st_.release();
+    bool keep = held_n > 0;
+    int held_l[3] = {-1, -1, -1};
+    for (int k = 0; k < held_n && keep; ++k) {
+      held_l[k] = local_[static_cast<std::size_t>(held_g[k])];
+      keep = held_l[k] >= 0 && !p.fixed[held_l[k]];
+    }
+    if (keep) {
+      for (int k = 0; k < held_n; ++k) {
+        s.st_.held[k] = held_l[k];
+        s.st_.held_mask[held_l[k]] = true;
+        s.st_.target[k] = held_t[k];
+      }
+      s.st_.held_count = held_n;
+      core::compute_levels(p, s.st_.held_mask, s.st_.level);
+      s.st_.order_count = core::compute_order(p, s.st_.held_mask, s.st_.level, s.st_.order, s.st_.level_end, &s.st_.max_level);
+      s.st_.frontier = s.st_.max_level;  // the old patch had propagated already
+    }
     tr = core::track_contact(p, s.local_face_, tool_point, axis, on_current, s.prm_.reach);
     if (!tr.in_contact) {
       release(s, r);
@@ -226,16 +316,16 @@ PointResult ContactWorld::tick(ToolPointSession& s, const Vec3& tool_point, cons
     const std::int32_t g = p.node_id[s.st_.held[k]];
     mesh_.position[static_cast<std::size_t>(g)] = p.pos[s.st_.held[k]];  // even if another session fixed it
     s.held_global_.push_back(g);
-    ++held_by_[static_cast<std::size_t>(g)];
+    hold(g);
   }
   r.in_contact = true;
   r.face = s.face_;
   r.intersection = tr.point;
-  if (propagate_) {
+  if (propagate_ || propagate_ev_) {
     std::vector<std::int32_t>& moved = r.released;  // reuse the vector, cleared below
     for (int i = 0; i < p.node_count; ++i)
       if (!p.fixed[i]) moved.push_back(p.node_id[i]);
-    propagate_(moved, mesh_);
+    notify(PropagateEvent::kInContact, moved);
     moved.clear();
   }
   return r;

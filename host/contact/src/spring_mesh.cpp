@@ -41,6 +41,10 @@ void validate_spring_mesh(const SpringMesh& m, const std::string& source) {
   size_check("edge_params", m.edge_params.size(), m.edges.size());
   if (!m.edge_return.empty()) size_check("edge_return", m.edge_return.size(), m.edges.size());
   if (!m.face_friction.empty()) size_check("face_friction", m.face_friction.size(), m.triangles.size());
+  if (!m.pinned.empty()) size_check("pinned", m.pinned.size(), n);
+  for (std::size_t i = 0; i < m.pinned.size(); ++i) {
+    if (m.pinned[i] > 1) fail(source, "pinned", i, std::to_string(m.pinned[i]), "0 or 1");
+  }
   validate_surface(m.current(), source);
   for (std::size_t i = 0; i < n; ++i) {
     if (!core::is_finite(m.home[i])) fail(source, "home", i, "non-finite", "finite coordinates");

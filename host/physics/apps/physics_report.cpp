@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "hapticsim/physics/energy.hpp"
+#include "hapticsim/physics/oscillator_rig.hpp"
 #include "hapticsim/physics/grid_meshes.hpp"
 #include "hapticsim/physics/poke_metrics.hpp"
 #include "hapticsim/physics/propagation.hpp"
@@ -225,23 +226,10 @@ void stability_map(const std::filesystem::path& out, bool quick) {
         for (const double dt : dts) {
           const double k = km * m;
           const double w = std::sqrt(km);
-          const std::vector<Vec3d> pos = {{0, 0, 0}};
-          hp::Material mat;
-          mat.node_mass = m;
-          mat.home_ks = k;
-          mat.home_kd = 2.0 * z * std::sqrt(k * m);
-          hp::SpringSystem s = hp::build_spring_system(pos, {}, mat);
-          s.position[0] = {1e-3, 0, 0};
-          s.prev_position[0] = s.position[0];
-          hp::PropagationConfig cfg;
-          cfg.integrator = integ;
-          cfg.dt = dt;
-          cfg.mode = hp::PropagationMode::kFullMesh;
-          cfg.energy_check_interval = 0;  // the raw integrator: no guard
-          cfg.guard = hp::GuardAction::kRecordOnly;
-          hp::Propagator prop(s, cfg);
-          const std::uint32_t all[] = {0};
-          prop.activate(all);
+          // The raw integrator (no energy guard, non-finite steps only recorded), as the tests drive it.
+          const auto rig = hp::make_oscillator(integ, k, m, z, dt, 1e-3, hp::GuardAction::kRecordOnly);
+          hp::SpringSystem& s = rig->sys;
+          hp::Propagator& prop = *rig->prop;
           const double e0 = hp::potential_energy(s);
           const double period_steps = 2 * 3.14159265358979 / (w * dt);
           const auto steps = static_cast<std::uint64_t>(std::clamp(20.0 * period_steps, 200.0, static_cast<double>(max_steps)));

@@ -23,6 +23,16 @@ double max_free_force(const SpringSystem& s, std::span<const std::uint32_t> free
 ReferenceResult solve_static_equilibrium(const SpringSystem& sys, std::span<const std::uint32_t> held,
                                          std::span<const Vec3d> held_positions, double rel_tolerance,
                                          int max_iterations) {
+  return solve_static_equilibrium_from(sys, held, held_positions, {}, rel_tolerance, max_iterations);
+}
+
+ReferenceResult solve_static_equilibrium_from(const SpringSystem& sys, std::span<const std::uint32_t> held,
+                                              std::span<const Vec3d> held_positions, std::span<const Vec3d> start,
+                                              double rel_tolerance, int max_iterations) {
+  if (!start.empty() && start.size() != sys.node_count()) {
+    throw PhysicsError("reference solver: start has " + std::to_string(start.size()) + " positions: expected " +
+                       std::to_string(sys.node_count()) + " (one per node) or none");
+  }
   if (held.size() != held_positions.size()) {
     throw PhysicsError("reference solver: " + std::to_string(held.size()) + " held nodes but " +
                        std::to_string(held_positions.size()) + " positions: expected one position per node");
@@ -60,6 +70,15 @@ ReferenceResult solve_static_equilibrium(const SpringSystem& sys, std::span<cons
   out.initial_residual = max_free_force(s, free_nodes);
   out.residual = out.initial_residual;
   const double target = rel_tolerance * std::max(out.initial_residual, 1e-300);
+  if (!start.empty()) {  // warm start; the tolerance keeps the scale of the poke load measured above
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!core::is_finite(start[i])) {
+        throw PhysicsError("reference solver: start[" + std::to_string(i) + "] is not finite: expected finite coordinates");
+      }
+      if (is_held[i] == 0) s.position[i] = start[i];
+    }
+    out.residual = max_free_force(s, free_nodes);
+  }
   for (int it = 0; it < max_iterations && out.residual > target && dim > 0; ++it) {
     out.iterations = it + 1;
     for (std::size_t k = 0; k < free_nodes.size(); ++k) {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "hapticsim/physics/energy.hpp"
+#include "hapticsim/physics/oscillator_rig.hpp"
 #include "hapticsim/physics/propagation.hpp"
 #include "test_util.hpp"
 
@@ -24,29 +25,14 @@ struct Trace {
 
 // One node on its home spring (k, c), released from x = A at rest, simulated for `periods`.
 Trace simulate_oscillator(hp::Integrator integ, double k, double m, double zeta, double dt, double periods) {
-  const std::vector<Vec3d> pos = {{0, 0, 0}};
-  hp::Material mat;
-  mat.node_mass = m;
-  mat.home_ks = k;
-  mat.home_kd = 2.0 * zeta * std::sqrt(k * m);
-  hp::SpringSystem s = hp::build_spring_system(pos, {}, mat);
-  s.position[0] = {1e-3, 0, 0};
-  s.prev_position[0] = s.position[0];
-  hp::PropagationConfig cfg;
-  cfg.integrator = integ;
-  cfg.dt = dt;
-  cfg.mode = hp::PropagationMode::kFullMesh;
-  cfg.energy_check_interval = 0;
-  hp::Propagator prop(s, cfg);
-  const std::uint32_t all[] = {0};
-  prop.activate(all);
+  const auto rig = hp::make_oscillator(integ, k, m, zeta, dt);
   Trace tr;
   const double period = 2 * kPi / std::sqrt(k / m);
   const auto steps = static_cast<std::size_t>(periods * period / dt);
   for (std::size_t i = 0; i <= steps; ++i) {
     tr.t.push_back(static_cast<double>(i) * dt);
-    tr.x.push_back(s.position[0].x);
-    prop.iterate(dt);
+    tr.x.push_back(rig->x());
+    rig->prop->iterate(dt);
   }
   return tr;
 }

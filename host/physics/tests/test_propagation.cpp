@@ -254,3 +254,26 @@ TEST(Propagation, BadConfigurationAndInputAreReported) {
     EXPECT_NE(std::string(e.what()).find("nodes[0] = 99: expected a node index < 16"), std::string::npos);
   }
 }
+
+// touched_nodes() covers every node that moved since the displace (a caller mirroring positions
+// elsewhere, like host/contact's PhysicsBridge, copies only those) and stays local to the wave.
+TEST(Propagation, TouchedNodesCoverEveryMovedNode) {
+  hp::SpringSystem s = hp::testing::grid_system(31, 31);
+  const std::uint32_t c = hp::testing::centre(31, 31);
+  hp::PropagationConfig cfg = base_config();
+  cfg.groups[0].min_displacement = 1e-9;
+  hp::Propagator prop(s, cfg);
+  poke(prop, s, c, 1e-3);
+  for (int i = 0; i < 6; ++i) prop.step();
+  std::vector<bool> touched(s.node_count(), false);
+  for (const std::uint32_t n : prop.touched_nodes()) touched[n] = true;
+  std::size_t moved = 0;
+  for (std::uint32_t n = 0; n < s.node_count(); ++n) {
+    if (!(s.position[n] == s.home[n])) {
+      ++moved;
+      EXPECT_TRUE(touched[n]) << n;
+    }
+  }
+  EXPECT_GT(moved, 10u);
+  EXPECT_LT(prop.touched_nodes().size(), s.node_count() / 4);
+}

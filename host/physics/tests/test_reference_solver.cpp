@@ -94,3 +94,30 @@ TEST(ReferenceSolver, MismatchedInputIsReported) {
   const Vec3d target[] = {{0, 0, 0}};
   EXPECT_THROW((void)hp::solve_static_equilibrium(s, held, target), hp::PhysicsError);
 }
+
+// A warm start (the previous sample's equilibrium along a trajectory) reaches the same equilibrium,
+// to the same tolerance (still relative to the poke load at home), in fewer iterations.
+TEST(ReferenceSolver, WarmStartReachesTheSameEquilibriumFaster) {
+  hp::SpringSystem s = hp::testing::grid_system(15, 15);
+  const std::uint32_t c = hp::testing::centre(15, 15);
+  const std::uint32_t held[] = {c};
+  const Vec3d first[] = {s.home[c] + Vec3d{0, 0, -3e-3}};
+  const Vec3d second[] = {s.home[c] + Vec3d{1e-4, 0, -3.1e-3}};
+  const hp::ReferenceResult a = hp::solve_static_equilibrium(s, held, first, 1e-12);
+  const hp::ReferenceResult cold = hp::solve_static_equilibrium(s, held, second, 1e-12);
+  const hp::ReferenceResult warm = hp::solve_static_equilibrium_from(s, held, second, a.position, 1e-12);
+  ASSERT_TRUE(cold.converged);
+  ASSERT_TRUE(warm.converged);
+  EXPECT_LE(warm.iterations, cold.iterations);
+  EXPECT_EQ(warm.initial_residual, cold.initial_residual);  // same scale of the tolerance
+  double worst = 0;
+  for (std::size_t i = 0; i < s.node_count(); ++i) worst = std::max(worst, hapticsim::core::norm(warm.position[i] - cold.position[i]));
+  EXPECT_LT(worst, 1e-10);
+  EXPECT_NEAR(warm.held_force.z, cold.held_force.z, 1e-9 * std::fabs(cold.held_force.z));
+  std::vector<Vec3d> bad = a.position;
+  bad.pop_back();
+  EXPECT_THROW((void)hp::solve_static_equilibrium_from(s, held, second, bad), hp::PhysicsError);
+  bad = a.position;
+  bad[3].y = std::nan("");
+  EXPECT_THROW((void)hp::solve_static_equilibrium_from(s, held, second, bad), hp::PhysicsError);
+}

@@ -1,7 +1,9 @@
 """Error against run time (issue 3, item 6a): per poke scene, every configuration's run time per step
 and to completion against its RMS / max displacement error (m and % of the poke depth) and the force
 error on the poked node; the Pareto front (total run time vs RMS error) is marked, and the 1 %
-target is checked against full-mesh relaxation."""
+target is checked against full-mesh relaxation. The contact rows (bounded technique iterations, cost per
+iteration and patch size, whole-mesh propagation vs the converged full mesh) follow on the same page
+(contact_error.py), so one report shows deformation and contact error against run time."""
 
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from . import contact_error  # noqa: E402
 from .common import fmt, markdown_table, number, read_csv  # noqa: E402
 
 COLUMNS = (
@@ -173,6 +176,7 @@ def write(data: Path, out: Path) -> Path:
         ["scene", "fastest active point to 1 %", "ms", "fastest full-mesh to 1 %", "ms", "ratio", "met"],
         [(t.scene, t.best_label, fmt(t.best_ms), t.full_label, fmt(t.full_ms), fmt(t.ratio), "yes" if t.met else "NO")
          for t in targets]))
+    md.append(contact_error.section(data, out))
     path = out / "error_vs_runtime.md"
     path.write_text("".join(md))
     return path

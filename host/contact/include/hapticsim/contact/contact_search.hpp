@@ -17,6 +17,7 @@
 #include "hapticsim/contact/face_adjacency.hpp"
 #include "hapticsim/contact/surface.hpp"
 #include "hapticsim/contact/uniform_grid.hpp"
+#include "hapticsim/mesh/mesh.hpp"
 
 namespace hapticsim::contact {
 
@@ -41,6 +42,10 @@ class ContactSearch {
   // Builds the grid over the current positions (cell_size <= 0: the longest edge) and the
   // adjacency. Validates the surface first (std::invalid_argument naming `source`).
   void build(const SurfaceView& s, double cell_size = 0, const std::string& source = "surface");
+  // The same with the adjacency taken from host/mesh's half-spring mesh (`topology` has the
+  // triangles of `s`).
+  void build(const SurfaceView& s, const mesh::Mesh& topology, double cell_size = 0,
+             const std::string& source = "surface");
   // Rebuilds only the grid, for positions that moved (same array, same triangles). O(N).
   void refit(const SurfaceView& s);
 
@@ -54,6 +59,8 @@ class ContactSearch {
   double longest_edge() const { return longest_edge_; }
 
  private:
+  void build_grid(const SurfaceView& s, double cell_size);
+
   UniformGrid grid_;
   FaceAdjacency adj_;
   double longest_edge_ = 0;

@@ -9,7 +9,12 @@
 // the ring, whose positions the next tick reads back as the positions "the host sets". When contact
 // ends the released nodes are passed the same way and returned in the result ([0106]). Without a
 // callback the rest of the mesh stays where it is (the ring is rigid), which is what the board sees
-// between two patch updates.
+// between two patch updates. PhysicsBridge (physics_bridge.hpp) is the callback that runs host/physics'
+// method 300 there; FullMeshReference (full_mesh_reference.hpp) solves the whole mesh to equilibrium.
+//
+// On a face change ([0107]) the patch is re-centred on the new face and the constrained nodes are
+// carried over by global id when they are free in the new patch, so block 610 may keep them ("a change
+// in current contact face is not necessarily accompanied by a change in the current contact node").
 //
 // Several tool points (a grasper's jaws, [0085]) and several tools (the grasper and cautery of
 // [0014]) are several ToolPointSessions on one world; each keeps its own patch and constrained
@@ -79,14 +84,30 @@ class ToolPointSession {
   std::vector<std::int32_t> held_global_; // global ids this session holds (for the other sessions)
 };
 
+// Why the seam is called: after a tick in contact (`nodes` = the patch's free nodes, the originally
+// displaced nodes) or when contact ended (`nodes` = the released nodes, [0106]).
+enum class PropagateEvent : std::uint8_t { kInContact = 0, kReleased = 1 };
+
 class ContactWorld {
  public:
   using Propagate = std::function<void(std::span<const std::int32_t> displaced, SpringMesh& mesh)>;
+  using PropagateWithEvent =
+      std::function<void(PropagateEvent event, std::span<const std::int32_t> nodes, SpringMesh& mesh)>;
 
   // Validates the mesh (std::invalid_argument naming `source`) and builds the broad phase.
   explicit ContactWorld(SpringMesh& mesh, const std::string& source = "mesh", double cell_size = 0);
+  // The same on the host's one mesh: the face neighbourhoods (block 540) and node -> edge lists
+  // (the region patch) come from host/mesh's half-spring navigation. `mesh` must be
+  // spring_mesh_from(topology) (same nodes, faces and edge ids; checked).
+  ContactWorld(SpringMesh& mesh, const mesh::Mesh& topology, const std::string& source = "mesh", double cell_size = 0);
 
-  void set_propagate(Propagate p) { propagate_ = std::move(p); }
+  void set_propagate(Propagate p) { propagate_ = std::move(p); propagate_ev_ = {}; }
+  // The seam with the reason of each call (a physics bridge holds the displaced nodes while in
+  // contact and lets the released ones relax). Replaces a callback set by set_propagate.
+  void set_propagate(PropagateWithEvent p) { propagate_ev_ = std::move(p); propagate_ = {}; }
+  // Global ids of every node some session holds right now (the constrained nodes of all tool
+  // points), in no particular order. O(1).
+  std::span<const std::int32_t> held_nodes() const { return held_list_; }
   // The positions moved a lot (by the physics): rebuild the grid. O(N).
   void refit() { search_.refit(mesh_.current()); }
 
@@ -129,11 +150,17 @@ class ContactWorld {
  private:
   void write_back(const RegionPatch& p);
   void release(ToolPointSession& s, PointResult& r);
+  void init_common(const std::string& source);
+  void hold(std::int32_t g);
+  void unhold(std::int32_t g);
+  void notify(PropagateEvent ev, std::span<const std::int32_t> nodes);
 
   SpringMesh& mesh_;
   ContactSearch search_;
   FaceTracker tracker_;
   Propagate propagate_;
+  PropagateWithEvent propagate_ev_;
+  std::vector<std::int32_t> held_list_;
   std::vector<std::int32_t> edge_begin_, edge_list_;  // node -> edges CSR
   std::vector<std::int32_t> local_;                   // global -> patch index, -1 outside
   std::vector<std::int32_t> scratch_;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "hapticsim/contact/surface.hpp"
+#include "hapticsim/mesh/mesh.hpp"
 
 namespace hapticsim::contact {
 
@@ -17,6 +18,10 @@ class FaceAdjacency {
  public:
   FaceAdjacency() = default;
   FaceAdjacency(std::size_t node_count, std::span<const Triangle> triangles);
+  // The same lists read from host/mesh's half-spring navigation (node_faces, edge_neighbour_faces):
+  // the host's one mesh is the source of truth for its topology. Edge k of face f is the
+  // half-spring corner k -> corner k+1 (face_spring[f] starts at corner 0). O(N + F).
+  explicit FaceAdjacency(const mesh::Mesh& m);
 
   // Faces that have node n as a corner.
   std::span<const std::int32_t> node_faces(std::int32_t n) const {

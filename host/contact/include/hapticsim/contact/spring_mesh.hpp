@@ -26,6 +26,10 @@ struct SpringMesh {
   std::vector<Params> edge_return;  // return half-springs ([0130]); empty: equal to edge_params
   std::vector<Triangle> triangles;
   std::vector<double> face_friction;  // empty: no friction
+  // Nodes no technique may move (a patch's level-two ring downloaded as a JSON patch, a clamped
+  // boundary): fixed in every region patch and held by the physics bridge. Empty: none; else one
+  // flag (0/1) per node.
+  std::vector<std::uint8_t> pinned;
 
   SurfaceView current() const { return {position, triangles}; }
   SurfaceView undeformed() const { return {home, triangles}; }

@@ -115,6 +115,9 @@ class Propagator {
   [[nodiscard]] const PropagationConfig& config() const { return config_; }
   [[nodiscard]] std::span<const std::uint32_t> active_nodes() const { return active_; }
   [[nodiscard]] std::span<const std::uint32_t> held_nodes() const { return held_; }
+  // Every node the propagation has evaluated or may have moved since the last displace() or
+  // activate() (the region it watches): a caller mirroring positions elsewhere copies these. O(1).
+  [[nodiscard]] std::span<const std::uint32_t> touched_nodes() const { return touched_; }
   // Level of connectedness to X of node n as found by the propagation (kNoLevelCap if not reached).
   [[nodiscard]] std::uint32_t level(std::uint32_t n) const { return level_[n]; }
   void reset_stats() { stats_ = {}; }

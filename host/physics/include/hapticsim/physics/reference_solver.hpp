@@ -30,4 +30,13 @@ ReferenceResult solve_static_equilibrium(const SpringSystem& sys, std::span<cons
                                          std::span<const Vec3d> held_positions, double rel_tolerance = 1e-10,
                                          int max_iterations = 60);
 
+// The same, starting from `start` (one position per node, e.g. the previous sample's equilibrium along a
+// trajectory) instead of home. The tolerance is still relative to the load of the poke at home, so the
+// answer is the same equilibrium to the same accuracy, in fewer iterations when the start is close (a
+// quasi-static trajectory also stays on the branch it is on). Throws PhysicsError if start.size() differs
+// from the node count.
+ReferenceResult solve_static_equilibrium_from(const SpringSystem& sys, std::span<const std::uint32_t> held,
+                                              std::span<const Vec3d> held_positions, std::span<const Vec3d> start,
+                                              double rel_tolerance = 1e-10, int max_iterations = 60);
+
 }  // namespace hapticsim::physics

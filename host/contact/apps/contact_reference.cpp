@@ -1,0 +1,143 @@
+// hapticsim-contact-reference: the converged full-mesh reference force along a tool trajectory.
+//
+//   hapticsim-contact-reference (--scene SCENE.toml [--object NAME] | --patch PATCH.json)
+//                               --trajectory TRAJ.csv [--technique sticky_node|shrink_face|push_face]
+//                               [--reach M] [--out FORCES.csv]
+//
+// Output CSV (stdout by default): t,fx,fy,fz,in_contact,face, one row per trajectory sample: the
+// force on the tool (N, the net spring force on the constrained node(s) of the technique, [0095],
+// plus friction) once the whole mesh is in static equilibrium with the constrained nodes held
+// (FullMeshReference), whether the tool point is in contact and the contact face (the scene
+// object's face id / the patch's face index; -1 when free). Exit 0 on success, 2 on bad input
+// (the message on stderr names the file, key or column, the index and the value).
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "hapticsim/contact/contact_world.hpp"
+#include "hapticsim/contact/full_mesh_reference.hpp"
+#include "hapticsim/contact/json_patch.hpp"
+#include "hapticsim/contact/mesh_adapter.hpp"
+#include "hapticsim/contact/physics_bridge.hpp"
+#include "hapticsim/contact/trajectory.hpp"
+#include "hapticsim/mesh/scene.hpp"
+#include "hapticsim/physics/mesh_adapter.hpp"
+
+namespace hc = hapticsim::core;
+namespace hcn = hapticsim::contact;
+
+namespace {
+
+int usage(const char* why) {
+  std::fprintf(stderr,
+               "%s\nusage: hapticsim-contact-reference (--scene SCENE.toml [--object NAME] | --patch PATCH.json)\n"
+               "         --trajectory TRAJ.csv [--technique sticky_node|shrink_face|push_face] [--reach M]"
+               " [--out FORCES.csv]\n",
+               why);
+  return 2;
+}
+
+std::optional<hc::Technique> technique_named(const std::string& s) {
+  if (s == "sticky_node") return hc::Technique::kStickyNode;
+  if (s == "shrink_face") return hc::Technique::kShrinkFace;
+  if (s == "push_face") return hc::Technique::kPushFace;
+  return std::nullopt;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scene_path, patch_path, traj_path, out_path, object, technique;
+  double reach = 0.05;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : std::string(); };
+    if (a == "--scene") scene_path = next();
+    else if (a == "--patch") patch_path = next();
+    else if (a == "--trajectory") traj_path = next();
+    else if (a == "--out") out_path = next();
+    else if (a == "--object") object = next();
+    else if (a == "--technique") technique = next();
+    else if (a == "--reach") {
+      const std::string v = next();
+      char* end = nullptr;
+      reach = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !(reach > 0)) return usage(("--reach " + v + ": expected a length > 0 (m)").c_str());
+    } else if (a == "-h" || a == "--help") {
+      usage("hapticsim-contact-reference: converged full-mesh contact force along a trajectory");
+      return 0;
+    } else {
+      return usage(("unknown argument '" + a + "'").c_str());
+    }
+  }
+  if (scene_path.empty() == patch_path.empty()) return usage("give exactly one of --scene and --patch");
+  if (traj_path.empty()) return usage("--trajectory is required");
+
+  try {
+    hcn::SpringMesh sm;
+    std::unique_ptr<hcn::ContactWorld> world;
+    hapticsim::physics::SpringSystem sys;
+    hapticsim::mesh::Scene scene;
+    if (!scene_path.empty()) {
+      scene = hapticsim::mesh::load_scene(scene_path);
+      if (scene.objects.empty()) return usage((scene_path + ": the scene has no objects").c_str());
+      std::size_t k = 0;
+      if (!object.empty()) {
+        k = scene.object_index(object);
+        if (k == hapticsim::mesh::kNone) return usage((scene_path + ": --object '" + object + "': no such object").c_str());
+      }
+      const hapticsim::mesh::SceneObject& obj = scene.objects[k];
+      if (technique.empty() && !scene.tools.empty()) technique = scene.tools[0].technique;
+      sm = hcn::spring_mesh_from(obj.mesh, obj.material.friction);
+      world = std::make_unique<hcn::ContactWorld>(sm, obj.mesh, scene_path + ": object '" + obj.name + "'");
+      sys = hapticsim::physics::from_mesh(obj.mesh, hc::ForceLaw::kHooke, 2.0, {}, scene_path);
+    } else {
+      sm = hcn::read_json_patch(patch_path);
+      world = std::make_unique<hcn::ContactWorld>(sm, patch_path);
+      sys = hcn::spring_system_from(sm, patch_path);
+    }
+    if (technique.empty()) technique = "push_face";
+    const auto tech = technique_named(technique);
+    if (!tech) return usage(("--technique '" + technique + "': expected sticky_node, shrink_face or push_face").c_str());
+    const auto traj = hcn::read_trajectory_csv(traj_path);
+
+    hcn::SessionParams sp;
+    sp.technique.technique = *tech;
+    sp.technique.max_iterations = 400;
+    sp.technique.tolerance = 1e-12;
+    sp.technique.relax.stop_displacement = 1e-13;
+    sp.technique.relax.max_passes = 2000;
+    sp.reach = reach;
+    hcn::ToolPointSession session(sp);
+    hcn::FullMeshReference ref(sm, *world, std::move(sys));
+
+    FILE* out = stdout;
+    if (!out_path.empty()) {
+      out = std::fopen(out_path.c_str(), "w");
+      if (out == nullptr) return usage((out_path + ": cannot open for writing").c_str());
+    }
+    std::fprintf(out, "t,fx,fy,fz,in_contact,face\n");
+    int unconverged = 0;
+    for (std::size_t k = 0; k < traj.size(); ++k) {
+      const double dt = k == 0 ? 0.0 : traj[k].t - traj[k - 1].t;
+      const hcn::ReferenceSample s = ref.sample(session, traj[k].point, traj[k].axis, dt);
+      if (!s.converged) ++unconverged;
+      const auto& f = s.point.out.force;
+      std::fprintf(out, "%.9g,%.12g,%.12g,%.12g,%d,%d\n", traj[k].t, s.point.in_contact ? f.x : 0.0,
+                   s.point.in_contact ? f.y : 0.0, s.point.in_contact ? f.z : 0.0, s.point.in_contact ? 1 : 0,
+                   s.point.in_contact ? s.point.face : -1);
+    }
+    if (out != stdout) std::fclose(out);
+    if (unconverged > 0) {
+      std::fprintf(stderr, "hapticsim-contact-reference: %d of %zu samples did not settle within the round limit\n",
+                   unconverged, traj.size());
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hapticsim-contact-reference: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,53 @@
+#include "hapticsim/contact/mesh_adapter.hpp"
+
+#include "hapticsim/contact/face_adjacency.hpp"
+
+namespace hapticsim::contact {
+
+SpringMesh spring_mesh_from(const mesh::Mesh& m, double friction) {
+  SpringMesh s;
+  const std::size_t n = m.node_count();
+  s.position = m.position;
+  s.home = m.home;
+  s.mass = m.mass;
+  s.home_spring.resize(n);
+  for (std::size_t i = 0; i < n; ++i) s.home_spring[i] = Params{m.home_ks[i], m.home_kd[i], 0.0};
+  const std::size_t e = m.edge_count();
+  s.edges.resize(e);
+  s.edge_params.resize(e);
+  for (std::size_t k = 0; k < e; ++k) {
+    s.edges[k] = {static_cast<std::int32_t>(m.hs_origin[2 * k]), static_cast<std::int32_t>(m.hs_origin[2 * k + 1])};
+    s.edge_params[k] = Params{m.ks[k], m.kd[k], m.rest_length[k]};
+  }
+  s.triangles.resize(m.face_count());
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    for (std::size_t c = 0; c < 3; ++c) s.triangles[f][c] = static_cast<std::int32_t>(m.face_nodes[f][c]);
+  }
+  if (friction > 0) s.face_friction.assign(m.face_count(), friction);
+  return s;
+}
+
+void copy_positions(const SpringMesh& from, mesh::Mesh& to) { to.position = from.position; }
+
+// FaceAdjacency from the half-spring mesh: the node records' face lists ([0045]) and the faces across
+// each face's springs ([0109]), read with host/mesh's navigation instead of re-deriving them.
+FaceAdjacency::FaceAdjacency(const mesh::Mesh& m) {
+  const std::size_t n = m.node_count();
+  node_face_begin_.assign(n + 1, 0);
+  node_faces_.clear();
+  node_faces_.reserve(m.face_count() * 3);
+  std::vector<mesh::Index> around;
+  for (std::size_t i = 0; i < n; ++i) {
+    around.clear();
+    mesh::node_faces(m, static_cast<mesh::Index>(i), around);
+    for (const mesh::Index f : around) node_faces_.push_back(static_cast<std::int32_t>(f));
+    node_face_begin_[i + 1] = static_cast<std::int32_t>(node_faces_.size());
+  }
+  edge_nbr_.assign(m.face_count() * 3, -1);
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    const auto nb = mesh::edge_neighbour_faces(m, static_cast<mesh::Index>(f));
+    for (std::size_t k = 0; k < 3; ++k) edge_nbr_[f * 3 + k] = nb[k] == mesh::kNone ? -1 : static_cast<std::int32_t>(nb[k]);
+  }
+}
+
+}  // namespace hapticsim::contact
