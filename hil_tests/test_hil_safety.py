@@ -10,7 +10,7 @@ import pytest
 
 from hapticsim import protocol as P
 
-from .bench import RESYNC_S, UP, Bench, contact_centre, tick_diff, xfail_on
+from .bench import RESYNC_S, UP, Bench, contact_centre, tick_diff
 from .host_driver import HostTimeout
 from .report import BenchReport
 
@@ -167,10 +167,6 @@ def test_bus_fault_device_stays_safe_host_resynchronises(bench: Bench, bench_rep
 
 def test_babbling_node_at_high_priority(request: pytest.FixtureRequest, bench: Bench,
                                         bench_report: BenchReport) -> None:
-    xfail_on(request, bench, "qemu", "after 1.2 s of babble at 0x001 the image stays safe (force zero, watchdog "
-             "latched) but does not hear the host again within 30 s: the UART bridge forwards every bus frame "
-             "(no acceptance filter), ~9650 babble frames queue in front of the host's, and the image ran 78 ms "
-             "of device time during the babble (measured 2026-12-14; reported to the firmware/bridge owner)")
     bench.require_faults()
     f0 = _pressed(bench, FAULT_WATCHDOG_MS)
     h = bench.host

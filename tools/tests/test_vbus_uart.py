@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from hapticsim.vbus.python_can_plugin import VirtualBusFd
 from hapticsim.vbus.server_process import VbusServer
 from hapticsim.vbus.testing import vbus_server  # noqa: F401
-from hapticsim.vbus.uart_bridge import UartBridge
+from hapticsim.vbus.uart_bridge import UartBridge, board_accepted_ids
 from hapticsim.vbus.uart_framing import (MAX_ENCODED, PacketDecoder, cobs_decode, cobs_encode, crc16_ccitt_false,
                                          decode_packet, encode_packet)
 from hapticsim.vbus.wire import FD_LENGTHS, WireFrame
@@ -173,6 +173,38 @@ def test_bridge_translates_both_ways(vbus_server: VbusServer) -> None:
                         WireFrame(arbitration_id=0x203, data=b"\x00\x01")]
         assert bridge.stats.uart_to_bus == 2 and bridge.stats.bus_to_uart == 2
         assert bridge.stats.uart_errors == 1
+    finally:
+        stop.set()
+        worker.join(5)
+        bridge.close()
+        host.shutdown()
+        serial.close()
+
+
+def test_bridge_acceptance_filter_keeps_foreign_ids_from_the_board(vbus_server: VbusServer) -> None:
+    """The board's acceptance filter: a babbling node's frames (id 0x001, not a host-to-board message) never reach
+    the UART, the host's frames still do, in order."""
+    accepted = board_accepted_ids()
+    host_ids = sorted(accepted)
+    assert 0x001 not in accepted and host_ids, "the protocol should have host-to-board ids and 0x001 not among them"
+    serial = FakeSerial()
+    bridge = UartBridge(serial_port=serial.port, bus_port=vbus_server.port, channel="can0", connect_timeout=10,
+                        accept_ids=accepted)
+    serial.accept()
+    stop = threading.Event()
+    worker = threading.Thread(target=bridge.run, args=(stop,), daemon=True)
+    worker.start()
+    host = VirtualBusFd("can0", port=vbus_server.port)
+    try:
+        for _ in range(50):
+            host.send(can.Message(arbitration_id=0x001, data=bytes(8), is_extended_id=False))
+        host.send(can.Message(arbitration_id=host_ids[0], data=b"\x01\x02", is_extended_id=False))
+        back = serial.read_frames(1)
+        assert back == [WireFrame(arbitration_id=host_ids[0], data=b"\x01\x02")]
+        deadline = time.monotonic() + 5
+        while bridge.stats.filtered < 50 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert bridge.stats.filtered == 50 and bridge.stats.bus_to_uart == 1
     finally:
         stop.set()
         worker.join(5)

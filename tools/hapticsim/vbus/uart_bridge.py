@@ -10,6 +10,11 @@ so no early byte is lost); the bridge is the client and retries until QEMU liste
 Each UART packet (uart_framing.py, UART_FRAMING.md) becomes one bus frame and each bus frame one packet.
 Packets that fail COBS/CRC/length checks are dropped and counted (a real CAN controller would not see them either).
 
+Towards the board the bridge plays the board's CAN acceptance filter (the STM32 image programs the same into FDCAN1):
+only the identifiers of host-to-board messages reach the UART. Without it a babbling node floods the 115 kbaud-class
+UART with frames the firmware would drop anyway, and the host's frames queue behind them. ``--accept-all`` turns the
+filter off (a test that wants the firmware to see foreign identifiers).
+
 The bridge exits (status 0) when QEMU closes the serial socket, which is what a test that owns one QEMU wants; with
 ``--reconnect`` it waits for the next QEMU on the same port instead (a bench that restarts the image, e.g. after a
 fault scenario). Losing the bus server ends it with status 2 and a one-line reason.
@@ -27,6 +32,7 @@ from dataclasses import dataclass
 
 import can
 
+from hapticsim.protocol import MESSAGES
 from hapticsim.vbus.python_can_plugin import VirtualBusFd
 from hapticsim.vbus.uart_framing import PacketDecoder, encode_packet
 from hapticsim.vbus.wire import WireFrame
@@ -40,8 +46,15 @@ class BusLost(RuntimeError):
 class BridgeStats:
     uart_to_bus: int = 0
     bus_to_uart: int = 0
+    filtered: int = 0  # bus frames the acceptance filter kept from the board
     uart_errors: int = 0
     last_uart_error: str = ""
+
+
+def board_accepted_ids() -> frozenset[int]:
+    """Identifiers the board receives: every host-to-board message of the protocol (multi-frame transfers keep the
+    message's identifier for every segment)."""
+    return frozenset(cls.ID for cls in MESSAGES.values() if cls.DIR == "h2b")
 
 
 def connect_with_retry(host: str, port: int, timeout: float) -> socket.socket:
@@ -61,8 +74,11 @@ def connect_with_retry(host: str, port: int, timeout: float) -> socket.socket:
 
 class UartBridge:
     def __init__(self, serial_port: int, bus_port: int, channel: str = "can0", serial_host: str = "127.0.0.1",
-                 bus_host: str = "127.0.0.1", connect_timeout: float = 30.0) -> None:
+                 bus_host: str = "127.0.0.1", connect_timeout: float = 30.0,
+                 accept_ids: frozenset[int] | None = None) -> None:
         self.stats = BridgeStats()
+        # None: pass everything; the default filter is the board's (board_accepted_ids()).
+        self._accept = accept_ids
         self._decoder = PacketDecoder()
         self._bus = VirtualBusFd(channel=channel, host=bus_host, port=bus_port)
         try:
@@ -94,6 +110,10 @@ class UartBridge:
             out = bytearray()
             msg = self._bus_recv()
             while msg is not None:
+                if self._accept is not None and msg.arbitration_id not in self._accept:
+                    self.stats.filtered += 1
+                    msg = self._bus_recv()
+                    continue
                 out += encode_packet(WireFrame(arbitration_id=msg.arbitration_id, data=bytes(msg.data),
                                                is_extended_id=msg.is_extended_id, is_fd=msg.is_fd,
                                                bitrate_switch=msg.bitrate_switch,
@@ -152,9 +172,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--connect-timeout", type=float, default=30.0)
     ap.add_argument("--reconnect", action="store_true",
                     help="when QEMU closes the serial socket, wait for the next QEMU on the same port (--connect-timeout)")
+    ap.add_argument("--accept-all", action="store_true",
+                    help="forward every bus frame to the board (default: only host-to-board identifiers)")
     args = ap.parse_args(argv)
     bridge = UartBridge(args.serial_port, args.bus_port, args.channel, args.serial_host, args.bus_host,
-                        args.connect_timeout)
+                        args.connect_timeout, accept_ids=None if args.accept_all else board_accepted_ids())
     print("BRIDGE_READY", flush=True)
     status = 0
     try:
