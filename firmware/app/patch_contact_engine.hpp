@@ -97,7 +97,19 @@ class PatchContactEngine final : public ContactEngine {
   bool active_ = false;  // a patch runs (false before the first one and after clear())
   std::uint32_t generation_ = 0;
   core::ContactState<float, kPatchMaxNodes> state_{};
-  core::TechniqueParams<float> prm_{};
+  // The work bound of one tick. The unbounded loop (50 method-600 iterations, block 640 to its threshold)
+  // costs ~23k instructions at 32 nodes, ~170 us at 170 MHz: more than the 100 us tick. The board runs the
+  // [0130] first-bullet variant instead, one iteration with one pass per tick over at most 4 free nodes,
+  // warm-started tick to tick (~5.7k instructions, ~42 us at CPI 1.25); fw_report.py prints its force error
+  // against a converged solve next to that cost (rms 4.4 % of the peak at 32 nodes, the largest at first touch).
+  static core::TechniqueParams<float> board_params() {
+    core::TechniqueParams<float> p{};
+    p.propagation = core::Propagation::kOnePassPerIteration;
+    p.max_iterations = 1;
+    p.node_budget = 4;
+    return p;
+  }
+  core::TechniqueParams<float> prm_ = board_params();
   float stiffness_gain_ = 1.0f;
   bool in_contact_ = false;
   bool leaving_ = false;
