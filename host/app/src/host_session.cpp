@@ -638,12 +638,17 @@ struct HostSession::Impl {
 
   // One step of the full-mesh reference at the board tick of the patch state just propagated, and the
   // force error when the board's force report of that same tick is waiting (issue 10 item 4).
+  static constexpr int kReferenceSettleSteps = 64;
+  std::array<std::uint32_t, 3> ref_held_ids{};
+  std::size_t ref_held_count = 0;
+
   void reference_step(std::uint16_t tick, double t) {
     auto& op = *objects[patch_object];
     if (!op.ref_prop) return;
     if (!tool_in_contact) {
       if (!op.ref_prop->held_nodes().empty()) op.ref_prop->release();
       (void)op.ref_prop->step();
+      ref_held_count = 0;
       pending_force = false;
       return;
     }
@@ -656,7 +661,17 @@ struct HostSession::Impl {
     }
     op.ref_prop->displace(std::span<const std::uint32_t>(ids.data(), h.count),
                           std::span<const physics::Vec3d>(at.data(), h.count));
-    (void)op.ref_prop->step();
+    // When the held set changes (a face change or a sticky-node re-selection) the board's patch has already
+    // settled around the new nodes, while one reference step per tick would leave the reference in transient
+    // and show up as a spike of the "error". Settle it first, bounded so a measurement never stalls the host.
+    const bool held_changed = h.count != ref_held_count ||
+                              !std::equal(ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(h.count),
+                                          ref_held_ids.begin());
+    ref_held_ids = ids;
+    ref_held_count = h.count;
+    int settle = held_changed ? kReferenceSettleSteps : 1;
+    while (settle-- > 0 && op.ref_prop->step()) {
+    }
     if (!pending_force) return;
     const auto lag = static_cast<std::uint16_t>(tick - pending_tick);
     if (lag != 0) {
