@@ -225,6 +225,17 @@ template <class P>
   for (int k = 0; k < 3 && ok; ++k) {
     const int i = fn[k];
     x[k] = p.pos[i];
+    // A ring node (p.fixed: the host sets its position, the board never moves it) of a face at the patch
+    // border takes no step: zero compliance, so the constraint is met by the other two nodes. Its tangent
+    // stiffness within the patch has no home spring and almost nothing across the sheet (springs near their
+    // rest length), so K^-1 F of it was a step of tens of millimetres: on the slide onto such a face it sank
+    // the ring node 0.2 m, the deformed face flipped and the normal force went negative (push face only: the
+    // other techniques move no ring node of a face with other nodes).
+    if (p.fixed[i]) {
+      f[k] = u[k] = Vec3<T>{};
+      kinv[k] = Sym3<T>{};
+      continue;
+    }
     const NodeTerms<T> nt = node_terms(p, i, x[k]);
     f[k] = nt.force;
     const Sym3<T>& kk = nt.stiffness;
@@ -257,11 +268,15 @@ template <class P>
     }
   }
   if (!ok) {
-    // Free step of each face node, then the least-change projection back onto the constraint.
+    // Free step of each face node, then the least-change projection back onto the constraint (over the
+    // nodes that may move: a ring node stays where the host put it).
+    bool fixed[3];
     for (int k = 0; k < 3; ++k) {
-      x[k] = p.pos[fn[k]] + node_step(p, fn[k], node_terms(p, fn[k], p.pos[fn[k]]), relax);
+      fixed[k] = p.fixed[fn[k]];
+      x[k] = p.pos[fn[k]];
+      if (!fixed[k]) x[k] += node_step(p, fn[k], node_terms(p, fn[k], p.pos[fn[k]]), relax);
     }
-    push_face_targets(x, b, tool_point, target);
+    push_face_targets(x, b, tool_point, fixed, target);
   }
   for (int k = 0; k < 3; ++k) moved = max_of(moved, norm(target[k] - p.pos[fn[k]]));
   return moved;
@@ -284,6 +299,16 @@ inline void contact_force(const P& p, const ContactState<typename P::Scalar, Max
     for (int k = 0; k < st.held_count; ++k) f[k] = node_force(p, st.held[k], dt, use_return, with_home);
     if (st.held_count == 3) {
       for (int k = 0; k < 3; ++k) w[k] = in.bary[k];
+      // Push face: a ring node of the face is not moved (push_face_step), so it is not in equilibrium with
+      // its share b_i L of the tool force: its in-patch springs pull it towards the pressed nodes, against
+      // the tool force (the rest is the host's support). The free nodes are (F_i = -b_i L), so the
+      // barycentric combination runs over them, renormalised: exactly -L at the fixed point, and at an edge
+      // onto a border face the ring node's weight starts at zero, so nothing steps.
+      if (prm.technique == Technique::kPushFace) {
+        for (int k = 0; k < 3; ++k) {
+          if (p.fixed[st.held[k]]) w[k] = T(0);
+        }
+      }
     }
     out.spring_force = combine_forces(f, w, st.held_count, prm.combine);
   } else {

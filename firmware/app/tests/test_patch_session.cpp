@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "app/bus_endpoint.hpp"
@@ -18,7 +19,8 @@ constexpr float kSpacing = 0.005f;
 
 // A 5 x 5 grid sheet in z = 0 (outward normal +z): the inner 3 x 3 nodes are board nodes, the 16 around them
 // the held ring. Every cell is two counter-clockwise faces; the contact face is the centre node's cell.
-p::PatchDownload grid_patch(std::uint8_t id, float ks = 200.0f, float home_ks = 20.0f, float mass = 0.002f) {
+p::PatchDownload grid_patch(std::uint8_t id, float ks = 200.0f, float home_ks = 20.0f, float mass = 0.002f,
+                            float spacing = kSpacing, float kd = 0.0f, float home_kd = 0.01f) {
   p::PatchDownload m{};
   m.patch_id = id;
   m.origin = {0.1f, 0.0f, 0.0f};
@@ -34,10 +36,10 @@ p::PatchDownload grid_patch(std::uint8_t id, float ks = 200.0f, float home_ks = 
   }
   for (int j = 0; j < 5; ++j) {
     for (int i = 0; i < 5; ++i) {
-      const std::array<float, 3> x{kSpacing * static_cast<float>(i - 2), kSpacing * static_cast<float>(j - 2), 0.0f};
+      const std::array<float, 3> x{spacing * static_cast<float>(i - 2), spacing * static_cast<float>(j - 2), 0.0f};
       const int k = index[j][i];
       if (k < 9) {
-        m.nodes[static_cast<std::size_t>(k)] = p::PatchNode{x, x, mass, home_ks, 0.01f};
+        m.nodes[static_cast<std::size_t>(k)] = p::PatchNode{x, x, mass, home_ks, home_kd};
       } else {
         m.ring[static_cast<std::size_t>(k - 9)] = p::RingNode{static_cast<std::uint8_t>(k), x};
       }
@@ -52,7 +54,7 @@ p::PatchDownload grid_patch(std::uint8_t id, float ks = 200.0f, float home_ks = 
     s.a = static_cast<std::uint8_t>(a);
     s.b = static_cast<std::uint8_t>(b);
     s.k_s = ks;
-    s.k_d = 0.0f;
+    s.k_d = kd;
     s.rest = 0.0f;  // filled below from the geometry
   };
   for (int j = 0; j < 5; ++j) {
@@ -68,7 +70,7 @@ p::PatchDownload grid_patch(std::uint8_t id, float ks = 200.0f, float home_ks = 
       const auto a = pos(m.springs[s].a), b = pos(m.springs[s].b);
       return std::fabs(a[0] - b[0]) > 1e-6f && std::fabs(a[1] - b[1]) > 1e-6f;
     }();
-    m.springs[s].rest = diagonal ? kSpacing * std::sqrt(2.0f) : kSpacing;
+    m.springs[s].rest = diagonal ? spacing * std::sqrt(2.0f) : spacing;
   }
   for (int j = 0; j < 4; ++j) {
     for (int i = 0; i < 4; ++i) {
@@ -476,4 +478,60 @@ TEST(PatchSession, ASecondDownloadBeforeAnyTickSupersedesThePending) {
   r.tick();
   EXPECT_EQ(r.engine.meta().patch_id, 2u);
   EXPECT_EQ(r.app.state(), fw::State::kReady);
+}
+
+TEST(PatchSession, PushFaceSlideAcrossFacesKeepsTheNormalForceContinuous) {
+  // hil_tests test_sliding_across_faces_keeps_the_force_continuous[push_face] on the host build: the bench's
+  // patch (tools/hapticsim/emulator/patch.py grid_patch(): 10 mm grid, k_s 200, k_d 0.5, home 50 / 0.2, the
+  // contact face the lower-right triangle of the centre cell), pressed 3 mm deep at the contact face's centre,
+  // then slid +8 / +4 mm in 1 s (10 kHz ticks) across the neighbouring faces. The slide crosses onto face 23,
+  // whose third node is a ring node: push face used to move that ring node by K^-1 F (no home spring, almost no
+  // stiffness across the sheet), it sank ~0.2 m in ~90 ticks, the face flipped, the tracking hopped between
+  // faces and the normal force (normal_n: the engine's, before the output stage's limits) swung between -87 N
+  // and +58 N here (the QEMU bench saw -0.54 .. 0.95 N in its force reports).
+  Rig r;
+  r.app.boot(true);
+  // The technique, like every register that shapes the force, is written before arming (as the bench does).
+  r.send(p::RegisterWrite{p::Register::kForceReportRate, 1, 1000});
+  r.send(p::RegisterWrite{p::Register::kTechnique, 2, static_cast<std::uint32_t>(p::Technique::kPushFace)});
+  ASSERT_TRUE(r.app.command(fw::Command::kArm));
+  p::PatchDownload m = grid_patch(1, 200.0f, 50.0f, 0.002f, 0.01f, 0.5f, 0.2f);
+  m.features = p::feature_bits::kPushFace;
+  r.send(m);
+  ASSERT_TRUE(r.all<p::Fault>().empty());
+  const float cx = 0.1f + 0.01f * 2.0f / 3.0f, cy = 0.01f / 3.0f;  // the contact face's centre
+  const float depth = 0.003f;
+  r.tool.point = {cx, cy, 0.002f};
+  r.tick(10);
+  for (int k = 1; k <= 3000; ++k) {  // 0.3 s down to the depth, then a 0.2 s hold
+    r.tool.point.z = 0.002f - (0.002f + depth) * static_cast<float>(k) / 3000.0f;
+    r.tick();
+  }
+  r.tick(2000);
+  ASSERT_EQ(r.app.state(), fw::State::kInContact);
+  r.out.clear();
+  std::vector<float> fn;
+  int changes = 0;
+  for (int k = 1; k <= 11000; ++k) {
+    const float s = std::fmin(1.0f, static_cast<float>(k) / 10000.0f);
+    r.tool.point.x = cx + 0.008f * s;
+    r.tool.point.y = cy + 0.004f * s;
+    const fw::TickOutput o = r.tick();
+    fn.push_back(o.normal_n);
+    if (o.contact_events & fw::kEventFaceChanged) ++changes;
+  }
+  float mean = 0.0f, lo = fn[0], worst = 0.0f;
+  for (std::size_t k = 0; k < fn.size(); ++k) {
+    mean += fn[k];
+    lo = std::fmin(lo, fn[k]);
+    if (k > 0) worst = std::fmax(worst, std::fabs(fn[k] - fn[k - 1]));
+  }
+  mean /= static_cast<float>(fn.size());
+  std::printf("push face slide: %d face changes, mean %.4f N, min %.4f N, largest step %.4f N (%.1f %% of the mean)\n",
+              changes, static_cast<double>(mean), static_cast<double>(lo), static_cast<double>(worst),
+              static_cast<double>(100.0f * worst / mean));
+  EXPECT_GE(changes, 1);
+  EXPECT_GT(lo, 0.0f) << "the normal force turned negative while sliding";
+  EXPECT_LT(worst, 0.25f * mean);
+  EXPECT_EQ(r.app.state(), fw::State::kInContact);
 }
