@@ -10,7 +10,7 @@ import pytest
 from hapticsim import protocol as P
 from hapticsim.emulator.host_stub import patch_to_message
 
-from .bench import UP, Bench, contact_centre, make_patch, reference_normal, tick_diff, xfail_on
+from .bench import UP, Bench, contact_centre, make_patch, reference_normal, tick_diff
 from .report import BenchReport
 
 DEPTH = 0.003
@@ -75,7 +75,7 @@ CASES = [(P.Technique.STICKY_NODE, 200.0), (P.Technique.SHRINK_FACE, 200.0), (P.
 
 
 @pytest.mark.parametrize("technique,ks", CASES, ids=["sticky_node", "shrink_face", "push_face", "sticky_node-stiff"])
-def test_contact_force_matches_host_reference(request: pytest.FixtureRequest, bench: Bench, bench_report: BenchReport,
+def test_contact_force_matches_host_reference(bench: Bench, bench_report: BenchReport,
                                               technique: P.Technique, ks: float) -> None:
     bench.require_motion()
     bench.require_feature(P.FeatureBits(int({0: 1, 1: 2, 2: 4}[int(technique)])))
@@ -143,12 +143,8 @@ SLIDE_CASES = [
 
 
 @pytest.mark.parametrize("technique", SLIDE_CASES)
-def test_sliding_across_faces_keeps_the_force_continuous(request: pytest.FixtureRequest, bench: Bench,
+def test_sliding_across_faces_keeps_the_force_continuous(bench: Bench,
                                                           bench_report: BenchReport, technique: P.Technique) -> None:
-    if technique == P.Technique.PUSH_FACE:
-        xfail_on(request, bench, "qemu", "firmware push face: at the first face change the normal force drops to "
-                 "-0.2 N, spikes to 0.95 N, stays negative (down to -0.54 N) for 0.2 s with 5 face changes, then "
-                 "jumps back to 0.65 N (measured 2026-12-14; reported to the firmware owner)")
     bench.require_motion()
     bench.bring_up(technique)
     c = contact_centre(bench.patch)
@@ -206,7 +202,7 @@ def test_patch_hand_off_in_contact(bench: Bench, bench_report: BenchReport) -> N
     assert max(float(np.linalg.norm(r.force)) for r in after) <= 1.2 * mag_before + 0.01
 
 
-def test_cut_sequence(request: pytest.FixtureRequest, bench: Bench, bench_report: BenchReport) -> None:
+def test_cut_sequence(bench: Bench, bench_report: BenchReport) -> None:
     bench.require_motion()
     bench.require_feature(P.FeatureBits.CUTTING)
     patch = make_patch(cut_threshold=0.6)

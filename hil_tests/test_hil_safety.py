@@ -165,8 +165,7 @@ def test_bus_fault_device_stays_safe_host_resynchronises(bench: Bench, bench_rep
     assert f1 == pytest.approx(f0, rel=0.05)
 
 
-def test_babbling_node_at_high_priority(request: pytest.FixtureRequest, bench: Bench,
-                                        bench_report: BenchReport) -> None:
+def test_babbling_node_at_high_priority(bench: Bench, bench_report: BenchReport) -> None:
     bench.require_faults()
     f0 = _pressed(bench, FAULT_WATCHDOG_MS)
     h = bench.host
