@@ -74,6 +74,7 @@ class Bench:
         self.ctl = ctl
         self.channel = channel
         self.host = HostDriver(bus, profile)
+        self.host.time_scale = device.time_scale
         self.identity: P.Identity | None = None
         self.patch = make_patch()
         self.patch_msg: P.PatchDownload | None = None
@@ -231,6 +232,7 @@ class Bench:
         loop_rate = self.loop_rate()
         need = int(seconds * loop_rate)
         t_wait = timeout if timeout is not None else max(10.0, 20.0 * seconds)
+        t_wait *= h.time_scale
         deadline = time.monotonic() + t_wait
         t0 = time.monotonic()
         while True:

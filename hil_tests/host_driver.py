@@ -51,6 +51,10 @@ class HostDriver:
         self.sender = P.Sender(profile)
         self.reassembler = P.Reassembler(profile)
         self.heartbeat_hz = heartbeat_hz
+        # Every wait's timeout (and retry period) is nominal and multiplied by this: a device slower than the
+        # wall clock (the QEMU image on a loaded machine, behind its UART bridge) gets proportionally longer.
+        # The timeouts only bound a hang; safety figures are asserted in device ticks, never on these.
+        self.time_scale = 1.0
         self.heartbeat_state: P.HostState | None = None   # None: heartbeat off (host silent)
         self.lock = threading.Lock()
         self.received: dict[type, list[Received]] = defaultdict(list)
@@ -148,22 +152,35 @@ class HostDriver:
                  since: float | None = None, what: str = "") -> T:
         """The first `cls` message received after `since` (default: now) that satisfies `pred`."""
         t0 = time.monotonic() if since is None else since
+        timeout *= self.time_scale
         deadline = time.monotonic() + timeout
         while True:
             for m in self.all(cls, t0):
                 if pred(m):
                     return m
             if time.monotonic() > deadline:
-                raise HostTimeout(f"host: no {cls.__name__} {what} within {timeout:.1f} s "
-                                  f"(received {self.frames_rx} frames, {len(self.decode_errors)} decode errors)")
+                raise HostTimeout(f"host: no {cls.__name__} {what} within {timeout:.1f} s ({self.link_summary()})")
             time.sleep(0.005)
 
     def wait_until(self, cond: Callable[[], bool], timeout: float, what: str) -> None:
+        timeout *= self.time_scale
         deadline = time.monotonic() + timeout
         while not cond():
             if time.monotonic() > deadline:
-                raise HostTimeout(f"host: {what} not reached within {timeout:.1f} s")
+                raise HostTimeout(f"host: {what} not reached within {timeout:.1f} s ({self.link_summary()})")
             time.sleep(0.005)
+
+    def link_summary(self) -> str:
+        """What the link looked like when a wait ran out: enough to tell a dead board from a slow one."""
+        now = time.monotonic()
+        with self.lock:
+            hb = self.received.get(P.HeartbeatBoard)
+            last_hb = hb[-1] if hb else None
+        board = "no board heartbeat yet" if last_hb is None else (
+            f"last board heartbeat {now - last_hb.wall:.2f} s ago, state {last_hb.msg.state!r}, "
+            f"faults {last_hb.msg.faults!r}")
+        return (f"received {self.frames_rx} frames, sent {self.frames_tx}, {len(self.decode_errors)} decode errors, "
+                f"{self.send_errors} send errors, queued {self._out.qsize()}; {board}; time scale {self.time_scale:g}")
 
     def board_state(self) -> P.BoardState | None:
         hb = self.last(P.HeartbeatBoard)
@@ -182,19 +199,23 @@ class HostDriver:
     def stop_heartbeat(self) -> None:
         self.heartbeat_state = None
 
+    def _deadline(self, timeout: float) -> float:
+        return time.monotonic() + timeout * self.time_scale
+
     def handshake(self, timeout: float = 5.0, retry: float = 0.25) -> P.Identity:
-        deadline = time.monotonic() + timeout
+        deadline = self._deadline(timeout)
         while True:
             t0 = time.monotonic()
             self.send(P.IdentityRequest(version_major=P.PROTOCOL_VERSION[0], version_minor=P.PROTOCOL_VERSION[1]))
             try:
-                return self.wait_for(P.Identity, timeout=min(retry, max(deadline - t0, 0.01)), since=t0)
+                return self.wait_for(P.Identity, timeout=self._try_wait(retry, deadline, t0), since=t0)
             except HostTimeout:
                 if time.monotonic() > deadline:
-                    raise HostTimeout(f"host: no identity reply to identity_request within {timeout:.1f} s") from None
+                    raise HostTimeout(f"host: no identity reply to identity_request within "
+                                      f"{timeout * self.time_scale:.1f} s ({self.link_summary()})") from None
 
     def _register(self, msg_fn: Callable[[int], Any], reg: P.Register, timeout: float, retry: float) -> P.RegisterReply:
-        deadline = time.monotonic() + timeout
+        deadline = self._deadline(timeout)
         # A reply to any of this call's tries counts: a board slower than `retry` (QEMU under load, behind its
         # UART bridge) answers an earlier try after the next one was sent.
         seqs: set[int] = set()
@@ -207,10 +228,11 @@ class HostDriver:
             self.send(msg_fn(seq))
             try:
                 return self.wait_for(P.RegisterReply, lambda r: r.seq in seqs and int(r.reg) == int(reg),
-                                     timeout=min(retry, max(deadline - t0, 0.01)), since=t_first)
+                                     timeout=self._try_wait(retry, deadline, t0), since=t_first)
             except HostTimeout:
                 if time.monotonic() > deadline:
-                    raise HostTimeout(f"host: no register_reply for {reg.name} within {timeout:.1f} s") from None
+                    raise HostTimeout(f"host: no register_reply for {reg.name} within "
+                                      f"{timeout * self.time_scale:.1f} s ({self.link_summary()})") from None
 
     def read_register(self, reg: P.Register, timeout: float = 3.0, retry: float = 0.3) -> P.RegisterReply:
         return self._register(lambda s: P.RegisterRead(reg=reg, seq=s), reg, timeout, retry)
@@ -222,7 +244,7 @@ class HostDriver:
 
     def command(self, op: int, arg: int = 0, timeout: float = 3.0, retry: float = 0.3) -> Any:
         """An explicit command (arm, disarm, clear_fault), retried until its command_reply arrives."""
-        deadline = time.monotonic() + timeout
+        deadline = self._deadline(timeout)
         seqs: set[int] = set()      # as in _register: a late reply to an earlier try counts
         t_first = time.monotonic()
         while True:
@@ -233,25 +255,30 @@ class HostDriver:
             self.send(P.Command(op=int(op), seq=seq, arg=int(arg)))
             try:
                 return self.wait_for(P.CommandReply, lambda r: r.seq in seqs and int(r.op) == int(op),
-                                     timeout=min(retry, max(deadline - t0, 0.01)), since=t_first)
+                                     timeout=self._try_wait(retry, deadline, t0), since=t_first)
             except HostTimeout:
                 if time.monotonic() > deadline:
-                    raise HostTimeout(f"host: no command_reply for op {int(op)} within {timeout:.1f} s") from None
+                    raise HostTimeout(f"host: no command_reply for op {int(op)} within "
+                                      f"{timeout * self.time_scale:.1f} s ({self.link_summary()})") from None
 
     def download(self, msg: P.PatchDownload, timeout: float = 5.0, retry: float = 0.5) -> None:
         """Sends the patch until the board streams patch_state for it (the board's acknowledgement)."""
-        deadline = time.monotonic() + timeout
+        deadline = self._deadline(timeout)
         while True:
             t0 = time.monotonic()
             self.send(msg)
             try:
                 self.wait_for(P.PatchState, lambda s: s.patch_id == msg.patch_id,
-                              timeout=min(retry, max(deadline - t0, 0.01)), since=t0)
+                              timeout=self._try_wait(retry, deadline, t0), since=t0)
                 return
             except HostTimeout:
                 if time.monotonic() > deadline:
                     raise HostTimeout(f"host: board never streamed patch_state for patch {msg.patch_id} "
-                                      f"within {timeout:.1f} s") from None
+                                      f"within {timeout * self.time_scale:.1f} s ({self.link_summary()})") from None
+
+    def _try_wait(self, retry: float, deadline: float, t0: float) -> float:
+        """The nominal wait of one try (wait_for scales it): the retry period, cut to what is left."""
+        return min(retry, max((deadline - t0) / self.time_scale, 0.01))
 
     def time_sync(self, timeout: float = 1.0) -> tuple[float, int] | None:
         """One round trip: (round-trip wall seconds, board tick) or None when the reply was lost."""

@@ -55,13 +55,20 @@ def test_watchdog_zeroes_force_latches_and_rearms(bench: Bench, bench_report: Be
     f0 = _pressed(bench, WATCHDOG_MS)
     h = bench.host
     rate = bench.loop_rate()
-    # Host silence: no heartbeat, nothing else.
+    # Host silence: no heartbeat, nothing else. The host's LAST frame is a time-sync request: every valid
+    # host frame but a handshake feeds the watchdog, and the reply carries the board tick at which the board
+    # took it in, so the silence starts at a known device tick (a force report received before the silence
+    # only bounds it: on a loaded machine the reports reach the host late, which overstated the expiry).
     h.stop_heartbeat()
     time.sleep(0.05)
+    sync = None
+    for _ in range(5):
+        sync = h.time_sync(timeout=1.0)
+        if sync is not None:
+            break
+    assert sync is not None, "no time_sync reply: cannot mark the start of the silence in device time"
     silent_wall = h.last_tx_wall
-    before = [r for r in h.timed(P.ForceReport) if r.wall <= silent_wall]
-    assert before, "no force report before the silence"
-    silent_tick = before[-1].msg.tick      # the board had reached at least this tick when the host fell silent
+    silent_tick = sync[1] & 0xFFFF         # the device tick of the last host frame (16-bit like fault.tick)
     fault = h.wait_for(P.Fault, lambda f: bool(f.raised & P.FaultBits.WATCHDOG_EXPIRED), timeout=10.0,
                        since=silent_wall, what="(watchdog expiry)")
     zero = h.wait_for(P.ForceReport, lambda r: r.force == (0.0, 0.0, 0.0), timeout=5.0, since=silent_wall,
@@ -69,16 +76,17 @@ def test_watchdog_zeroes_force_latches_and_rearms(bench: Bench, bench_report: Be
     expiry_ms = tick_diff(fault.tick, silent_tick) * 1000.0 / rate
     ramp_ms = tick_diff(zero.tick, fault.tick) * 1000.0 / rate
     reps = h.all(P.ForceReport, silent_wall)
-    bench_report.figure("watchdog", "host silence -> expiry (device time, upper estimate)", expiry_ms, "ms",
+    bench_report.figure("watchdog", "last host frame -> expiry (device time)", expiry_ms, "ms",
                         f"timeout {WATCHDOG_MS} ms")
     bench_report.figure("watchdog", "expiry -> zero force (device time)", ramp_ms, "ms")
     xs = [tick_diff(r.tick, silent_tick) / rate for r in reps]
     bench_report.plot("watchdog", "watchdog", f"Host silent at t = 0 (watchdog {WATCHDOG_MS} ms): ramp to zero",
                       "device time (s)", "|F| (N)", [("board", xs, [float(np.linalg.norm(r.force)) for r in reps])])
-    # The safety bound, in device time: expiry no later than the timeout (+ one report period of the
-    # estimate), zero force within the ramp the board documents (20 ms) after it; never early.
-    assert expiry_ms <= WATCHDOG_MS + 20.0
-    assert tick_diff(fault.tick, silent_tick) < 0x8000, "expiry before the silence"
+    # The safety bound, in device time: expiry the timeout after the last host frame (a tick of rounding and
+    # one of frame handling either way), zero force within the ramp the board documents (20 ms) after it.
+    tick_ms = 1000.0 / rate
+    assert tick_diff(fault.tick, silent_tick) < 0x8000, "expiry before the last host frame"
+    assert WATCHDOG_MS - 2 * tick_ms <= expiry_ms <= WATCHDOG_MS + 2 * tick_ms
     assert ramp_ms <= 25.0
     m0 = bench.hold_magnitude
     assert all(np.linalg.norm(r.force) <= m0 * 1.05 + 1e-3 for r in reps), "force rose after the silence"

@@ -27,6 +27,8 @@ class DeviceUnderTest:
     can_move = False          # the bench can move the instrument (a scripted tool)
     on_virtual_bus = True     # bus faults can be injected
     patches_known = False     # patch download is known to be supported (else a silent board is a skip)
+    # How much longer than nominal the host's waits may take (HostDriver.time_scale): only bounds a hang.
+    time_scale = 1.0
 
     def start(self, bus_port: int, channel: str, log_dir: Path) -> None:
         raise NotImplementedError
@@ -149,6 +151,10 @@ class QemuDevice(DeviceUnderTest):
 
     name = "qemu"
     patches_known = True
+    # QEMU with -icount runs below real time when the machine is loaded (CI's 2 cores also run the host
+    # side and the bridge), and every frame crosses the UART bridge twice: a reply that takes 0.1 s on an
+    # idle machine was not back within 3 s in a loaded CI run.
+    time_scale = 3.0
 
     def __init__(self, start_point: tuple[float, float, float], loop_rate_hz: float = 10000.0) -> None:
         self.start_point = start_point
