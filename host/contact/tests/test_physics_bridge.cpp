@@ -14,6 +14,7 @@
 #include "hapticsim/mesh/build.hpp"
 #include "hapticsim/mesh/generators.hpp"
 #include "hapticsim/physics/mesh_adapter.hpp"
+#include "test_tissue.hpp"
 
 namespace hc = hapticsim::core;
 namespace hcn = hapticsim::contact;
@@ -22,27 +23,8 @@ namespace hp = hapticsim::physics;
 
 namespace {
 
-// The grid of host/scenes/grid.toml, smaller: 5 mm cells, soft home springs, damped.
-hm::Mesh tissue(unsigned n = 16) {
-  hm::Material mat;
-  mat.node_mass = 5e-4;
-  mat.ks = 80;
-  mat.kd = 0.2;
-  mat.home_ks = 20;
-  mat.home_kd = 0.1;
-  return hm::build_mesh(hm::make_grid(n, n, 0.005 * n, 0.005 * n).nodes, hm::make_grid(n, n, 0.005 * n, 0.005 * n).faces,
-                        mat, {});
-}
-
-hcn::SessionParams converged(hc::Technique t) {
-  hcn::SessionParams sp;
-  sp.technique.technique = t;
-  sp.technique.max_iterations = 200;
-  sp.technique.tolerance = 1e-11;
-  sp.technique.relax.stop_displacement = 1e-12;
-  sp.technique.relax.max_passes = 2000;
-  return sp;
-}
+hm::Mesh tissue(unsigned n = 16) { return hcn::testing::damped_grid_tissue(n); }
+hcn::SessionParams converged(hc::Technique t) { return hcn::testing::converged_session(t); }
 
 hp::PropagationConfig engine() {
   hp::PropagationConfig c;

@@ -18,6 +18,7 @@
 #include "hapticsim/mesh/generators.hpp"
 #include "hapticsim/physics/mesh_adapter.hpp"
 #include "hapticsim/physics/reference_solver.hpp"
+#include "test_tissue.hpp"
 
 namespace hc = hapticsim::core;
 namespace hcn = hapticsim::contact;
@@ -28,26 +29,8 @@ namespace {
 
 const hcn::Vec3 kUp{0, 0, 1};
 
-hcn::SessionParams converged(hc::Technique t) {
-  hcn::SessionParams sp;
-  sp.technique.technique = t;
-  sp.technique.max_iterations = 400;
-  sp.technique.tolerance = 1e-12;
-  sp.technique.relax.stop_displacement = 1e-13;
-  sp.technique.relax.max_passes = 2000;
-  return sp;
-}
-
-hm::Mesh tissue(unsigned n, double cell = 0.005) {
-  hm::Material mat;
-  mat.node_mass = 5e-4;
-  mat.ks = 80;
-  mat.kd = 0.2;
-  mat.home_ks = 20;
-  mat.home_kd = 0.1;
-  const hm::Surface s = hm::make_grid(n, n, cell * n, cell * n);
-  return hm::build_mesh(s.nodes, s.faces, mat, {});
-}
+hcn::SessionParams converged(hc::Technique t) { return hcn::testing::converged_session(t); }
+hm::Mesh tissue(unsigned n, double cell = 0.005) { return hcn::testing::damped_grid_tissue(n, cell); }
 
 // A 3 x 3 node patch, 1 cm spacing, diagonals a -> a + 4, the eight outer nodes the pinned ring.
 std::string patch_json(const std::string& extra = "") {
