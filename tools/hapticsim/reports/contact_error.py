@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -82,6 +83,26 @@ def iterations_to(rows: list[Row], pct: float) -> dict[tuple[str, str, str], Row
     return best
 
 
+def _style(ax: Any, xlabel: str, ylabel: str, title: str, one_pct: bool) -> None:
+    """Log-log axes with labels, legend and grid; a dotted line at 1 % on the error panels."""
+    if one_pct:
+        ax.axhline(1.0, color="gray", lw=0.8, ls=":")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def _error_vs_time(ax: Any, sel: list[Row], ls: str, color: str, label: str) -> None:
+    """One error-against-run-time series (errors floored at 1e-6 % so a converged point stays on a log axis)."""
+    if sel:
+        ax.plot([r.run_time_s * 1e6 for r in sel], [max(r.error_pct, 1e-6) for r in sel], ls, marker="o",
+                color=color, label=label)
+
+
 def plot(rows: list[Row], out: Path) -> Path:
     fig, axes = plt.subplots(1, 3, figsize=(17, 5))
     ax = axes[0]
@@ -89,17 +110,9 @@ def plot(rows: list[Row], out: Path) -> Path:
         for variant, ls in (("one_pass", "-"), ("full_loop", "--")):
             sel = sorted((r for r in rows if r.study == "contact_technique" and r.technique == tech
                           and r.variant == variant and r.scalar == "float"), key=lambda r: r.iterations)
-            if sel:
-                ax.plot([r.run_time_s * 1e6 for r in sel], [max(r.error_pct, 1e-6) for r in sel], ls, marker="o",
-                        color=color, label=f"{tech} {variant}")
-    ax.axhline(1.0, color="gray", lw=0.8, ls=":")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("run time of N method 600 iterations (us)")
-    ax.set_ylabel("normal force error vs converged (%)")
-    ax.set_title("bounded iterations, first tick (float)")
-    ax.legend(fontsize=7)
-    ax.grid(True, which="both", alpha=0.3)
+            _error_vs_time(ax, sel, ls, color, f"{tech} {variant}")
+    _style(ax, "run time of N method 600 iterations (us)", "normal force error vs converged (%)",
+           "bounded iterations, first tick (float)", True)
 
     ax = axes[1]
     for tech, color in TECH_COLORS.items():
@@ -116,33 +129,19 @@ def plot(rows: list[Row], out: Path) -> Path:
     if base:
         sizes = sorted(base)
         ax.plot(sizes, [base[n] * 1e6 for n in sizes], "k:", marker="s", label="one force pass (float)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("free patch nodes")
-    ax.set_ylabel("run time per iteration (us)")
-    ax.set_title("one method 600 iteration")
-    ax.legend(fontsize=7)
-    ax.grid(True, which="both", alpha=0.3)
+    _style(ax, "free patch nodes", "run time per iteration (us)", "one method 600 iteration", False)
 
     ax = axes[2]
     for tech, color in TECH_COLORS.items():
         sel = sorted((r for r in rows if r.study == "whole_mesh" and r.technique == tech and r.variant == "method300"),
                      key=lambda r: r.iterations)
-        if sel:
-            ax.plot([r.run_time_s * 1e6 for r in sel], [max(r.error_pct, 1e-6) for r in sel], "-", marker="o",
-                    color=color, label=f"{tech} method 300 ticks")
+        _error_vs_time(ax, sel, "-", color, f"{tech} method 300 ticks")
         rigid = [r for r in rows if r.study == "whole_mesh" and r.technique == tech and r.variant == "rigid_ring"]
         if rigid:
             ax.scatter([r.run_time_s * 1e6 for r in rigid], [max(r.error_pct, 1e-6) for r in rigid], marker="x", s=80,
                        color=color, label=f"{tech} rigid ring")
-    ax.axhline(1.0, color="gray", lw=0.8, ls=":")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("run time (us)")
-    ax.set_ylabel("whole-mesh normal force error vs converged (%)")
-    ax.set_title("whole mesh: rigid ring vs method 300")
-    ax.legend(fontsize=7)
-    ax.grid(True, which="both", alpha=0.3)
+    _style(ax, "run time (us)", "whole-mesh normal force error vs converged (%)", "whole mesh: rigid ring vs method 300",
+           True)
     fig.suptitle("Contact: force error against run time")
     fig.tight_layout()
     path = out / "contact_error_vs_runtime.png"
