@@ -285,3 +285,31 @@ def test_board_messages_on_the_bus_do_not_feed_the_watchdog(rig: Rig) -> None:
                                      rx_frames=0, tx_frames=0, rx_errors=0, tx_dropped=0))
         r.step(10)
     assert r.device.state == State.TIMEOUT
+
+
+def test_force_registers_refused_while_armed_stream_rates_allowed(rig: Rig) -> None:
+    """As the firmware: while the board drives, only the stream rates change; force-shaping registers get
+    wrong_state with the value kept, and are accepted again once disarmed."""
+    r = rig
+    r.host.command(C.ARM)
+    r.step(1)
+    assert reply(r).status == S.OK and r.device.state == State.READY
+    limit_before = r.device.regs.raw(int(P.Register.FORCE_LIMIT))
+    r.host.take(P.RegisterReply)
+    r.host.write_register(P.Register.FORCE_LIMIT, 2.5)
+    r.host.write_register(P.Register.WATCHDOG_TIMEOUT, 300)
+    r.host.write_register(P.Register.FORCE_REPORT_RATE, 200)
+    r.step(1)
+    reps = r.host.take(P.RegisterReply)
+    assert [x.status for x in reps] == [P.RegisterStatus.WRONG_STATE, P.RegisterStatus.WRONG_STATE,
+                                        P.RegisterStatus.OK]
+    assert reps[0].value == limit_before and r.device.regs.raw(int(P.Register.FORCE_LIMIT)) == limit_before
+    assert "watchdog_timeout" in r.device.last_reason and "disarm" in r.device.last_reason  # the last refusal
+    assert r.device.state == State.READY  # a refused write is not a fault
+    r.host.command(C.DISARM)
+    r.step(1)
+    assert reply(r).status == S.OK
+    r.host.write_register(P.Register.FORCE_LIMIT, 2.5)
+    r.step(1)
+    rep = r.host.last(P.RegisterReply)
+    assert rep.status == P.RegisterStatus.OK and r.device.output.limits.max_force_n == pytest.approx(2.5)

@@ -43,6 +43,8 @@ log = logging.getLogger("hapticsim.emulator")
 NO_FACE = 255
 BUILT_IN = (P.FeatureBits.STICKY_NODE | P.FeatureBits.SHRINK_FACE | P.FeatureBits.PUSH_FACE
             | P.FeatureBits.CUTTING | P.FeatureBits.FRICTION)
+# Registers that do not shape the force: writable while the board drives (as in the firmware).
+_STREAM_REGISTERS = frozenset({"tool_state_rate", "patch_state_rate", "force_report_rate", "nodes_per_update"})
 _TECHNIQUE_FEATURE = {Technique.STICKY_NODE: P.FeatureBits.STICKY_NODE,
                       Technique.SHRINK_FACE: P.FeatureBits.SHRINK_FACE,
                       Technique.PUSH_FACE: P.FeatureBits.PUSH_FACE}
@@ -286,7 +288,13 @@ class Device:
         status, value, reason = self.regs.check(rid, int(msg.value))
         if status == "ok":
             name = self.regs.defs[rid].name
-            if name == "features_enabled" and int(value) & ~self.cfg.features:
+            if name not in _STREAM_REGISTERS and self.sm.state in (State.READY, State.IN_CONTACT):
+                # As the firmware (firmware/app/bus_endpoint.cpp): only the stream rates may change while the
+                # board drives the motors; everything that shapes the force waits for a state without force.
+                status, reason = "wrong_state", (
+                    f"register {name}: written while the board drives ({self.sm.state.name}); disarm first "
+                    f"(only {', '.join(sorted(_STREAM_REGISTERS))} may change while armed)")
+            elif name == "features_enabled" and int(value) & ~self.cfg.features:
                 status, reason = "unsupported_feature", (
                     f"features_enabled = 0x{int(value):X}: the board has only 0x{self.cfg.features:X}")
             elif name == "technique" and not int(_TECHNIQUE_FEATURE[Technique(int(value))]) & self.cfg.features:
