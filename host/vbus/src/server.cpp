@@ -353,11 +353,15 @@ struct Server::Impl {
     }
   }
 
-  void arm_timer(std::int64_t now) {
+  void arm_timer() {
     std::int64_t next = kNever;
     for (const BusChannel& ch : channels) next = std::min(next, ch.next_event_ns());
+    // A held session's frames go out when its hold ends. A hold that ended already but was not yet flushed
+    // (this loop ran late, past hold_until, before any fan_out) still needs the timer, at once: filtering on
+    // hold_until > now here disarmed the timer and left the frames queued until some unrelated event came.
+    // A session waiting for the socket to take more (epollout) is woken by epoll, not by the timer.
     for (const auto& s : sessions) {
-      if (s->pending_bytes() > 0 && s->hold_until > now) next = std::min(next, s->hold_until);
+      if (s->pending_bytes() > 0 && !s->epollout && !s->closing) next = std::min(next, s->hold_until);
     }
     if (next == armed_at) return;
     itimerspec its{};
@@ -442,7 +446,7 @@ void Server::run() {
   epoll_event events[64];
   bool running = true;
   while (running) {
-    m.arm_timer(mono_ns());
+    m.arm_timer();
     const int n = epoll_wait(m.epoll_fd, events, 64, -1);
     if (n < 0 && errno != EINTR) break;
     for (int i = 0; i < n; ++i) {
