@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "core/scalar.hpp"
+
 namespace hapticsim::fw {
 
 void OutputStage::configure(const OutputLimits& limits) {
@@ -45,7 +47,8 @@ AxisDuty force_to_duty(const Vec3f& force, const float newton_at_full_duty[3]) {
   for (int i = 0; i < 3; ++i) {
     const float k = newton_at_full_duty[i];
     if (!(k > 0.0f) || !std::isfinite(f[i])) continue;  // broken calibration: that axis stays off
-    out.d[i] = std::fmax(-1.0f, std::fmin(1.0f, f[i] / k));
+    // (Compare-and-select, not std::fmax/fmin calls: f[i] / k is finite or +-inf here, never NaN.)
+    out.d[i] = core::max_of(-1.0f, core::min_of(1.0f, f[i] / k));
   }
   return out;
 }

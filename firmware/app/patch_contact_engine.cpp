@@ -60,6 +60,7 @@ void PatchContactEngine::clear() {
   if (b_.store.pending()) swap_in();
   active_ = false;
   state_.release();
+  home_cache_.reset();
   in_contact_ = leaving_ = false;
   face_ = -1;
 }
@@ -94,6 +95,7 @@ void PatchContactEngine::swap_in() {
   // Without host ids the store cannot map the contact state: the constrained nodes are chosen afresh, on the
   // face the host built the new patch around.
   state_.release();
+  home_cache_.reset();
   leaving_ = false;
   if (in_contact_) face_ = meta_[0].contact_face;
 }
@@ -126,7 +128,8 @@ ContactResult PatchContactEngine::step(const ToolState& tool, float dt) {
   prm_.propagation = core::Propagation::kOnePassPerIteration;
   const bool on_current = prm_.technique == core::Technique::kPushFace;
   const core::ContactTrack<float> tr =
-      core::track_contact(p, in_contact_ ? face_ : m.contact_face, x, tool.axis, on_current, 1.0f);
+      core::track_contact(p, in_contact_ ? face_ : m.contact_face, x, tool.axis, on_current, 1.0f,
+                          prm_.relax.lean ? &home_cache_ : nullptr);
 
   core::ContactInput<float> in;
   in.tool_point = x;

@@ -97,16 +97,25 @@ class PatchContactEngine final : public ContactEngine {
   bool active_ = false;  // a patch runs (false before the first one and after clear())
   std::uint32_t generation_ = 0;
   core::ContactState<float, kPatchMaxNodes> state_{};
+  core::HomeFaceCache<float> home_cache_{};  // block 540 fast path on the current face; reset with every patch
   // The work bound of one tick. The unbounded loop (50 method-600 iterations, block 640 to its threshold)
   // costs ~23k instructions at 32 nodes, ~170 us at 170 MHz: more than the 100 us tick. The board runs the
   // [0130] first-bullet variant instead, one iteration with one pass per tick over at most 4 free nodes,
-  // warm-started tick to tick (~5.7k instructions, ~42 us at CPI 1.25); fw_report.py prints its force error
-  // against a converged solve next to that cost (rms 4.4 % of the peak at 32 nodes, the largest at first touch).
+  // warm-started tick to tick, on the lean per-tick path (session 3): the constrained node placed on its target
+  // (snap_held), the Hooke node step and held-node force without the general law/bound/cap machinery
+  // (relax.lean: the same block-Newton step wherever it is taken, core/patch_relaxation.hpp), the contact
+  // face's home normal cached and block 540's interior fast path (HomeFaceCache). fw_report.py measures it
+  // (board_engine, 32 nodes: ~3.5k instructions per tick, 25 us at CPI 1.25, 41 us at CPI 2.0; 5.7k before)
+  // with its force error against a converged solve next to the cost: rms 4.4 % of the peak, max 23 % at first
+  // touch, as the session-2 budget-4 loop. Fewer nodes per tick would be cheaper (2 nodes: ~2.7k) but 40 % less
+  // accurate in rms (6.2 %); see firmware/README.md.
   static core::TechniqueParams<float> board_params() {
     core::TechniqueParams<float> p{};
     p.propagation = core::Propagation::kOnePassPerIteration;
     p.max_iterations = 1;
     p.node_budget = 4;
+    p.snap_held = true;
+    p.relax.lean = true;
     return p;
   }
   core::TechniqueParams<float> prm_ = board_params();

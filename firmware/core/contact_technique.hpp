@@ -66,6 +66,9 @@ struct TechniqueParams {
   int node_budget = 0;
   T tolerance = T(1e-6);                  // block 645: constrained nodes within this of their targets (m)
   bool limit_step = true;                 // see the file comment
+  // Block 635 places each constrained node exactly at its target instead of taking the block-Newton step
+  // towards it (see move_held_node). Off by default (the patent's iteration as the file comment reads it).
+  bool snap_held = false;
   T omega = T(1);                         // fraction of the block 630 Newton step, in (0, 1]
   T dt = T(1e-4);                         // tick (s): equation (3) step when !limit_step; damping
   bool damping_in_feedback = false;       // equation (1) damping over one tick in the block 650 force
@@ -130,6 +133,11 @@ struct ContactState {
   bool pass_open = false; // node_budget: a pass is in progress
   T pass_max{};           // node_budget: largest move so far in the pass in progress
   bool lengths_committed = false;  // prev_length holds the previous tick's lengths (damping in feedback)
+  // Block 650's outward normal of the contact face on home positions, cached for face `normal_face` (-1:
+  // none): home positions only change with a new patch, and every swap releases the state (a caller that
+  // edits p.home of a running patch in place must release() it too).
+  int normal_face = -1;
+  Vec3<T> unit_normal{};
 
   // Contact ended or the face changed: every constrained node moves freely again ([0106]-[0107]).
   void release() {
@@ -144,6 +152,7 @@ struct ContactState {
     pass_limit = 0;
     pass_open = false;
     pass_max = T(0);
+    normal_face = -1;
   }
   bool holds(int i) const { return i >= 0 && i < MaxNodes && held_mask[i]; }
 };
@@ -158,18 +167,20 @@ inline int select_sticky(const P& p, const int (&fn)[3], const typename P::Scala
                          typename P::Scalar hysteresis) {
   using T = typename P::Scalar;
   const Vec3<T> x = p.home[fn[0]] * bary[0] + p.home[fn[1]] * bary[1] + p.home[fn[2]] * bary[2];
+  // Squared distances: the same order without three square roots per tick (the hysteresis factor squared).
   int best = 0;
-  T best_d = norm(p.home[fn[0]] - x);
+  T best_d = norm_squared(p.home[fn[0]] - x);
   T cur_d = T(-1);
   for (int k = 0; k < 3; ++k) {
-    const T d = norm(p.home[fn[k]] - x);
+    const T d = norm_squared(p.home[fn[k]] - x);
     if (fn[k] == current) cur_d = d;
     if (d < best_d) {
       best_d = d;
       best = k;
     }
   }
-  if (cur_d >= T(0) && cur_d <= best_d * (T(1) + hysteresis)) return current;
+  const T h = T(1) + hysteresis;
+  if (cur_d >= T(0) && cur_d <= best_d * (h * h)) return current;
   return fn[best];
 }
 
@@ -177,6 +188,19 @@ template <class P>
 inline typename P::Scalar move_held_node(P& p, int i, const Vec3<typename P::Scalar>& target,
                                          const TechniqueParams<typename P::Scalar>& prm) {
   using T = typename P::Scalar;
+  if (prm.snap_held) {
+    // [0087]: the sticky node is "made to coincide" with the tool point (push face, shrink face: the node with
+    // its desired location). For Hooke springs of zero rest length the block-Newton step below is exactly
+    // omega (target - x), for springs with rest lengths it is close to it, and its own fallback is
+    // omega (target - x); with omega = 1 every path ends at the target, which this gives for one store instead
+    // of two walks over the node's springs and a 3x3 solve. A held node is a boundary condition of block 640,
+    // never integrated, so placing it cannot make anything unstable: the free nodes around it then relax with
+    // their own safe steps (core/patch_relaxation.hpp). Only taken for a finite target.
+    if (is_finite(target)) {
+      p.pos[i] = target;
+      return T(0);
+    }
+  }
   const Vec3<T> x = p.pos[i];
   const Vec3<T> to_target = target - x;
   const T dist = norm(to_target);
@@ -286,17 +310,29 @@ template <class P>
 
 // Block 650: the combined force on the constrained node(s), its normal component, friction, cut.
 // Friction and cutting exist only when the FeatureSet has them (`if constexpr`: no code otherwise).
+// `unit_normal`, when given, is the contact face's outward home normal (method600 caches it per face).
 template <FeatureSet F = kAllFeatures, class P, int MaxNodes>
 inline void contact_force(const P& p, const ContactState<typename P::Scalar, MaxNodes>& st, const ContactInput<typename P::Scalar>& in,
-                          const TechniqueParams<typename P::Scalar>& prm, ContactOutput<typename P::Scalar>& out) {
+                          const TechniqueParams<typename P::Scalar>& prm, ContactOutput<typename P::Scalar>& out,
+                          const Vec3<typename P::Scalar>* unit_normal = nullptr) {
   using T = typename P::Scalar;
   const bool use_return = prm.feedback == FeedbackSource::kReturnHalfSprings;
   const bool with_home = use_return ? prm.return_feedback_with_home : true;
   const T dt = prm.damping_in_feedback ? prm.dt : T(0);
-  if constexpr (F.multi_node()) {
+  // Lean path (prm.relax.lean): the net elastic force of Hooke springs with the forward parameters and the home
+  // spring is static_net_force (one square root and one division per spring, no law switch); the same force as
+  // node_force without damping, to float rounding.
+  const bool lean = prm.relax.lean && p.law == ForceLaw::kHooke && !(dt > T(0)) && !use_return;
+  auto held_force = [&](int i) {
+    return lean ? static_net_force(p, i, p.pos[i]) : node_force(p, i, dt, use_return, with_home);
+  };
+  if (st.held_count == 1) {
+    // One constrained node (sticky node): the combination of one force is that force (combine_forces).
+    out.spring_force = held_force(st.held[0]);
+  } else if constexpr (F.multi_node()) {
     Vec3<T> f[3];
     T w[3] = {T(1), T(0), T(0)};
-    for (int k = 0; k < st.held_count; ++k) f[k] = node_force(p, st.held[k], dt, use_return, with_home);
+    for (int k = 0; k < st.held_count; ++k) f[k] = held_force(st.held[k]);
     if (st.held_count == 3) {
       for (int k = 0; k < 3; ++k) w[k] = in.bary[k];
       // Push face: a ring node of the face is not moved (push_face_step), so it is not in equilibrium with
@@ -312,10 +348,14 @@ inline void contact_force(const P& p, const ContactState<typename P::Scalar, Max
     }
     out.spring_force = combine_forces(f, w, st.held_count, prm.combine);
   } else {
-    out.spring_force = st.held_count > 0 ? node_force(p, st.held[0], dt, use_return, with_home) : Vec3<T>{};
+    out.spring_force = st.held_count > 0 ? held_force(st.held[0]) : Vec3<T>{};
   }
-  const int* fn = p.face_node[in.face];
-  out.unit_normal = unit_face_normal(p.home[fn[0]], p.home[fn[1]], p.home[fn[2]]);
+  if (unit_normal != nullptr) {
+    out.unit_normal = *unit_normal;
+  } else {
+    const int* fn = p.face_node[in.face];
+    out.unit_normal = unit_face_normal(p.home[fn[0]], p.home[fn[1]], p.home[fn[2]]);
+  }
   out.normal = normal_component(out.spring_force, out.unit_normal);
   if constexpr (F.friction) {
     out.friction = friction_force(in.tool_velocity, out.unit_normal, out.normal, p.face_friction[in.face],
@@ -476,7 +516,11 @@ inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P
   // kept when that damping is on (committing every spring each tick is a full pass of square roots,
   // measured at ~1/3 of the 32-node tick); the first tick after turning it on feels no damping.
   if (prm.damping_in_feedback && !st.lengths_committed) p.commit_lengths();
-  contact_force<F>(p, st, in, prm, out);  // blocks 650/655
+  if (st.normal_face != in.face) {
+    st.unit_normal = unit_face_normal(p.home[fn[0]], p.home[fn[1]], p.home[fn[2]]);
+    st.normal_face = in.face;
+  }
+  contact_force<F>(p, st, in, prm, out, &st.unit_normal);  // blocks 650/655
   if (prm.damping_in_feedback) {
     p.commit_lengths();
     st.lengths_committed = true;

@@ -82,12 +82,90 @@ struct ContactTrack {
   Vec3<T> point{};  // tool-mesh intersection point (on the positions the face was chosen on)
 };
 
+// The current face's plane and barycentric dual basis on HOME positions, for the interior fast path of
+// track_contact (issue #9 fast-loop cost: the watertight test was ~1/10 of the boards' tick). Home positions only
+// change with a new patch, so the owner builds it once per contact face and must reset() it whenever the patch
+// changes (a swap, a clear). A default one is empty.
+template <typename T>
+struct HomeFaceCache {
+  int face = -1;
+  Vec3<T> a{};         // first node's home position
+  Vec3<T> n{};         // unit outward normal (b - a) x (c - a) / |...|
+  Vec3<T> g1{}, g2{};  // dual basis: the weights of b and c of a point x in the plane are g1.(x - a), g2.(x - a)
+  T t_margin{};        // 1e-4 of the longest edge from a: keeps the fast path off the reach limits
+  bool valid = false;  // a non-degenerate face
+
+  void reset() { face = -1; }
+
+  template <class P>
+  void build(const P& p, int f) {
+    face = f;
+    const int* fn = p.face_node[f];
+    a = p.home[fn[0]];
+    const Vec3<T> e1 = p.home[fn[1]] - a, e2 = p.home[fn[2]] - a;
+    const T e11 = dot(e1, e1), e12 = dot(e1, e2), e22 = dot(e2, e2);
+    const T det = e11 * e22 - e12 * e12;
+    const Vec3<T> nn = cross(e1, e2);
+    const T ln = norm(nn);
+    valid = det > T(0) && ln > T(0) && std::isfinite(det) && std::isfinite(ln);
+    if (!valid) return;
+    n = nn / ln;
+    g1 = (e1 * e22 - e2 * e12) / det;
+    g2 = (e2 * e11 - e1 * e12) / det;
+    t_margin = T(1e-4) * std::sqrt(max_of(e11, e22));
+  }
+};
+
+namespace detail {
+
+// The interior fast path of the home test of the current face: the axis line meets the face's plane at
+// t in (margin, reach - margin) from the tool point, crossing along the normal, and all three weights are
+// above 1e-4. Far from every edge, vertex and limit, the watertight test (line_triangle.hpp) gives the same
+// hit: its edge functions and these weights differ by rounding (~1e-7 relative), three orders below the
+// margins; on or near an edge (where the watertight tie-breaks matter) this returns false and the caller runs
+// the watertight test. Cost: about 40 instructions and one division, against ~340 for the watertight test.
+template <class P>
+inline bool fast_home_hit(const P& p, const HomeFaceCache<typename P::Scalar>& c,
+                          const Vec3<typename P::Scalar>& tool_point, const Vec3<typename P::Scalar>& axis,
+                          typename P::Scalar reach, ContactTrack<typename P::Scalar>& r) {
+  using T = typename P::Scalar;
+  if (!c.valid) return false;
+  const T dn = dot(c.n, axis);
+  if (!(dn > T(1e-3))) return false;  // grazing or against the normal: the watertight test decides
+  const Vec3<T> rel = c.a - tool_point;
+  const T t = dot(c.n, rel) / dn;
+  if (!(t > c.t_margin && t < reach - c.t_margin)) return false;
+  const Vec3<T> x = axis * t - rel;  // intersection point - a
+  const T w1 = dot(c.g1, x), w2 = dot(c.g2, x);
+  const T w0 = T(1) - w1 - w2;
+  constexpr T kMargin = T(1e-4);
+  if (!(w0 > kMargin && w1 > kMargin && w2 > kMargin)) return false;
+  const int* fn = p.face_node[c.face];
+  r.in_contact = true;
+  r.changed = false;
+  r.face = c.face;
+  r.bary[0] = w0;
+  r.bary[1] = w1;
+  r.bary[2] = w2;
+  r.point = p.home[fn[0]] * w0 + p.home[fn[1]] * w1 + p.home[fn[2]] * w2;
+  return true;
+}
+
+}  // namespace detail
+
+// `cache` (optional): the caller's HomeFaceCache, used for the current face when the face is chosen on home
+// positions (not push face on current positions).
 template <class P>
 inline ContactTrack<typename P::Scalar> track_contact(const P& p, int current, const Vec3<typename P::Scalar>& tool_point,
                                                       const Vec3<typename P::Scalar>& axis, bool face_on_current,
-                                                      typename P::Scalar reach) {
+                                                      typename P::Scalar reach,
+                                                      HomeFaceCache<typename P::Scalar>* cache = nullptr) {
   using T = typename P::Scalar;
   ContactTrack<T> r;
+  if (cache != nullptr && !face_on_current && current >= 0 && current < p.face_count) {
+    if (cache->face != current) cache->build(p, current);
+    if (detail::fast_home_hit(p, *cache, tool_point, axis, reach, r)) return r;
+  }
   TrackResult<T> home = track_face(p, current, tool_point, axis, true, T(0), reach);
   if (!home.hit) {
     for (int f = 0; f < p.face_count && !home.hit; ++f) {

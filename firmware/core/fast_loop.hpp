@@ -89,12 +89,19 @@ class FastLoop {
       st_[t].release();
       face_[t] = -1;
       was_cut_[t] = false;
+      home_cache_[t].reset();
     }
     return {};
   }
 
   // Step 1, once per tick before any tool: a pending patch takes over.
-  SwapResult begin_tick(PatchStore<P>& store) { return store.take_pending(st_, face_, kTools); }
+  SwapResult begin_tick(PatchStore<P>& store) {
+    const SwapResult r = store.take_pending(st_, face_, kTools);
+    if (r.swapped) {
+      for (int t = 0; t < kTools; ++t) home_cache_[t].reset();  // new home positions
+    }
+    return r;
+  }
 
   // Steps 2-4 for tool `tool` (0, or 1 with the second tool) on the active patch.
   TickOutput<T> step_tool(PatchStore<P>& store, const TickInput<T>& in, int tool = 0) {
@@ -121,7 +128,9 @@ class FastLoop {
     ContactState<T, P::kMaxNodes>& st = st_[tool];
     int& face = face_[tool];
     const bool push = F.push_face && prm_.technique == Technique::kPushFace;
-    const ContactTrack<T> tr = track_contact(p, face, in.tool_point, in.tool_axis / axis_len, push, reach_);
+    const ContactTrack<T> tr =
+        track_contact(p, face, in.tool_point, in.tool_axis / axis_len, push, reach_,
+                      prm_.relax.lean ? &home_cache_[tool] : nullptr);  // the fast path with the lean tick
     if (!tr.in_contact) {
       if (face >= 0) {
         o.contact_ended = true;
@@ -180,6 +189,7 @@ class FastLoop {
   ContactState<T, P::kMaxNodes> st_[kTools]{};
   int face_[kTools]{};
   bool was_cut_[kTools]{};
+  HomeFaceCache<T> home_cache_[kTools]{};
   bool configured_ = false;
   TechniqueParams<T> prm_{};
   T reach_ = T(0);

@@ -31,6 +31,9 @@ struct RelaxParams {
   int max_passes = 200;          // block 380 cap on the number of passes
   bool mass_step = false;        // also limit the step by dt^2/(2m) of equation (3)
   T dt = T(1e-3);                // s, used by mass_step
+  // Lean evaluation of the same step (lean_node_step below): Hooke springs, no mass_step. Off by default, so
+  // the full-loop and reference configurations run exactly the general code.
+  bool lean = false;
 };
 
 template <typename T>
@@ -90,6 +93,91 @@ inline Vec3<typename P::Scalar> node_step(const P& p, int i, const NodeTerms<typ
   return is_finite(d) ? d : Vec3<T>{};  // never let a NaN into the patch
 }
 
+// node_step() of a Hooke node whose springs are all longer than half their rest length, evaluated in one lean
+// walk (the board's per-tick path; issue #9 fast-loop cost). Same step, same stability argument: the block is
+//     K_i = (k_h + sum_s t_s) I + sum_s c_s d_s d_s^T / L_s^2,   c_s = k_s L_R,s / L_s,   t_s = k_s - c_s,
+// which is add_node_term()'s axial + tension block for the Hooke law written without the unit vector, and
+// F_i = k_h (home - x) + sum_s t_s d_s (d_s = x_other - x_i). The general path spends its time on what this
+// case does not need: the law switch, the per-spring stiffness bound and shortest length for the step cap,
+// the no-direction branch, the unit vectors. Here the cap and the bound are not computed at all; instead the
+// lean step is only taken where the general one provably gives the same result, and every other case returns
+// false so the caller runs node_step() unchanged:
+//  - a spring at or below half its rest length (the tension term below -k_s can make K_i indefinite:
+//    buckling) or of (nearly) zero length (no direction);
+//  - a home spring with a rest length (not the [0044] zero-rest spring);
+//  - K_i not clearly positive definite (solve_spd3 refuses) or a non-finite result;
+//  - a step longer than half the shortest spring: node_step() would cap it (its cap is at least that long),
+//    so only it knows the capped length.
+// In the accepted case node_step() applies no cap, so both return omega K_i^-1 F_i (to float rounding: the
+// terms are summed in another order). Block Gauss-Seidel on the SPD linearisation therefore converges for any
+// stiffness and mass exactly as the file comment says; the tests compare the two steps on normal, stiff and
+// crushed patches. Cost: one square root and one reciprocal per spring, one 3x3 LDL^T solve per node.
+template <class P>
+inline bool lean_node_step(const P& p, int i, typename P::Scalar omega, Vec3<typename P::Scalar>& out) {
+  using T = typename P::Scalar;
+  const SpringParams<T>& hs = p.home_spring[i];
+  if (hs.rest != T(0)) return false;
+  const Vec3<T> xi = p.pos[i];
+  Vec3<T> f = (p.home[i] - xi) * hs.ks;
+  T iso = hs.ks;
+  T kxx = T(0), kxy = T(0), kxz = T(0), kyy = T(0), kyz = T(0), kzz = T(0);
+  T shortest2 = std::numeric_limits<T>::infinity();
+  for (int m = p.inc_begin[i]; m < p.inc_begin[i + 1]; ++m) {
+    const SpringParams<T>& s = p.params[p.inc[m]];
+    const Vec3<T> d = p.pos[p.inc_other[m]] - xi;
+    const T l2 = dot(d, d);
+    // (Also false for NaN positions. A (nearly) zero length passes only with rest 0; shortest2 refuses it
+    // after the loop, and whatever it computed on the way is discarded.)
+    if (!(l2 > T(0.25) * s.rest * s.rest)) return false;
+    const T inv = T(1) / std::sqrt(l2);
+    const T c = s.ks * s.rest * inv;
+    const T t = s.ks - c;
+    f += d * t;
+    iso += t;
+    const T w = c * inv * inv;
+    const T wx = w * d.x, wy = w * d.y, wz = w * d.z;
+    kxx += wx * d.x;
+    kxy += wx * d.y;
+    kxz += wx * d.z;
+    kyy += wy * d.y;
+    kyz += wy * d.z;
+    kzz += wz * d.z;
+    shortest2 = min_of(shortest2, l2);
+  }
+  if (!(shortest2 > std::numeric_limits<T>::min())) return false;
+  // K d = F by solve_spd3's LDL^T with its pivot floor (1e-6 of the largest diagonal entry; NaN or infinity fail
+  // it), inline: its separate finiteness test of the result is the step test below.
+  const T k00 = iso + kxx, k11 = iso + kyy, k22 = iso + kzz;
+  const T floor = T(1e-6) * max_of(std::fabs(k00), max_of(std::fabs(k11), std::fabs(k22)));
+  if (!(k00 > floor)) return false;
+  const T i0 = T(1) / k00;
+  const T l10 = kxy * i0, l20 = kxz * i0;
+  const T d1 = k11 - l10 * kxy;
+  if (!(d1 > floor)) return false;
+  const T i1 = T(1) / d1;
+  const T l21 = (kyz - l20 * kxy) * i1;
+  const T d2 = k22 - l20 * kxz - l21 * l21 * d1;
+  if (!(d2 > floor)) return false;
+  const T y1 = f.y - l10 * f.x;
+  const T y2 = f.z - l20 * f.x - l21 * y1;
+  const T x2 = y2 * (T(1) / d2);
+  const T x1 = y1 * i1 - l21 * x2;
+  const T x0 = f.x * i0 - l10 * x1 - l20 * x2;
+  const Vec3<T> d{x0 * omega, x1 * omega, x2 * omega};
+  // (False for NaN and infinity too.)
+  if (!(norm_squared(d) <= T(0.25) * shortest2)) return false;
+  out = d;
+  return true;
+}
+
+// One node's relaxation step: the lean evaluation where it applies (prm.lean), else the general one.
+template <class P>
+inline Vec3<typename P::Scalar> relax_step(const P& p, int i, const RelaxParams<typename P::Scalar>& prm) {
+  Vec3<typename P::Scalar> d;
+  if (prm.lean && !prm.mass_step && p.law == ForceLaw::kHooke && lean_node_step(p, i, prm.omega, d)) return d;
+  return node_step(p, i, node_terms(p, i, p.pos[i]), prm);
+}
+
 // One pass over the free, unheld nodes with level <= level_limit. Returns the largest move.
 template <class P>
 inline typename P::Scalar relax_pass(P& p, const bool* held, const signed char* level, int level_limit,
@@ -98,7 +186,7 @@ inline typename P::Scalar relax_pass(P& p, const bool* held, const signed char* 
   T max_move = T(0);
   for (int i = 0; i < p.node_count; ++i) {
     if (p.fixed[i] || held[i] || level[i] > level_limit) continue;
-    const Vec3<T> d = node_step(p, i, node_terms(p, i, p.pos[i]), prm);
+    const Vec3<T> d = relax_step(p, i, prm);
     p.pos[i] += d;
     max_move = max_of(max_move, norm(d));
   }
@@ -144,14 +232,15 @@ template <class P>
 inline typename P::Scalar relax_ordered(P& p, const int* order, int from, int to,
                                         const RelaxParams<typename P::Scalar>& prm) {
   using T = typename P::Scalar;
-  T max_move = T(0);
+  // The largest squared move, one square root at the end (the same maximum: sqrt is monotonic).
+  T max_move2 = T(0);
   for (int k = from; k < to; ++k) {
     const int i = order[k];
-    const Vec3<T> d = node_step(p, i, node_terms(p, i, p.pos[i]), prm);
+    const Vec3<T> d = relax_step(p, i, prm);
     p.pos[i] += d;
-    max_move = max_of(max_move, norm(d));
+    max_move2 = max_of(max_move2, norm_squared(d));
   }
-  return max_move;
+  return std::sqrt(max_move2);
 }
 
 // Passes until settled or `max_passes` (block 380).

@@ -9,6 +9,7 @@ add_executable(firmware_core_tests
   test_haptic_force.cpp
   test_face_tracking.cpp
   test_patch_store.cpp
+  test_lean_step.cpp
 )
 target_link_libraries(firmware_core_tests PRIVATE hapticsim_core hapticsim_warnings GTest::gtest_main)
 gtest_discover_tests(firmware_core_tests DISCOVERY_TIMEOUT 60)

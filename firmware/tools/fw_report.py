@@ -205,6 +205,13 @@ def run_cycles(elf: Path) -> tuple[float, list[tuple[str, int, float]], list[str
     if cal is None or not cases:
         raise SystemExit(f"fw_report: no CYCLES lines in QEMU output:\n{out}")
     stats = re.findall(r"CORESTATS (.*)", out)
+    phases = [(m.group(1), m.group(2), int(m.group(3)), float(m.group(4)))
+              for m in re.finditer(r"PHASE variant=(\S+) case=(\S+) nodes=(\d+) instr_per_tick=([\d.]+)", out)]
+    phase_stats = {(m.group(1), int(m.group(2))): float(m.group(3))
+                   for m in re.finditer(r"PHASESTATS variant=(\S+) nodes=(\d+) node_updates_per_tick=([\d.]+)",
+                                        out)}
+    if phases:
+        stats.append(("PHASES", phases, phase_stats))  # type: ignore[arg-type]
     errs = re.findall(r"FORCEERR case=(\S+) scene=(\S+) nodes=(\d+) rms_uN=(\d+) max_uN=(\d+) ref_peak_uN=(\d+) "
                       r"finite=(\d)", out)
     return float(cal.group(1)), cases, stats + [("ERR",) + e for e in errs]  # type: ignore[list-item]
@@ -222,7 +229,7 @@ def cycles_report(elf: Path) -> tuple[str, bool]:
         verdict = ""
         if nodes == 32:
             verdict = "meets 20 us" if us_p <= TARGET_US_AT_32 else "OVER 20 us"
-            if name.startswith("core_"):
+            if name == "board_engine":
                 ok = ok and us_p <= TARGET_US_AT_32
         rows.append([name, str(nodes), f"{instr:.1f}", ratio, f"{us:.2f}", f"{us_p:.2f}",
                      f"{100 * us / 100.0:.1f}", verdict])
@@ -234,10 +241,19 @@ def cycles_report(elf: Path) -> tuple[str, bool]:
             "with a fixed boundary ring, the tool pressing 0.5..1.5 mm (triangle wave). *_50it_s1: the\n"
             "session-1 parameters (up to 50 iterations/tick, full loop or one pass per iteration), kept as\n"
             "the before-rows; *_1it: one [0130] pass and one iteration per tick, warm-started over ticks;\n"
-            "*_1it_4nodes: the same with at most 4 node moves per tick (node_budget).\n")
-    errs = [s for s in stats if isinstance(s, tuple)]
+            "*_1it_4nodes: the same with at most 4 node moves per tick (node_budget); *_lean: the session-3\n"
+            "per-tick path (snap_held, relax.lean: lean Hooke node step and held-node force, cached face normal,\n"
+            "block 540 interior fast path); *_Nnodes_lean: N node moves per tick. board_engine = the engine the\n"
+            "boards run (app/PatchContactEngine with board_params) loaded through its download path (up to 32\n"
+            "nodes: the protocol's capacity).\n")
+    phase_rows = next((s for s in stats if isinstance(s, tuple) and s[0] == "PHASES"), None)
+    errs = [s for s in stats if isinstance(s, tuple) and s[0] == "ERR"]
     stats = [s for s in stats if not isinstance(s, tuple)]
     tail = "\n" + "\n".join("core " + s for s in stats) if stats else ""
+    if phase_rows is not None:
+        for variant in dict.fromkeys(v for v, _c, _n, _i in phase_rows[1]):
+            tail += "\n\n" + phase_table(variant, [r for r in phase_rows[1] if r[0] == variant],
+                                          {n: u for (v, n), u in phase_rows[2].items() if v == variant}, cases, base)
     if errs:
         instr = {(n, nodes): i for n, nodes, i in cases}
         erows = []
@@ -252,8 +268,56 @@ def cycles_report(elf: Path) -> tuple[str, bool]:
                  "target; stiff = ks 2e4 N/m, home 2e3 N/m, nodes 10 mg, presses 1..5 mm (dt^2 K/2m = 70).\n")
         tail += table(["case", "scene", "nodes", "instr/tick", "rms err mN", "max err mN", "ref peak mN",
                        "rms % of peak", "max % of peak", "finite"], erows)
+    board = next((i for c, n, i in cases if c == "board_engine" and n == 32), None)
+    if board is not None:
+        # Issue #9's target: 20 us per tick at 32 nodes = 3400 cycles at 170 MHz, i.e. 2720 instructions at
+        # CPI 1.25 or 1700 at CPI 2.0. Both verdicts are printed; the target is judged on CPI 2.0.
+        budget = TARGET_US_AT_32 * 1e-6 * CLOCK_HZ
+        verdict = lambda cpi: (f"{board:.0f} instr vs {budget / cpi:.0f} at CPI {cpi}: "  # noqa: E731
+                               f"{'met' if board * cpi <= budget else 'NOT met'} "
+                               f"({board * cpi / CLOCK_HZ * 1e6:.1f} us)")
+        tail += ("\n\nBoards' tick at 32 nodes against the 20 us target: " + verdict(CPI_TYPICAL) + "; "
+                 + verdict(CPI_PESSIMISTIC) + " (the target is judged on the pessimistic CPI).")
     return head + table(["case", "nodes", "instr/tick", "x baseline", "us (CPI typ)", "us (CPI pess)",
                          "% of 100 us tick", "target @32"], rows) + tail, ok
+
+
+PHASE_ORDER = ["face_tracking", "validate_select", "levels_order", "held_node", "node_updates", "one_node_step",
+               "haptic_force", "held_net_force", "method600_total", "fastloop_tick"]
+
+
+def phase_table(variant: str, phases: list[tuple[str, str, int, float]], node_updates: dict[int, float],
+                cases: list[tuple[str, int, float]], base: float | None) -> str:
+    """Instructions per tick of each sub-step of the boards' configuration, columns = patch sizes, with the
+    whole app tick and the safety layer of the same run (the phases are measured by calling the core's
+    sub-steps from the same start state each tick; nothing in the tick itself is instrumented)."""
+    sizes = sorted({n for _t, _c, n, _i in phases})
+    by = {(c, n): i for _t, c, n, i in phases}
+    whole = {n: i for c, n, i in cases if c == variant}
+    rows = []
+    for name in PHASE_ORDER:
+        if not any((name, n) in by for n in sizes):
+            continue
+        note = {"levels_order": "cached: runs only when the held set changes",
+                "node_updates": "per tick, within node_budget",
+                "one_node_step": "relax_step of one node (degree 6 + home)",
+                "held_net_force": "of haptic_force: static_net_force alone",
+                "method600_total": "610..655 as one call",
+                "fastloop_tick": "checks + 540 + 600"}.get(name, "")
+        rows.append([name] + [f"{by.get((name, n), 0.0):.0f}" for n in sizes] + [note])
+    rows.append(["node updates per tick"] + [f"{node_updates.get(n, 0.0):.2f}" for n in sizes] + [""])
+    rows.append(["per node update"] + [f"{by.get(('node_updates', n), 0.0) / node_updates[n]:.0f}"
+                                       if node_updates.get(n) else "-" for n in sizes] + [""])
+    if base is not None:
+        rows.append(["safety_layer_only (baseline)"] + [f"{base:.0f}" for _ in sizes] + ["same run"])
+    rows.append([f"app tick ({variant})"] + [f"{whole.get(n, 0.0):.0f}" for n in sizes] + ["CYCLES row"])
+    if base is not None:
+        rows.append(["app tick - fastloop_tick - baseline"] +
+                    [f"{whole.get(n, 0.0) - by.get(('fastloop_tick', n), 0.0) - base:.0f}" for n in sizes] +
+                    ["app glue + engine adapter"])
+    return (f"Phases of {variant}, instructions per tick, same trajectory (each phase from the tick's start state,\n"
+            "its call included, so the phases do not add up exactly to the tick):\n"
+            + table(["phase"] + [f"{n} nodes" for n in sizes] + ["note"], rows))
 
 
 # ----------------------------------------------------------------------------------------------- features

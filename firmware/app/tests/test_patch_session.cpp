@@ -341,6 +341,31 @@ TEST(PatchSession, HandOffWhileInContactKeepsTheContact) {
   EXPECT_LE(std::fabs(after.force.z - before.force.z), 500.0f * 1e-4f + 1e-5f);
 }
 
+// The block 540 fast path caches the contact face's home plane (core/face_tracking.hpp, HomeFaceCache); a new
+// patch has new home positions under the same face index, so the swap must drop the cache: a sheet handed over
+// 3 mm lower leaves the tool 1.5 mm above it, and contact ends instead of being found on the old plane.
+TEST(PatchSession, HandOffUsesTheNewPatchsHomeSurface) {
+  Rig r;
+  r.start();
+  r.send(grid_patch(1));
+  r.tool.point.z = -0.0015f;
+  ASSERT_EQ(r.tick(100).state, fw::State::kInContact);
+  p::PatchDownload lower = grid_patch(2);
+  for (std::size_t i = 0; i < lower.node_count; ++i) {
+    lower.nodes[i].pos[2] -= 0.003f;
+    lower.nodes[i].home[2] -= 0.003f;
+  }
+  for (std::size_t k = 0; k < lower.ring_count; ++k) lower.ring[k].pos[2] -= 0.003f;
+  r.out.clear();
+  r.send(lower);
+  const fw::TickOutput after = r.tick(3);
+  EXPECT_EQ(r.engine.meta().patch_id, 2u);
+  EXPECT_EQ(after.state, fw::State::kReady);
+  bool lost = false;
+  for (const auto& e : r.all<p::ContactEvent>()) lost = lost || e.kind == p::ContactKind::kContactLost;
+  EXPECT_TRUE(lost);
+}
+
 TEST(PatchSession, CutStartsAboveTheThresholdAndStopsBelowTheRelease) {
   if (!fw::kFeatureCutting) GTEST_SKIP() << "cutting is switched off in this build";
   Rig r;

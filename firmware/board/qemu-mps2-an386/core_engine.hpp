@@ -9,6 +9,7 @@
 
 #include "app/contact_engine.hpp"
 #include "app/features.hpp"
+#include "app/patch_contact_engine.hpp"
 #include "core/fast_loop.hpp"
 
 namespace hapticsim::board {
@@ -25,6 +26,10 @@ enum class LoopVariant : unsigned char {
   kOnePass1 = 2,     // [0130] one pass per iteration, ONE iteration per tick (warm-started over ticks)
   kBudget4 = 3,      // one iteration per tick, at most 4 node moves per tick (a pass spans several ticks)
   kReference = 4,    // converged solve: full loop to tight thresholds (the error reference)
+  kBudget4Lean = 5,  // kBudget4 with the lean per-tick path: held node snapped to its target (snap_held),
+                     // lean Hooke node step and haptic force (relax.lean), cached face normal
+  kBudget3Lean = 6,  // the same with at most 3 node moves per tick
+  kBudget2Lean = 7,  // the same with at most 2 node moves per tick
 };
 
 class CoreContactEngine final : public fw::ContactEngine {
@@ -43,6 +48,9 @@ class CoreContactEngine final : public fw::ContactEngine {
   unsigned long long total_passes() const { return total_passes_; }
   void reset_totals() { total_iterations_ = total_passes_ = 0; }
   float last_normal() const { return last_normal_; }
+  // For the untimed-by-default phase measurement of the cycle bench: the patch and the loop as they run.
+  Store& store() { return store_; }
+  const core::FastLoop<P, kBoardFeatures>& loop() const { return loop_; }
 
  private:
   Store& store_ = storage();
@@ -54,6 +62,26 @@ class CoreContactEngine final : public fw::ContactEngine {
   unsigned generation_ = 0;
   unsigned long long total_iterations_ = 0;
   unsigned long long total_passes_ = 0;
+};
+
+// The tool tip of tick k on a sheet pressed at `centre` (see CoreContactEngine::tip).
+core::Vec3<float> press_point(unsigned k, const core::Vec3<float>& centre, bool stiff);
+
+// The engine the boards run (app/PatchContactEngine with its board_params) on the same sheets, loaded through
+// its download path (begin_load / commit), simulated nodes first and the ring after them as a downloaded patch
+// has them. Its capacities are the protocol's (32 simulated + 32 ring nodes, 128 springs): 7, 16 and 32 nodes.
+class BoardEngineBench {
+ public:
+  explicit BoardEngineBench(fw::PatchContactEngine& engine) : engine_(engine) {}
+  bool configure(int nodes, bool stiff = false);
+  core::Vec3<float> tip(unsigned k) const;
+  fw::PatchContactEngine& engine() { return engine_; }
+
+ private:
+  fw::PatchContactEngine& engine_;
+  core::Vec3<float> centre_{};
+  bool stiff_ = false;
+  unsigned generation_ = 0;
 };
 
 }  // namespace hapticsim::board

@@ -24,6 +24,9 @@ const char* variant_name(LoopVariant v) {
     case LoopVariant::kOnePass1: return "core_onepass_1it";
     case LoopVariant::kBudget4: return "core_onepass_1it_4nodes";
     case LoopVariant::kReference: return "core_reference";
+    case LoopVariant::kBudget4Lean: return "core_onepass_1it_4nodes_lean";
+    case LoopVariant::kBudget3Lean: return "core_onepass_1it_3nodes_lean";
+    case LoopVariant::kBudget2Lean: return "core_onepass_1it_2nodes_lean";
   }
   return "?";
 }
@@ -59,11 +62,46 @@ std::uint64_t measure(Fn&& fn, int reps) {
   return total;
 }
 
+// Phase measurement (untimed by default: nothing in the tick is instrumented; the bench calls the core's
+// sub-steps itself). Each tick of the trajectory: the patch positions and a copy of the contact state are
+// saved, each phase runs on them from the same start (restored before every phase, outside the timed
+// window), then the real tick advances the patch untimed. So every phase sees the inputs the running tick
+// sees, and the sum of the phases can be compared with the whole tick measured in the same run.
+enum Phase : unsigned {
+  kPhaseTrack = 0,     // block 540: track_contact on home positions (FastLoop's reach)
+  kPhaseSelect,        // validate(prm) + block 610 select_sticky + the held-set compare
+  kPhaseLevels,        // compute_levels + compute_order (only runs when the held set changes)
+  kPhaseHeld,          // blocks 620-635: move_held_node of the sticky node
+  kPhaseNodes,         // block 640: the tick's budgeted node updates (propagate_bounded)
+  kPhaseForce,         // blocks 650/655: contact_force on the held node
+  kPhaseNetForce,      // of which: the net spring force on the held node alone (static_net_force)
+  kPhaseOneStep,       // one relax_step of the first node in block 640's order (the per-node kernel alone)
+  kPhaseMethod600,     // method600 as a whole (610..655)
+  kPhaseFastLoop,      // FastLoop::tick as a whole (swap check, argument checks, 540, 600)
+  kPhaseCount
+};
+const char* phase_name(unsigned ph) {
+  switch (ph) {
+    case kPhaseTrack: return "face_tracking";
+    case kPhaseSelect: return "validate_select";
+    case kPhaseLevels: return "levels_order";
+    case kPhaseHeld: return "held_node";
+    case kPhaseNodes: return "node_updates";
+    case kPhaseForce: return "haptic_force";
+    case kPhaseNetForce: return "held_net_force";
+    case kPhaseOneStep: return "one_node_step";
+    case kPhaseMethod600: return "method600_total";
+    case kPhaseFastLoop: return "fastloop_tick";
+  }
+  return "?";
+}
+
 void print_case(const char* name, int nodes, std::uint64_t counts, std::uint64_t empty_counts,
-                std::uint64_t milli_instr_per_count) {
+                std::uint64_t milli_instr_per_count, const char* tag = "CYCLES") {
   const std::uint64_t net = counts > empty_counts ? counts - empty_counts : 0;
   const std::uint64_t milli_instr_per_tick = net * milli_instr_per_count / kIterations;
-  semihost::write("CYCLES case=");
+  semihost::write(tag);
+  semihost::write(" case=");
   semihost::write(name);
   semihost::write(" nodes=");
   semihost::write_u32(static_cast<std::uint32_t>(nodes));
@@ -72,9 +110,178 @@ void print_case(const char* name, int nodes, std::uint64_t counts, std::uint64_t
   semihost::write("\n");
 }
 
+using BenchP = CoreContactEngine::P;
+using BenchState = core::ContactState<float, BenchP::kMaxNodes>;
+
+// What every phase function gets: the running patch, a copy of the contact state, this tick's inputs.
+struct PhaseCtx {
+  BenchP* p = nullptr;
+  BenchState* st = nullptr;
+  CoreContactEngine::Store* store = nullptr;
+  core::FastLoop<BenchP, kBoardFeatures>* loop = nullptr;
+  core::HomeFaceCache<float>* cache = nullptr;
+  core::TechniqueParams<float> prm{};
+  core::ContactInput<float> in{};
+  core::Vec3<float> tp{};
+  int face = -1;
+  std::uint64_t nodes_moved = 0;
+};
+
+// One function per phase, none inlined into another: each has its own small frame (the MPU guard is 1 KiB) and
+// the timed call costs the same few instructions for all of them.
+[[gnu::noinline]] int ph_track(PhaseCtx& c) {
+  return core::track_contact(*c.p, c.face, c.tp, core::Vec3<float>{0.0f, 0.0f, 1.0f}, false, 0.05f,
+                             c.prm.relax.lean ? c.cache : nullptr).face;
+}
+[[gnu::noinline]] int ph_select(PhaseCtx& c) {
+  const int(&fn)[3] = c.p->face_node[c.in.face];
+  int want = -1;
+  if (core::validate(c.prm).ok()) want = core::detail::select_sticky(*c.p, fn, c.in.bary, c.st->held[0], c.prm.select_hysteresis);
+  return want != c.st->held[0];
+}
+[[gnu::noinline]] int ph_levels(PhaseCtx& c) {
+  static signed char level[BenchP::kMaxNodes];
+  static int order[BenchP::kMaxNodes];
+  static int level_end[BenchP::kMaxNodes + 1];
+  int top = 0;
+  core::compute_levels(*c.p, c.st->held_mask, level);
+  return core::compute_order(*c.p, c.st->held_mask, level, order, level_end, &top);
+}
+[[gnu::noinline]] int ph_held(PhaseCtx& c) { return core::detail::move_held_node(*c.p, c.st->held[0], c.tp, c.prm) > 0.0f; }
+[[gnu::noinline]] int ph_nodes(PhaseCtx& c) {
+  BenchState& st = *c.st;
+  int budget = c.prm.node_budget > 0 ? c.prm.node_budget : -1;
+  if (!st.pass_open && st.frontier < st.max_level) ++st.frontier;
+  float move = 0.0f;
+  const int start = st.pass_open ? st.cursor : 0;
+  const bool done = core::detail::propagate_bounded(*c.p, st, st.level_end[st.frontier], &budget, c.prm.relax, &move);
+  c.nodes_moved += static_cast<unsigned>((st.pass_open ? st.cursor : st.pass_limit) - start);
+  return done;
+}
+[[gnu::noinline]] int ph_one_step(PhaseCtx& c) {
+  return c.st->order_count > 0 && core::is_finite(core::relax_step(*c.p, c.st->order[0], c.prm.relax));
+}
+[[gnu::noinline]] int ph_force(PhaseCtx& c) {
+  core::ContactOutput<float> out;
+  core::contact_force<kBoardFeatures>(*c.p, *c.st, c.in, c.prm, out,
+                                      c.st->normal_face == c.in.face ? &c.st->unit_normal : nullptr);
+  return out.normal > 0.0f;
+}
+[[gnu::noinline]] int ph_net_force(PhaseCtx& c) {
+  return core::static_net_force(*c.p, c.st->held[0], c.p->pos[c.st->held[0]]).z > 0.0f;
+}
+[[gnu::noinline]] int ph_method600(PhaseCtx& c) { return core::method600<kBoardFeatures>(*c.p, *c.st, c.in, c.prm).iterations; }
+[[gnu::noinline]] int ph_fastloop(PhaseCtx& c) {
+  core::TickInput<float> ti;
+  ti.tool_point = c.tp;
+  ti.dt = 1e-4f;
+  return c.loop->tick(*c.store, ti).iterations;
+}
+
+int run_phase(unsigned ph, PhaseCtx& c) {
+  switch (ph) {
+    case kPhaseTrack: return ph_track(c);
+    case kPhaseSelect: return ph_select(c);
+    case kPhaseLevels: return ph_levels(c);
+    case kPhaseHeld: return ph_held(c);
+    case kPhaseNodes: return ph_nodes(c);
+    case kPhaseOneStep: return ph_one_step(c);
+    case kPhaseForce: return ph_force(c);
+    case kPhaseNetForce: return ph_net_force(c);
+    case kPhaseMethod600: return ph_method600(c);
+    case kPhaseFastLoop: return ph_fastloop(c);
+  }
+  return 0;
+}
+
+// The phase table rows of one configuration and patch size (see the Phase comment).
+[[gnu::noinline]] void run_phases(CoreContactEngine& core_engine, LoopVariant pv, int nodes, std::uint64_t empty,
+                                  std::uint64_t milli_ipc) {
+  core_engine.configure(nodes, pv);
+  unsigned k = 0;
+  for (int i = 0; i < 400; ++i) (void)core_engine.step(fw::ToolState{core_engine.tip(k++), {0.0f, 0.0f, 1.0f}}, 1e-4f);
+  std::uint64_t phase_counts[kPhaseCount] = {};
+  static core::Vec3<float> saved_pos[BenchP::kMaxNodes];
+  static BenchState st;
+  static core::FastLoop<BenchP, kBoardFeatures> loop_copy;
+  static core::HomeFaceCache<float> home_cache;
+  static PhaseCtx c;
+  home_cache.reset();
+  c = PhaseCtx{};
+  CoreContactEngine::Store& store = core_engine.store();
+  BenchP& p = store.active();
+  c.p = &p;
+  c.st = &st;
+  c.store = &store;
+  c.loop = &loop_copy;
+  c.cache = &home_cache;
+  for (int t = 0; t < kIterations; ++t) {
+    c.tp = core_engine.tip(k);
+    c.face = core_engine.loop().face();
+    for (int i = 0; i < p.node_count; ++i) saved_pos[i] = p.pos[i];
+    c.prm = core_engine.loop().params();
+    c.prm.dt = 1e-4f;
+    const core::ContactTrack<float> tr = core::track_contact(p, c.face, c.tp, core::Vec3<float>{0.0f, 0.0f, 1.0f}, false, 0.05f);
+    c.in = core::ContactInput<float>{};
+    c.in.face = tr.face < 0 ? 0 : tr.face;
+    for (int q = 0; q < 3; ++q) c.in.bary[q] = tr.bary[q];
+    c.in.tool_point = c.tp;
+    for (unsigned ph = 0; ph < kPhaseCount; ++ph) {
+      for (int i = 0; i < p.node_count; ++i) p.pos[i] = saved_pos[i];
+      st = core_engine.loop().state();
+      if (ph == kPhaseFastLoop) loop_copy = core_engine.loop();
+      const std::uint32_t t0 = now();
+      const int sink = run_phase(ph, c);
+      phase_counts[ph] += elapsed(t0, now());
+      __asm volatile("" : : "r"(sink) : "memory");
+    }
+    for (int i = 0; i < p.node_count; ++i) p.pos[i] = saved_pos[i];
+    (void)core_engine.step(fw::ToolState{core_engine.tip(k++), {0.0f, 0.0f, 1.0f}}, 1e-4f);
+  }
+  for (unsigned ph = 0; ph < kPhaseCount; ++ph) {
+    semihost::write("PHASE variant=");
+    semihost::write(variant_name(pv));
+    print_case(phase_name(ph), nodes, phase_counts[ph], empty, milli_ipc, "");
+  }
+  semihost::write("PHASESTATS variant=");
+  semihost::write(variant_name(pv));
+  semihost::write(" nodes=");
+  semihost::write_u32(static_cast<std::uint32_t>(nodes));
+  semihost::write(" node_updates_per_tick=");
+  semihost::write_fixed(c.nodes_moved * 1000u / kIterations);
+  semihost::write("\n");
+}
+
+// The boards' engine behind the app (see run_cycle_bench). Not inlined: keeps run_cycle_bench's frame small.
+[[gnu::noinline]] void run_board_cases(BoardEngineBench& board, fw::PatchContactEngine& board_engine,
+                                       const fw::BuildInfo& build, std::uint64_t empty, std::uint64_t milli_ipc) {
+  static fw::FirmwareApp board_app(board_engine, build);
+  board_app.boot(true);
+  board_app.command(fw::Command::kArm);
+  for (int nodes : {7, 16, 32}) {
+    if (!board.configure(nodes)) {
+      semihost::write("CYCLES case=board_NOT_LOADED nodes=0 instr_per_tick=0.000\n");
+      continue;
+    }
+    unsigned k = 0;
+    for (int i = 0; i < 400; ++i) {
+      board_app.on_host_traffic();
+      (void)board_app.tick(fw::ToolState{board.tip(k++), {0.0f, 0.0f, 1.0f}});
+    }
+    const std::uint64_t c = measure(
+        [&] {
+          board_app.on_host_traffic();
+          (void)board_app.tick(fw::ToolState{board.tip(k++), {0.0f, 0.0f, 1.0f}});
+        },
+        kIterations);
+    print_case(board_app.state() == fw::State::kInContact ? "board_engine" : "board_NOT_IN_CONTACT", nodes, c, empty,
+               milli_ipc);
+  }
+}
+
 }  // namespace
 
-int run_cycle_bench() {
+int run_cycle_bench(fw::PatchContactEngine& board_engine) {
   systick::ctrl() = 0;
   systick::load() = systick::kMaxReload;
   systick::val() = 0;
@@ -123,7 +330,8 @@ int run_cycle_bench() {
   core_app.boot(true);
   core_app.command(fw::Command::kArm);
   constexpr LoopVariant kTimed[] = {LoopVariant::kFullLoopS1, LoopVariant::kOnePassS1, LoopVariant::kOnePass1,
-                                    LoopVariant::kBudget4};
+                                    LoopVariant::kBudget4, LoopVariant::kBudget4Lean, LoopVariant::kBudget3Lean,
+                                    LoopVariant::kBudget2Lean};
   for (const LoopVariant variant : kTimed) {
     for (int nodes : {7, 16, 32, 64}) {
       core_engine.configure(nodes, variant);
@@ -153,6 +361,15 @@ int run_cycle_bench() {
       semihost::write("\n");
     }
   }
+  // The tick the boards run: app/PatchContactEngine with its board_params behind the app, the sheets loaded
+  // through its download path. Same trajectory and settling as the core cases above.
+  static BoardEngineBench board(board_engine);
+  run_board_cases(board, board_engine, build, empty, milli_ipc);
+  // Phases of the configuration the boards run (PatchContactEngine::board_params) and of its session-2
+  // predecessor, same trajectory.
+  for (const LoopVariant pv : {LoopVariant::kBudget4, LoopVariant::kBudget4Lean}) {
+    for (int nodes : {7, 16, 32, 64}) run_phases(core_engine, pv, nodes, empty, milli_ipc);
+  }
   // Error of each per-tick configuration against a converged solve on the same patch and trajectory
   // (untimed): the force on the hand of every tick from the first touch, RMS and max over kErrTicks.
   for (int stiff = 0; stiff < 2; ++stiff) {
@@ -165,12 +382,20 @@ int run_cycle_bench() {
         g_ref[k] = core_engine.step(fw::ToolState{core_engine.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force;
         peak = peak > core::norm(g_ref[k]) ? peak : core::norm(g_ref[k]);
       }
-      for (const LoopVariant variant : kTimed) {
-        core_engine.configure(nodes, variant, stiff == 1);
+      for (int vi = 0; vi <= static_cast<int>(sizeof(kTimed) / sizeof(kTimed[0])); ++vi) {
+        const bool on_board = vi == static_cast<int>(sizeof(kTimed) / sizeof(kTimed[0]));
+        const LoopVariant variant = on_board ? LoopVariant::kReference : kTimed[vi];
+        if (on_board) {
+          if (!board.configure(nodes, stiff == 1)) continue;
+        } else {
+          core_engine.configure(nodes, variant, stiff == 1);
+        }
         float sum2 = 0.0f, worst = 0.0f;
         bool finite = true;
         for (unsigned k = 0; k < kErrTicks; ++k) {
-          const core::Vec3<float> f = core_engine.step(fw::ToolState{core_engine.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force;
+          const core::Vec3<float> f =
+              on_board ? board.engine().step(fw::ToolState{board.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force
+                       : core_engine.step(fw::ToolState{core_engine.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force;
           finite = finite && core::is_finite(f);
           const float e = core::norm(f - g_ref[k]);
           sum2 += e * e;
@@ -178,7 +403,7 @@ int run_cycle_bench() {
         }
         const float rms = __builtin_sqrtf(sum2 / static_cast<float>(kErrTicks));
         semihost::write("FORCEERR case=");
-        semihost::write(variant_name(variant));
+        semihost::write(on_board ? "board_engine" : variant_name(variant));
         semihost::write(stiff == 1 ? " scene=stiff" : " scene=normal");
         semihost::write(" nodes=");
         semihost::write_u32(static_cast<std::uint32_t>(nodes));

@@ -4,9 +4,14 @@
 // clock assumption enters the instruction counts. fw_report.py turns them into microseconds at 170 MHz.
 #pragma once
 
+namespace hapticsim::fw {
+class PatchContactEngine;
+}
+
 namespace hapticsim::board {
 
-// Prints "CAL ..." and "CYCLES ..." lines over semihosting; returns 0.
-int run_cycle_bench();
+// Prints "CAL ..." and "CYCLES ..." lines over semihosting; returns 0. `board_engine` is the image's own
+// engine (idle in this scenario), measured as the boards run it.
+int run_cycle_bench(fw::PatchContactEngine& board_engine);
 
 }  // namespace hapticsim::board

@@ -302,7 +302,7 @@ int hb::board_main() {
   } else if (std::strcmp(scenario, "stack") == 0) {
     sh::exit(recurse(0) == 0 ? 1 : 2);
   } else if (std::strcmp(scenario, "cycles") == 0) {
-    sh::exit(hb::run_cycle_bench());
+    sh::exit(hb::run_cycle_bench(g_engine));
   } else if (std::strcmp(scenario, "run") == 0) {
     run_forever(false);
   } else if (std::strcmp(scenario, "lockstep") == 0) {
