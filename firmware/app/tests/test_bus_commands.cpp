@@ -5,52 +5,14 @@
 #include <vector>
 
 #include "app/bus_endpoint.hpp"
+#include "bus_rig.hpp"
 
 namespace fw = hapticsim::fw;
 namespace p = hapticsim::protocol;
 
 namespace {
 
-struct Rig {
-  fw::NullContactEngine engine;
-  fw::BuildInfo build{0x000102u, 0xC0FFEE11u, 10000u};
-  fw::FirmwareApp app{engine, build};
-  fw::BusEndpoint ep{app, build, p::Profile::kFd};
-  std::vector<p::Frame> out;
-
-  static void sink(void* ctx, const p::Frame& f) { static_cast<Rig*>(ctx)->out.push_back(f); }
-
-  template <typename Msg>
-  void send(const Msg& m) {
-    std::uint8_t tid = 0;
-    const p::EncodeResult r = p::send(m, p::Profile::kFd, tid, [&](const p::Frame& f) { ep.on_frame(f, sink, this); });
-    ASSERT_EQ(r.error, p::Error::kOk);
-  }
-  // The last message of type Msg sent by the board (and how many there were).
-  template <typename Msg>
-  int find(Msg* m) const {
-    int n = 0;
-    for (const p::Frame& f : out) {
-      if (f.id != Msg::kId) continue;
-      ++n;
-      EXPECT_EQ(p::decode(f.bytes(), *m), p::Error::kOk);
-    }
-    return n;
-  }
-  p::CommandReply command(p::CommandOp op, std::uint32_t arg = 0) {
-    out.clear();
-    send(p::Command{op, ++seq, arg});
-    p::CommandReply r{};
-    EXPECT_EQ(find(&r), 1);
-    EXPECT_EQ(r.seq, seq);
-    EXPECT_EQ(static_cast<std::uint8_t>(r.op), static_cast<std::uint8_t>(op));
-    return r;
-  }
-  void tick(int n = 1) {
-    for (int i = 0; i < n; ++i) ep.on_tick(app.tick(fw::ToolState{}), sink, this);
-  }
-  std::uint8_t seq = 0;
-};
+using Rig = fw::testing::BusRig;
 
 }  // namespace
 

@@ -6,46 +6,14 @@
 #include <vector>
 
 #include "app/bus_endpoint.hpp"
+#include "bus_rig.hpp"
 
 namespace fw = hapticsim::fw;
 namespace p = hapticsim::protocol;
 
 namespace {
 
-struct Rig {
-  fw::NullContactEngine engine;
-  fw::BuildInfo build{0x000102u, 0xC0FFEE11u, 10000u};
-  fw::FirmwareApp app{engine, build};
-  fw::BusEndpoint ep{app, build, p::Profile::kFd};
-  std::vector<p::Frame> out;
-
-  static void sink(void* ctx, const p::Frame& f) { static_cast<Rig*>(ctx)->out.push_back(f); }
-
-  template <typename Msg>
-  void send(const Msg& m) {
-    std::uint8_t tid = 0;
-    const p::EncodeResult r = p::send(m, p::Profile::kFd, tid, [&](const p::Frame& f) { ep.on_frame(f, sink, this); });
-    ASSERT_EQ(r.error, p::Error::kOk);
-  }
-  template <typename Msg>
-  Msg reply() {
-    EXPECT_FALSE(out.empty());
-    Msg m{};
-    if (out.empty()) return m;
-    const p::Frame f = out.back();
-    EXPECT_EQ(f.id, Msg::kId);
-    EXPECT_EQ(p::decode(f.bytes(), m), p::Error::kOk);
-    return m;
-  }
-  p::RegisterReply write(p::Register r, std::uint32_t v) {
-    send(p::RegisterWrite{r, 7, v});
-    return reply<p::RegisterReply>();
-  }
-  p::RegisterReply read(p::Register r) {
-    send(p::RegisterRead{r, 9});
-    return reply<p::RegisterReply>();
-  }
-};
+using Rig = fw::testing::BusRig;
 
 std::uint32_t f32(float v) { return std::bit_cast<std::uint32_t>(v); }
 
