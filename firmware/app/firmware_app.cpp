@@ -69,7 +69,6 @@ void FirmwareApp::raise_fault(std::uint32_t flags) {
 }
 
 TickOutput FirmwareApp::tick(const ToolState& tool) {
-  TickOutput out;
   ++ticks_;
   // Configuration changes take effect at a tick boundary only, never half-way through a tick.
   if (regs_.take_dirty()) apply_config();
@@ -79,15 +78,17 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
     handle(Event::kWatchdogExpired);
   }
 
-  ContactResult contact{};
+  // Constructed in place by the engine (no zero-filled temporary to overwrite: a 44-byte memset per tick).
   const State s = sm_.state();
-  if (s != State::kBoot && s != State::kFault) contact = engine_.step(tool, dt_);
+  const ContactResult contact = (s != State::kBoot && s != State::kFault) ? engine_.step(tool, dt_) : ContactResult{};
 
   if (contact.in_contact && sm_.state() == State::kReady) handle(Event::kContactBegin);
   if (!contact.in_contact && sm_.state() == State::kInContact) handle(Event::kContactEnd);
 
   Vec3f requested = contact.force;
   float normal = contact.cut_force_n;
+  bool cut_event = false;
+  bool cut_stop = false;
   if constexpr (kFeatureCutting) {
     // [0112]: the cut starts when the normal force passes the threshold (the patch's own, else the register's)
     // and stops below kCutReleaseFraction of it or when contact ends: one cut per excursion. While cutting, the
@@ -97,37 +98,43 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
     const bool touching = sm_.state() == State::kInContact;
     if (!cutting_ && touching && thr > 0.0f && contact.cut_force_n > thr) {
       cutting_ = true;
-      out.cut_event = true;
+      cut_event = true;
       ++cuts_;
     } else if (cutting_ && (!touching || contact.cut_force_n < kCutReleaseFraction * thr)) {
       cutting_ = false;
-      out.cut_stop = true;
+      cut_stop = true;
     }
     if (cutting_) {
       requested = requested * kCutFeedbackScale;
       normal *= kCutFeedbackScale;
     }
   }
-  out.cutting = cutting_;
-  out.contact_events = contact.events;
-  out.face = contact.face;
-  out.normal_n = normal;
-  out.cut_force_n = contact.cut_force_n;
-  out.contact_point = contact.point;
-  out.tool = tool;
 
   const bool driving = sm_.state() != State::kFault;
   const OutputResult r = output_.step(requested, driving ? watchdog_.enable() : 0.0f);
   if (r.rejected_non_finite) raise_fault(kFaultNonFiniteForce);
-  out.force = sm_.state() == State::kFault ? Vec3f{} : r.force;
-  out.duty = force_to_duty(out.force, regs_.config().force_at_full_duty_n);
+  const Vec3f force = sm_.state() == State::kFault ? Vec3f{} : r.force;
 
-  out.heartbeat_due = heartbeat_.tick();
-  if (out.heartbeat_due) {
-    out.heartbeat = heartbeat_.make(sm_.state(), static_cast<std::uint8_t>(watchdog_.status()), faults_, ticks_);
-  }
-  out.state = sm_.state();
-  return out;
+  const bool heartbeat_due = heartbeat_.tick();
+  const HeartbeatPayload heartbeat =
+      heartbeat_due ? heartbeat_.make(sm_.state(), static_cast<std::uint8_t>(watchdog_.status()), faults_, ticks_)
+                    : HeartbeatPayload{};
+  // Every member given, in declaration order: a TickOutput filled in after its default construction is
+  // zero-filled by a 96-byte memset call first (~60 instructions per tick, fw_report.py).
+  return TickOutput{force,
+                    force_to_duty(force, regs_.config().force_at_full_duty_n),
+                    heartbeat_due,
+                    heartbeat,
+                    cut_event,
+                    cut_stop,
+                    cutting_,
+                    contact.events,
+                    contact.face,
+                    normal,
+                    contact.cut_force_n,
+                    contact.point,
+                    tool,
+                    sm_.state()};
 }
 
 }  // namespace hapticsim::fw

@@ -79,11 +79,8 @@ bool PatchContactEngine::set_ring(int first, int count, const float (*delta)[3])
 
 void PatchContactEngine::set_technique(core::Technique t) {
   prm_.technique = t;
-  // Block 650's combination of the held nodes' forces. Shrink face ([0099]): the unweighted average of the three
-  // sticky nodes, which is what the host's full-mesh reference and the emulator render, so all three agree. Push
-  // face ([0101]): weights b_i / sum b_j^2 by the intersection point, continuous across edges. Sticky node holds
-  // one node, where both are the same.
-  prm_.combine = t == core::Technique::kShrinkFace ? core::ForceCombine::kAverage : core::ForceCombine::kBarycentric;
+  prm_.combine = core::default_combine(t);
+  prm_ok_ = core::validate(prm_).ok();
 }
 
 void PatchContactEngine::swap_in() {
@@ -107,76 +104,79 @@ V PatchContactEngine::displacement(int i) const {
 }
 
 ContactResult PatchContactEngine::step(const ToolState& tool, float dt) {
-  ContactResult r;
   if (b_.store.pending()) swap_in();
-  if (!active_) return r;
+  if (!active_) return ContactResult{};
   // No usable tool pose (no sample yet, a broken sensor): nothing touches. The axis must be a direction and the
   // point finite, or the line test has nothing to test.
-  const float axis_len = core::norm(tool.axis);
-  if (!(axis_len > 0.5f && axis_len < 2.0f) || !std::isfinite(tool.point.x) || !std::isfinite(tool.point.y) ||
+  // (Squared: |axis| in (0.5, 2) is |axis|^2 in (0.25, 4), without the square root; NaN fails either way.)
+  const float axis_len2 = core::norm_squared(tool.axis);
+  if (!(axis_len2 > 0.25f && axis_len2 < 4.0f) || !std::isfinite(tool.point.x) || !std::isfinite(tool.point.y) ||
       !std::isfinite(tool.point.z)) {
-    return r;
+    return ContactResult{};
   }
   PatchT& p = b_.store.active();
   const PatchMeta& m = meta_[0];
   const V x = tool.point - m.origin;
-  r.point = x;
-  r.patch_cut_threshold_n = m.cut_threshold_n;
-  prm_.dt = dt;
-  // [0130] first bullet: one propagation pass per method-600 iteration keeps the tick bounded; at 10 kHz the
-  // solve converges over a few ticks.
-  prm_.propagation = core::Propagation::kOnePassPerIteration;
+  std::uint8_t events = 0;
+  // Every result of a tick with a tool pose, each member given: a ContactResult built member by member after its
+  // default construction is zero-filled by a memset call first (~50 instructions per tick, fw_report.py).
+  auto result = [&](const V& force, bool touching, float normal_n) {
+    return ContactResult{force, touching, normal_n, events, touching ? face_ : -1, m.cut_threshold_n, x};
+  };
+  // The parameters are validated when they change (the tick period is the only one that can change here;
+  // board_params() sets the [0130] first-bullet propagation once), not every tick: method600_validated.
+  if (!(dt == prm_.dt)) {
+    prm_.dt = dt;
+    prm_ok_ = core::validate(prm_).ok();
+  }
   const bool on_current = prm_.technique == core::Technique::kPushFace;
   const core::ContactTrack<float> tr =
       core::track_contact(p, in_contact_ ? face_ : m.contact_face, x, tool.axis, on_current, 1.0f,
                           prm_.relax.lean ? &home_cache_ : nullptr);
 
-  core::ContactInput<float> in;
-  in.tool_point = x;
+  float bary[3];
   if (tr.in_contact) {
     if (!in_contact_) {
-      r.events |= kEventContactMade;
+      events |= kEventContactMade;
     } else if (tr.face != face_) {
-      r.events |= kEventFaceChanged;
+      events |= kEventFaceChanged;
     }
     in_contact_ = true;
     leaving_ = false;
     face_ = tr.face;
-    in.face = face_;
-    for (int k = 0; k < 3; ++k) in.bary[k] = tr.bary[k];
+    for (int k = 0; k < 3; ++k) bary[k] = tr.bary[k];
   } else if (in_contact_) {
     const V n = home_normal(p, face_);
     const float depth = core::dot(n, p.home[p.face_node[face_][0]] - x);
     if (depth > 0.0f) {
       // Under the surface beyond every face we hold: keep rendering on the last face, tell the host once.
-      if (!leaving_) r.events |= kEventLeavingPatch;
+      if (!leaving_) events |= kEventLeavingPatch;
       leaving_ = true;
-      in.face = face_;
-      for (int k = 0; k < 3; ++k) in.bary[k] = 1.0f / 3.0f;
+      for (int k = 0; k < 3; ++k) bary[k] = 1.0f / 3.0f;
     } else {
-      r.events |= kEventContactLost;
+      events |= kEventContactLost;
       in_contact_ = leaving_ = false;
       face_ = -1;
       state_.release();
-      return r;
+      return result(V{}, false, 0.0f);
     }
   } else {
-    return r;
+    return result(V{}, false, 0.0f);
   }
 
-  const core::ContactOutput<float> out = core::method600<kBoardFeatures>(p, state_, in, prm_);
-  last_iterations_ = out.iterations;
-  r.in_contact = true;
-  r.face = face_;
-  r.force = out.force * stiffness_gain_;
-  r.cut_force_n = out.normal * stiffness_gain_;
-  if (!out.status.ok()) {
-    // A failed tick (bad parameters) must not leave a stale force on the hand: the output stage's finite guard
-    // faults on NaN, and a zero force is the safe request.
-    r.force = V{};
-    r.cut_force_n = 0.0f;
+  // Built in one go with every member given (a default-constructed one is zero-filled by a memset call first).
+  const core::ContactInput<float> in{face_, {bary[0], bary[1], bary[2]}, x, V{}, false, 0.0f};
+  if (!prm_ok_) {
+    // Parameters the core refuses (a broken tick period): as a failed method-600 tick, no force.
+    last_iterations_ = 0;
+    return result(V{}, true, 0.0f);
   }
-  return r;
+  const core::ContactOutput<float> out = core::method600_validated<kBoardFeatures>(p, state_, in, prm_);
+  last_iterations_ = out.iterations;
+  // A failed tick (bad parameters) must not leave a stale force on the hand: the output stage's finite guard
+  // faults on NaN, and a zero force is the safe request.
+  if (!out.status.ok()) return result(V{}, true, 0.0f);
+  return result(out.force * stiffness_gain_, true, out.normal * stiffness_gain_);
 }
 
 }  // namespace hapticsim::fw

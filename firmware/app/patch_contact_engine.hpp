@@ -100,25 +100,28 @@ class PatchContactEngine final : public ContactEngine {
   core::HomeFaceCache<float> home_cache_{};  // block 540 fast path on the current face; reset with every patch
   // The work bound of one tick. The unbounded loop (50 method-600 iterations, block 640 to its threshold)
   // costs ~23k instructions at 32 nodes, ~170 us at 170 MHz: more than the 100 us tick. The board runs the
-  // [0130] first-bullet variant instead, one iteration with one pass per tick over at most 4 free nodes,
+  // [0130] first-bullet variant instead, one iteration with one pass per tick over at most 3 free nodes,
   // warm-started tick to tick, on the lean per-tick path (session 3): the constrained node placed on its target
   // (snap_held), the Hooke node step and held-node force without the general law/bound/cap machinery
   // (relax.lean: the same block-Newton step wherever it is taken, core/patch_relaxation.hpp), the contact
-  // face's home normal cached and block 540's interior fast path (HomeFaceCache). fw_report.py measures it
-  // (board_engine, 32 nodes: ~3.5k instructions per tick, 25 us at CPI 1.25, 41 us at CPI 2.0; 5.7k before)
-  // with its force error against a converged solve next to the cost: rms 4.4 % of the peak, max 23 % at first
-  // touch, as the session-2 budget-4 loop. Fewer nodes per tick would be cheaper (2 nodes: ~2.7k) but 40 % less
-  // accurate in rms (6.2 %); see firmware/README.md.
+  // face's home normal cached and block 540's interior fast path (HomeFaceCache), the parameters validated when
+  // they change, and no zero-filled temporaries on the tick's path. fw_report.py measures it (board_engine, 32
+  // nodes: 2675 instructions per tick, 19.7 us at CPI 1.25, 31.5 us at CPI 2.0) with its force error against a
+  // converged solve next to the cost: rms 5.16 % of the peak, max 27 % at first touch. Why 3 and not 4 node
+  // updates: 4 cost 3088 instructions (22.7 us at CPI 1.25, over the 20 us target) for rms 4.44 % / max 23 %;
+  // 3 are the only budget under the CPI 1.25 figure within 1 point of rms error (2 nodes: 6.2 %). See
+  // firmware/README.md.
   static core::TechniqueParams<float> board_params() {
     core::TechniqueParams<float> p{};
     p.propagation = core::Propagation::kOnePassPerIteration;
     p.max_iterations = 1;
-    p.node_budget = 4;
+    p.node_budget = 3;
     p.snap_held = true;
     p.relax.lean = true;
     return p;
   }
   core::TechniqueParams<float> prm_ = board_params();
+  bool prm_ok_ = core::validate(prm_).ok();  // validate(prm_), kept up to date wherever prm_ changes
   float stiffness_gain_ = 1.0f;
   bool in_contact_ = false;
   bool leaving_ = false;

@@ -51,6 +51,14 @@ enum class Propagation : unsigned char {
   kOnePassPerIteration = 1, // [0130] first bullet: one pass per iteration, one more level each time
 };
 
+// Block 650's combination of the held nodes' forces that suits each technique. Shrink face ([0099]): the
+// unweighted average of the three sticky nodes, which is what the host's full-mesh reference and the emulator
+// render, so all three agree. Push face ([0101]): weights b_i / sum b_j^2 by the intersection point, continuous
+// across edges. Sticky node holds one node, where both are the same.
+constexpr ForceCombine default_combine(Technique t) {
+  return t == Technique::kShrinkFace ? ForceCombine::kAverage : ForceCombine::kBarycentric;
+}
+
 template <typename T>
 struct TechniqueParams {
   Technique technique = Technique::kStickyNode;
@@ -402,15 +410,24 @@ inline bool propagate_bounded(P& p, ContactState<typename P::Scalar, MaxNodes>& 
 // search or face tracking. The patch positions are updated in place; `st` keeps the constrained
 // nodes between ticks. F (default: everything) leaves disabled techniques and features out of the
 // code; asking for a technique the FeatureSet lacks gives Status{kUnsupported, kTechniqueParams}.
-template <FeatureSet F = kAllFeatures, class P, int MaxNodes>
-inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P::Scalar, MaxNodes>& st,
-                                                   const ContactInput<typename P::Scalar>& in,
-                                                   const TechniqueParams<typename P::Scalar>& prm) {
+//
+// method600_validated is the same tick without validate(prm): for a caller that validates its parameters once,
+// whenever they change, instead of every tick (the board engine: ~15 comparisons per tick on parameters that
+// only change on configuration). Precondition: validate(prm).ok(); method600 checks it and then runs it.
+namespace detail {
+
+// Both entry points in one body (one ContactOutput in the frame, returned in place, whichever is inlined).
+template <FeatureSet F, bool kValidate, class P, int MaxNodes>
+inline ContactOutput<typename P::Scalar> method600_tick(P& p, ContactState<typename P::Scalar, MaxNodes>& st,
+                                                        const ContactInput<typename P::Scalar>& in,
+                                                        const TechniqueParams<typename P::Scalar>& prm) {
   using T = typename P::Scalar;
   static_assert(MaxNodes >= P::kMaxNodes, "contact state must cover every patch node");
   ContactOutput<T> out;
-  out.status = validate(prm);
-  if (!out.status.ok()) return out;
+  if constexpr (kValidate) {
+    out.status = validate(prm);
+    if (!out.status.ok()) return out;
+  }
   if ((!F.push_face && prm.technique == Technique::kPushFace) ||
       (!F.shrink_face && prm.technique == Technique::kShrinkFace)) {
     out.status = {StatusCode::kUnsupported, Field::kTechniqueParams, static_cast<int>(prm.technique)};
@@ -528,6 +545,22 @@ inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P
     st.lengths_committed = false;
   }
   return out;
+}
+
+}  // namespace detail
+
+template <FeatureSet F = kAllFeatures, class P, int MaxNodes>
+inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P::Scalar, MaxNodes>& st,
+                                                   const ContactInput<typename P::Scalar>& in,
+                                                   const TechniqueParams<typename P::Scalar>& prm) {
+  return detail::method600_tick<F, true>(p, st, in, prm);
+}
+
+template <FeatureSet F = kAllFeatures, class P, int MaxNodes>
+inline ContactOutput<typename P::Scalar> method600_validated(P& p, ContactState<typename P::Scalar, MaxNodes>& st,
+                                                             const ContactInput<typename P::Scalar>& in,
+                                                             const TechniqueParams<typename P::Scalar>& prm) {
+  return detail::method600_tick<F, false>(p, st, in, prm);
 }
 
 }  // namespace hapticsim::core

@@ -125,9 +125,9 @@ namespace detail {
 // margins; on or near an edge (where the watertight tie-breaks matter) this returns false and the caller runs
 // the watertight test. Cost: about 40 instructions and one division, against ~340 for the watertight test.
 template <class P>
-inline bool fast_home_hit(const P& p, const HomeFaceCache<typename P::Scalar>& c,
-                          const Vec3<typename P::Scalar>& tool_point, const Vec3<typename P::Scalar>& axis,
-                          typename P::Scalar reach, ContactTrack<typename P::Scalar>& r) {
+inline bool fast_home_weights(const HomeFaceCache<typename P::Scalar>& c, const Vec3<typename P::Scalar>& tool_point,
+                              const Vec3<typename P::Scalar>& axis, typename P::Scalar reach,
+                              typename P::Scalar (&w)[3]) {
   using T = typename P::Scalar;
   if (!c.valid) return false;
   const T dn = dot(c.n, axis);
@@ -140,32 +140,42 @@ inline bool fast_home_hit(const P& p, const HomeFaceCache<typename P::Scalar>& c
   const T w0 = T(1) - w1 - w2;
   constexpr T kMargin = T(1e-4);
   if (!(w0 > kMargin && w1 > kMargin && w2 > kMargin)) return false;
-  const int* fn = p.face_node[c.face];
-  r.in_contact = true;
-  r.changed = false;
-  r.face = c.face;
-  r.bary[0] = w0;
-  r.bary[1] = w1;
-  r.bary[2] = w2;
-  r.point = p.home[fn[0]] * w0 + p.home[fn[1]] * w1 + p.home[fn[2]] * w2;
+  w[0] = w0;
+  w[1] = w1;
+  w[2] = w2;
   return true;
 }
 
-}  // namespace detail
-
-// `cache` (optional): the caller's HomeFaceCache, used for the current face when the face is chosen on home
-// positions (not push face on current positions).
+// The fast path's hit as a ContactTrack (what track_contact returns for it).
 template <class P>
-inline ContactTrack<typename P::Scalar> track_contact(const P& p, int current, const Vec3<typename P::Scalar>& tool_point,
-                                                      const Vec3<typename P::Scalar>& axis, bool face_on_current,
-                                                      typename P::Scalar reach,
-                                                      HomeFaceCache<typename P::Scalar>* cache = nullptr) {
+inline ContactTrack<typename P::Scalar> fast_home_track(const P& p, int face, const typename P::Scalar (&w)[3]) {
+  const int* fn = p.face_node[face];
+  // Every member given: a ContactTrack filled in after its default construction is zero-filled by a memset
+  // call first (~40 instructions per board tick, fw_report.py).
+  return ContactTrack<typename P::Scalar>{true, false, face, {w[0], w[1], w[2]},
+                                          p.home[fn[0]] * w[0] + p.home[fn[1]] * w[1] + p.home[fn[2]] * w[2]};
+}
+
+template <class P>
+inline bool fast_home_hit(const P& p, const HomeFaceCache<typename P::Scalar>& c,
+                          const Vec3<typename P::Scalar>& tool_point, const Vec3<typename P::Scalar>& axis,
+                          typename P::Scalar reach, ContactTrack<typename P::Scalar>& r) {
+  typename P::Scalar w[3];
+  if (!fast_home_weights<P>(c, tool_point, axis, reach, w)) return false;
+  r = fast_home_track(p, c.face, w);
+  return true;
+}
+
+// track_contact without the fast path: the watertight tests. Not inlined: its TrackResults would otherwise sit
+// in the frame of every caller of track_contact, also on the fast path (fw_report.py checks the largest frame
+// against the 1 KiB MPU stack guard).
+template <class P>
+[[gnu::noinline]] inline ContactTrack<typename P::Scalar> track_contact_watertight(const P& p, int current,
+                                                                 const Vec3<typename P::Scalar>& tool_point,
+                                                                 const Vec3<typename P::Scalar>& axis,
+                                                                 bool face_on_current, typename P::Scalar reach) {
   using T = typename P::Scalar;
   ContactTrack<T> r;
-  if (cache != nullptr && !face_on_current && current >= 0 && current < p.face_count) {
-    if (cache->face != current) cache->build(p, current);
-    if (detail::fast_home_hit(p, *cache, tool_point, axis, reach, r)) return r;
-  }
   TrackResult<T> home = track_face(p, current, tool_point, axis, true, T(0), reach);
   if (!home.hit) {
     for (int f = 0; f < p.face_count && !home.hit; ++f) {
@@ -190,6 +200,23 @@ inline ContactTrack<typename P::Scalar> track_contact(const P& p, int current, c
   for (int k = 0; k < 3; ++k) r.bary[k] = chosen.h.bary[k];
   r.point = chosen.h.point;
   return r;
+}
+
+}  // namespace detail
+
+// `cache` (optional): the caller's HomeFaceCache, used for the current face when the face is chosen on home
+// positions (not push face on current positions).
+template <class P>
+inline ContactTrack<typename P::Scalar> track_contact(const P& p, int current, const Vec3<typename P::Scalar>& tool_point,
+                                                      const Vec3<typename P::Scalar>& axis, bool face_on_current,
+                                                      typename P::Scalar reach,
+                                                      HomeFaceCache<typename P::Scalar>* cache = nullptr) {
+  if (cache != nullptr && !face_on_current && current >= 0 && current < p.face_count) {
+    if (cache->face != current) cache->build(p, current);
+    typename P::Scalar w[3];
+    if (detail::fast_home_weights<P>(*cache, tool_point, axis, reach, w)) return detail::fast_home_track(p, current, w);
+  }
+  return detail::track_contact_watertight(p, current, tool_point, axis, face_on_current, reach);
 }
 
 }  // namespace hapticsim::core

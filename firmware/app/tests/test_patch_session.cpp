@@ -560,3 +560,26 @@ TEST(PatchSession, PushFaceSlideAcrossFacesKeepsTheNormalForceContinuous) {
   EXPECT_LT(worst, 0.25f * mean);
   EXPECT_EQ(r.app.state(), fw::State::kInContact);
 }
+
+// The engine validates its technique parameters when they change (the tick period), not every tick: a period the
+// core refuses (zero, NaN) must still give no force, and a valid one afterwards the same force as before.
+TEST(PatchSession, InvalidTickPeriodGivesNoForceUntilAValidOne) {
+  Rig r;
+  r.start();
+  r.send(grid_patch(3));
+  r.tick(5);
+  r.tool.point.z = -0.002f;
+  const fw::TickOutput pressed = r.tick(200);
+  ASSERT_GT(pressed.force.z, 0.0f);
+  const hapticsim::core::Vec3<float> before = r.engine.step(r.tool, 1.0e-4f).force;
+  ASSERT_GT(before.z, 0.0f);
+  for (float bad : {0.0f, -1.0e-4f, std::nanf("")}) {
+    const fw::ContactResult c = r.engine.step(r.tool, bad);
+    EXPECT_EQ(c.force.x, 0.0f);
+    EXPECT_EQ(c.force.y, 0.0f);
+    EXPECT_EQ(c.force.z, 0.0f);
+    EXPECT_EQ(c.cut_force_n, 0.0f);
+  }
+  const hapticsim::core::Vec3<float> after = r.engine.step(r.tool, 1.0e-4f).force;
+  EXPECT_NEAR(after.z, before.z, 1e-3f * before.z);
+}

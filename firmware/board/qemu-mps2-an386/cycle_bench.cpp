@@ -365,9 +365,9 @@ int run_cycle_bench(fw::PatchContactEngine& board_engine) {
   // through its download path. Same trajectory and settling as the core cases above.
   static BoardEngineBench board(board_engine);
   run_board_cases(board, board_engine, build, empty, milli_ipc);
-  // Phases of the configuration the boards run (PatchContactEngine::board_params) and of its session-2
-  // predecessor, same trajectory.
-  for (const LoopVariant pv : {LoopVariant::kBudget4, LoopVariant::kBudget4Lean}) {
+  // Phases of the configuration the boards run (PatchContactEngine::board_params: 3 lean node updates), of the
+  // 4-update lean path they ran before and of its session-2 predecessor, same trajectory.
+  for (const LoopVariant pv : {LoopVariant::kBudget4, LoopVariant::kBudget4Lean, LoopVariant::kBudget3Lean}) {
     for (int nodes : {7, 16, 32, 64}) run_phases(core_engine, pv, nodes, empty, milli_ipc);
   }
   // Error of each per-tick configuration against a converged solve on the same patch and trajectory
