@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Cortex-M4F cycle model of the boards' fast-loop tick from QEMU's per-instruction exec trace (issue 9 item 4).
+"""Cortex-M4F cycle model of the boards' fast-loop tick from QEMU's per-instruction exec trace.
 
 The QEMU image's `trace[=K]` scenario (firmware/board/qemu-mps2-an386/cycle_bench.cpp, run_trace_bench) sets up
 the boards' engine exactly as the `cycles` scenario's board_engine cases (7/16/32 nodes, 400 settling ticks) and

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Firmware measurements (issue 9 item 4), printed as tables:
+"""Firmware measurements, printed as tables:
 
   1. code size and static RAM per image (arm-none-eabi-size), stack reservation shown separately;
   2. worst-case stack per entry point from GCC's -fstack-usage / -fcallgraph-info=su call graph;
@@ -35,10 +35,10 @@ ROOT = Path(__file__).resolve().parents[2]
 QEMU_ELF = "firmware/board/qemu-mps2-an386/hapticsim_fw_qemu.elf"
 STM32_ELF = "firmware/board/stm32g474/hapticsim_fw_stm32g474.elf"
 CLOCK_HZ = 170e6
-# Flat cycles-per-instruction conversions of the instruction counts, kept for comparison with earlier reports:
-# 1.25 ("typical") and 2.0 ("pessimistic"). The cycle model (cycle_model.py) measured the boards' tick mix at
-# CPI 1.59..1.72 (zero wait states: VDIV/VSQRT 14 cycles, loads 2, taken branches 2-4); its high figure is the
-# judged one. Without the model (--no-cycle-model) the target is judged on the flat 2.0.
+# Flat cycles-per-instruction conversions of the instruction counts: 1.25 ("typical") and 2.0 ("pessimistic").
+# The cycle model (cycle_model.py) costs the traced instruction mix instead (zero wait states; its table prints
+# the modelled CPI); its high figure is the judged one. Without the model (--no-cycle-model) the target is
+# judged on the flat 2.0.
 CPI_TYPICAL = 1.25
 CPI_PESSIMISTIC = 2.0
 TARGET_US_AT_32 = 20.0
@@ -251,10 +251,10 @@ def cycles_report(elf: Path) -> tuple[str, bool, dict[int, float]]:
             "Every case is one full FirmwareApp tick (safety layer included); baseline = safety_layer_only\n"
             "(no contact engine work). standin_spring_sweep = every patch spring's force + node update;\n"
             "core_* = core::FastLoop (patch store, face tracking, method 600, sticky node) on flat patches\n"
-            "with a fixed boundary ring, the tool pressing 0.5..1.5 mm (triangle wave). *_50it_s1: the\n"
-            "session-1 parameters (up to 50 iterations/tick, full loop or one pass per iteration), kept as\n"
-            "the before-rows; *_1it: one [0130] pass and one iteration per tick, warm-started over ticks;\n"
-            "*_1it_4nodes: the same with at most 4 node moves per tick (node_budget); *_lean: the session-3\n"
+            "with a fixed boundary ring, the tool pressing 0.5..1.5 mm (triangle wave). *_50it_s1: up to 50\n"
+            "iterations per tick (full loop or one pass per iteration), the converging reference\n"
+            "configuration; *_1it: one [0130] pass and one iteration per tick, warm-started over ticks;\n"
+            "*_1it_4nodes: the same with at most 4 node moves per tick (node_budget); *_lean: the lean\n"
             "per-tick path (snap_held, relax.lean: lean Hooke node step and held-node force, cached face normal,\n"
             "block 540 interior fast path); *_Nnodes_lean: N node moves per tick. board_engine = the engine the\n"
             "boards run (app/PatchContactEngine with board_params) loaded through its download path (up to 32\n"
@@ -284,7 +284,7 @@ def cycles_report(elf: Path) -> tuple[str, bool, dict[int, float]]:
                        "rms % of peak", "max % of peak", "finite"], erows)
     board = next((i for c, n, i in cases if c == "board_engine" and n == 32), None)
     if board is not None:
-        # Issue #9's target: 20 us per tick at 32 nodes = 3400 cycles at 170 MHz, i.e. 2720 instructions at
+        # The target: 20 us per tick at 32 nodes = 3400 cycles at 170 MHz, i.e. 2720 instructions at
         # CPI 1.25 or 1700 at CPI 2.0. Both are printed; the judged verdict is the cycle model's (below).
         budget = TARGET_US_AT_32 * 1e-6 * CLOCK_HZ
         verdict = lambda cpi: (f"{board:.0f} instr vs {budget / cpi:.0f} at CPI {cpi}: "  # noqa: E731

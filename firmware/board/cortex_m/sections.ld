@@ -23,10 +23,11 @@ SECTIONS
    * mangled name): the app's tick, output stage, duty map and watchdog, the board engine's step, and the core
    * code it runs (face tracking, the sticky node's lean tick and method 600 with the relaxation for the other
    * techniques, the push-face step and the contact force), plus newlib's memset, which the compiler calls to
-   * clear result structs; ~30 KiB of the 32. Left in flash: the general node evaluation (node_terms and the lean
-   * walk's fallback general_node_step: the step of a node whose springs are crushed below half their rest length,
-   * whose step is longer than a quarter of its shortest rest length, that has a zero-rest spring or a home spring
-   * with a rest length; and the push face's and full loop's node terms), which no longer fit. The whole objects would not fit either (download validation and the rest).
+   * clear result structs (fw_report.py prints the section's size). Left in flash, because the 32 KiB do not hold
+   * them as well: the general node evaluation (node_terms and the lean walk's fallback general_node_step: the step
+   * of a node whose springs are crushed below half their rest length, whose step is longer than a quarter of its
+   * shortest rest length, that has a zero-rest spring or a home spring with a rest length; and the push face's and
+   * full loop's node terms). Whole objects would not fit either (download validation and the rest).
    * check_image.py --fast-symbol checks that the tick's functions ended up here. This section comes before
    * .text so these input sections match here first. */
   .fasttext : ALIGN(8)
