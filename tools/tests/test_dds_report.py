@@ -1,6 +1,6 @@
 """The report tool on synthetic recordings: a cut (topology change) is plotted before/after and counted,
 and the host's --force-log is plotted with the force steps at events, told apart between the board
-force and the full-mesh reference (issue 10, open items 1, 4 and 5)."""
+force and the full-mesh reference."""
 from __future__ import annotations
 
 import json

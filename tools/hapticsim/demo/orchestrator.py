@@ -1,4 +1,4 @@
-"""Runs the whole system on one scene and prints a summary (issue 10, item 5).
+"""Runs the whole system on one scene and prints a summary.
 
     python -m hapticsim.demo [--scene host/scenes/default.toml] [--seconds 10] [--out build/demo]
 

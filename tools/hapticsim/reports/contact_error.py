@@ -1,4 +1,4 @@
-"""Contact error against run time (issue 4, item 8), joined into the error-vs-run-time report.
+"""Contact error against run time, joined into the error-vs-run-time report.
 
 Reads ``contact_error_vs_runtime.csv`` written by host/contact's ``hapticsim-contact-bench`` (one file,
 three studies, told apart by the ``study`` column):

@@ -1,4 +1,4 @@
-"""Error against run time (issue 3, item 6a): per poke scene, every configuration's run time per step
+"""Error against run time: per poke scene, every configuration's run time per step
 and to completion against its RMS / max displacement error (m and % of the poke depth) and the force
 error on the poked node; the Pareto front (total run time vs RMS error) is marked, and the 1 %
 target is checked against full-mesh relaxation. The contact rows (bounded technique iterations, cost per

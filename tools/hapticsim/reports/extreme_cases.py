@@ -1,4 +1,4 @@
-"""Extreme cases (issue 3, item 6c): a Markdown table of what each extreme scene did: no NaN or Inf,
+"""Extreme cases: a Markdown table of what each extreme scene did: no NaN or Inf,
 bounded energy without input, the integrator the load-time policy chose."""
 
 from __future__ import annotations

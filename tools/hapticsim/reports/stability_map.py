@@ -1,4 +1,4 @@
-"""Stability map per integrator (issue 3, item 6b): one node on its home spring, k/m from 1e2 to 1e10
+"""Stability map per integrator: one node on its home spring, k/m from 1e2 to 1e10
 1/s^2, dt from 1e-5 to 1e-2 s, damping ratio 0 to 2; each cell stable (energy never above 1.05 E0),
 bounded (grew, but stayed below 100 E0 within the run) or diverged, with the theoretical explicit
 bound dt(k/m, zeta) drawn over it."""
