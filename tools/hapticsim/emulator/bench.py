@@ -1,9 +1,9 @@
 """Emulator benchmarks (never run by the tests): `python -m hapticsim.emulator.bench [--quick]`.
 
 Table 1, real time: the whole emulator (patch loop, safety, codec, python-can virtual bus, mechanism and
-hand; 9 board nodes) paced at 1 kHz by the loop of timebase.py, next to the session-1 loop as the
-baseline row, measured in the same run and interleaved (old, new, old, new) so a change of machine load
-hits both: rate reached, lateness of each tick's start (p50/p99/max), missed ticks (started a period or
+hand; 9 board nodes) paced at 1 kHz by the catch-up loop of timebase.py, next to a re-anchoring loop as
+the baseline row, run in the same process and interleaved (baseline, catch-up, baseline, catch-up) so a
+change of machine load hits both: rate reached, lateness of each tick's start (p50/p99/max), missed ticks (started a period or
 more late), periods lost, CPU time per tick. The machine load is printed with the table.
 
 Table 2, force agreement against run time, per scenario (press-slide, jerk, tremor of scenarios.py, an
@@ -40,8 +40,8 @@ from .timebase import RealTimeClock  # noqa: E402
 UP = np.array([0.0, 0.0, 1.0])
 
 
-class Session1Clock:
-    """The session-1 real-time loop, kept here only as the baseline row of Table 1: float perf_counter
+class ReanchoringClock:
+    """The baseline row of Table 1, a simpler real-time loop than timebase.RealTimeClock: float perf_counter
     deadlines, a 0.2 ms spin, and a re-anchored schedule after every tick more than one period late (the
     lost periods are never made up), lateness appended to a list."""
 
@@ -72,9 +72,9 @@ def _paced(emu: Emulator, host: HostStub, hb: can.BusABC, clock: str, seconds: f
     """The whole emulator (patch loop, safety, codec, bus, mechanism and hand) paced at 1 kHz."""
     n = int(round(seconds * 1000))
     gc.collect()
-    if clock == "new":
+    if clock == "catch-up":
         gc.freeze()
-    rt: RealTimeClock | Session1Clock = RealTimeClock(1e-3) if clock == "new" else Session1Clock(1e-3)
+    rt: RealTimeClock | ReanchoringClock = RealTimeClock(1e-3) if clock == "catch-up" else ReanchoringClock(1e-3)
     cpu0, t0 = time.thread_time(), time.perf_counter()
     for k in range(n):
         rt.wait_next()
@@ -91,10 +91,10 @@ def _paced(emu: Emulator, host: HostStub, hb: can.BusABC, clock: str, seconds: f
         missed, skipped = st["missed"], st["skipped"]
     else:
         late = np.array(rt.late_s) * 1e6
-        # The session-1 loop counted a missed tick only when it re-anchored; count both ways here.
+        # The re-anchoring loop counts a missed tick only when it re-anchors; count both ways here.
         missed, skipped = float(np.sum(late >= 1000.0)), float(rt.missed)
     return {"rate": n / wall, "p50": float(np.percentile(late, 50)), "p99": float(np.percentile(late, 99)),
-            "max": float(late.max()), "missed": missed, "lost": 1000.0 * wall - n if clock == "old" else skipped,
+            "max": float(late.max()), "missed": missed, "lost": 1000.0 * wall - n if clock == "re-anchoring" else skipped,
             "cpu_us": cpu / n * 1e6}
 
 
@@ -102,7 +102,7 @@ def table_real_time(quick: bool) -> None:
     seconds = 2.0 if quick else 10.0
     load0 = os.getloadavg()[0]
     rows: list[tuple[str, dict[str, float]]] = []
-    for clock in ("old", "new", "old", "new"):  # interleaved, so a change of machine load hits both
+    for clock in ("re-anchoring", "catch-up", "re-anchoring", "catch-up"):  # interleaved, so a change of machine load hits both
         emu, host, hb = _device_rig(5)
         rows.append((clock, _paced(emu, host, hb, clock, seconds)))
         emu.link.bus.shutdown()
@@ -114,14 +114,14 @@ def table_real_time(quick: bool) -> None:
           " missed | lost/skipped | CPU us/tick |")
     print("|------------------------------------------|---------|--------|-------------|-------------|-------------|"
           "--------|--------------|-------------|")
-    base = next(r for c, r in rows if c == "old")["rate"]
+    base = next(r for c, r in rows if c == "re-anchoring")["rate"]
     for i, (clock, r) in enumerate(rows):
-        name = ("baseline: session-1 loop (re-anchors)" if clock == "old" else "new loop (sleep+spin, catch-up)") + \
+        name = ("baseline: re-anchoring loop" if clock == "re-anchoring" else "catch-up loop (sleep+spin)") + \
             f" #{i // 2 + 1}"
         print(f"| {name:<40} | {r['rate']:7.1f} | {r['rate'] / base:6.3f} | {r['p50']:11.1f} | {r['p99']:11.1f} | "
               f"{r['max']:11.1f} | {r['missed']:6.0f} | {r['lost']:12.0f} | {r['cpu_us']:11.1f} |")
-    print("(missed: ticks that started a period or more late; lost/skipped: periods the old loop dropped by "
-          "re-anchoring, deadlines the new one gave up after a stall of > 20 periods)")
+    print("(missed: ticks that started a period or more late; lost/skipped: periods the baseline dropped by "
+          "re-anchoring, deadlines the catch-up loop gave up after a stall of > 20 periods)")
 
 
 def _drain(bus: can.BusABC) -> None:

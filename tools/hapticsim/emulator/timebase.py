@@ -81,8 +81,8 @@ class RealTimeClock:
     wakes a sleeper up to a few hundred microseconds late) and spins the rest on the clock, so the tick
     starts within microseconds of its deadline when the machine lets it. A late tick does not move the
     schedule: the next deadline is still one period after this one's, so a tick that overran is caught up
-    by the next ones starting at once and the average rate stays at 1 kHz (the session-1 loop re-anchored
-    after every late tick and lost those periods for good: 988 Hz with 52 missed ticks in 10 s). Only a
+    by the next ones starting at once and the average rate stays at 1 kHz (a loop that re-anchors after
+    every late tick loses those periods for good; `python -m hapticsim.emulator.bench` compares the two). Only a
     stall of more than `max_lag_ticks` periods (a suspended process, a machine far overloaded) re-anchors,
     counting the deadlines it gives up as `skipped`, so the loop never bursts through a long backlog."""
 
