@@ -162,7 +162,7 @@ def test_home_springs_come_from_the_node_fields(rig: Rig) -> None:
     p.home_ks[board] = 10.0 + np.arange(board.size)   # a different home spring per node ([0044])
     p.home_kd[board] = 0.01 * np.arange(board.size)
     msg = patch_to_message(p, ORIGIN)
-    assert not any(s.a == s.b for s in msg.springs)   # no a == b stand-in any more
+    assert not any(s.a == s.b for s in msg.springs)   # no a == b stand-in: home springs travel in the nodes
     assert [n.home_k_s for n in msg.nodes] == pytest.approx(p.home_ks[board])
     r.host.heartbeat()
     r.host.send(msg)
@@ -189,9 +189,9 @@ def test_home_spring_stiffness_changes_the_force(rig: Rig) -> None:
     assert forces[1] > forces[0] > 0.0
 
 
-def test_legacy_self_spring_is_refused_with_its_index(rig: Rig) -> None:
-    """Protocol 1.0 sent a home spring as a spring with a == b; the host sends per-node home springs now and
-    the firmware refuses the old form, so the board answers patch_invalid naming the spring."""
+def test_protocol_1_self_spring_is_refused_with_its_index(rig: Rig) -> None:
+    """Protocol 1.0 sent a home spring as a spring with a == b; a 2.0 host sends per-node home springs and
+    the firmware refuses the 1.0 form, so the board answers patch_invalid naming the spring."""
     r = rig
     p = grid_patch(home_ks=0.0, home_kd=0.0)
     msg = patch_to_message(p, ORIGIN)

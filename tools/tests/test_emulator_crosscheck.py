@@ -85,7 +85,7 @@ def test_emulator_and_firmware_core_agree(replay: Path, technique: Technique, co
 # each node's 3x3 stiffness and converges every tick; the emulator an isotropic (sum of spring constants)
 # step per tick and converges over ticks. Same fixed point, so the holds agree as tightly as the other
 # techniques when the face is chosen on home positions: the weights b are then a function of the tool
-# point alone and the constrained equilibrium is unique (measured 0.017 % / 0.006 %).
+# point alone and the constrained equilibrium is unique.
 @pytest.mark.parametrize("combine", [Combine.MEAN, Combine.WEIGHTED])
 def test_push_face_agrees_face_on_home(replay: Path, combine: Combine) -> None:
     ours, theirs = both(replay, Technique.PUSH_FACE, combine, push_on_current=False)
@@ -101,8 +101,8 @@ def test_push_face_agrees_face_on_home(replay: Path, combine: Combine) -> None:
 # As the board runs it, the face (and b) chosen on the current, deformed positions ([0108]): then every
 # b on the moved face is a fixed point, and which one a hold settles on depends on the path. After the
 # press both agree as above; after the 3 mm slide the emulator, which lags the tool by a few ticks
-# while the core converges on each tick, comes to rest at a slightly different point of the face:
-# measured 0.27 % of the force. Stated tolerance there: 0.5 % + 10 uN.
+# while the core converges on each tick, comes to rest at a slightly different point of the face, so
+# the stated tolerance there is 0.5 % + 10 uN.
 PATH_REL = 5e-3
 
 

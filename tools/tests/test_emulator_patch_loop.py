@@ -124,7 +124,7 @@ def test_push_face_touches_without_penetrating() -> None:
     assert np.allclose(f, -b[:, None] * lam[None, :], atol=1e-6 * np.linalg.norm(lam))
     assert out.normal_force > 0.0
     assert out.normal_force == pytest.approx(float(-lam @ out.normal), rel=1e-4)
-    # Not the geometric move along the axis (session 1's reading): the nodes also move sideways.
+    # Not a geometric move along the axis: the nodes also move sideways.
     assert np.abs(tri[:, :2] - p.homes[tri_nodes][:, :2]).max() > 1e-5
 
 
@@ -196,14 +196,12 @@ def slide_jump(technique: Technique, combine: Combine) -> tuple[float, set[int],
 def test_sliding_changes_face_and_force_stays_continuous(technique: Technique, combine: Combine) -> None:
     jump, faces, events = slide_jump(technique, combine)
     assert len(faces) >= 3 and LoopEvent.FACE_CHANGED in events
-    # Measured: sticky node 0.7 %, push face with barycentric weights 1.3 % of the mean force.
     assert jump < 0.03
 
 
 def test_push_face_mean_is_a_third_of_the_weighted_force_and_both_are_continuous() -> None:
     # At the push face fixed point the node forces are F_i = -b_i L and sum b_i = 1, so the patent's 1/3
-    # average ([0101]) is L / 3 and the barycentric combination is L: both are continuous across edges
-    # (measured 3.4 % and 0.5 % of the mean; under session 1's geometric reading the mean jumped 44 %).
+    # average ([0101]) is L / 3 and the barycentric combination is L: both are continuous across edges.
     mean_jump, _, _ = slide_jump(Technique.PUSH_FACE, Combine.MEAN)
     weighted_jump, _, _ = slide_jump(Technique.PUSH_FACE, Combine.WEIGHTED)
     assert mean_jump < 0.05 and weighted_jump < 0.02

@@ -83,9 +83,10 @@ class DeviceConfig:
     tool_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     watchdog_ramp_ms: float = 20.0       # force reaches zero this long after the expiry (the bound)
     cutting_tool: bool = True
-    # None: per technique. Push face uses the barycentric weights (the tool force itself; the 1/3 mean is a
-    # third of it): 0.5 % largest step when the face changes under a sliding tool, the mean 3.4 %; shrink
-    # face the 1/3 mean (11 %; the weighted one 24 %). tools/tests/test_emulator_patch_loop.py measures them.
+    # None: per technique, the combination whose force steps least when the face changes under a sliding
+    # tool. Push face uses the barycentric weights (the tool force itself; the 1/3 mean is a third of it);
+    # shrink face the 1/3 mean (its barycentric weights step more there). tools/tests/test_emulator_patch_loop.py
+    # bounds the steps.
     combine: Combine | None = None
     iterations: int = 1
     max_node_step_m: float = 0.015   # a jerk cannot throw a node across the patch; a hand-over completes in a tick
@@ -367,7 +368,7 @@ class Device:
             if b >= n + r:
                 raise PatchError("springs", i, (a, b), f"b: a node index < {n} or a ring index < {n + r}")
             if a == b:
-                # Protocol 1.0's stand-in for a home spring. Every host now sends the node fields (host/app,
+                # Protocol 1.0's stand-in for a home spring. Every host sends the node fields (host/app,
                 # host_stub), and the firmware refuses it (firmware/app/patch_download.cpp): so does the board.
                 raise PatchError("springs", i, (a, b), "a != b (home springs travel in the patch_node's "
                                  "home_k_s / home_k_d since protocol 2.0)")

@@ -1,8 +1,8 @@
 """Byte-exact fast paths for the 1 kHz streams (tool_state, patch_state, force_report) on CAN FD.
 
-The generated Python codec interprets its layout tables field by field, which costs ~0.3 ms a message in
-CPython: two such messages per tick would eat most of a 1 ms real-time tick. These functions pack the
-same bytes with one struct call; tools/tests/test_emulator_fast_streams.py pins them against
+The generated Python codec goes through its layout tables for every message, too slow in CPython for two
+such messages inside a 1 ms real-time tick (`python -m hapticsim.protocol.bench` prints the codec's rates). These
+functions pack the same bytes with one struct call; tools/tests/test_emulator_fast_streams.py pins them against
 hapticsim.protocol.encode for random values, saturation and padding included. Only single-frame CAN FD
 is handled; anything else (classic CAN, where both are multi-frame) goes through the codec.
 """

@@ -253,8 +253,8 @@ class PatchLoop:
                 ring = self.ring[tri]
                 if cfg.technique == Technique.SHRINK_FACE and ring.any() and not ring.all():
                     # The ring node's own force is not known on the board (its springs beyond the patch
-                    # are the host's), so the combination runs over the board nodes, renormalised
-                    # (measured on a slide onto such a face: 2.9 % step instead of 36 %). Push face needs
+                    # are the host's), so the combination runs over the board nodes, renormalised, and
+                    # the force does not step when the tool slides onto such a face. Push face needs
                     # no such care: its node forces are shares b_i of one force within the patch.
                     w = np.where(ring, 0.0, weights)
                     weights = w * (weights.sum() / w.sum()) if w.sum() > 0.0 else w

@@ -1,4 +1,4 @@
-"""Python codec throughput in frames per second, against a baseline measured in the same run: one hand-written
+"""Python codec throughput in frames per second, against a baseline timed in the same run: one hand-written
 struct.unpack of the same tool_state bytes (the floor for any Python decoder).
 
     python -m hapticsim.protocol.bench [--seconds 0.5]

@@ -1,5 +1,6 @@
 """Compiled fast paths of the payload codec: each message's LAYOUT is turned once into a few struct.Struct runs
-(consecutive fixed fields packed by one call), which is ~10x faster than walking the fields one by one.
+(consecutive fixed fields packed by one call), so a message costs a few calls instead of one per field
+(`python -m hapticsim.protocol.bench` prints the codec's rates).
 
 The fast path only handles the good case. On any inconsistency (a value that does not fit, a bad enum, a short
 payload, ...) codec.py re-runs the field-by-field path, which raises the CodecError naming the exact field; both
