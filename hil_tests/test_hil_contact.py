@@ -131,11 +131,10 @@ SLIDE_CASES = [
     # The sticky node hands over from node 13 (home 30,20 mm) to node 18 (30,30 mm) at the tool point
     # (30, 25) mm, the edge where the face changes too. Both equilibria are right and differ: node 18 borders
     # the ring, node 13 does not, so the step is in the technique ([0104] re-selection) on this patch, not in
-    # the bus, the hand-off or the test: the host's quasi-static reference steps 0.106 -> 0.295 N (87 % of its
-    # mean), the converged C++ core 0.106 -> 0.296 N (84 %). Measured on the bench: emulator 274 % (a 5x
-    # one-tick spike, session 1; 38 % after the emulator's session-2 fix), QEMU firmware 4 %.
+    # the bus, the hand-off or the test: the host's quasi-static reference and the converged C++ core both step
+    # there by most of the mean force. The report's slide[sticky_node] figure is each device's largest step.
     pytest.param(P.Technique.STICKY_NODE, id="sticky_node",
-                 marks=pytest.mark.xfail(reason="sticky node: a legitimate step at the node hand-over, 84-87 % of "
+                 marks=pytest.mark.xfail(reason="sticky node: a legitimate step at the node hand-over, most of "
                                          "the mean force in the converged references (see the comment)",
                                          strict=False)),
     pytest.param(P.Technique.SHRINK_FACE, id="shrink_face"),

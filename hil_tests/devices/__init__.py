@@ -152,8 +152,8 @@ class QemuDevice(DeviceUnderTest):
     name = "qemu"
     patches_known = True
     # QEMU with -icount runs below real time when the machine is loaded (CI's 2 cores also run the host
-    # side and the bridge), and every frame crosses the UART bridge twice: a reply that takes 0.1 s on an
-    # idle machine was not back within 3 s in a loaded CI run.
+    # side and the bridge), and every frame crosses the UART bridge twice: on a loaded machine a reply takes
+    # many times as long as on an idle one.
     time_scale = 3.0
 
     def __init__(self, start_point: tuple[float, float, float], loop_rate_hz: float = 10000.0) -> None:

@@ -2,7 +2,7 @@
 # The hardware-in-the-loop suite against the firmware image in QEMU (the image 50-firmware.sh just built; UART0
 # bridged to the virtual bus, UART1 the sensor link that carries the tool pose), report in build/hil-report/qemu/.
 # The emulator device is the suite's default and runs in the main pytest step of tools/run-tests (pytest.ini
-# collects hil_tests/), report in build/hil-report/emulator/; running it here too would only cost two minutes.
+# collects hil_tests/), report in build/hil-report/emulator/; running it here too would only repeat that run.
 # HIL_DEVICES="emulator qemu" runs both here (e.g. by hand). The real-bus path (--device can) needs a board; its
 # configuration parsing runs in both runs on python-can's virtual interface.
 set -euo pipefail
