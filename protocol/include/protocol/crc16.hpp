@@ -1,7 +1,7 @@
 // CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, no final xor) over multi-frame payloads.
-// Check value: crc16("123456789") == 0x29B1. Byte-wise with a 256-entry table built at compile time: 512 B of
-// flash on the board, 8x faster than the bitwise loop (protocol/bench). A 16-bit CRC detects every burst error up
-// to 16 bits and all odd bit counts in a transfer; CAN's own frame CRC already guards each frame.
+// Check value: crc16("123456789") == 0x29B1. Byte-wise with a 256-entry table built at compile time (512 B of
+// flash on the board): one look-up per byte instead of eight shift-and-xor steps. A 16-bit CRC detects every
+// burst error up to 16 bits and all odd bit counts in a transfer; CAN's own frame CRC already guards each frame.
 #pragma once
 
 #include <array>

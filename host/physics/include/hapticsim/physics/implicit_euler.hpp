@@ -4,7 +4,8 @@
 // 300); nodes outside the set are fixed boundary for the step. The sparse solve is Eigen's
 // Jacobi-preconditioned conjugate gradient (the system is symmetric positive definite once the
 // compressive geometric stiffness is clamped), with a fallback to SimplicialLDLT when CG does not
-// converge; kAuto picks CG because it measured faster on the project's meshes (see the benchmark).
+// converge; kAuto picks CG, the faster of the two on the project's meshes (bench_physics's linear-solver
+// table prints both).
 #pragma once
 
 #include <cstdint>
