@@ -7,6 +7,7 @@ add_executable(protocol_tests
   test_reassembler.cpp
   test_node_stream.cpp
   test_vectors.cpp
+  test_frame_timing.cpp
 )
 target_link_libraries(protocol_tests PRIVATE hapticsim_protocol hapticsim_warnings GTest::gtest_main)
 # toml++ is third-party: SYSTEM so its warnings do not fail our -Werror build.
@@ -17,7 +18,7 @@ endif()
 target_compile_definitions(protocol_tests PRIVATE
   HAPTICSIM_PROTOCOL_VECTORS="${PROJECT_SOURCE_DIR}/protocol/vectors/vectors.toml")
 # Two unity groups: test_reassembler.cpp and test_transport.cpp have file-local helpers of the same name.
-hapticsim_test_build(protocol_tests GROUP test_codec.cpp test_transport.cpp test_node_stream.cpp
+hapticsim_test_build(protocol_tests GROUP test_codec.cpp test_transport.cpp test_node_stream.cpp test_frame_timing.cpp
                                     GROUP test_vectors.cpp test_reassembler.cpp test_wire.cpp)
 gtest_discover_tests(protocol_tests DISCOVERY_TIMEOUT 60)
 

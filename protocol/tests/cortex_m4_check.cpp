@@ -2,6 +2,7 @@
 // builds for the board without exceptions, RTTI or heap. Instantiates the templates the firmware uses.
 #include "protocol/crc16.hpp"
 #include "protocol/error.hpp"
+#include "protocol/frame_timing.hpp"
 #include "protocol/node_stream.hpp"
 #include "protocol/reassembler.hpp"
 #include "protocol/spec_enums.hpp"
@@ -28,5 +29,6 @@ extern "C" unsigned protocol_check(const unsigned char* data, unsigned len, unsi
   (void)hp::send(ts, hp::Profile::kFd, tid, [&seen](const hp::Frame& f) { seen += f.len; });
   constexpr std::array<std::uint8_t, 9> kCheck{'1', '2', '3', '4', '5', '6', '7', '8', '9'};
   static_assert(hp::crc16(kCheck) == 0x29B1, "CRC-16/CCITT-FALSE check value");
+  static_assert(hp::worst_case_frame_bits(64, true, true).total() == 33 + 679, "FD frame bits");
   return seen;
 }
