@@ -6,7 +6,7 @@ add_library(hapticsim_vbus STATIC
   src/server.cpp
 )
 target_include_directories(hapticsim_vbus PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(hapticsim_vbus PUBLIC hapticsim_transport PRIVATE hapticsim_warnings)
+target_link_libraries(hapticsim_vbus PUBLIC hapticsim_transport hapticsim_protocol PRIVATE hapticsim_warnings)
 
 add_executable(hapticsim-vbus src/main.cpp)
 target_link_libraries(hapticsim-vbus PRIVATE hapticsim_vbus hapticsim_warnings)

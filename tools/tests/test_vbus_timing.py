@@ -40,8 +40,9 @@ def worst_case_ns(m: can.Message, nominal: int, data_rate: int) -> int:
     stuff_arb = (arb - 1) // 4
     stuff_data = (dynamic - 1) // 4 - stuff_arb
     field = 4 + (17 if n <= 16 else 21)
-    data_bits = 5 + 8 * n + stuff_data + field + 1 + field // 4
-    nominal_bits = arb + stuff_arb + 13
+    # Stuff count and CRC with their fixed stuff bits, then the CRC delimiter, in the data phase.
+    data_bits = 5 + 8 * n + stuff_data + field + 1 + field // 4 + 1
+    nominal_bits = arb + stuff_arb + 12
     if not m.bitrate_switch:
         return (nominal_bits + data_bits) * 1_000_000_000 // nominal
     return nominal_bits * 1_000_000_000 // nominal + data_bits * 1_000_000_000 // data_rate

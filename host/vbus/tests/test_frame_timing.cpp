@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <initializer_list>
 #include <random>
 
@@ -72,11 +73,11 @@ TEST(FrameTiming, FdFieldsAndBitRateSwitch) {
   for (const std::uint8_t n : std::initializer_list<std::uint8_t>{0, 8, 12, 16, 20, 32, 64}) {
     const CanFrame f = frame(0x123, n, kFlagFd | kFlagBrs);
     const FrameBits b = frame_bits(f, Stuffing::kNone);
-    // Arbitration phase SOF, 11 id, RRS, IDE, FDF, res, BRS = 17 bits plus the 13-bit tail at the nominal rate.
-    EXPECT_EQ(b.nominal_bits, 17u + 13u);
-    // Data phase: ESI, DLC, data, stuff count + CRC-17/21 with fixed stuff bits (1 + field / 4).
+    // Nominal rate: SOF, 11 id, RRS, IDE, FDF, res, BRS = 17 bits, then ACK slot, ACK delimiter, EOF, IFS = 12.
+    EXPECT_EQ(b.nominal_bits, 17u + 12u);
+    // Data phase: ESI, DLC, data, stuff count + CRC-17/21 with fixed stuff bits (1 + field / 4), CRC delimiter.
     const std::uint32_t field = 4u + (n <= 16 ? 17u : 21u);
-    EXPECT_EQ(b.data_bits, 5u + 8u * n + field + 1u + field / 4u) << int(n);
+    EXPECT_EQ(b.data_bits, 5u + 8u * n + field + 1u + field / 4u + 1u) << int(n);
     const BusTiming t{1'000'000, 5'000'000, Stuffing::kNone};
     EXPECT_EQ(frame_duration_ns(f, t), bits_to_ns(b.nominal_bits, 1'000'000) + bits_to_ns(b.data_bits, 5'000'000));
     // Without BRS the whole frame goes at the nominal rate.
@@ -85,7 +86,26 @@ TEST(FrameTiming, FdFieldsAndBitRateSwitch) {
     EXPECT_EQ(slow.nominal_bits, b.total());
   }
   // Extended FD: 36 arbitration bits.
-  EXPECT_EQ(frame_bits(frame(0x1234567, 8, kFlagFd | kFlagBrs | kFlagExtended), Stuffing::kNone).nominal_bits, 36u + 13u);
+  EXPECT_EQ(frame_bits(frame(0x1234567, 8, kFlagFd | kFlagBrs | kFlagExtended), Stuffing::kNone).nominal_bits, 36u + 12u);
+}
+
+TEST(FrameTiming, AdapterPassesTheFrameToTheModel) {
+  // The CanFrame's flags and data reach protocol::frame_bits. With 64 bytes the DLC is 1111, so BRS, ESI = 1 and
+  // the DLC make six equal bits (one stuff bit more than with ESI = 0); 0x55 data needs no stuff bits.
+  namespace hp = hapticsim::protocol;
+  CanFrame f = frame(0, 64, kFlagFd | kFlagBrs);
+  const std::array<std::uint8_t, 64> zeros{};
+  hp::FrameFormat fmt;
+  fmt.fd = fmt.brs = true;
+  const FrameBits plain = frame_bits(f, Stuffing::kExact);
+  EXPECT_EQ(plain, hp::frame_bits(fmt, 64, zeros, Stuffing::kExact));
+  f.flags |= kFlagEsi;
+  fmt.esi = true;
+  const FrameBits esi = frame_bits(f, Stuffing::kExact);
+  EXPECT_EQ(esi, hp::frame_bits(fmt, 64, zeros, Stuffing::kExact));
+  EXPECT_EQ(esi.stuff_bits, plain.stuff_bits + 1);
+  f.data.fill(0x55);
+  EXPECT_LT(frame_bits(f, Stuffing::kExact).stuff_bits, esi.stuff_bits);
 }
 
 TEST(FrameTiming, DesignBudgetFdCarries90BytesInTwoFrames) {
@@ -121,14 +141,4 @@ TEST(FrameTiming, ArbitrationKeyFollowsWireOrder) {
   EXPECT_LT(arbitration_key(frame(0x0FFu << 18, 0, kFlagExtended)), arbitration_key(frame(0x100, 0)));
   // Between extended frames the extension bits decide.
   EXPECT_LT(arbitration_key(frame(0x1000, 0, kFlagExtended)), arbitration_key(frame(0x1001, 0, kFlagExtended)));
-}
-
-TEST(FrameTiming, Crc15CheckValue) {
-  // CRC-15/CAN check value over the ASCII bytes "123456789" is 0x059E.
-  std::uint8_t bits[72];
-  const char* s = "123456789";
-  for (int i = 0; i < 9; ++i) {
-    for (int b = 0; b < 8; ++b) bits[i * 8 + b] = static_cast<std::uint8_t>((s[i] >> (7 - b)) & 1);
-  }
-  EXPECT_EQ(crc15(bits, 72), 0x059E);
 }
