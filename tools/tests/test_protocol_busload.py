@@ -3,6 +3,11 @@ of its frame counts with the codec's actual segmentation."""
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+from pathlib import Path
+
 import pytest
 
 from hapticsim import protocol as p
@@ -29,6 +34,34 @@ def test_fd_frame_lengths() -> None:
         busload.fd_frame_bits(13)
     times = [busload.frame_time_us(n, True, 1e6, 5e6) for n in busload.FD_LENGTHS]
     assert times == sorted(times)
+
+
+def _frame_table_binary() -> Path | None:
+    """``$HAPTICSIM_FRAME_TABLE_BIN`` if set, else the first built ``protocol_frame_table`` under the build dirs."""
+    env = os.environ.get("HAPTICSIM_FRAME_TABLE_BIN")
+    if env:
+        return Path(env)
+    root = busload.FRAME_BITS_TABLE.parents[2]
+    for d in ("build/host", "build/host-debug"):
+        path = root / d / "protocol" / "tools" / "protocol_frame_table"
+        if path.is_file() and os.access(path, os.X_OK):
+            return path
+    return None
+
+
+def test_every_length_matches_the_cpp_model() -> None:
+    binary = _frame_table_binary()
+    if binary is None:
+        pytest.skip("protocol_frame_table is not built (cmake --build --preset host), or set HAPTICSIM_FRAME_TABLE_BIN")
+    printed = subprocess.run([str(binary)], check=True, capture_output=True, text=True).stdout
+    assert printed == busload.FRAME_BITS_TABLE.read_text(), "stale table: regenerate with protocol_frame_table"
+    cpp = json.loads(printed)
+    for n in range(9):
+        assert busload.classic_frame_bits(n) == cpp["classic"]["nominal_bits"][n], n
+    for n in range(65):
+        # A length between CAN FD data lengths is sent padded to the next one.
+        assert busload.fd_frame_bits(busload.fd_round_up(n)) == (cpp["fd_brs"]["nominal_bits"][n],
+                                                                 cpp["fd_brs"]["data_bits"][n]), n
 
 
 @pytest.mark.parametrize("name", sorted(p.PROFILES))

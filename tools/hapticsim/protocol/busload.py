@@ -1,12 +1,9 @@
 """Bus-load calculator: the share of bus time each profile's streams take, with worst-case bit stuffing.
 
-Frame lengths (ISO 11898-1:2015, base 11-bit format):
-- classic: 47 fixed bits + 8n data bits + floor((34 + 8n - 1) / 4) stuff bits (SOF..CRC are stuffed; at worst one
-  stuff bit after the first 5 equal bits and then every 4), all at the nominal rate. n=8 gives the textbook 135.
-- CAN FD with bit-rate switch: SOF..BRS (17 bits) plus ACK, delimiter, EOF and IFS (12 bits) at the nominal rate;
-  ESI, DLC, data, the stuff-count field (4), CRC-17 (n <= 16) or CRC-21 with its fixed stuff bits (one per 4 bits:
-  6 or 7) and the CRC delimiter at the data rate. Dynamic stuffing at worst floor((L - 1) / 4) over SOF..data,
-  of which floor(16 / 4) = 4 fall in the arbitration part.
+Frame lengths come from the project's one frame-time model, protocol/include/protocol/frame_timing.hpp, through
+the table its tool prints (protocol/generated/frame_bits.json, regenerated with `protocol_frame_table` and checked
+fresh by ctest and tools/ci.d/10-protocol.sh): worst-case bits of a standard-id data frame per data length, for
+classic CAN (all at the nominal rate) and CAN FD with bit rate switch (nominal and data phase).
 
 Run `python -m hapticsim.protocol.busload` for the table of every profile (the same table is in protocol/README.md).
 """
@@ -14,8 +11,10 @@ Run `python -m hapticsim.protocol.busload` for the table of every profile (the s
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Mapping, Optional, Sequence
 
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
@@ -31,23 +30,25 @@ def fd_round_up(n: int) -> int:
     raise ValueError(f"CAN FD frame holds at most 64 bytes, got {n}")
 
 
+FRAME_BITS_TABLE = Path(__file__).resolve().parents[3] / "protocol" / "generated" / "frame_bits.json"
+_BITS = json.loads(FRAME_BITS_TABLE.read_text())
+_CLASSIC_BITS: tuple[int, ...] = tuple(_BITS["classic"]["nominal_bits"])
+_FD_BITS: tuple[tuple[int, int], ...] = tuple(zip(_BITS["fd_brs"]["nominal_bits"], _BITS["fd_brs"]["data_bits"]))
+
+
 def classic_frame_bits(n: int) -> int:
+    """Worst-case bits of a classic frame with n data bytes (0..8), intermission included."""
     if not 0 <= n <= 8:
         raise ValueError(f"classic CAN frame holds 0..8 bytes, got {n}")
-    return 47 + 8 * n + (34 + 8 * n - 1) // 4
+    return _CLASSIC_BITS[n]
 
 
 def fd_frame_bits(n: int) -> tuple[int, int]:
-    """(bits at the nominal rate, bits at the data rate) of a CAN FD frame with n data bytes (n a valid length)."""
+    """(bits at the nominal rate, bits at the data rate) of a CAN FD frame with bit rate switch and n data bytes
+    (n a valid length), worst-case stuffing, intermission included."""
     if n not in FD_LENGTHS:
         raise ValueError(f"{n} is not a CAN FD data length (expected one of {FD_LENGTHS})")
-    dyn_total = (17 + 5 + 8 * n - 1) // 4
-    arb_stuff = (17 - 1) // 4
-    crc = 17 if n <= 16 else 21
-    fixed_stuff = math.ceil((4 + crc) / 4)
-    nominal = 17 + arb_stuff + 12
-    data = 5 + 8 * n + (dyn_total - arb_stuff) + 4 + crc + fixed_stuff + 1
-    return nominal, data
+    return _FD_BITS[n]
 
 
 def frame_time_us(n: int, fd: bool, nominal_bitrate: float, data_bitrate: float) -> float:
