@@ -1,10 +1,18 @@
-# hapticsim: the host simulator application (issue 10) and its library.
+# hapticsim: the host simulator application and its library.
 add_library(hapticsim_app STATIC
   src/options.cpp
   src/capabilities.cpp
+  src/bus_time.cpp
+  src/board_link.cpp
+  src/mesh_physics.cpp
+  src/scene_contact.cpp
   src/patch_builder.cpp
-  src/contact_finder.cpp
+  src/patch_manager.cpp
+  src/cut_driver.cpp
+  src/force_error_meter.cpp
+  src/state_feed.cpp
   src/host_session.cpp
+  src/run_summary.cpp
 )
 target_include_directories(hapticsim_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hapticsim_app
@@ -18,13 +26,13 @@ add_executable(hapticsim_app_tests
   tests/test_options.cpp
   tests/test_capabilities.cpp
   tests/test_patch_builder.cpp
-  tests/test_contact_finder.cpp
+  tests/test_scene_contact.cpp
   tests/test_host_session.cpp
 )
 target_link_libraries(hapticsim_app_tests PRIVATE hapticsim_app hapticsim_warnings GTest::gtest_main)
 hapticsim_test_build(hapticsim_app_tests OWN_PCH
   GROUP tests/test_options.cpp tests/test_capabilities.cpp tests/test_patch_builder.cpp
-  GROUP tests/test_contact_finder.cpp tests/test_host_session.cpp)
+  GROUP tests/test_scene_contact.cpp tests/test_host_session.cpp)
 gtest_discover_tests(hapticsim_app_tests DISCOVERY_TIMEOUT 60)
 
 # Benchmarks are never run by ctest (project rule); a tiny harness that prints a table.

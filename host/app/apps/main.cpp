@@ -8,7 +8,7 @@
 #include <iostream>
 #include <memory>
 
-#include "hapticsim/app/contact_finder.hpp"
+#include "hapticsim/app/scene_contact.hpp"
 #include "hapticsim/app/host_session.hpp"
 #include "hapticsim/dds/state_publisher.hpp"
 #include "hapticsim/mesh/scene.hpp"

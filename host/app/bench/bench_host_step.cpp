@@ -1,6 +1,6 @@
-// The host step's time broken down (issue 10 item 7) at 1 kHz on 10k- and 100k-node grids: contact search
-// (the free-tool search: the ContactFinder broad phase, with the brute-force line test over every face
-// as its baseline in the same run, and the broad phase's refit, which the host runs at 10 Hz), propagation (block 310 displace of a 12-node patch + one step
+// The host step's time broken down at 1 kHz on 10k- and 100k-node grids: contact search
+// (the free-tool search: SceneContact, the running host's broad phase, with the brute-force line test over
+// every face as its baseline in the same run, and the broad phase's refit, which the host runs at 10 Hz), propagation (block 310 displace of a 12-node patch + one step
 // of loop 301 on the active set), bus I/O (a patch_state update decoded from a loopback transport and a
 // ring update encoded and sent), DDS (one positions sample; the host sends it at 60 Hz, so its per-step
 // share is 60/1000 of that). Baseline measured in the same run: one propagation step in full-mesh mode
@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "hapticsim/app/contact_finder.hpp"
+#include "hapticsim/app/scene_contact.hpp"
 #include "hapticsim/app/patch_builder.hpp"
 #include "hapticsim/dds/state_publisher.hpp"
 #include "hapticsim/mesh/build.hpp"
@@ -75,23 +75,31 @@ Row run(unsigned side, dds::StatePublisher* pub) {
   physics::Propagator full(sys_full, pf);
 
   const mesh::Vec3d tool{0.001, 0.0013, 0.004};
-  const auto hit = app::find_contact(objects, tool, {0, 0, 1}, 0.006, 0.02);
+  const mesh::Vec3d up{0, 0, 1};
+  std::vector<std::span<const mesh::Vec3d>> views{std::span<const mesh::Vec3d>(sys.position)};
+  mesh::Scene scene;
+  scene.objects = objects;
+  app::SceneContact search;
+  search.build(scene, views);
+  const auto hit = search.find(tool, up, 0.02, 0.006);
   app::PatchBuilder builder;
   const auto patch = builder.build(m, hit.hit ? hit.face : 0, {1, protocol::feature_bits::kPushFace, 0, 0});
   std::vector<std::uint32_t> ids(patch.board_nodes.begin(), patch.board_nodes.end());
   std::vector<physics::Vec3d> pos(ids.size());
 
   Row r{m.node_count(), 0, 0, 0, 0, 0, 0, 0, 0};
-  std::vector<std::span<const mesh::Vec3d>> views{std::span<const mesh::Vec3d>(sys.position)};
-  app::ContactFinder finder;
-  finder.build(objects, views);
   // The free tool wanders over the grid: a different query point each call.
   auto wander = [&](int i) { return tool + mesh::Vec3d{0.0007 * (i % 37), 0.0005 * (i % 53), 0}; };
-  r.contact = median_us(401, [&](int i) { (void)finder.find(objects, views, wander(i), {0, 0, 1}, 0.006, 0.02); });
-  (void)finder.find(objects, views, tool, {0, 0, 1}, 0.006, 0.02);
-  r.candidates = finder.last_candidates();
-  r.brute = median_us(21, [&](int i) { (void)app::find_contact(objects, views, wander(i), {0, 0, 1}, 0.006, 0.02); });
-  r.refit = median_us(21, [&](int) { finder.refit(0, views[0]); });
+  r.contact = median_us(401, [&](int i) { (void)search.find(wander(i), up, 0.02, 0.006); });
+  (void)search.find(tool, up, 0.02, 0.006);
+  r.candidates = search.last_candidates();
+  std::vector<contact::Triangle> tris;
+  for (const auto& f : m.face_nodes) {
+    tris.push_back({static_cast<std::int32_t>(f[0]), static_cast<std::int32_t>(f[1]), static_cast<std::int32_t>(f[2])});
+  }
+  const contact::SurfaceView view{sys.position, tris};
+  r.brute = median_us(21, [&](int i) { (void)contact::find_contact_brute(view, wander(i), up, 0.02, nullptr, 0.006); });
+  r.refit = median_us(21, [&](int) { search.refit(); });
   auto press = [&](int i) {
     const double depth = 0.002 * std::min(1.0, (i + 1) / 200.0);  // a press ramp over 200 ms
     for (std::size_t k = 0; k < ids.size(); ++k) pos[k] = m.home[ids[k]] - physics::Vec3d{0, 0, k < 3 ? depth : depth * 0.5};

@@ -44,9 +44,16 @@ Requirements requirements_of(const mesh::Scene& scene, const std::string& tool_n
   }
   const mesh::ToolSpec& t = scene.tools[r.tool];
   r.contact = scene.has_feature("contact") || scene.has_feature("haptics");
-  if (t.technique == "sticky_node") r.features |= fb::kStickyNode;
-  else if (t.technique == "shrink_face") r.features |= fb::kShrinkFace;
-  else r.features |= fb::kPushFace;
+  if (t.technique == "sticky_node") {
+    r.features |= fb::kStickyNode;
+    r.technique = core::Technique::kStickyNode;
+  } else if (t.technique == "shrink_face") {
+    r.features |= fb::kShrinkFace;
+    r.technique = core::Technique::kShrinkFace;
+  } else {
+    r.features |= fb::kPushFace;
+    r.technique = core::Technique::kPushFace;
+  }
   bool cut_material = false;
   bool friction_material = false;
   for (const auto& o : scene.objects) {

@@ -9,11 +9,12 @@
 
 namespace hapticsim::contact {
 
-ContactHit test_face(const SurfaceView& s, std::int32_t face, const Vec3& tool_point, const Vec3& axis, double reach) {
+ContactHit test_face(const SurfaceView& s, std::int32_t face, const Vec3& tool_point, const Vec3& axis, double reach,
+                     double approach) {
   const Triangle& t = s.triangles[static_cast<std::size_t>(face)];
   const auto h = core::intersect_line_triangle(tool_point, axis, s.positions[static_cast<std::size_t>(t[0])],
                                                s.positions[static_cast<std::size_t>(t[1])],
-                                               s.positions[static_cast<std::size_t>(t[2])], 0.0, reach,
+                                               s.positions[static_cast<std::size_t>(t[2])], -approach, reach,
                                                core::FaceSide::kAlongNormal);
   ContactHit r;
   if (!h.hit) return r;
@@ -26,14 +27,17 @@ ContactHit test_face(const SurfaceView& s, std::int32_t face, const Vec3& tool_p
 }
 
 namespace {
-// Nearest along the axis; ties (a line through a shared edge cannot tie: watertight) by face id.
+// Nearest to the tool point along the axis (|t|: faces ahead of a free tool count with approach > 0); ties (a
+// line through a shared edge or node) by face id, so the broad phase picks what the brute force picks.
 void keep_nearest(ContactHit& best, const ContactHit& h) {
-  if (h.hit && (!best.hit || h.t < best.t || (h.t == best.t && h.face < best.face))) best = h;
+  if (!h.hit) return;
+  const double a = std::abs(h.t), b = std::abs(best.t);
+  if (!best.hit || a < b || (a == b && h.face < best.face)) best = h;
 }
 }  // namespace
 
 ContactHit find_contact_brute(const SurfaceView& s, const Vec3& tool_point, const Vec3& axis, double reach,
-                              const Aabb* box) {
+                              const Aabb* box, double approach) {
   ContactHit best;
   for (std::size_t f = 0; f < s.triangles.size(); ++f) {
     if (box != nullptr) {
@@ -42,7 +46,7 @@ ContactHit find_contact_brute(const SurfaceView& s, const Vec3& tool_point, cons
       for (const std::int32_t n : t) any = any || box->contains(s.positions[static_cast<std::size_t>(n)]);
       if (!any) continue;
     }
-    keep_nearest(best, test_face(s, static_cast<std::int32_t>(f), tool_point, axis, reach));
+    keep_nearest(best, test_face(s, static_cast<std::int32_t>(f), tool_point, axis, reach, approach));
   }
   return best;
 }
@@ -79,7 +83,7 @@ void ContactSearch::build_grid(const SurfaceView& s, double cell_size) {
 void ContactSearch::refit(const SurfaceView& s) { grid_.build(s.positions, grid_.cell_size()); }
 
 ContactHit ContactSearch::find(const SurfaceView& s, const Aabb& box, const Vec3& tool_point, const Vec3& axis,
-                               double reach) {
+                               double reach, double approach) {
   cand_nodes_.clear();
   cand_faces_.clear();
   grid_.query(box, cand_nodes_);  // block 520: list 502
@@ -93,26 +97,9 @@ ContactHit ContactSearch::find(const SurfaceView& s, const Aabb& box, const Vec3
       if (face_stamp_[static_cast<std::size_t>(f)] == stamp_) continue;
       face_stamp_[static_cast<std::size_t>(f)] = stamp_;
       cand_faces_.push_back(f);
-      keep_nearest(best, test_face(s, f, tool_point, axis, reach));
+      keep_nearest(best, test_face(s, f, tool_point, axis, reach, approach));
     }
   }
-  return best;
-}
-
-ContactHit FaceTracker::track(const SurfaceView& s, const FaceAdjacency& adj, std::int32_t current,
-                              const Vec3& tool_point, const Vec3& axis, double reach) {
-  ContactHit best;
-  if (current < 0 || static_cast<std::size_t>(current) >= s.triangles.size()) return best;
-  best = test_face(s, current, tool_point, axis, reach);
-  if (best.hit) return best;
-  for (int k = 0; k < 3; ++k) {  // edge neighbours ([0109])
-    const std::int32_t g = adj.edge_neighbour(current, k);
-    if (g >= 0) keep_nearest(best, test_face(s, g, tool_point, axis, reach));
-  }
-  if (best.hit) return best;
-  scratch_.clear();  // node neighbours ([0110])
-  adj.node_neighbours(s.triangles, current, scratch_);
-  for (const std::int32_t g : scratch_) keep_nearest(best, test_face(s, g, tool_point, axis, reach));
   return best;
 }
 

@@ -107,29 +107,44 @@ TEST(Adjacency, EdgeAndNodeNeighbours) {
   EXPECT_EQ(boundary, 4 * 8);  // the open border of an 8 x 8 grid
 }
 
-TEST(FaceTracker, FollowsTheToolAcrossFacesAndLosesItAboveTheSurface) {
-  const tm_::Surface s = tm_::bumpy_grid(10, 0.01, 0.0, 5);
+TEST(ContactSearch, ApproachFindsTheFaceAheadOfAFreeToolAndTheNearestWins) {
+  const tm_::Surface s = tm_::bumpy_grid(10, 0.01, 0.001, 5);
   const hcn::SurfaceView view{s.p, s.t};
   hcn::ContactSearch search;
   search.build(view);
-  hcn::FaceTracker tracker;
   const Vec3 up{0, 0, 1};
-  Vec3 tip{0.031, 0.042, -0.02};
-  const hcn::Aabb box{tip - Vec3{0.01, 0.01, 0.03}, tip + Vec3{0.01, 0.01, 0.03}};
-  auto hit = search.find(view, box, tip, up, 0.1);
-  ASSERT_TRUE(hit.hit);
-  int changes = 0;
+  // About 7 mm above the surface: no contact, but a face within 10 mm ahead.
+  const Vec3 tip{0.031, 0.042, 0.004 + 0.002};
+  const hcn::Aabb box{tip - Vec3{0.02, 0.02, 0.02}, tip + Vec3{0.02, 0.02, 0.02}};
+  EXPECT_FALSE(search.find(view, box, tip, up, 0.02).hit);
+  const auto ahead = search.find(view, box, tip, up, 0.02, 0.01);
+  ASSERT_TRUE(ahead.hit);
+  EXPECT_LT(ahead.t, 0.0);
+  EXPECT_EQ(ahead.face, hcn::find_contact_brute(view, tip, up, 0.02, nullptr, 0.01).face);
+  EXPECT_FALSE(search.find(view, box, tip, up, 0.02, 0.001).hit);  // not that close
+  // Pressed in: the face just above the tool point (smallest |t|), not one further along the line.
+  const Vec3 in{0.031, 0.042, -0.003};
+  const auto pressed = search.find(view, box, in, up, 0.02, 0.01);
+  ASSERT_TRUE(pressed.hit);
+  EXPECT_GT(pressed.t, 0.0);
+  EXPECT_EQ(pressed.face, hcn::find_contact_brute(view, in, up, 0.02).face);
+  // Random points and approach ranges: the grid search equals the brute force over every face.
+  std::uint32_t r = 12345u;
+  auto uni = [&r](double lo, double hi) {
+    r = r * 1664525u + 1013904223u;
+    return lo + (hi - lo) * static_cast<double>(r >> 8) / 16777216.0;
+  };
   for (int k = 0; k < 200; ++k) {
-    tip.x += 0.0002;  // 4 cm across
-    const auto next = tracker.track(view, search.adjacency(), hit.face, tip, up, 0.1);
-    ASSERT_TRUE(next.hit) << k;
-    EXPECT_EQ(next.face, hcn::find_contact_brute(view, tip, up, 0.1).face);
-    changes += next.face != hit.face;
-    hit = next;
+    const Vec3 p{uni(0.0, 0.09), uni(0.0, 0.09), uni(-0.01, 0.01)};
+    const double approach = uni(0.0, 0.008);
+    const hcn::Aabb b{p - Vec3{0.03, 0.03, 0.03}, p + Vec3{0.03, 0.03, 0.03}};
+    const auto g = search.find(view, b, p, up, 0.02, approach);
+    const auto f = hcn::find_contact_brute(view, p, up, 0.02, nullptr, approach);
+    ASSERT_EQ(g.hit, f.hit) << k;
+    if (g.hit) {
+      EXPECT_EQ(g.face, f.face) << k;
+    }
   }
-  EXPECT_GT(changes, 6);
-  tip.z = 0.5;
-  EXPECT_FALSE(tracker.track(view, search.adjacency(), hit.face, tip, up, 0.1).hit);
 }
 
 TEST(Validation, BadSurfacesNameFileFieldIndexValueAndExpectation) {

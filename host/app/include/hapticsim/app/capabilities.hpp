@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <string>
 
+#include "core/contact_technique.hpp"
 #include "hapticsim/mesh/scene.hpp"
 #include "protocol/spec_messages.hpp"
 
@@ -15,6 +16,7 @@ struct Requirements {
   bool contact = false;        // the scene has tools and the "contact" feature: run contact search
   bool cutting = false;        // the tool cuts and some material has a threshold
   bool friction = false;       // some material has a friction coefficient
+  core::Technique technique = core::Technique::kStickyNode;  // the driven tool's ([0087]-[0101])
 };
 
 // Throws std::invalid_argument naming the scene file and the tool when `tool_name` is not one of the scene's.

@@ -1,7 +1,8 @@
-// The host side of one run (issue 10 item 1): handshake and capability check, then the loop over the
-// board's streams -- global contact search while free (method 500), patch download and hand-off, the
-// patch state taken as the originally displaced nodes and propagated through the whole mesh (method 300,
-// Fig. 6), ring updates back to the board, cut events, faults and reconnects -- and the DDS state.
+// The host side of one run: the board link (handshake, capability check, heartbeat, arm; board_link.hpp), the
+// whole mesh's physics (method 300, Fig. 6; mesh_physics.hpp), method 500 while the tool is free
+// (scene_contact.hpp), the board's patch with its downloads, hand-offs, state stream and ring updates
+// (patch_manager.hpp), cuts (cut_driver.hpp), the force error against a full-mesh reference
+// (force_error_meter.hpp) and the DDS state (state_feed.hpp), wired by the board's messages.
 //
 // Single-threaded and poll driven: every wait is Transport::poll, so a stop request (a flag set by a
 // signal handler) ends the run within one poll period. Per-step work is O(patch + active nodes); the
@@ -15,8 +16,8 @@
 
 #include "hapticsim/app/capabilities.hpp"
 #include "hapticsim/app/options.hpp"
-#include "hapticsim/app/patch_builder.hpp"
 #include "hapticsim/app/run_stats.hpp"
+#include "hapticsim/app/session_error.hpp"
 #include "hapticsim/mesh/scene.hpp"
 #include "transport/transport.hpp"
 
@@ -25,11 +26,6 @@ class StatePublisher;
 }
 
 namespace hapticsim::app {
-
-class SessionError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 class HostSession {
  public:

@@ -5,8 +5,11 @@
 //              (core/line_triangle.hpp) along the tool axis from the tool point. A contact event
 //              ([0079]) is a face the axis leaves the surface through (outward normal along the
 //              axis) with the tool point on or inside it (0 <= t <= reach); the nearest such face is
-//              the current contact face and the crossing the tool-mesh intersection point 506;
-//   block 540: see FaceTracker.
+//              the current contact face and the crossing the tool-mesh intersection point 506. A
+//              search with `approach` > 0 also takes faces up to that far ahead of a free tool point
+//              (-approach <= t < 0), so a patch can reach the board before the tool touches; the face
+//              nearest the tool point (smallest |t|) wins;
+//   block 540 (face tracking in contact) is the core's, on the patch (core/face_tracking.hpp).
 // Cost of a search: a grid query plus O(candidate faces) line tests; no allocation once warm.
 #pragma once
 
@@ -29,13 +32,15 @@ struct ContactHit {
   Vec3 point{};           // tool-mesh intersection point 506
 };
 
-// The block 530 test on one face.
-ContactHit test_face(const SurfaceView& s, std::int32_t face, const Vec3& tool_point, const Vec3& axis, double reach);
+// The block 530 test on one face: the line through the tool point along the unit axis (tool point -> handle)
+// crosses it, leaving the surface (outward normal along the axis), at -approach <= t <= reach.
+ContactHit test_face(const SurfaceView& s, std::int32_t face, const Vec3& tool_point, const Vec3& axis, double reach,
+                     double approach = 0);
 
 // Brute force over every face (the reference the broad phase must equal, and the benchmark
 // baseline). If `box` is given only faces with a corner inside it count, as in blocks 520-530.
 ContactHit find_contact_brute(const SurfaceView& s, const Vec3& tool_point, const Vec3& axis, double reach,
-                              const Aabb* box = nullptr);
+                              const Aabb* box = nullptr, double approach = 0);
 
 class ContactSearch {
  public:
@@ -50,7 +55,10 @@ class ContactSearch {
   void refit(const SurfaceView& s);
 
   // Blocks 520-530 for a box around the tool point. Also fills candidate_nodes()/candidate_faces().
-  ContactHit find(const SurfaceView& s, const Aabb& box, const Vec3& tool_point, const Vec3& axis, double reach);
+  // The box must hold a corner of every face the searched piece of the line can cross (the grid holds the
+  // positions of the last build or refit).
+  ContactHit find(const SurfaceView& s, const Aabb& box, const Vec3& tool_point, const Vec3& axis, double reach,
+                  double approach = 0);
 
   std::span<const std::int32_t> candidate_nodes() const { return cand_nodes_; }
   std::span<const std::int32_t> candidate_faces() const { return cand_faces_; }
@@ -67,18 +75,6 @@ class ContactSearch {
   std::vector<std::int32_t> cand_nodes_, cand_faces_;
   std::vector<std::uint32_t> face_stamp_;
   std::uint32_t stamp_ = 0;
-};
-
-// Block 540 on the whole mesh ([0084], [0108]-[0110]): the current contact face, then its edge
-// neighbours, then its node neighbours, on the positions given (home positions for sticky node and
-// shrink face, current ones for push face). Returns no hit when contact ended there.
-class FaceTracker {
- public:
-  ContactHit track(const SurfaceView& s, const FaceAdjacency& adj, std::int32_t current, const Vec3& tool_point,
-                   const Vec3& axis, double reach);
-
- private:
-  std::vector<std::int32_t> scratch_;
 };
 
 }  // namespace hapticsim::contact

@@ -157,7 +157,6 @@ class ContactWorld {
 
   SpringMesh& mesh_;
   ContactSearch search_;
-  FaceTracker tracker_;
   Propagate propagate_;
   PropagateWithEvent propagate_ev_;
   std::vector<std::int32_t> held_list_;

@@ -1,0 +1,53 @@
+// Cuts in the running host ([0112]-[0127], Figs. 18A-19H): host/cutting's face subdivision, one CutSession per
+// cuttable object (a material with a cut threshold) when the driven tool cuts; nothing otherwise.
+//   begin():   the board's cut_start (or face_transition) on the face under its tool point;
+//   advance(): every tool sample that moved 0.2 mm while the board reports cutting (shorter steps are merged
+//              with the next: the same cut path with fewer mesh syncs); 50 samples in a row without the
+//              board's cutting flag end the cut (a re-downloaded patch restarts the board's cut decision, so
+//              a few such samples are normal right after one);
+//   end():     the board's cut_stop, or contact lost.
+// Each returns whether the object's topology changed; the caller then rebuilds what depends on it.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "hapticsim/app/capabilities.hpp"
+#include "hapticsim/app/mesh_physics.hpp"
+#include "hapticsim/app/run_stats.hpp"
+#include "hapticsim/cutting/session.hpp"
+#include "hapticsim/mesh/scene.hpp"
+
+namespace hapticsim::app {
+
+class CutDriver {
+ public:
+  CutDriver(mesh::Scene& scene, MeshPhysics& physics, const Requirements& req, RunStats& st);
+
+  [[nodiscard]] bool cuttable(std::size_t o) const { return o < cut_.size() && cut_[o] != nullptr; }
+  [[nodiscard]] bool active(std::size_t o) const { return cuttable(o) && cut_[o]->active(); }
+
+  bool begin(std::size_t o, mesh::Index face, const mesh::Vec3d& tool_point);
+  bool advance(std::size_t o, bool board_cutting, const mesh::Vec3d& tool_point);
+  bool end(std::size_t o);
+
+  // The nodes the last call created or moved: the originally displaced nodes of method 300 ([0115]).
+  [[nodiscard]] std::span<const mesh::Index> displaced_nodes(std::size_t o) const;
+  // The faces of the running cut's region (the patch goes there when the tool is over none).
+  [[nodiscard]] std::span<const mesh::Index> current_faces(std::size_t o) const;
+
+ private:
+  // The counts the physics and search were built for differ from the mesh's, or the call made transitions.
+  bool changed(std::size_t o, std::size_t faces_before, std::size_t nodes_before, std::size_t transitions) const;
+
+  mesh::Scene& scene_;
+  MeshPhysics& physics_;
+  RunStats& st_;
+  std::vector<std::unique_ptr<cutting::CutSession>> cut_;
+  mesh::Vec3d last_point_{};
+  int samples_not_cutting_ = 0;
+  bool changed_in_cut_ = false;  // the running cut changed the topology: its end is published again
+};
+
+}  // namespace hapticsim::app

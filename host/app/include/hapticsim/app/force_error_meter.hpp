@@ -1,0 +1,82 @@
+// The force error of a run: every board force report against a full-mesh reference at the same board tick.
+//
+// The reference is a second copy of each object's physics in which only the nodes the board's technique holds
+// are held, at their streamed positions; every other node (the board's level-one nodes and ring included) is
+// free and relaxes under method 300, converged further than the host's own propagation (0.1 nm per step). The
+// held nodes and the combination of their forces are the core's block 610 and 650 (core/contact_technique.hpp,
+// core/haptic_force.hpp): the sticky node nearest the tool line's crossing of the board's contact face on home
+// positions ([0104], [0108]), or the three face nodes combined by core::default_combine. A board that renders
+// only the normal component is compared with the reference's normal component.
+//
+// The board sends its force report and then the patch state of the same tick; the report waits for that
+// state. Reports while cutting ([0112]: the cut's give) or saturated are left out and counted. The force step
+// at each hand-off is the first report after the new patch streams against the last one before it was sent.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hapticsim/app/capabilities.hpp"
+#include "hapticsim/app/mesh_physics.hpp"
+#include "hapticsim/app/patch_manager.hpp"
+#include "hapticsim/app/run_stats.hpp"
+#include "protocol/spec_messages.hpp"
+
+namespace hapticsim::app {
+
+class ForceErrorMeter {
+ public:
+  static constexpr double kMinDisplacement = 1e-10;  // m per step below which a reference node stops ([0060])
+  static constexpr int kSettleSteps = 64;            // reference steps when the held set changes
+
+  // Builds the reference physics when the scene has contact. `force_log`: a CSV of every aligned sample
+  // (empty: none; SessionError when it cannot be written).
+  ForceErrorMeter(mesh::Scene& scene, const Requirements& req, const std::string& force_log, RunStats& st);
+
+  void rebuild(std::size_t o);  // object o's topology changed
+  void on_download(DownloadKind kind, std::uint8_t patch_id);
+  void on_face_changed();
+  void on_patch_state_of(std::uint8_t patch_id);  // a patch_state of this patch arrived
+  void on_force(const protocol::ForceReport& fr, bool have_patch);
+
+  // One reference step at board tick `tick` (the patch state just propagated) and, when the board's report of
+  // that tick waits, one error sample. `positions`: the host physics of the patch's object.
+  void step(std::uint16_t tick, double t, const PatchManager& patches, std::span<const mesh::Vec3d> positions,
+            const mesh::Vec3d& tool_point, const mesh::Vec3d& tool_axis, bool tool_in_contact);
+
+  [[nodiscard]] const std::array<double, 3>& last_force() const { return last_force_; }
+
+ private:
+  struct Held {
+    std::array<std::uint32_t, 3> node{};
+    std::array<double, 3> bary{};
+    int count = 0;
+  };
+  [[nodiscard]] Held held_set(const mesh::Mesh& m, mesh::Index face, const mesh::Vec3d& tool_point,
+                              const mesh::Vec3d& tool_axis) const;
+
+  mesh::Scene& scene_;
+  Requirements req_;
+  RunStats& st_;
+  physics::PropagationConfig config_;
+  std::vector<std::unique_ptr<ObjectPhysics>> ref_;
+  std::ofstream log_;
+  const char* event_ = "";
+
+  std::array<double, 3> last_force_{};
+  bool pending_ = false;
+  std::uint16_t pending_tick_ = 0;
+  std::uint8_t pending_flags_ = 0;
+  std::array<double, 3> pending_f_{};
+  double pending_fn_ = 0;
+  Held ref_held_{};
+
+  bool handoff_pending_ = false, handoff_running_ = false;
+  std::uint8_t handoff_patch_ = 0;
+  double force_before_ = 0;
+};
+
+}  // namespace hapticsim::app

@@ -1,0 +1,70 @@
+// Method 500 (Fig. 10A) over every object of the scene, on the physics positions: per object host/contact's
+// ContactSearch (block 520's uniform grid, [0081]; block 530's watertight line test), queried with the
+// motion-shaped box of [0080] (core/motion_box.hpp: longer along the tool's motion, larger when it moves fast).
+//
+// The grid holds the positions of its last refit, so the box is grown by how far a node may have drifted since
+// (max_drift, m; the caller refits at least that often) and by the longest edge (a face can cross the line
+// with every corner an edge length away from it). Cost per query: the cells the box covers and the faces of
+// the nodes in them; refit O(N) per object; rebuild after a topology change O(N + F log F).
+#pragma once
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/motion_box.hpp"
+#include "hapticsim/contact/contact_search.hpp"
+#include "hapticsim/mesh/scene.hpp"
+
+namespace hapticsim::app {
+
+struct SceneHit {
+  bool hit = false;
+  std::size_t object = 0;
+  mesh::Index face = mesh::kNone;
+  double t = 0;  // m along the axis (tool point -> handle) from the tool point: > 0 pressed in, < 0 still ahead
+  std::array<double, 3> bary{};
+  mesh::Vec3d point{};
+};
+
+class SceneContact {
+ public:
+  explicit SceneContact(double max_drift = 0.005) : max_drift_(max_drift) {}
+
+  // Every object's search over `positions[o]` (which must stay where they are until the next rebuild).
+  void build(const mesh::Scene& scene, std::span<const std::span<const mesh::Vec3d>> positions);
+  // Object o's topology changed: its triangles, adjacency and grid again.
+  void rebuild(std::size_t o, const mesh::Mesh& m, std::span<const mesh::Vec3d> positions);
+  // The positions moved (same topology): every grid again.
+  void refit();
+
+  // The tool's motion for the box of [0080] (t in s).
+  void track_motion(const mesh::Vec3d& tool_point, double t);
+
+  // The face nearest the tool point that the line along the unit-normalised `axis` (tool point -> handle)
+  // leaves the surface through, with -approach <= t <= reach, over every object; ties to the lower object.
+  [[nodiscard]] SceneHit find(const mesh::Vec3d& tool_point, const mesh::Vec3d& axis, double reach, double approach);
+
+  [[nodiscard]] std::size_t face_count(std::size_t o) const { return obj_[o].tris.size(); }
+  [[nodiscard]] std::size_t last_candidates() const { return last_candidates_; }
+
+ private:
+  struct PerObject {
+    std::vector<contact::Triangle> tris;
+    std::span<const mesh::Vec3d> pos;
+    contact::ContactSearch search;
+    double longest_edge = 0;
+  };
+  double max_drift_;
+  std::vector<PerObject> obj_;
+  core::MotionHistory<double> motion_{};
+  double last_motion_t_ = 0;
+  core::MotionBoxParams<double> box_{};
+  std::size_t last_candidates_ = 0;
+};
+
+// A surface point for a scripted tool to press: the centre of the face nearest the first object's
+// centroid seen from above (+z), lifted to the face. For the demo and the tests.
+[[nodiscard]] mesh::Vec3d suggest_contact_point(const mesh::Scene& scene);
+
+}  // namespace hapticsim::app

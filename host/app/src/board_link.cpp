@@ -1,0 +1,235 @@
+#include "hapticsim/app/board_link.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <type_traits>
+
+#include "hapticsim/app/bus_time.hpp"
+#include "hapticsim/app/session_error.hpp"
+
+namespace hapticsim::app {
+namespace hp = hapticsim::protocol;
+namespace ht = hapticsim::transport;
+
+BoardLink::BoardLink(ht::Transport& bus, hp::Profile profile, const Requirements& req, std::string scene_file,
+                     std::string bus_name, double handshake_timeout_s, const SessionClock& clock, RunStats& st)
+    : bus_(bus), profile_(profile), req_(req), scene_file_(std::move(scene_file)), bus_name_(std::move(bus_name)),
+      handshake_timeout_s_(handshake_timeout_s), clock_(clock), st_(st), rx_(profile, 50000) {}
+
+void BoardLink::log(const std::string& line) { std::cerr << "hapticsim: " << line << "\n"; }
+
+bool BoardLink::send_frame(const hp::Frame& f) {
+  ht::CanFrame c{};
+  c.id = f.id;
+  c.len = f.len;
+  c.flags = f.fd ? static_cast<std::uint8_t>(ht::kFlagFd | ht::kFlagBrs) : std::uint8_t{0};
+  for (std::size_t i = 0; i < f.len; ++i) c.data[i] = f.data[i];
+  if (bus_.send(c) != ht::Status::kOk) return false;
+  ++st_.frames_tx;
+  st_.bytes_tx += f.len;
+  st_.bus_time_s += frame_bus_time_s(f.len, f.fd);
+  return true;
+}
+
+void BoardLink::encode_failed(unsigned id) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "encode of message 0x%03X failed", id);
+  log(buf);
+}
+
+void BoardLink::send_identity_request() {
+  hp::IdentityRequest q{};
+  q.version_major = hp::kProtocolVersionMajor;
+  q.version_minor = hp::kProtocolVersionMinor;
+  send(q);
+  last_identity_request_ = clock_.now();
+}
+
+void BoardLink::send_heartbeat(hp::HostState s) {
+  hp::HeartbeatHost h{};
+  h.state = s;
+  h.seq = hb_seq_++;
+  h.faults = board_faults_;
+  h.uptime = static_cast<std::uint32_t>(clock_.now() * 1000.0);
+  h.rx_frames = static_cast<std::uint16_t>(st_.frames_rx & 0xFFFF);
+  h.tx_frames = static_cast<std::uint16_t>(st_.frames_tx & 0xFFFF);
+  h.rx_errors = static_cast<std::uint16_t>(st_.decode_errors & 0xFFFF);
+  send(h);
+  last_heartbeat_ = clock_.now();
+}
+
+void BoardLink::send_command(hp::CommandOp op) {
+  hp::Command c{};
+  c.op = op;
+  c.seq = cmd_seq_++;
+  c.arg = 0;
+  if (send(c) && op == hp::CommandOp::kArm) {
+    last_arm_ = clock_.now();
+    ++st_.arm_commands;
+  }
+}
+
+void BoardLink::start_handshake(double t) {
+  identified_ = false;
+  handshake_started_ = t;
+  send_identity_request();
+}
+
+void BoardLink::service(double t) {
+  const bool up = ready();
+  if (up && !link_was_ready_) {
+    if (st_.handshakes > 0) {
+      ++st_.reconnects;
+      log("bus link back: handshake again");
+    }
+    start_handshake(t);
+  }
+  if (!up && link_was_ready_) log("bus link lost: waiting for the transport to reconnect");
+  link_was_ready_ = up;
+  if (!up) return;
+  if (!identified_) {
+    if (t - last_identity_request_ > 0.2) send_identity_request();
+    if (t - handshake_started_ > handshake_timeout_s_) {
+      throw SessionError("no identity reply from the board within " + std::to_string(handshake_timeout_s_) + " s on " +
+                         bus_name_ + " (is the device or emulator running on that channel?)");
+    }
+    return;
+  }
+  if (t - last_heartbeat_ > 0.1) send_heartbeat(hp::HostState::kRunning);
+  if (rehandshake_at_ >= 0 && t >= rehandshake_at_) {
+    rehandshake_at_ = -1;
+    start_handshake(t);
+  } else if (t - last_board_frame_ > 1.0 && st_.frames_rx > 0) {
+    log("board silent for 1 s: handshake again");
+    last_board_frame_ = t;
+    start_handshake(t);
+  }
+}
+
+void BoardLink::receive(std::chrono::microseconds wait, BoardListener& listener) {
+  bus_.poll(wait);
+  std::array<ht::CanFrame, 256> frames{};
+  for (;;) {
+    const std::size_t n = bus_.receive(frames);
+    for (std::size_t i = 0; i < n; ++i) dispatch(frames[i], listener);
+    if (!refusal_.empty()) {
+      send_heartbeat(hp::HostState::kStopping);
+      throw SessionError(refusal_);
+    }
+    if (n < frames.size()) break;
+  }
+}
+
+void BoardLink::patch_sent() {
+  if (!arm_after_patch_) return;
+  arm_after_patch_ = false;
+  send_command(hp::CommandOp::kArm);
+}
+
+void BoardLink::stop() {
+  if (ready() && identified_) send_heartbeat(hp::HostState::kStopping);
+  bus_.poll(std::chrono::milliseconds(20));
+}
+
+void BoardLink::dispatch(const ht::CanFrame& f, BoardListener& listener) {
+  ++st_.frames_rx;
+  st_.bytes_rx += f.len;
+  st_.bus_time_s += frame_bus_time_s(f.len, f.fd());
+  last_board_frame_ = clock_.now();
+  if (f.id >= 0x800 || f.extended()) return;
+  const auto id = static_cast<std::uint16_t>(f.id);
+  // Host-to-board messages from another host on the bus are not ours to decode.
+  if (id == hp::HeartbeatHost::kId || id == hp::RingUpdate::kId || id == hp::PatchDownload::kId ||
+      id == hp::RegisterWrite::kId || id == hp::RegisterRead::kId || id == hp::IdentityRequest::kId ||
+      id == hp::TimeSyncRequest::kId || id == hp::Command::kId) {
+    return;
+  }
+  const auto r = rx_.feed(id, std::span<const std::uint8_t>(f.data.data(), f.len),
+                          static_cast<std::uint64_t>(clock_.now() * 1e6));
+  if (r.error != hp::Error::kOk) {
+    if (r.error != hp::Error::kDuplicate) ++st_.decode_errors;
+    return;
+  }
+  if (!r.complete) return;
+  const hp::Error e = hp::decode_any(r.id, r.payload, [&](const auto& msg) {
+    // The decoder's visitor is noexcept: a handler that throws (a physics or cutting error on input the
+    // checks missed) is logged and the message dropped, never a terminate.
+    try {
+      handle(msg, f, listener);
+    } catch (const std::exception& ex) {
+      ++st_.handler_errors;
+      log(std::string("message ") + std::string(std::decay_t<decltype(msg)>::kName) + " dropped: " + ex.what());
+    }
+  });
+  if (e != hp::Error::kOk) ++st_.decode_errors;
+}
+
+template <typename M>
+void BoardLink::handle(const M& msg, const ht::CanFrame& f, BoardListener& listener) {
+  if constexpr (std::is_same_v<M, hp::ToolState>) listener.on_tool_state(msg, f.timestamp_ns);
+  else if constexpr (std::is_same_v<M, hp::PatchState>) listener.on_patch_state(msg, f.timestamp_ns);
+  else if constexpr (std::is_same_v<M, hp::ForceReport>) listener.on_force_report(msg);
+  else if constexpr (std::is_same_v<M, hp::ContactEvent>) listener.on_contact_event(msg);
+  else if constexpr (std::is_same_v<M, hp::CutEvent>) listener.on_cut_event(msg);
+  else if constexpr (std::is_same_v<M, hp::Identity>) on_identity(msg, listener);
+  else if constexpr (std::is_same_v<M, hp::CommandReply>) on_command_reply(msg);
+  else if constexpr (std::is_same_v<M, hp::HeartbeatBoard>) on_board_heartbeat(msg);
+  else if constexpr (std::is_same_v<M, hp::Fault>) on_fault_bits(msg.faults);
+}
+
+void BoardLink::on_identity(const hp::Identity& id, BoardListener& listener) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "protocol %u.%u firmware 0x%04X serial %08X loop %u Hz features %s",
+                static_cast<unsigned>(id.version_major), static_cast<unsigned>(id.version_minor),
+                static_cast<unsigned>(id.firmware_version), static_cast<unsigned>(id.serial),
+                static_cast<unsigned>(id.loop_rate), feature_names(id.features).c_str());
+  st_.identity = buf;
+  const std::string problem = capability_problem(req_, id);
+  if (!problem.empty()) {
+    refusal_ = scene_file_ + ": refusing to run: " + problem;
+    return;
+  }
+  if (!identified_) log("device: " + st_.identity);
+  identified_ = true;
+  ++st_.handshakes;
+  send_heartbeat(hp::HostState::kRunning);
+  // Arm explicitly (this also clears a latched watchdog expiry), and again once a patch is on the board.
+  send_command(hp::CommandOp::kArm);
+  arm_after_patch_ = true;
+  listener.on_identified();
+}
+
+void BoardLink::on_command_reply(const hp::CommandReply& r) {
+  if (r.status == hp::CommandStatus::kOk) return;
+  ++st_.command_refusals;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "board refused command op %u seq %u: status %s in state %s, faults 0x%04X",
+                static_cast<unsigned>(r.op), static_cast<unsigned>(r.seq), hp::to_string(r.status),
+                hp::to_string(r.state), static_cast<unsigned>(r.faults));
+  if (last_logged_ != buf) log(buf);
+  last_logged_ = buf;
+}
+
+void BoardLink::on_board_heartbeat(const hp::HeartbeatBoard& h) {
+  board_state_ = h.state;
+  on_fault_bits(h.faults);
+  // Re-arm a board left idle or timed out (watchdog) while the host still runs it.
+  if (identified_ && rehandshake_at_ < 0 &&
+      (h.state == hp::BoardState::kIdle || h.state == hp::BoardState::kTimeout) && clock_.now() - last_arm_ > 0.5) {
+    send_command(hp::CommandOp::kArm);
+  }
+}
+
+void BoardLink::on_fault_bits(std::uint16_t faults) {
+  if (faults != 0 && faults != board_faults_) {
+    ++st_.faults;
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "board fault 0x%04X: re-handshake in 0.5 s to clear it", static_cast<unsigned>(faults));
+    log(buf);
+    rehandshake_at_ = clock_.now() + 0.5;
+  }
+  board_faults_ = faults;
+}
+
+}  // namespace hapticsim::app

@@ -1,0 +1,81 @@
+#include <algorithm>
+#include <cstdio>
+#include <sstream>
+
+#include "hapticsim/app/host_session.hpp"
+
+namespace hapticsim::app {
+
+std::string summary_text(const RunStats& s) {
+  std::ostringstream o;
+  const double w = std::max(s.wall_s, 1e-9);
+  const double loop = s.last_tick_wall > s.first_tick_wall ? static_cast<double>(s.last_tick - s.first_tick) / (s.last_tick_wall - s.first_tick_wall) : 0;
+  const double stream = s.patch_last_wall > s.patch_first_wall ? static_cast<double>(s.patch_updates - 1) / (s.patch_last_wall - s.patch_first_wall) : 0;
+  char b[4096];
+  std::snprintf(b, sizeof b,
+                "run: %.1f s, device: %s\n"
+                "enabled: %s\n"
+                "rates: board loop %.0f Hz (tool-sample ticks), state stream %.0f Hz, host propagation %.0f steps/s (%.1f us/step)\n"
+                "latency tool sample -> ring update: p50 %.2f ms, p99 %.2f ms (%zu samples)\n"
+                "bus load: %.1f %% (modelled CAN %s frame time of %llu rx + %llu tx frames)\n"
+                "force error |F_board - F_ref|: p50 %.4f N, p99 %.4f N; normal component p50 %.4f N, p99 %.4f N "
+                "(|F_ref| p50 %.4f N, |F_board| p50 %.4f N; %zu samples, %llu while cutting/saturated and %llu unaligned left out)\n"
+                "  F_ref: the whole mesh with only the board technique's held nodes at their streamed positions (same\n"
+                "  nodes, weights and tool point, same board tick, workspace frame, elastic spring force, no safety stage)\n"
+                "patches: %llu downloads, %llu hand-offs (force step p50 %.4f N, max %.4f N), contact events %llu\n"
+                "cuts: %llu cut events, %llu cuts, %llu face transitions applied, faces %zu -> %zu, nodes %zu -> %zu, "
+                "%llu patch re-downloads after cuts (%.1f ms rebuilding)\n"
+                "faults %llu, handshakes %llu, arm commands %llu (%llu refused), reconnects %llu, decode errors %llu, "
+                "handler errors %llu, "
+                "second-tool samples %llu (not driven)\n",
+                s.wall_s, s.identity.c_str(), s.enabled.c_str(), loop, stream, static_cast<double>(s.propagation_steps) / w,
+                s.propagation_steps ? s.prop_time_s / static_cast<double>(s.propagation_steps) * 1e6 : 0.0,
+                s.latency_ms.percentile(50), s.latency_ms.percentile(99), s.latency_ms.size(), 100.0 * s.bus_time_s / w, "FD/classic",
+                static_cast<unsigned long long>(s.frames_rx), static_cast<unsigned long long>(s.frames_tx),
+                s.force_err_n.percentile(50), s.force_err_n.percentile(99), s.force_normal_err_n.percentile(50),
+                s.force_normal_err_n.percentile(99), s.force_ref_n.percentile(50), s.force_board_n.percentile(50),
+                s.force_err_n.size(), static_cast<unsigned long long>(s.force_skipped),
+                static_cast<unsigned long long>(s.force_unaligned), static_cast<unsigned long long>(s.downloads),
+                static_cast<unsigned long long>(s.handoffs), s.handoff_step_n.percentile(50), s.handoff_step_n.max(),
+                static_cast<unsigned long long>(s.contact_events), static_cast<unsigned long long>(s.cut_events),
+                static_cast<unsigned long long>(s.cuts_started), static_cast<unsigned long long>(s.cut_transitions),
+                s.faces_start, s.faces_now, s.nodes_start, s.nodes_now, static_cast<unsigned long long>(s.cut_downloads),
+                s.cut_rebuild_s * 1e3, static_cast<unsigned long long>(s.faults),
+                static_cast<unsigned long long>(s.handshakes), static_cast<unsigned long long>(s.arm_commands),
+                static_cast<unsigned long long>(s.command_refusals), static_cast<unsigned long long>(s.reconnects),
+                static_cast<unsigned long long>(s.decode_errors), static_cast<unsigned long long>(s.handler_errors),
+                static_cast<unsigned long long>(s.other_tool_states));
+  o << b;
+  return o.str();
+}
+
+std::string summary_json(const RunStats& s) {
+  const double w = std::max(s.wall_s, 1e-9);
+  const double loop = s.last_tick_wall > s.first_tick_wall ? static_cast<double>(s.last_tick - s.first_tick) / (s.last_tick_wall - s.first_tick_wall) : 0;
+  const double stream = s.patch_last_wall > s.patch_first_wall ? static_cast<double>(s.patch_updates - 1) / (s.patch_last_wall - s.patch_first_wall) : 0;
+  std::ostringstream o;
+  o << "{\"wall_s\": " << s.wall_s << ", \"board_loop_hz\": " << loop << ", \"state_stream_hz\": " << stream
+    << ", \"propagation_hz\": " << static_cast<double>(s.propagation_steps) / w
+    << ", \"latency_p50_ms\": " << s.latency_ms.percentile(50) << ", \"latency_p99_ms\": " << s.latency_ms.percentile(99)
+    << ", \"latency_samples\": " << s.latency_ms.size() << ", \"bus_load\": " << s.bus_time_s / w
+    << ", \"force_error_p50_n\": " << s.force_err_n.percentile(50) << ", \"force_error_p99_n\": " << s.force_err_n.percentile(99)
+    << ", \"force_reference_p50_n\": " << s.force_ref_n.percentile(50) << ", \"force_samples\": " << s.force_err_n.size()
+    << ", \"force_board_p50_n\": " << s.force_board_n.percentile(50)
+    << ", \"force_normal_error_p50_n\": " << s.force_normal_err_n.percentile(50)
+    << ", \"force_normal_error_p99_n\": " << s.force_normal_err_n.percentile(99)
+    << ", \"force_skipped\": " << s.force_skipped << ", \"force_unaligned\": " << s.force_unaligned
+    << ", \"cuts_started\": " << s.cuts_started << ", \"cut_transitions\": " << s.cut_transitions
+    << ", \"cut_downloads\": " << s.cut_downloads << ", \"faces_start\": " << s.faces_start
+    << ", \"faces_end\": " << s.faces_now << ", \"nodes_start\": " << s.nodes_start << ", \"nodes_end\": " << s.nodes_now
+    << ", \"handler_errors\": " << s.handler_errors << ", \"arm_commands\": " << s.arm_commands << ", \"command_refusals\": " << s.command_refusals
+    << ", \"downloads\": " << s.downloads << ", \"handoffs\": " << s.handoffs
+    << ", \"handoff_step_max_n\": " << s.handoff_step_n.max() << ", \"tool_states\": " << s.tool_states
+    << ", \"patch_updates\": " << s.patch_updates << ", \"ring_updates\": " << s.ring_updates
+    << ", \"propagation_steps\": " << s.propagation_steps << ", \"cut_events\": " << s.cut_events
+    << ", \"contact_events\": " << s.contact_events << ", \"faults\": " << s.faults << ", \"handshakes\": " << s.handshakes
+    << ", \"reconnects\": " << s.reconnects << ", \"decode_errors\": " << s.decode_errors
+    << ", \"frames_rx\": " << s.frames_rx << ", \"frames_tx\": " << s.frames_tx << "}";
+  return o.str();
+}
+
+}  // namespace hapticsim::app

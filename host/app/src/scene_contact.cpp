@@ -1,0 +1,105 @@
+#include "hapticsim/app/scene_contact.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/line_triangle.hpp"
+
+namespace hapticsim::app {
+
+void SceneContact::build(const mesh::Scene& scene, std::span<const std::span<const mesh::Vec3d>> positions) {
+  obj_.clear();
+  obj_.resize(scene.objects.size());
+  for (std::size_t o = 0; o < scene.objects.size(); ++o) rebuild(o, scene.objects[o].mesh, positions[o]);
+}
+
+void SceneContact::rebuild(std::size_t o, const mesh::Mesh& m, std::span<const mesh::Vec3d> positions) {
+  if (o >= obj_.size()) obj_.resize(o + 1);
+  PerObject& po = obj_[o];
+  po.pos = positions;
+  po.tris.resize(m.face_count());
+  po.longest_edge = 0;
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    const auto& fn = m.face_nodes[f];
+    po.tris[f] = {static_cast<std::int32_t>(fn[0]), static_cast<std::int32_t>(fn[1]), static_cast<std::int32_t>(fn[2])};
+    for (std::size_t k = 0; k < 3; ++k) {
+      po.longest_edge = std::max(po.longest_edge, core::norm(positions[fn[k]] - positions[fn[(k + 1) % 3]]));
+    }
+  }
+  if (po.tris.empty()) return;
+  // Cells of about half the drift-grown pad: a query box then covers a few dozen cells, where cells of one
+  // edge would make it span many mostly empty cells on a fine mesh.
+  const double cell = std::max(0.5 * (po.longest_edge + 3.0 * max_drift_), 1e-6);
+  po.search.build(contact::SurfaceView{po.pos, po.tris}, m, cell, "object " + std::to_string(o));
+}
+
+void SceneContact::refit() {
+  for (PerObject& po : obj_) {
+    if (!po.tris.empty()) po.search.refit(contact::SurfaceView{po.pos, po.tris});
+  }
+}
+
+void SceneContact::track_motion(const mesh::Vec3d& tool_point, double t) {
+  motion_.update(tool_point, t - last_motion_t_);
+  last_motion_t_ = t;
+}
+
+SceneHit SceneContact::find(const mesh::Vec3d& tool_point, const mesh::Vec3d& axis, double reach, double approach) {
+  SceneHit best;
+  last_candidates_ = 0;
+  const double len = core::norm(axis);
+  if (!(len > 0) || !std::isfinite(len) || !core::is_finite(tool_point)) return best;
+  const mesh::Vec3d dir = axis * (1.0 / len);
+  for (std::size_t o = 0; o < obj_.size(); ++o) {
+    PerObject& po = obj_[o];
+    if (po.tris.empty()) continue;
+    // Block 520: the motion box around the tool point, grown to the searched piece of the line, padded so that
+    // it holds a corner (as of the last refit) of every face that piece crosses.
+    const double pad = po.longest_edge + 3.0 * max_drift_;
+    core::MotionBoxParams<double> prm = box_;
+    prm.base_half_extent = pad;
+    contact::Aabb box = core::motion_box(tool_point, motion_.velocity, prm);
+    for (const mesh::Vec3d& end : {tool_point - dir * approach, tool_point + dir * reach}) {
+      box.lo = {std::min(box.lo.x, end.x - pad), std::min(box.lo.y, end.y - pad), std::min(box.lo.z, end.z - pad)};
+      box.hi = {std::max(box.hi.x, end.x + pad), std::max(box.hi.y, end.y + pad), std::max(box.hi.z, end.z + pad)};
+    }
+    const contact::ContactHit h =
+        po.search.find(contact::SurfaceView{po.pos, po.tris}, box, tool_point, dir, reach, approach);
+    last_candidates_ += po.search.candidate_faces().size();
+    if (h.hit && (!best.hit || std::abs(h.t) < std::abs(best.t))) {
+      best.hit = true;
+      best.object = o;
+      best.face = static_cast<mesh::Index>(h.face);
+      best.t = h.t;
+      best.bary = {h.bary[0], h.bary[1], h.bary[2]};
+      best.point = h.point;
+    }
+  }
+  return best;
+}
+
+mesh::Vec3d suggest_contact_point(const mesh::Scene& scene) {
+  if (scene.objects.empty()) return {};
+  const mesh::Mesh& m = scene.objects.front().mesh;
+  mesh::Vec3d c{};
+  for (const auto& p : m.home) c = c + p;
+  c = c * (1.0 / static_cast<double>(std::max<std::size_t>(1, m.node_count())));
+  // The up-facing face whose centre is nearest the centroid in x, y, offset so the tool does not start
+  // exactly on a vertex or an edge.
+  double best = std::numeric_limits<double>::infinity();
+  mesh::Vec3d out = c;
+  for (mesh::Index f = 0; f < m.face_count(); ++f) {
+    const auto& fn = m.face_nodes[f];
+    const mesh::Vec3d a = m.home[fn[0]], b = m.home[fn[1]], d = m.home[fn[2]];
+    const mesh::Vec3d n = core::face_normal(a, b, d);
+    if (n.z <= 0.5 * std::sqrt(core::dot(n, n))) continue;
+    const mesh::Vec3d ctr = (a * 0.5 + b * 0.3 + d * 0.2);
+    const double dx = ctr.x - c.x, dy = ctr.y - c.y;
+    const double r = dx * dx + dy * dy - 1e-3 * ctr.z;  // prefer the top when several layers overlap
+    if (r < best) { best = r; out = ctr; }
+  }
+  return out;
+}
+
+}  // namespace hapticsim::app
