@@ -5,7 +5,7 @@
 #include "app/features.hpp"
 #include "app/finite_guard.hpp"
 #include "core/features.hpp"
-#include "core/sticky_lean_tick.hpp"
+#include "core/contact_technique.hpp"
 
 namespace hapticsim::fw {
 namespace {
@@ -135,16 +135,15 @@ ContactResult PatchContactEngine::step(const ToolState& tool, float dt) {
     // Block 650's friction needs the tool velocity ([0130]): the tool point's difference per tick, low-passed
     // (time constant kVelocityTauS) so that poses arriving slower than the tick (QEMU's 1 kHz samples) or an
     // encoder count do not make the friction force chatter. The workspace frame: a new patch origin is no motion.
-    // Only on a patch with a friction coefficient (none: no friction to render, ~60 modelled cycles saved per
-    // tick); the estimate starts afresh when such a patch follows one without, and after a jump of more than
+    // Only on a patch with a friction coefficient (none: no friction to render); the estimate starts afresh when such a patch follows one without, and after a jump of more than
     // kVelocityJumpM in one tick (10 m/s: not a hand's motion but ticks the engine did not see, such as a fault,
     // whose displacement is no velocity).
     if (friction_patch_) {
       const V moved = tool.point - last_point_;
       if (velocity_primed_ && core::norm_squared(moved) <= kVelocityJumpM * kVelocityJumpM) {
-        velocity_ = velocity_ * velocity_keep_ + moved * velocity_gain_;
+        in_.tool_velocity = in_.tool_velocity * velocity_keep_ + moved * velocity_gain_;
       } else {
-        velocity_ = V{};
+        in_.tool_velocity = V{};
       }
       last_point_ = tool.point;
       velocity_primed_ = true;
@@ -152,17 +151,17 @@ ContactResult PatchContactEngine::step(const ToolState& tool, float dt) {
   }
   PatchT& p = *patch_;
   const PatchMeta& m = meta_[0];
-  const V x = tool.point - m.origin;
+  in_.tool_point = tool.point - m.origin;
+  const V& x = in_.tool_point;
   std::uint8_t events = 0;
   // Every result of a tick with a tool pose, each member given: a ContactResult built member by member after its
-  // default construction is zero-filled by a memset call first (~50 instructions per tick, fw_report.py).
+  // default construction is zero-filled first.
   auto result = [&](const V& force, bool touching, float normal_n) {
     return ContactResult{force, touching, normal_n, events, touching ? face_ : -1, m.cut_threshold_n, x};
   };
   const core::ContactTrack<float> tr =
       core::track_contact(p, in_contact_ ? face_ : m.contact_face, x, tool.axis, on_current_, 1.0f, cache_);
 
-  float bary[3];
   if (tr.in_contact) {
     if (!in_contact_) {
       events |= kEventContactMade;
@@ -172,7 +171,7 @@ ContactResult PatchContactEngine::step(const ToolState& tool, float dt) {
     in_contact_ = true;
     leaving_ = false;
     face_ = tr.face;
-    for (int k = 0; k < 3; ++k) bary[k] = tr.bary[k];
+    for (int k = 0; k < 3; ++k) in_.bary[k] = tr.bary[k];
   } else if (in_contact_) {
     const V n = home_normal(p, face_);
     const float depth = core::dot(n, p.home[p.face_node[face_][0]] - x);
@@ -180,7 +179,7 @@ ContactResult PatchContactEngine::step(const ToolState& tool, float dt) {
       // Under the surface beyond every face we hold: keep rendering on the last face, tell the host once.
       if (!leaving_) events |= kEventLeavingPatch;
       leaving_ = true;
-      for (int k = 0; k < 3; ++k) bary[k] = 1.0f / 3.0f;
+      for (int k = 0; k < 3; ++k) in_.bary[k] = 1.0f / 3.0f;
     } else {
       events |= kEventContactLost;
       in_contact_ = leaving_ = false;
@@ -197,20 +196,18 @@ ContactResult PatchContactEngine::step(const ToolState& tool, float dt) {
     last_iterations_ = 0;
     return result(V{}, true, 0.0f);
   }
+  in_.face = face_;
   if (lean_ && p.law == core::ForceLaw::kHooke) {
-    // The board's run-time configuration with the sticky node: the same tick as method600_validated below, without
-    // what that configuration does not use (core/sticky_lean_tick.hpp).
+    // The boards' configuration: method 600's body under the lean policy (the same result as below).
     core::LeanStickyForce<float> lf;
-    if (!core::sticky_lean_tick<kBoardFeatures>(p, state_, face_, bary, x, velocity_, prm_, lf)) {
+    if (!core::method600_lean<kBoardFeatures>(p, state_, in_, prm_, lf)) {
       last_iterations_ = 0;
       return result(V{}, true, 0.0f);
     }
     last_iterations_ = 1;
     return result(lf.force * stiffness_gain_, true, lf.normal * stiffness_gain_);
   }
-  // Built in one go with every member given (a default-constructed one is zero-filled by a memset call first).
-  const core::ContactInput<float> in{face_, {bary[0], bary[1], bary[2]}, x, velocity_, false, 0.0f};
-  const core::ContactOutput<float> out = core::method600_validated<kBoardFeatures>(p, state_, in, prm_);
+  const core::ContactOutput<float> out = core::method600_validated<kBoardFeatures>(p, state_, in_, prm_);
   last_iterations_ = out.iterations;
   // A failed tick (bad parameters) must not leave a stale force on the hand: the output stage's finite guard
   // faults on NaN, and a zero force is the safe request.

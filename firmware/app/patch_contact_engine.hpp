@@ -15,7 +15,7 @@
 // answers with the next patch). No hit above the plane: contact lost ([0106]).
 //
 // Memory: the two Patch buffers live in a PatchBuffers object the caller owns (a zero-initialised static, so
-// ~20 KiB of .bss rather than .data: nothing to copy from flash at start-up); the engine holds the contact
+// .bss rather than .data: nothing to copy from flash at start-up); the engine holds the contact
 // state. No heap. Time per tick: face tracking O(faces) worst case, method 600 as firmware/core/README.md states.
 #pragma once
 
@@ -28,7 +28,6 @@
 #include "core/patch.hpp"
 #include "core/patch_store.hpp"
 #include "core/status.hpp"
-#include "core/sticky_lean_tick.hpp"
 
 namespace hapticsim::fw {
 
@@ -85,7 +84,7 @@ class PatchContactEngine final : public ContactEngine {
   void set_stiffness_gain(float g) { stiffness_gain_ = g; }
 
   // noipa (GCC): not split into a header (pending / active tests) and a .part clone with a second prologue and
-  // epilogue, which cost ~40 modelled cycles per tick for a function that is only ever called through the vtable.
+  // epilogue, for a function that is only ever called through the vtable.
 #if __has_cpp_attribute(gnu::noipa)
   [[gnu::noipa]]
 #endif
@@ -105,10 +104,10 @@ class PatchContactEngine final : public ContactEngine {
   void swap_in();
   void reset_velocity() {
     velocity_primed_ = false;
-    velocity_ = core::Vec3<float>{};
+    in_.tool_velocity = core::Vec3<float>{};
   }
   // What of prm_ the tick uses that does not depend on the tick, taken when prm_ changes (construction,
-  // set_technique, a new tick period in step), not every tick (the two flags: ~20 modelled cycles per tick).
+  // set_technique, a new tick period in step), not every tick.
   void params_changed() {
     prm_ok_ = core::validate(prm_).ok();
     // The velocity filter's per-tick weights for this tick period (exp once here, not per tick).
@@ -120,32 +119,24 @@ class PatchContactEngine final : public ContactEngine {
   }
 
   PatchBuffers& b_;
-  // &b_.store.active(), taken when the store's front changes (swap_in): reading it through the store every tick
-  // costs ~27 modelled cycles (cycle_model.py, 32 nodes).
+  // &b_.store.active(), taken when the store's front changes (swap_in), not read through the store every tick.
   PatchT* patch_;
   PatchMeta meta_[2]{};  // [0] active, [1] back (published)
   bool active_ = false;  // a patch runs (false before the first one and after clear())
   std::uint32_t generation_ = 0;
   core::ContactState<float, kPatchMaxNodes> state_{};
   core::HomeFaceCache<float> home_cache_{};  // block 540 fast path on the current face; reset with every patch
-  // The work bound of one tick. The unbounded loop (50 method-600 iterations, block 640 to its threshold)
-  // costs ~23k instructions at 32 nodes, ~170 us at 170 MHz: more than the 100 us tick. The board runs one
-  // method-600 iteration per tick with one propagation pass spread over ticks, at most 2 free-node updates per
-  // tick, warm-started tick to tick, the passes' depths in the ruler order (Propagation::kInnerFirst: level one
-  // every other pass, where the felt force comes from), on the lean per-tick path: the constrained node placed
-  // on its target (snap_held), the Hooke node step and held-node force without the general law/bound/cap
-  // machinery (relax.lean: the same block-Newton step wherever it is taken, core/patch_relaxation.hpp), the
-  // contact face's home normal cached and block 540's interior fast path (HomeFaceCache), the parameters
-  // validated when they change, no zero-filled temporaries on the tick's path. fw_report.py measures its cost
-  // (instructions under QEMU and modelled Cortex-M4F cycles) next to its force error against a converged solve;
-  // firmware/README.md has the figures and why 2 updates in the ruler order rather than 3 in level order (the
-  // same rms error at 32 nodes for one node update less per tick).
+  // The work bound of one tick: the unbounded loop does not fit the 100 us tick, so the board runs method 600's
+  // lean policy (core::lean_sticky_params): one iteration per tick, one Propagation::kInnerFirst pass spread over
+  // ticks with at most 2 free-node updates per tick, warm-started tick to tick ([0130] first bullet), the sticky
+  // node placed on the tool point (snap_held, [0087]). fw_report.py prints its cost next to its force error
+  // against a converged solve.
   static core::TechniqueParams<float> board_params() { return core::lean_sticky_params<float>(2); }
   core::TechniqueParams<float> prm_ = board_params();
   // Set by params_changed() only.
   bool prm_ok_ = false;                          // validate(prm_).ok()
   bool on_current_ = false;                      // block 540 on the current face (push face)
-  bool lean_ = false;                            // core::sticky_lean_tick applies (with a Hooke patch)
+  bool lean_ = false;                            // core::lean_sticky_applies (with a Hooke patch)
   core::HomeFaceCache<float>* cache_ = nullptr;  // the fast path's cache, if the lean path is on
   float stiffness_gain_ = 1.0f;
   // Tool velocity for block 650's friction (see step()): first-order low pass of the per-tick difference.
@@ -156,7 +147,9 @@ class PatchContactEngine final : public ContactEngine {
   bool velocity_primed_ = false;
   bool friction_patch_ = false;  // a face of the running patch has a friction coefficient (set by swap_in)
   core::Vec3<float> last_point_{};
-  core::Vec3<float> velocity_{};
+  // Block 605's input of this tick, filled in place: the tool point in the patch frame, the contact face and its
+  // weights, the velocity estimate (friction). The board's cuts are the app's decision: no cutting tool here.
+  core::ContactInput<float> in_{};
   bool in_contact_ = false;
   bool leaving_ = false;
   int face_ = -1;

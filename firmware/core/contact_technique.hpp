@@ -30,6 +30,7 @@
 
 #include "core/features.hpp"
 #include "core/haptic_force.hpp"
+#include "core/inlining.hpp"
 #include "core/line_triangle.hpp"
 #include "core/patch.hpp"
 #include "core/patch_relaxation.hpp"
@@ -55,9 +56,7 @@ enum class Propagation : unsigned char {
   // per-tick node budget the inner levels get the updates: level one moves every other pass, level l once in
   // 2^(l-1) passes. Still Gauss-Seidel on the same SPD linearisation, visiting every node at least once in
   // 2^(max level - 1) passes, so it converges to the same equilibrium (tested); a pass only settles the patch
-  // when it reached the deepest level. Measured against the converged solve (fw_report.py, board sheets, the
-  // same moving press, float32 under QEMU): 32 nodes, 2 updates per tick, rms 5.09 % of the peak force vs 6.22 %
-  // for kOnePassPerIteration (5.16 % with 3 updates); 16 nodes 2.69 % vs 2.94 %; stiff 2.31 % vs 2.72 %.
+  // when it reached the deepest level. fw_report.py prints its force error against a converged solve.
   kInnerFirst = 2,
 };
 
@@ -105,6 +104,48 @@ constexpr Status validate(const TechniqueParams<T>& p) {
                   p.cut_feedback_scale >= T(0);
   return ok ? Status{} : Status{StatusCode::kBadValue, Field::kTechniqueParams, -1};
 }
+
+// The sticky node's lean configuration: one method-600 iteration per tick, block 635 by snap_held, block 640 one
+// Propagation::kInnerFirst pass spread over ticks under a node budget with the lean Hooke node step, block 650 the
+// net spring force of the forward springs and the home spring ([0095], claims 45-46) without equation (1)
+// damping. The boards run it (fw::PatchContactEngine); lean_sticky_applies() says whether a parameter set is it.
+template <typename T>
+constexpr bool lean_sticky_applies(const TechniqueParams<T>& p) {
+  return p.technique == Technique::kStickyNode && p.propagation == Propagation::kInnerFirst &&
+         p.max_iterations == 1 && p.node_budget > 0 && p.snap_held && p.relax.lean && !p.relax.mass_step &&
+         !p.damping_in_feedback && p.feedback == FeedbackSource::kNetSpringForce;
+}
+
+// The default parameters turned into the lean configuration with `node_budget` free-node updates per tick.
+template <typename T>
+constexpr TechniqueParams<T> lean_sticky_params(int node_budget) {
+  TechniqueParams<T> p{};
+  p.propagation = Propagation::kInnerFirst;
+  p.max_iterations = 1;
+  p.node_budget = node_budget;
+  p.snap_held = true;
+  p.relax.lean = true;
+  return p;
+}
+
+// Compile-time policy of method 600's one body (detail::method600_tick), the way one solver source is built
+// into its wide and narrow variants. `validate`: validate(prm) on every call. `lean`: the lean sticky
+// configuration is a precondition, so the instantiation leaves out what that configuration never runs (the
+// technique dispatch, the iteration and constrained-node loops, the full loop, block 635's Newton step, block
+// 650's combination, damping and cut) and reports only LeanStickyForce instead of the zero-filled ContactOutput.
+struct TickPolicy {
+  bool validate = true;
+  bool lean = false;
+};
+inline constexpr TickPolicy kCheckedTick{true, false};
+inline constexpr TickPolicy kValidatedTick{false, false};
+inline constexpr TickPolicy kLeanStickyTick{false, true};
+
+template <typename T>
+struct LeanStickyForce {
+  Vec3<T> force{};  // block 650: the net spring force on the sticky node plus the face's friction (N)
+  T normal{};       // the spring force's signed component along the contact face's outward home normal (N)
+};
 
 // What block 605 receives.
 template <typename T>
@@ -219,10 +260,16 @@ inline int select_sticky(const P& p, const int (&fn)[3], const typename P::Scala
   return fn[best];
 }
 
-template <class P>
+// Blocks 620-635 for constrained node i; returns its distance to the target afterwards. kSnap: snap_held is a
+// precondition and the target is finite (the lean policy), so only the snap is compiled.
+template <bool kSnap = false, class P>
 inline typename P::Scalar move_held_node(P& p, int i, const Vec3<typename P::Scalar>& target,
                                          const TechniqueParams<typename P::Scalar>& prm) {
   using T = typename P::Scalar;
+  if constexpr (kSnap) {
+    p.pos[i] = target;
+    return T(0);
+  }
   if (prm.snap_held) {
     // [0087]: the sticky node is "made to coincide" with the tool point (push face, shrink face: the node with
     // its desired location). For Hooke springs of zero rest length the block-Newton step below is exactly
@@ -270,7 +317,7 @@ inline typename P::Scalar move_held_node(P& p, int i, const Vec3<typename P::Sca
 // is at its free equilibrium when the face changes and the force is continuous across faces. When
 // a block is not positive definite the least-change projection of push_face_targets is used.
 // Returns the largest node move (the block 645 measure).
-// Not inlined: its 3x3 inverses are a ~450-byte frame that would otherwise land in the caller's frame on
+// Not inlined: its 3x3 inverses are a large frame that would otherwise land in the caller's frame on
 // every tick, also for the sticky node (the MPU stack guard is 1 KiB; fw_report.py checks the largest frame).
 template <class P>
 [[gnu::noinline]] inline typename P::Scalar push_face_step(P& p, const int (&fn)[3], const typename P::Scalar (&b)[3],
@@ -346,24 +393,31 @@ template <class P>
 // Block 650: the combined force on the constrained node(s), its normal component, friction, cut.
 // Friction and cutting exist only when the FeatureSet has them (`if constexpr`: no code otherwise).
 // `unit_normal`, when given, is the contact face's outward home normal (method600 caches it per face).
-template <FeatureSet F = kAllFeatures, class P, int MaxNodes>
+// kLean (TickPolicy::lean, Out = LeanStickyForce): one held node on a Hooke patch, no damping, no return
+// half-springs, no cutting tool; only the force and its normal component are written.
+template <FeatureSet F = kAllFeatures, bool kLean = false, class P, int MaxNodes, class Out>
 inline void contact_force(const P& p, const ContactState<typename P::Scalar, MaxNodes>& st, const ContactInput<typename P::Scalar>& in,
-                          const TechniqueParams<typename P::Scalar>& prm, ContactOutput<typename P::Scalar>& out,
+                          const TechniqueParams<typename P::Scalar>& prm, Out& out,
                           const Vec3<typename P::Scalar>* unit_normal = nullptr) {
   using T = typename P::Scalar;
-  const bool use_return = prm.feedback == FeedbackSource::kReturnHalfSprings;
+  const bool use_return = !kLean && prm.feedback == FeedbackSource::kReturnHalfSprings;
   const bool with_home = use_return ? prm.return_feedback_with_home : true;
-  const T dt = prm.damping_in_feedback ? prm.dt : T(0);
+  const T dt = !kLean && prm.damping_in_feedback ? prm.dt : T(0);
   // Lean path (prm.relax.lean): the net elastic force of Hooke springs with the forward parameters and the home
   // spring is static_net_force (one square root and one division per spring, no law switch); the same force as
   // node_force without damping, to float rounding.
   const bool lean = prm.relax.lean && p.law == ForceLaw::kHooke && !(dt > T(0)) && !use_return;
   auto held_force = [&](int i) {
-    return lean ? static_net_force(p, i, p.pos[i]) : node_force(p, i, dt, use_return, with_home);
+    if constexpr (kLean) {
+      return hooke_net_force(p, i, p.pos[i]);
+    } else {
+      return lean ? static_net_force(p, i, p.pos[i]) : node_force(p, i, dt, use_return, with_home);
+    }
   };
-  if (st.held_count == 1) {
+  Vec3<T> spring;
+  if (kLean || st.held_count == 1) {
     // One constrained node (sticky node): the combination of one force is that force (combine_forces).
-    out.spring_force = held_force(st.held[0]);
+    spring = held_force(st.held[0]);
   } else if constexpr (F.multi_node()) {
     Vec3<T> f[3];
     T w[3] = {T(1), T(0), T(0)};
@@ -381,27 +435,43 @@ inline void contact_force(const P& p, const ContactState<typename P::Scalar, Max
         }
       }
     }
-    out.spring_force = combine_forces(f, w, st.held_count, prm.combine);
+    spring = combine_forces(f, w, st.held_count, prm.combine);
   } else {
-    out.spring_force = st.held_count > 0 ? held_force(st.held[0]) : Vec3<T>{};
+    spring = st.held_count > 0 ? held_force(st.held[0]) : Vec3<T>{};
   }
+  Vec3<T> n;
   if (unit_normal != nullptr) {
-    out.unit_normal = *unit_normal;
+    n = *unit_normal;
   } else {
     const int* fn = p.face_node[in.face];
-    out.unit_normal = unit_face_normal(p.home[fn[0]], p.home[fn[1]], p.home[fn[2]]);
+    n = unit_face_normal(p.home[fn[0]], p.home[fn[1]], p.home[fn[2]]);
   }
-  out.normal = normal_component(out.spring_force, out.unit_normal);
+  const T normal = normal_component(spring, n);
+  Vec3<T> force = spring;
+  Vec3<T> friction{};
   if constexpr (F.friction) {
-    out.friction = friction_force(in.tool_velocity, out.unit_normal, out.normal, p.face_friction[in.face],
-                                  prm.friction_v_eps);
+    // A face without a coefficient has no friction (friction_force would give a zero vector).
+    const T mu = p.face_friction[in.face];
+    if (mu > T(0)) {
+      friction = friction_force(in.tool_velocity, n, normal, mu, prm.friction_v_eps);
+      force += friction;
+    }
   }
-  if constexpr (F.cutting) {
-    out.cut = should_cut(in.cutting_tool, in.cut_threshold, out.normal);
-    out.force = (out.spring_force + out.friction) * (out.cut ? prm.cut_feedback_scale : T(1));
-  } else {
-    out.force = out.spring_force + out.friction;
+  bool cut = false;
+  if constexpr (F.cutting && !kLean) {
+    cut = should_cut(in.cutting_tool, in.cut_threshold, normal);
+    if (cut) force *= prm.cut_feedback_scale;
   }
+  out.force = force;
+  out.normal = normal;
+  if constexpr (!kLean) {
+    out.spring_force = spring;
+    out.friction = friction;
+    out.unit_normal = n;
+    out.cut = cut;
+  }
+  (void)cut;
+  (void)friction;
 }
 
 namespace detail {
@@ -435,8 +505,7 @@ inline bool propagate_bounded(P& p, ContactState<typename P::Scalar, MaxNodes>& 
 }
 
 // Block 610's outcome: the constrained nodes become `want[0 .. count)` (every node free again first, [0107]) and
-// block 640's levels and node order are taken for them. method600_tick and the sticky node's lean tick
-// (core/sticky_lean_tick.hpp) both call it, and the three helpers below.
+// block 640's levels and node order are taken for them.
 template <class P, int MaxNodes>
 inline void take_held_set(const P& p, ContactState<typename P::Scalar, MaxNodes>& st, const int* want, int count) {
   st.release();
@@ -489,50 +558,79 @@ inline const Vec3<typename P::Scalar>& cached_unit_normal(const P& p, ContactSta
 
 }  // namespace detail
 
-// One tick of method 600. Preconditions: p.finalized, `in.face` a patch face found by contact
-// search or face tracking. The patch positions are updated in place; `st` keeps the constrained
-// nodes between ticks. F (default: everything) leaves disabled techniques and features out of the
-// code; asking for a technique the FeatureSet lacks gives Status{kUnsupported, kTechniqueParams}.
-//
-// method600_validated is the same tick without validate(prm): for a caller that validates its parameters once,
-// whenever they change, instead of every tick (the board engine: ~15 comparisons per tick on parameters that
-// only change on configuration). Precondition: validate(prm).ok(); method600 checks it and then runs it.
 namespace detail {
 
-// Both entry points in one body (one ContactOutput in the frame, returned in place, whichever is inlined).
-template <FeatureSet F, bool kValidate, class P, int MaxNodes>
-inline ContactOutput<typename P::Scalar> method600_tick(P& p, ContactState<typename P::Scalar, MaxNodes>& st,
-                                                        const ContactInput<typename P::Scalar>& in,
-                                                        const TechniqueParams<typename P::Scalar>& prm) {
+// Block 640 to its threshold (Propagation::kFullLoop) within the tick's node budget (`*budget` < 0: none).
+// Adds the completed passes to *passes; returns whether the patch settled ([0093]).
+template <class P, int MaxNodes>
+inline bool propagate_full(P& p, ContactState<typename P::Scalar, MaxNodes>& st, const RelaxParams<typename P::Scalar>& prm,
+                           int* budget, int* passes) {
   using T = typename P::Scalar;
+  int n = 0;
+  bool settled = false;
+  if (*budget < 0) {
+    while (n < prm.max_passes) {
+      const T move = relax_ordered(p, st.order, 0, st.order_count, prm);
+      ++n;
+      if (move <= prm.stop_displacement) {
+        settled = true;
+        break;
+      }
+    }
+  } else {
+    // Bounded: passes continue across ticks until the budget runs out.
+    while (*budget > 0 && n < prm.max_passes) {
+      T move = T(0);
+      if (propagate_bounded(p, st, st.order_count, budget, prm, &move)) {
+        ++n;
+        if (move <= prm.stop_displacement) {
+          settled = true;
+          break;
+        }
+      }
+    }
+  }
+  *passes += n;
+  return settled;
+}
+
+// The one body of method 600's tick; every entry point below instantiates it with a TickPolicy.
+// Out is ContactOutput, or LeanStickyForce under the lean policy. Returns false where the tick could not run
+// (parameters, technique, face or tool point refused; out.status says which unless lean), having changed
+// nothing.
+template <FeatureSet F, TickPolicy Pol, class P, int MaxNodes, class Out>
+inline bool method600_tick(P& p, ContactState<typename P::Scalar, MaxNodes>& st, const ContactInput<typename P::Scalar>& in,
+                           const TechniqueParams<typename P::Scalar>& prm, Out& out) {
+  using T = typename P::Scalar;
+  constexpr bool kLean = Pol.lean;
   static_assert(MaxNodes >= P::kMaxNodes, "contact state must cover every patch node");
-  ContactOutput<T> out;
-  if constexpr (kValidate) {
-    out.status = validate(prm);
-    if (!out.status.ok()) return out;
+  static_assert(!(kLean && Pol.validate), "the lean policy's parameters are validated by the caller");
+  auto refuse = [&](const Status& s) {
+    if constexpr (!kLean) out.status = s;
+    (void)s;
+    return false;
+  };
+  if constexpr (Pol.validate) {
+    const Status s = validate(prm);
+    if (!s.ok()) return refuse(s);
   }
-  if ((!F.push_face && prm.technique == Technique::kPushFace) ||
-      (!F.shrink_face && prm.technique == Technique::kShrinkFace)) {
-    out.status = {StatusCode::kUnsupported, Field::kTechniqueParams, static_cast<int>(prm.technique)};
-    return out;
+  if constexpr (!kLean) {
+    if ((!F.push_face && prm.technique == Technique::kPushFace) ||
+        (!F.shrink_face && prm.technique == Technique::kShrinkFace)) {
+      return refuse({StatusCode::kUnsupported, Field::kTechniqueParams, static_cast<int>(prm.technique)});
+    }
   }
-  if (!p.finalized || in.face < 0 || in.face >= p.face_count) {
-    out.status = {StatusCode::kBadIndex, Field::kFaceNodes, in.face};
-    return out;
-  }
-  if (!is_finite(in.tool_point)) {
-    out.status = {StatusCode::kBadValue, Field::kToolPoint, -1};
-    return out;
-  }
+  if (!p.finalized || in.face < 0 || in.face >= p.face_count) return refuse({StatusCode::kBadIndex, Field::kFaceNodes, in.face});
+  if (!is_finite(in.tool_point)) return refuse({StatusCode::kBadValue, Field::kToolPoint, -1});
   const int(&fn)[3] = p.face_node[in.face];
-  const bool push = F.push_face && prm.technique == Technique::kPushFace;
+  const bool push = !kLean && F.push_face && prm.technique == Technique::kPushFace;
 
   // Block 610 (and [0104] re-selection, [0107] face change).
-  int want[3] = {-1, -1, -1};
+  int want[3];  // [0, want_count) are set (no constant fill on the tick's path)
   int want_count = 0;
-  if (!F.multi_node() || prm.technique == Technique::kStickyNode) {
+  if (kLean || !F.multi_node() || prm.technique == Technique::kStickyNode) {
     const int current = (st.face == in.face || st.held_count == 1) ? st.held[0] : -1;
-    want[0] = detail::select_sticky(p, fn, in.bary, current, prm.select_hysteresis);
+    want[0] = select_sticky(p, fn, in.bary, current, prm.select_hysteresis);
     want_count = 1;
   } else {
     for (int k = 0; k < 3; ++k) want[k] = fn[k];
@@ -540,97 +638,101 @@ inline ContactOutput<typename P::Scalar> method600_tick(P& p, ContactState<typen
   }
   bool changed = want_count != st.held_count;
   for (int k = 0; k < want_count && !changed; ++k) changed = want[k] != st.held[k];
-  if (changed) detail::take_held_set(p, st, want, want_count);
+  if (changed) take_held_set(p, st, want, want_count);
   st.face = in.face;
-  out.constrained_changed = changed;
+  const int held_count = kLean ? 1 : st.held_count;
 
   // Targets (block 605 data): the tool point, or the push face locations ([0100]).
   if (!push) {
-    for (int k = 0; k < st.held_count; ++k) st.target[k] = in.tool_point;
+    for (int k = 0; k < held_count; ++k) st.target[k] = in.tool_point;
   }
 
-  int budget = prm.node_budget > 0 ? prm.node_budget : -1;
-  for (int it = 0; it < prm.max_iterations; ++it) {
-    T dist = T(0);
-    if constexpr (F.push_face) {
-      if (push) dist = detail::push_face_step(p, fn, in.bary, in.tool_point, prm.relax, st.target);
+  // Blocks 620-645, up to max_iterations times (lean: once), within the tick's node budget.
+  int budget = kLean ? prm.node_budget : (prm.node_budget > 0 ? prm.node_budget : -1);
+  const int max_iterations = kLean ? 1 : prm.max_iterations;
+  const Propagation propagation = kLean ? Propagation::kInnerFirst : prm.propagation;
+  int iterations = 0, passes = 0;
+  T dist = T(0);
+  bool converged = false;
+  for (int it = 0; it < max_iterations; ++it) {
+    dist = T(0);
+    if constexpr (F.push_face && !kLean) {
+      if (push) dist = push_face_step(p, fn, in.bary, in.tool_point, prm.relax, st.target);
     }
-    for (int k = 0; k < st.held_count; ++k) {
-      dist = max_of(dist, detail::move_held_node(p, st.held[k], st.target[k], prm));  // 620-635
+    for (int k = 0; k < held_count; ++k) {
+      dist = max_of(dist, move_held_node<kLean>(p, st.held[k], st.target[k], prm));  // 620-635
     }
     bool settled = false;  // block 640
-    if (prm.propagation == Propagation::kFullLoop) {
-      if (budget < 0) {
-        RelaxResult<T> rr;
-        while (rr.passes < prm.relax.max_passes) {
-          rr.last_max_move = relax_ordered(p, st.order, 0, st.order_count, prm.relax);
-          ++rr.passes;
-          if (rr.last_max_move <= prm.relax.stop_displacement) {
-            rr.settled = true;
-            break;
-          }
-        }
-        out.passes += rr.passes;
-        settled = rr.settled;
-      } else {
-        // Bounded: passes continue across ticks until the budget runs out.
-        int passes = 0;
-        while (budget > 0 && passes < prm.relax.max_passes) {
-          T move = T(0);
-          if (detail::propagate_bounded(p, st, st.order_count, &budget, prm.relax, &move)) {
-            ++passes;
-            if (move <= prm.relax.stop_displacement) {
-              settled = true;
-              break;
-            }
-          }
-        }
-        out.passes += passes;
-      }
+    if (!kLean && propagation == Propagation::kFullLoop) {
+      settled = propagate_full(p, st, prm.relax, &budget, &passes);
     } else {
-      detail::open_one_pass(st, prm.propagation);
-      const int limit = st.level_end[st.frontier];
+      open_one_pass(st, propagation);
       T move = T(0);
-      const bool done = detail::propagate_bounded(p, st, limit, &budget, prm.relax, &move);
-      out.passes += done ? 1 : 0;
-      if (done) settled = detail::note_one_pass(st, move, prm.relax.stop_displacement);
+      if (propagate_bounded<kLean>(p, st, st.level_end[st.frontier], &budget, prm.relax, &move)) {
+        ++passes;
+        settled = note_one_pass(st, move, prm.relax.stop_displacement);
+      }
     }
-    ++out.iterations;
-    out.max_target_distance = dist;
+    ++iterations;
     if (dist <= prm.tolerance && settled) {  // block 645
-      out.converged = true;
+      converged = true;
       break;
     }
     if (budget == 0) break;  // this tick's work is done; the next tick continues
   }
-  // Equation (1) damping in the feedback needs L(n-1): the lengths of the previous tick. They are only
-  // kept when that damping is on (committing every spring each tick is a full pass of square roots,
-  // measured at ~1/3 of the 32-node tick); the first tick after turning it on feels no damping.
-  if (prm.damping_in_feedback && !st.lengths_committed) p.commit_lengths();
-  contact_force<F>(p, st, in, prm, out, &detail::cached_unit_normal(p, st, in.face));  // blocks 650/655
-  if (prm.damping_in_feedback) {
-    p.commit_lengths();
-    st.lengths_committed = true;
-  } else {
-    st.lengths_committed = false;
+  // Equation (1) damping in the feedback needs L(n-1): the lengths of the previous tick. They are only kept
+  // while that damping is on (committing every spring is a full pass of square roots); the first tick after
+  // turning it on feels no damping.
+  const bool damping = !kLean && prm.damping_in_feedback;
+  if (damping && !st.lengths_committed) p.commit_lengths();
+  contact_force<F, kLean>(p, st, in, prm, out, &cached_unit_normal(p, st, in.face));  // blocks 650/655
+  if (damping) p.commit_lengths();
+  st.lengths_committed = damping;
+  if constexpr (!kLean) {
+    out.constrained_changed = changed;
+    out.iterations = iterations;
+    out.passes = passes;
+    out.max_target_distance = dist;
+    out.converged = converged;
   }
-  return out;
+  (void)converged;
+  return true;
 }
 
 }  // namespace detail
 
+// One tick of method 600. Preconditions: p.finalized, `in.face` a patch face found by contact search or face
+// tracking. The patch positions are updated in place; `st` keeps the constrained nodes between ticks. F
+// (default: everything) leaves disabled techniques and features out of the code; a technique the FeatureSet
+// lacks gives Status{kUnsupported, kTechniqueParams}. The general entry points are not inlined: their frame
+// (push face's and the general node step's blocks) stays out of the caller's, which the lean tick shares.
 template <FeatureSet F = kAllFeatures, class P, int MaxNodes>
-inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P::Scalar, MaxNodes>& st,
+HAPTICSIM_NOINLINE inline ContactOutput<typename P::Scalar> method600(P& p, ContactState<typename P::Scalar, MaxNodes>& st,
                                                    const ContactInput<typename P::Scalar>& in,
                                                    const TechniqueParams<typename P::Scalar>& prm) {
-  return detail::method600_tick<F, true>(p, st, in, prm);
+  ContactOutput<typename P::Scalar> out;
+  (void)detail::method600_tick<F, kCheckedTick>(p, st, in, prm, out);
+  return out;
 }
 
+// The same tick for a caller that validates its parameters whenever they change instead of every tick.
+// Precondition: validate(prm).ok().
 template <FeatureSet F = kAllFeatures, class P, int MaxNodes>
-inline ContactOutput<typename P::Scalar> method600_validated(P& p, ContactState<typename P::Scalar, MaxNodes>& st,
+HAPTICSIM_NOINLINE inline ContactOutput<typename P::Scalar> method600_validated(P& p, ContactState<typename P::Scalar, MaxNodes>& st,
                                                              const ContactInput<typename P::Scalar>& in,
                                                              const TechniqueParams<typename P::Scalar>& prm) {
-  return detail::method600_tick<F, false>(p, st, in, prm);
+  ContactOutput<typename P::Scalar> out;
+  (void)detail::method600_tick<F, kValidatedTick>(p, st, in, prm, out);
+  return out;
+}
+
+// The same tick under the lean policy. Preconditions: lean_sticky_applies(prm), validate(prm).ok(),
+// p.law == ForceLaw::kHooke, no cutting tool in `in`. The same positions, contact state and force as
+// method600_validated on those preconditions; false, changing nothing, where that would refuse the input.
+template <FeatureSet F = kAllFeatures, class P, int MaxNodes>
+inline bool method600_lean(P& p, ContactState<typename P::Scalar, MaxNodes>& st, const ContactInput<typename P::Scalar>& in,
+                           const TechniqueParams<typename P::Scalar>& prm, LeanStickyForce<typename P::Scalar>& out) {
+  return detail::method600_tick<F, kLeanStickyTick>(p, st, in, prm, out);
 }
 
 }  // namespace hapticsim::core

@@ -37,8 +37,8 @@ constexpr bool valid_params(const SpringParams<T>& s) {
 
 // Per-spring constants of the lean Hooke walks (lean_node_step, hooke_net_force), derived from the forward
 // parameters by Patch::finalize(): ks, ks * rest and (rest / 2)^2, adjacent, so a walk loads them instead of
-// recomputing two products of each spring on every tick (issue #9's fast-loop cost). The same expressions, in
-// the same order, as the walks had inline, so the results are bit for bit what they were.
+// recomputing two products of each spring on every tick. The same expressions, in the same order, as the
+// general walks, so the results are the same bit for bit.
 template <typename T>
 struct HookeTerms {
   T ks{};
@@ -284,8 +284,8 @@ inline Sym3<typename P::Scalar> node_stiffness(const P& p, int i, const Vec3<typ
 }
 
 // static_net_force for a Hooke patch: the home spring (ks (home - x) for the usual zero rest length, no root) and
-// node i's edge springs with the forward parameters, one square root and one division each. The board's lean tick
-// (core/sticky_lean_tick.hpp) calls it directly (its patches are Hooke), so both give the same force bit for bit.
+// node i's edge springs with the forward parameters, one square root and one division each. Method 600's lean
+// policy calls it directly (a Hooke patch is its precondition), so both give the same force bit for bit.
 template <class P>
 inline Vec3<typename P::Scalar> hooke_net_force(const P& p, int i, const Vec3<typename P::Scalar>& xi) {
   using T = typename P::Scalar;
@@ -342,7 +342,7 @@ struct NodeTerms {
 namespace detail {
 
 // One spring's contribution to NodeTerms. `Power` selects the [0130] law at compile time, so the Hooke
-// walk has no law switch and no pow() in it (the board's case; measured under QEMU in fw_report.py).
+// walk has no law switch and no pow() in it (the board's case).
 template <bool Power, typename T>
 inline void add_node_term(NodeTerms<T>& r, const Vec3<T>& xi, const Vec3<T>& xt, const SpringParams<T>& s, T power,
                           bool edge) {

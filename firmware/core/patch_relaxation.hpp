@@ -95,7 +95,7 @@ inline Vec3<typename P::Scalar> node_step(const P& p, int i, const NodeTerms<typ
 }
 
 // node_step() of a Hooke node whose springs are all longer than half their rest length, evaluated in one lean
-// walk (the board's per-tick path; issue #9 fast-loop cost). Same step, same stability argument: the block is
+// walk (the board's per-tick path). Same step, same stability argument: the block is
 //     K_i = (k_h + sum_s t_s) I + sum_s c_s d_s d_s^T / L_s^2,   c_s = k_s L_R,s / L_s,   t_s = k_s - c_s,
 // which is add_node_term()'s axial + tension block for the Hooke law written without the unit vector, and
 // F_i = k_h (home - x) + sum_s t_s d_s (d_s = x_other - x_i). The general path spends its time on what this
@@ -111,7 +111,7 @@ inline Vec3<typename P::Scalar> node_step(const P& p, int i, const NodeTerms<typ
 //    finalize()): every accepted spring is longer than half its rest length, so such a step is shorter than half
 //    the shortest spring, and node_step()'s cap (at least that long) does not shorten it; a longer one is left to
 //    node_step(), which knows the capped length. (A bound known at download, instead of the shortest current
-//    length tracked per spring: 4 cycles per spring on the Cortex-M4F. A node with a zero-rest spring has a zero
+//    length tracked per spring on every tick. A node with a zero-rest spring has a zero
 //    bound: its steps are node_step()'s.)
 // In the accepted case node_step() applies no cap, so both return omega K_i^-1 F_i (to float rounding: the
 // terms are summed in another order). Block Gauss-Seidel on the SPD linearisation therefore converges for any
@@ -234,8 +234,8 @@ HAPTICSIM_NOINLINE Vec3<typename P::Scalar> general_node_step(const P& p, int i,
 }
 
 // Moves order[from .. to) once each (Gauss-Seidel, in place). Returns the largest squared move. No allocation.
-// Always inlined: relax_ordered_squared is it as a function; the board's lean tick (core/sticky_lean_tick.hpp)
-// inlines it, saving a call whose prologue and epilogue were ~75 modelled cycles of its 2-node tick.
+// Always inlined: relax_ordered_squared is it as a function; method 600's lean policy inlines it into the tick,
+// so the two-node walk pays no call prologue and epilogue.
 template <class P>
 HAPTICSIM_ALWAYS_INLINE inline typename P::Scalar relax_walk_squared(P& p, const int* order, int from, int to,
                                                                     const RelaxParams<typename P::Scalar>& prm) {

@@ -15,7 +15,6 @@
 #include "core/scalar.hpp"
 #include "core/spring_force.hpp"
 #include "core/status.hpp"
-#include "core/sticky_lean_tick.hpp"
 #include "core/tool.hpp"
 #include "core/vec3.hpp"
 

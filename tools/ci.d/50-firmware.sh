@@ -68,7 +68,7 @@ echo "-- image layout checks"
 # (The STM32 image runs the fast loop's code from CCM SRAM: --fast checks it is there.)
 "$PY" firmware/tools/check_image.py "$STM32_ELF" --flash 0x08000000:0x80000 --ram 0x20000000:0x18000 --vectors 118 \
   --fast 0x10000000:0x8000 --fast-symbol FirmwareApp4tick --fast-symbol PatchContactEngine4step --fast-symbol method600_tick \
-  --fast-symbol sticky_lean_tick --fast-symbol track_contact
+  --fast-symbol track_contact
 "$PY" firmware/tools/check_image.py "$QEMU_ELF" --flash 0x00000000:0x400000 --ram 0x20000000:0x20000 --vectors 48
 # The checker must be able to fail: the STM32 image against the CCM region as "RAM" and a wrong table size.
 if "$PY" firmware/tools/check_image.py "$STM32_ELF" --flash 0x08000000:0x80000 --ram 0x10000000:0x8000 \

@@ -40,9 +40,8 @@ SECTIONS
     *(.text.*HostWatchdog4feed*)
     *(.text.*PatchContactEngine4step*)
     *(.text.*track_contact*)
-    *(.text.*method600_tick*)
+    *(.text.*method600*)
     *(.text.*relax_ordered*)
-    *(.text.*sticky_lean_tick*)
     /* Inlined into the functions above today; here should GCC ever emit one out of line. */
     *(.text.*lean_node_step*)
     *(.text.*hooke_net_force*)

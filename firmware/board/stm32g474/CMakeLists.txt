@@ -32,7 +32,7 @@ add_custom_command(TARGET hapticsim_fw_stm32g474 POST_BUILD
   COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/firmware/tools/check_image.py ${_elf}
           --flash 0x08000000:0x80000 --ram 0x20000000:0x18000 --vectors 118
           --fast 0x10000000:0x8000 --fast-symbol FirmwareApp4tick --fast-symbol PatchContactEngine4step --fast-symbol method600_tick
-          --fast-symbol sticky_lean_tick --fast-symbol track_contact
+          --fast-symbol track_contact
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/hapticsim_fw_stm32g474.hex ${CMAKE_CURRENT_BINARY_DIR}/hapticsim_fw_stm32g474.bin
   VERBATIM)
 

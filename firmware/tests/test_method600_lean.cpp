@@ -1,8 +1,9 @@
-// core::sticky_lean_tick is method 600 on the board's run-time configuration: the same positions, contact state
-// and force (friction included) as method600 bit for bit, tick after tick, over moving presses, sticky-node re-selections, face
-// changes, contact lost and regained, a stiff patch and a crushed one (where the lean node step hands over to the
-// general one), and it refuses what method600 refuses without touching the patch.
-#include "core/sticky_lean_tick.hpp"
+// Method 600's body under the lean policy (core::method600_lean) against the same body under the general policy
+// (method600_validated) on the lean configuration: the same positions, contact state and force (friction
+// included) bit for bit, tick after tick, over moving presses, sticky-node re-selections, face changes, contact
+// lost and regained, a stiff patch and a crushed one (where the lean node step hands over to the general one);
+// and the lean instantiation refuses what the general one refuses without touching the patch.
+#include "core/contact_technique.hpp"
 
 #include <gtest/gtest.h>
 
@@ -16,9 +17,9 @@ namespace hc = hapticsim::core;
 namespace ht = hapticsim::core::testing;
 
 template <typename T>
-class StickyLeanTickTest : public ::testing::Test {};
+class Method600LeanTest : public ::testing::Test {};
 using Scalars = ::testing::Types<float, double>;
-TYPED_TEST_SUITE(StickyLeanTickTest, Scalars);
+TYPED_TEST_SUITE(Method600LeanTest, Scalars);
 
 namespace {
 
@@ -28,7 +29,7 @@ hc::TechniqueParams<T> board_like() {
   return hc::lean_sticky_params<T>(2);
 }
 
-// Two copies of one patch: `general` runs method600_validated, `lean` runs sticky_lean_tick, both on the face and
+// Two copies of one patch: `general` runs method600_validated, `lean` runs method600_lean, both on the face and
 // weights block 540 finds on the general copy (the home positions, which face tracking reads, are the same).
 template <typename T>
 struct Pair {
@@ -69,7 +70,7 @@ struct Pair {
     in.tool_velocity = v;
     const hc::ContactOutput<T> a = hc::method600_validated(general, sg, in, prm);
     hc::LeanStickyForce<T> b;
-    const bool ok = hc::sticky_lean_tick(lean, sl, in.face, in.bary, in.tool_point, v, prm, b);
+    const bool ok = hc::method600_lean(lean, sl, in, prm, b);
     if (hc::norm(a.friction) > T(0)) ++ticks_with_friction;
     EXPECT_TRUE(a.status.ok());
     EXPECT_TRUE(ok);
@@ -106,7 +107,7 @@ struct Pair {
 
 }  // namespace
 
-TEST(StickyLeanTickParams, AppliesToTheBoardConfigurationOnly) {
+TEST(Method600LeanParams, AppliesToTheBoardConfigurationOnly) {
   const auto base = board_like<float>();
   EXPECT_TRUE(hc::validate(base).ok());
   EXPECT_TRUE(hc::lean_sticky_applies(base));
@@ -144,7 +145,7 @@ TEST(StickyLeanTickParams, AppliesToTheBoardConfigurationOnly) {
 
 // A press that slides over several faces (block 610 re-selects the sticky node on the way), lifts off, comes back
 // elsewhere and holds still until the deepest passes settle.
-TYPED_TEST(StickyLeanTickTest, SameAsMethod600OverASlidingPress) {
+TYPED_TEST(Method600LeanTest, SameAsMethod600OverASlidingPress) {
   using T = TypeParam;
   ht::GridSpec<T> g;
   g.n = 9;
@@ -176,7 +177,7 @@ TYPED_TEST(StickyLeanTickTest, SameAsMethod600OverASlidingPress) {
 // Stiff springs on light nodes, slow and deep, then a fast sweep: the sticky node runs ahead of its neighbours
 // (two node updates per tick) and crushes the springs in front of it below half their rest length, where the
 // lean node step refuses and the general one runs (on both sides alike).
-TYPED_TEST(StickyLeanTickTest, SameAsMethod600OnStiffAndCrushedPatches) {
+TYPED_TEST(Method600LeanTest, SameAsMethod600OnStiffAndCrushedPatches) {
   using T = TypeParam;
   for (const bool fast : {false, true}) {
     ht::GridSpec<T> g;
@@ -206,8 +207,8 @@ TYPED_TEST(StickyLeanTickTest, SameAsMethod600OnStiffAndCrushedPatches) {
   }
 }
 
-// What method600 refuses, the lean tick refuses too, and the patch and the state stay as they were.
-TYPED_TEST(StickyLeanTickTest, RefusesBadInputWithoutTouchingThePatch) {
+// What the general instantiation refuses, the lean one refuses too, and the patch and the state stay as they were.
+TYPED_TEST(Method600LeanTest, RefusesBadInputWithoutTouchingThePatch) {
   using T = TypeParam;
   ht::GridSpec<T> g;
   Pair<T> r(g);
@@ -215,13 +216,24 @@ TYPED_TEST(StickyLeanTickTest, RefusesBadInputWithoutTouchingThePatch) {
   const auto before = r.lean;
   const auto st_before = r.sl;
   hc::LeanStickyForce<T> out;
-  const T bary[3] = {T(0.3), T(0.3), T(0.4)};
   const T nan = std::numeric_limits<T>::quiet_NaN();
   const T inf = std::numeric_limits<T>::infinity();
-  EXPECT_FALSE(hc::sticky_lean_tick(r.lean, r.sl, -1, bary, {T(0), T(0), T(0)}, {}, r.prm, out));
-  EXPECT_FALSE(hc::sticky_lean_tick(r.lean, r.sl, r.lean.face_count, bary, {T(0), T(0), T(0)}, {}, r.prm, out));
-  EXPECT_FALSE(hc::sticky_lean_tick(r.lean, r.sl, r.face, bary, {nan, T(0), T(0)}, {}, r.prm, out));
-  EXPECT_FALSE(hc::sticky_lean_tick(r.lean, r.sl, r.face, bary, {T(0), inf, T(0)}, {}, r.prm, out));
+  auto input = [](int face, const hc::Vec3<T>& tool_point) {
+    hc::ContactInput<T> in{};
+    in.face = face;
+    in.bary[0] = in.bary[1] = T(0.3);
+    in.bary[2] = T(0.4);
+    in.tool_point = tool_point;
+    return in;
+  };
+  const hc::ContactInput<T> bad[] = {input(-1, {}), input(r.lean.face_count, {}), input(r.face, {nan, T(0), T(0)}),
+                                     input(r.face, {T(0), inf, T(0)})};
+  for (const hc::ContactInput<T>& in : bad) {
+    EXPECT_FALSE(hc::method600_lean(r.lean, r.sl, in, r.prm, out));
+    auto general = r.general;
+    auto sg = r.sg;
+    EXPECT_FALSE(hc::method600_validated(general, sg, in, r.prm).status.ok());
+  }
   for (int i = 0; i < r.lean.node_count; ++i) {
     EXPECT_EQ(r.lean.pos[i].x, before.pos[i].x);
     EXPECT_EQ(r.lean.pos[i].y, before.pos[i].y);
@@ -231,5 +243,5 @@ TYPED_TEST(StickyLeanTickTest, RefusesBadInputWithoutTouchingThePatch) {
   EXPECT_EQ(r.sl.pass_seq, st_before.pass_seq);
   EXPECT_EQ(r.sl.cursor, st_before.cursor);
   r.lean.finalized = false;
-  EXPECT_FALSE(hc::sticky_lean_tick(r.lean, r.sl, r.face, bary, {T(0), T(0), T(0)}, {}, r.prm, out));
+  EXPECT_FALSE(hc::method600_lean(r.lean, r.sl, input(r.face, {}), r.prm, out));
 }
