@@ -15,6 +15,7 @@ add_library(hapticsim_contact STATIC
   src/face_adjacency.cpp
   src/uniform_grid.cpp
   src/contact_search.cpp
+  src/patch_region.cpp
   src/spring_mesh.cpp
   src/mesh_adapter.cpp
   src/contact_world.cpp

@@ -38,35 +38,44 @@ void capacity(const char* what, std::size_t n, std::size_t cap, mesh::Index face
 }  // namespace
 
 BuiltPatch PatchBuilder::build(const mesh::Mesh& m, mesh::Index contact_face, const PatchSpec& spec) {
-  // local_ must be all -1 between builds; a capacity error part-way resets it here.
-  std::fill(local_.begin(), local_.end(), -1);
   if (contact_face >= m.face_count()) {
     throw PatchError("contact face " + std::to_string(contact_face) + ": expected a face index < " + std::to_string(m.face_count()));
+  }
+  std::vector<contact::Triangle> tris(m.face_count());
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    const auto& fn = m.face_nodes[f];
+    tris[f] = {static_cast<std::int32_t>(fn[0]), static_cast<std::int32_t>(fn[1]), static_cast<std::int32_t>(fn[2])};
+  }
+  contact::PatchRegionFinder finder;
+  finder.build(m);
+  contact::PatchRegion region;
+  finder.select(static_cast<std::int32_t>(contact_face), tris, contact::FaceAdjacency(m), region);
+  return build(m, region, spec);
+}
+
+BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& region, const PatchSpec& spec) {
+  // local_ must be all -1 between builds; a capacity error part-way resets it here.
+  std::fill(local_.begin(), local_.end(), -1);
+  const auto contact_face = static_cast<mesh::Index>(region.face);
+  if (region.face < 0 || contact_face >= m.face_count()) {
+    throw PatchError("contact face " + std::to_string(region.face) + ": expected a face index < " + std::to_string(m.face_count()));
   }
   BuiltPatch out;
   auto& msg = out.msg;
   const auto& fn = m.face_nodes[contact_face];
   out.origin = (m.home[fn[0]] + m.home[fn[1]] + m.home[fn[2]]) * (1.0 / 3.0);
   // Levels 0 and 1 of the contact face's nodes are what the board simulates ([0052], DESIGN.md).
-  finder_.find(m, std::span<const mesh::Index>(fn.data(), 3), 1, rings_);
-  out.board_nodes.assign(rings_.nodes.begin(), rings_.nodes.end());
+  out.board_nodes.assign(region.simulated.begin(), region.simulated.end());
   capacity("nodes", out.board_nodes.size(), msg.nodes.size(), contact_face);
-  finder_.springs_of(m, out.board_nodes, inner_, crossing_);
+  out.ring_nodes.assign(region.ring.begin(), region.ring.end());
+  capacity("ring nodes", out.ring_nodes.size(), msg.ring.size(), contact_face);
+  // Home springs travel in the node records ([0044]), not as springs, so the spring capacity is spent on edge
+  // springs only.
+  capacity("springs", region.springs.size(), msg.springs.size(), contact_face);
   if (local_.size() < m.node_count()) local_.assign(m.node_count(), -1);
   const std::size_t n = out.board_nodes.size();
   for (std::size_t k = 0; k < n; ++k) local_[out.board_nodes[k]] = static_cast<std::int32_t>(k);
-  for (const mesh::Index h : crossing_) {
-    const mesh::Index t = mesh::terminal_node(m, h);
-    if (local_[t] < 0) {
-      local_[t] = static_cast<std::int32_t>(n + out.ring_nodes.size());
-      out.ring_nodes.push_back(t);
-    }
-  }
-  capacity("ring nodes", out.ring_nodes.size(), msg.ring.size(), contact_face);
-  // Protocol 2.0: home springs travel in the node records ([0044]), not as springs, so the spring
-  // capacity is spent on edge springs only.
-  const std::size_t springs = inner_.size() + crossing_.size();
-  capacity("springs", springs, msg.springs.size(), contact_face);
+  for (std::size_t k = 0; k < out.ring_nodes.size(); ++k) local_[out.ring_nodes[k]] = static_cast<std::int32_t>(n + k);
 
   msg.patch_id = spec.patch_id;
   msg.features = spec.features;
@@ -79,32 +88,13 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, mesh::Index contact_face, co
   }
   msg.node_count = static_cast<std::uint8_t>(n);
   std::size_t s = 0;
-  auto add = [&](mesh::Index a, mesh::Index b, mesh::Index e) {
-    msg.springs[s++] = {static_cast<std::uint8_t>(local_[a]), static_cast<std::uint8_t>(local_[b]),
-                        static_cast<float>(m.ks[e]), static_cast<float>(m.kd[e]), static_cast<float>(m.rest_length[e])};
-  };
-  for (const mesh::Index e : inner_) add(m.hs_origin[mesh::half_of(e)], m.hs_origin[mesh::half_of(e) ^ 1u], e);
-  for (const mesh::Index h : crossing_) add(m.hs_origin[h], mesh::terminal_node(m, h), mesh::edge_of(h));
-  msg.spring_count = static_cast<std::uint8_t>(s);
-  // Faces whose three nodes the board knows, the contact face first; those with more board nodes first
-  // when the capacity cuts the list (the board follows the contact only over faces it has, block 540).
-  faces_scratch_.clear();
-  std::vector<mesh::Index> around;
-  for (const mesh::Index v : out.board_nodes) {
-    mesh::node_faces(m, v, around);
-    for (const mesh::Index f : around) faces_scratch_.push_back(f);
+  for (const contact::RegionSpring& sp : region.springs) {
+    const auto e = static_cast<std::size_t>(sp.edge);
+    msg.springs[s++] = {static_cast<std::uint8_t>(local_[static_cast<std::size_t>(sp.a)]),
+                        static_cast<std::uint8_t>(local_[static_cast<std::size_t>(sp.b)]), static_cast<float>(m.ks[e]),
+                        static_cast<float>(m.kd[e]), static_cast<float>(m.rest_length[e])};
   }
-  std::sort(faces_scratch_.begin(), faces_scratch_.end());
-  faces_scratch_.erase(std::unique(faces_scratch_.begin(), faces_scratch_.end()), faces_scratch_.end());
-  auto board_count = [&](mesh::Index f) {
-    int c = 0;
-    for (const mesh::Index v : m.face_nodes[f]) c += (local_[v] >= 0 && static_cast<std::size_t>(local_[v]) < n) ? 1 : 0;
-    return c;
-  };
-  std::erase_if(faces_scratch_, [&](mesh::Index f) {
-    for (const mesh::Index v : m.face_nodes[f]) if (local_[v] < 0) return true;
-    return false;
-  });
+  msg.spring_count = static_cast<std::uint8_t>(s);
   // The board checks every face at its "home" positions as it decodes them (board nodes: home, ring
   // nodes: the ring position) and rejects a patch with a zero-area face. Cuts make such faces: the two
   // copies of a split node (E/F, D/D', Figs. 18-19) share a home, and a ring copy's position can equal
@@ -121,7 +111,15 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, mesh::Index contact_face, co
     throw PatchError("patch for face " + std::to_string(contact_face) +
                      ": the contact face has zero area at its home positions (10 um wire resolution)");
   }
+  faces_scratch_.assign(region.faces.begin(), region.faces.end());
   std::erase_if(faces_scratch_, flat);
+  // The contact face first, then those with more board nodes first, when the capacity cuts the list (the
+  // board follows the contact only over faces it has, block 540).
+  auto board_count = [&](mesh::Index f) {
+    int c = 0;
+    for (const mesh::Index v : m.face_nodes[f]) c += (local_[v] >= 0 && static_cast<std::size_t>(local_[v]) < n) ? 1 : 0;
+    return c;
+  };
   std::stable_sort(faces_scratch_.begin(), faces_scratch_.end(), [&](mesh::Index a, mesh::Index b) {
     if ((a == contact_face) != (b == contact_face)) return a == contact_face;
     return board_count(a) > board_count(b);

@@ -77,8 +77,9 @@ bool PatchManager::download(std::size_t object, mesh::Index face, DownloadKind k
   else spec.features = static_cast<std::uint16_t>(spec.features & ~hp::feature_bits::kFriction);
   BuiltPatch bp;
   try {
-    bp = builder_.build(scene_.objects[object].mesh, face, spec);
-  } catch (const PatchError& e) {
+    search_.region(object, face, region_);
+    bp = builder_.build(scene_.objects[object].mesh, region_, spec);
+  } catch (const std::exception& e) {
     if (last_error_ != e.what()) std::cerr << "hapticsim: patch not sent: " << e.what() << "\n";
     last_error_ = e.what();
     return false;

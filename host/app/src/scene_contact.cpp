@@ -32,6 +32,12 @@ void SceneContact::rebuild(std::size_t o, const mesh::Mesh& m, std::span<const m
   // edge would make it span many mostly empty cells on a fine mesh.
   const double cell = std::max(0.5 * (po.longest_edge + 3.0 * max_drift_), 1e-6);
   po.search.build(contact::SurfaceView{po.pos, po.tris}, m, cell, "object " + std::to_string(o));
+  po.regions.build(m);
+}
+
+void SceneContact::region(std::size_t o, mesh::Index face, contact::PatchRegion& out) {
+  PerObject& po = obj_[o];
+  po.regions.select(static_cast<std::int32_t>(face), po.tris, po.search.adjacency(), out);
 }
 
 void SceneContact::refit() {

@@ -17,19 +17,7 @@ std::vector<std::int32_t> ToolPointSession::constrained_nodes() const {
 ContactWorld::ContactWorld(SpringMesh& mesh, const std::string& source, double cell_size) : mesh_(mesh) {
   validate_spring_mesh(mesh_, source);
   search_.build(mesh_.current(), cell_size, source);
-  const std::size_t n = mesh_.position.size();
-  edge_begin_.assign(n + 1, 0);
-  for (const auto& e : mesh_.edges) {
-    ++edge_begin_[static_cast<std::size_t>(e[0]) + 1];
-    ++edge_begin_[static_cast<std::size_t>(e[1]) + 1];
-  }
-  for (std::size_t i = 0; i < n; ++i) edge_begin_[i + 1] += edge_begin_[i];
-  edge_list_.resize(mesh_.edges.size() * 2);
-  std::vector<std::int32_t> fill(edge_begin_.begin(), edge_begin_.end() - 1);
-  for (std::size_t e = 0; e < mesh_.edges.size(); ++e) {
-    edge_list_[static_cast<std::size_t>(fill[static_cast<std::size_t>(mesh_.edges[e][0])]++)] = static_cast<std::int32_t>(e);
-    edge_list_[static_cast<std::size_t>(fill[static_cast<std::size_t>(mesh_.edges[e][1])]++)] = static_cast<std::int32_t>(e);
-  }
+  region_finder_.build(mesh_.position.size(), mesh_.edges);
   init_common(source);
 }
 
@@ -51,18 +39,7 @@ ContactWorld::ContactWorld(SpringMesh& mesh, const mesh::Mesh& topology, const s
     }
   }
   search_.build(mesh_.current(), topology, cell_size, source);
-  // Node -> edge lists from the half-spring rotation around each node (host/mesh navigation).
-  const std::size_t n = mesh_.position.size();
-  edge_begin_.assign(n + 1, 0);
-  edge_list_.clear();
-  edge_list_.reserve(mesh_.edges.size() * 2);
-  std::vector<mesh::Index> around;
-  for (std::size_t i = 0; i < n; ++i) {
-    around.clear();
-    mesh::node_edges(topology, static_cast<mesh::Index>(i), around);
-    for (const mesh::Index e : around) edge_list_.push_back(static_cast<std::int32_t>(e));
-    edge_begin_[i + 1] = static_cast<std::int32_t>(edge_list_.size());
-  }
+  region_finder_.build(topology);
   init_common(source);
 }
 
@@ -95,20 +72,11 @@ void ContactWorld::notify(PropagateEvent ev, std::span<const std::int32_t> nodes
 }
 
 int ContactWorld::build_patch(std::int32_t f, RegionPatch& p) {
-  auto other = [&](std::int32_t e, std::int32_t i) {
-    const auto& ed = mesh_.edges[static_cast<std::size_t>(e)];
-    return ed[0] == i ? ed[1] : ed[0];
-  };
-  auto edges_of = [&](std::int32_t i) {
-    const auto b = static_cast<std::size_t>(edge_begin_[static_cast<std::size_t>(i)]);
-    const auto e = static_cast<std::size_t>(edge_begin_[static_cast<std::size_t>(i) + 1]);
-    return std::span<const std::int32_t>(edge_list_.data() + b, e - b);
-  };
   for (const std::int32_t g : scratch_) local_[static_cast<std::size_t>(g)] = -1;
   scratch_.clear();
   p.clear();
+  region_finder_.select(f, mesh_.triangles, search_.adjacency(), region_);
   auto add = [&](std::int32_t g, bool fixed) {
-    if (local_[static_cast<std::size_t>(g)] >= 0) return;
     core::NodeInit<double> ni;
     ni.position = mesh_.position[static_cast<std::size_t>(g)];
     ni.home = mesh_.home[static_cast<std::size_t>(g)];
@@ -126,53 +94,29 @@ int ContactWorld::build_patch(std::int32_t f, RegionPatch& p) {
     local_[static_cast<std::size_t>(g)] = idx;
     scratch_.push_back(g);
   };
-  const Triangle& tri = mesh_.triangles[static_cast<std::size_t>(f)];
-  for (const std::int32_t g : tri) add(g, false);
-  for (const std::int32_t g : tri)  // level one
-    for (const std::int32_t e : edges_of(g)) add(other(e, g), false);
-  const std::size_t free_count = scratch_.size();
-  for (std::size_t k = 0; k < free_count; ++k) {  // level two: the fixed ring
-    const std::int32_t g = scratch_[k];
-    for (const std::int32_t e : edges_of(g)) add(other(e, g), true);
-  }
-  // Springs with at least one free end.
-  for (std::size_t k = 0; k < free_count; ++k) {
-    const std::int32_t g = scratch_[k];
-    for (const std::int32_t e : edges_of(g)) {
-      const std::int32_t o = other(e, g);
-      const int lo = local_[static_cast<std::size_t>(o)];
-      const int lg = local_[static_cast<std::size_t>(g)];
-      if (!p.fixed[lo] && lo < lg) continue;  // both free: add once, from the lower patch index
-      const Params& fw = mesh_.edge_params[static_cast<std::size_t>(e)];
-      const Params& rt = mesh_.edge_return.empty() ? fw : mesh_.edge_return[static_cast<std::size_t>(e)];
-      const core::Status s = p.add_spring(lg, lo, fw, rt);
-      if (!s.ok()) {
-        throw std::length_error("contact patch around face " + std::to_string(f) + ": spring " + std::to_string(e) +
-                                ": " + core::to_string(s.code) + ", capacity " + std::to_string(RegionPatch::kMaxSprings));
-      }
+  for (const std::int32_t g : region_.simulated) add(g, false);
+  for (const std::int32_t g : region_.ring) add(g, true);
+  for (const RegionSpring& sp : region_.springs) {
+    const Params& fw = mesh_.edge_params[static_cast<std::size_t>(sp.edge)];
+    const Params& rt = mesh_.edge_return.empty() ? fw : mesh_.edge_return[static_cast<std::size_t>(sp.edge)];
+    const core::Status s =
+        p.add_spring(local_[static_cast<std::size_t>(sp.a)], local_[static_cast<std::size_t>(sp.b)], fw, rt);
+    if (!s.ok()) {
+      throw std::length_error("contact patch around face " + std::to_string(f) + ": spring " + std::to_string(sp.edge) +
+                              ": " + core::to_string(s.code) + ", capacity " + std::to_string(RegionPatch::kMaxSprings));
     }
   }
-  // Faces whose corners are all in the patch (every node neighbour of f is among them).
   int local_face = -1;
-  for (std::size_t k = 0; k < free_count; ++k) {
-    for (const std::int32_t g : search_.adjacency().node_faces(scratch_[k])) {
-      const Triangle& t = mesh_.triangles[static_cast<std::size_t>(g)];
-      if (local_[static_cast<std::size_t>(t[0])] < 0 || local_[static_cast<std::size_t>(t[1])] < 0 ||
-          local_[static_cast<std::size_t>(t[2])] < 0) {
-        continue;
-      }
-      bool seen = false;
-      for (int q = 0; q < p.face_count && !seen; ++q) seen = p.face_id[q] == g;
-      if (seen) continue;
-      const double mu = mesh_.face_friction.empty() ? 0.0 : mesh_.face_friction[static_cast<std::size_t>(g)];
-      const core::Status s = p.add_face(local_[static_cast<std::size_t>(t[0])], local_[static_cast<std::size_t>(t[1])],
-                                        local_[static_cast<std::size_t>(t[2])], mu, g);
-      if (!s.ok()) {
-        throw std::length_error("contact patch around face " + std::to_string(f) + ": face " + std::to_string(g) + ": " +
-                                core::to_string(s.code) + ", capacity " + std::to_string(RegionPatch::kMaxFaces));
-      }
-      if (g == f) local_face = p.face_count - 1;
+  for (const std::int32_t g : region_.faces) {
+    const Triangle& t = mesh_.triangles[static_cast<std::size_t>(g)];
+    const double mu = mesh_.face_friction.empty() ? 0.0 : mesh_.face_friction[static_cast<std::size_t>(g)];
+    const core::Status s = p.add_face(local_[static_cast<std::size_t>(t[0])], local_[static_cast<std::size_t>(t[1])],
+                                      local_[static_cast<std::size_t>(t[2])], mu, g);
+    if (!s.ok()) {
+      throw std::length_error("contact patch around face " + std::to_string(f) + ": face " + std::to_string(g) + ": " +
+                              core::to_string(s.code) + ", capacity " + std::to_string(RegionPatch::kMaxFaces));
     }
+    if (g == f) local_face = p.face_count - 1;
   }
   p.finalize();
   return local_face;

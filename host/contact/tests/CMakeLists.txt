@@ -2,6 +2,7 @@ add_executable(hapticsim_contact_tests
   test_broad_phase.cpp
   test_contact_world.cpp
   test_mesh_adapter.cpp
+  test_patch_region.cpp
   test_physics_bridge.cpp
   test_reference.cpp
 )
@@ -9,7 +10,7 @@ target_link_libraries(hapticsim_contact_tests PRIVATE hapticsim_contact hapticsi
 # kUp is file-local in test_contact_world.cpp, test_physics_bridge.cpp and test_reference.cpp: three groups.
 hapticsim_test_build(hapticsim_contact_tests
   GROUP test_contact_world.cpp test_broad_phase.cpp
-  GROUP test_physics_bridge.cpp test_mesh_adapter.cpp
+  GROUP test_physics_bridge.cpp test_mesh_adapter.cpp test_patch_region.cpp
   GROUP test_reference.cpp)
 # COST: ctest -j starts these first. Under the sanitizers FullMeshReference.SlidingAcrossManyFacesKeepsTheForceContinuous
 # alone runs about two minutes; started late (ctest's default order) it ran alone at the end of the host-debug ctest.

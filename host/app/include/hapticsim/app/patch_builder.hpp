@@ -1,14 +1,15 @@
-// Builds the local patch the board runs (DESIGN.md "Who does what"): the contact face, its level-one-
-// connected nodes ([0052]) with every spring among them and their home springs, and the springs to the
-// level-two ring, whose far ends the board holds where the host says (ring updates). Positions travel
-// relative to an origin at the contact face so they fit the protocol's +-0.327 m fixed point.
+// The local patch the board runs, as a patch_download (DESIGN.md "Who does what"): the region of
+// host/contact's one patch selection (patch_region.hpp: the contact face, its level-one-connected nodes
+// ([0052]) with every spring among them and their home springs, the springs to the level-two ring, whose far
+// ends the board holds where the host says) encoded for the wire. Positions travel relative to an origin at
+// the contact face so they fit the protocol's +-0.327 m fixed point.
 #pragma once
 #include <cstdint>
 #include <stdexcept>
 #include <vector>
 
 #include "hapticsim/mesh/mesh.hpp"
-#include "hapticsim/mesh/rings.hpp"
+#include "hapticsim/contact/patch_region.hpp"
 #include "protocol/spec_messages.hpp"
 
 namespace hapticsim::app {
@@ -39,12 +40,12 @@ class PatchBuilder {
   // Throws PatchError naming the face, the capacity and the count when the patch does not fit the
   // protocol's capacities (32 nodes, 128 springs, 64 faces, 32 ring nodes). O(patch), allocation
   // only while the work vectors grow.
+  BuiltPatch build(const mesh::Mesh& m, const contact::PatchRegion& region, const PatchSpec& spec);
+  // The same with the region selected here (O(N + E) set-up per call: for tests and one-off builds).
   BuiltPatch build(const mesh::Mesh& m, mesh::Index contact_face, const PatchSpec& spec);
 
  private:
-  mesh::RingFinder finder_;
-  mesh::Rings rings_;
-  std::vector<mesh::Index> inner_, crossing_, faces_scratch_;
+  std::vector<mesh::Index> faces_scratch_;
   std::vector<std::int32_t> local_;  // mesh node -> patch index (board k, ring n + k), -1 elsewhere
 };
 

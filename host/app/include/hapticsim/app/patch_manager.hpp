@@ -81,6 +81,7 @@ class PatchManager {
   PatchManagerConfig cfg_;
   RunStats& st_;
   DownloadHook hook_;
+  contact::PatchRegion region_;
   PatchBuilder builder_;
   std::string last_error_;
 

@@ -14,6 +14,7 @@
 
 #include "core/motion_box.hpp"
 #include "hapticsim/contact/contact_search.hpp"
+#include "hapticsim/contact/patch_region.hpp"
 #include "hapticsim/mesh/scene.hpp"
 
 namespace hapticsim::app {
@@ -45,6 +46,9 @@ class SceneContact {
   // leaves the surface through, with -approach <= t <= reach, over every object; ties to the lower object.
   [[nodiscard]] SceneHit find(const mesh::Vec3d& tool_point, const mesh::Vec3d& axis, double reach, double approach);
 
+  // The local patch's extent around face `face` of object o (host/contact's one patch selection).
+  void region(std::size_t o, mesh::Index face, contact::PatchRegion& out);
+
   [[nodiscard]] std::size_t face_count(std::size_t o) const { return obj_[o].tris.size(); }
   [[nodiscard]] std::size_t last_candidates() const { return last_candidates_; }
 
@@ -53,6 +57,7 @@ class SceneContact {
     std::vector<contact::Triangle> tris;
     std::span<const mesh::Vec3d> pos;
     contact::ContactSearch search;
+    contact::PatchRegionFinder regions;
     double longest_edge = 0;
   };
   double max_drift_;

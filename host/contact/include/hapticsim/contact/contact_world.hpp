@@ -33,6 +33,7 @@
 #include "core/motion_box.hpp"
 #include "core/tool.hpp"
 #include "hapticsim/contact/contact_search.hpp"
+#include "hapticsim/contact/patch_region.hpp"
 #include "hapticsim/contact/spring_mesh.hpp"
 
 namespace hapticsim::contact {
@@ -142,8 +143,9 @@ class ContactWorld {
   const SpringMesh& mesh() const { return mesh_; }
   const ContactSearch& search() const { return search_; }
 
-  // Builds `patch` around global face f: f's nodes and their level-one nodes free, their other
-  // neighbours fixed (the ring), the springs touching a free node, the faces among these nodes.
+  // Builds `patch` around global face f from the one patch selection (patch_region.hpp): f's nodes and their
+  // level-one nodes free, their other neighbours fixed (the ring), the springs touching a free node, the faces
+  // among these nodes.
   // Returns the patch index of f. Throws std::length_error when the patch capacity is too small.
   int build_patch(std::int32_t f, RegionPatch& patch);
 
@@ -160,7 +162,8 @@ class ContactWorld {
   Propagate propagate_;
   PropagateWithEvent propagate_ev_;
   std::vector<std::int32_t> held_list_;
-  std::vector<std::int32_t> edge_begin_, edge_list_;  // node -> edges CSR
+  PatchRegionFinder region_finder_;
+  PatchRegion region_;
   std::vector<std::int32_t> local_;                   // global -> patch index, -1 outside
   std::vector<std::int32_t> scratch_;
   // How many sessions hold each node: a node another tool point holds is fixed in this patch, so
