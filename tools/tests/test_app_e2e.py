@@ -122,6 +122,30 @@ def test_host_against_emulator_on_every_example_scene(vbus: VbusServer, tmp_path
         assert s["faces_end"] == s["faces_start"]
 
 
+@pytest.mark.parametrize("technique", ["sticky_node", "shrink_face", "push_face"])
+def test_board_force_follows_the_full_mesh_reference_for_every_technique(vbus: VbusServer, tmp_path: Path,
+                                                                         technique: str) -> None:
+    """The board runs the scene's technique (the host writes its register) and the force it renders agrees with
+    the host's full-mesh reference at the same tick: a board left on another technique renders a force off by a
+    factor (shrink face's average of three sticky nodes against one sticky node is about 3x)."""
+    scene = tmp_path / "grid.toml"
+    text = (SCENES / "grid.toml").read_text()
+    assert 'technique = "push_face"' in text
+    scene.write_text(text.replace('technique = "push_face"', f'technique = "{technique}"'))
+    summary = tmp_path / "summary.json"
+    host = start_host(vbus, scene, 60, summary)
+    emu = start_emulator(vbus, "press-slide", contact_point(scene), 3.0)
+    erc, _, eerr = finish(emu)
+    rc, _, err = interrupt(host)
+    assert rc == 0 and erc == 0, err + eerr
+    s = json.loads(summary.read_text())
+    assert s["force_samples"] >= 20, s
+    ref, board = s["force_reference_p50_n"], s["force_board_p50_n"]
+    assert ref > 0.01, s
+    assert 0.85 <= board / ref <= 1.18, (technique, board, ref)
+    assert s["force_normal_error_p50_n"] <= 0.1 * ref, (technique, s["force_normal_error_p50_n"], ref)
+
+
 def test_default_scene_enables_cutting_and_the_grid_friction(vbus: VbusServer, tmp_path: Path) -> None:
     # Only what the scene needs is built; the log says what is enabled. No viewer configured: no DDS.
     for name, want, absent in (("default.toml", "cutting", "no friction"), ("grid.toml", "friction", "no cutting")):

@@ -174,6 +174,7 @@ void BoardLink::handle(const M& msg, const ht::CanFrame& f, BoardListener& liste
   else if constexpr (std::is_same_v<M, hp::CutEvent>) listener.on_cut_event(msg);
   else if constexpr (std::is_same_v<M, hp::Identity>) on_identity(msg, listener);
   else if constexpr (std::is_same_v<M, hp::CommandReply>) on_command_reply(msg);
+  else if constexpr (std::is_same_v<M, hp::RegisterReply>) on_register_reply(msg);
   else if constexpr (std::is_same_v<M, hp::HeartbeatBoard>) on_board_heartbeat(msg);
   else if constexpr (std::is_same_v<M, hp::Fault>) on_fault_bits(msg.faults);
 }
@@ -193,6 +194,10 @@ void BoardLink::on_identity(const hp::Identity& id, BoardListener& listener) {
   if (!identified_) log("device: " + st_.identity);
   identified_ = true;
   ++st_.handshakes;
+  // The board runs the driven tool's technique ([0087]-[0101]): its register, written before the host's
+  // heartbeat and the arm command (a board that drives its motors refuses it: see on_register_reply).
+  technique_retries_ = 0;
+  write_technique();
   send_heartbeat(hp::HostState::kRunning);
   // Arm explicitly (this also clears a latched watchdog expiry), and again once a patch is on the board.
   send_command(hp::CommandOp::kArm);
@@ -209,6 +214,35 @@ void BoardLink::on_command_reply(const hp::CommandReply& r) {
                 hp::to_string(r.state), static_cast<unsigned>(r.faults));
   if (last_logged_ != buf) log(buf);
   last_logged_ = buf;
+}
+
+void BoardLink::write_technique() {
+  hp::RegisterWrite w{};
+  w.reg = hp::Register::kTechnique;
+  w.seq = reg_seq_++;
+  w.value = static_cast<std::uint32_t>(req_.technique);
+  send(w);
+}
+
+void BoardLink::on_register_reply(const hp::RegisterReply& r) {
+  if (r.reg != hp::Register::kTechnique) return;
+  if (r.status == hp::RegisterStatus::kOk && r.value == static_cast<std::uint32_t>(req_.technique)) {
+    ++st_.register_writes_ok;
+    return;
+  }
+  if (r.status == hp::RegisterStatus::kWrongState && technique_retries_ < 3) {
+    // Still armed from before a re-handshake: disarm (the board ramps its force to zero), write, arm again.
+    ++technique_retries_;
+    send_command(hp::CommandOp::kDisarm);
+    write_technique();
+    send_command(hp::CommandOp::kArm);
+    return;
+  }
+  // A board that will not run the scene's technique would render another one's force.
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "refusing to run: the board refused technique %u (register technique: status %s, value %u)",
+                static_cast<unsigned>(req_.technique), hp::to_string(r.status), static_cast<unsigned>(r.value));
+  refusal_ = scene_file_ + ": " + buf;
 }
 
 void BoardLink::on_board_heartbeat(const hp::HeartbeatBoard& h) {

@@ -80,6 +80,17 @@ class FakeBoard {
           ++rings;
         } else if constexpr (std::is_same_v<M, hp::HeartbeatHost>) {
           ++heartbeats;
+        } else if constexpr (std::is_same_v<M, hp::RegisterWrite>) {
+          hp::RegisterReply rep{};
+          rep.reg = msg.reg;
+          rep.seq = msg.seq;
+          rep.status = refuse_writes ? hp::RegisterStatus::kUnsupportedFeature : hp::RegisterStatus::kOk;
+          rep.value = refuse_writes ? 0u : msg.value;
+          if (msg.reg == hp::Register::kTechnique) {
+            technique = static_cast<int>(msg.value);
+            technique_before_arm = arms == 0;
+          }
+          send(rep);
         } else if constexpr (std::is_same_v<M, hp::Command>) {
           if (msg.op == hp::CommandOp::kArm) {
             ++arms;
@@ -132,6 +143,9 @@ class FakeBoard {
   }
 
   bool answer = true;
+  bool refuse_writes = false;
+  int technique = -1;
+  bool technique_before_arm = false;
   int identity_requests = 0, downloads = 0, rings = 0, heartbeats = 0, arms = 0, arms_with_patch = 0, flat_faces = 0;
   hp::PatchDownload patch{};
   hp::RingUpdate last_ring{};
@@ -195,6 +209,10 @@ TEST(HostSession, PressDownloadsThePatchAndPropagatesTheStreamIntoRingUpdates) {
   EXPECT_GE(board.arms, 2);
   EXPECT_GE(board.arms_with_patch, 1);
   EXPECT_EQ(st.command_refusals, 0u);
+  // The board runs the driven tool's technique (the default scene's cautery: push face), set before it is armed.
+  EXPECT_EQ(board.technique, static_cast<int>(hp::Technique::kPushFace));
+  EXPECT_TRUE(board.technique_before_arm);
+  EXPECT_GE(st.register_writes_ok, 1u);
   // Protocol 2.0 patches: home springs in the node records, none as a spring from a node to itself.
   for (std::size_t k = 0; k < board.patch.spring_count; ++k) EXPECT_NE(board.patch.springs[k].a, board.patch.springs[k].b);
   for (std::size_t k = 0; k < board.patch.node_count; ++k) EXPECT_FLOAT_EQ(board.patch.nodes[k].home_k_s, 10.0f);
@@ -282,6 +300,30 @@ TEST(HostSession, RefusesABoardWithoutTheNeededFeature) {
   host.join();
   EXPECT_NE(error.find("lacks feature(s) cutting"), std::string::npos) << error;
   EXPECT_NE(error.find("default.toml"), std::string::npos) << error;
+}
+
+// A board that will not run the scene's technique would render another technique's force: the run ends with a
+// message naming the scene and the technique.
+TEST(HostSession, RefusedTechniqueEndsTheRunClearly) {
+  transport::LoopbackBus bus;
+  auto host_ep = bus.connect(8192);
+  FakeBoard board(bus, hp::feature_bits::kAll);
+  board.refuse_writes = true;
+  app::HostSession session(mesh::load_scene(scene_path("grid.toml")), options(20), *host_ep, nullptr);
+  std::atomic<bool> stop{false};
+  std::string error;
+  std::thread host([&] {
+    try {
+      (void)session.run(stop);
+    } catch (const app::SessionError& e) {
+      error = e.what();
+    }
+  });
+  for (int i = 0; i < 3000 && error.empty(); ++i) board.service();
+  stop = true;
+  host.join();
+  EXPECT_NE(error.find("refused technique 2"), std::string::npos) << error;
+  EXPECT_NE(error.find("grid.toml"), std::string::npos) << error;
 }
 
 TEST(HostSession, NoBoardIsAClearTimeout) {

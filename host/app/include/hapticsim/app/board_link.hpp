@@ -2,6 +2,9 @@
 // protocol codec over a transport, and the link's own protocol:
 //   - handshake: identity_request every 200 ms until an identity whose features cover the scene's needs
 //     (otherwise SessionError naming every missing feature); SessionError after the handshake timeout;
+//   - the driven tool's technique written to the board's `technique` register after each handshake, before
+//     the board is armed (an armed board answers wrong_state: disarm, write, arm; any other refusal ends the
+//     run, as the board would render another technique's force);
 //   - host heartbeat `running` at 10 Hz; `command arm` after the handshake, after the first patch that follows
 //     it, and when a board heartbeat reports idle or timeout (watchdog) while the host runs it;
 //   - a board fault starts the handshake again after 0.5 s; so do a reconnect and a board silent for 1 s.
@@ -84,6 +87,8 @@ class BoardLink {
   void send_command(protocol::CommandOp op);
   void on_identity(const protocol::Identity& id, BoardListener& listener);
   void on_command_reply(const protocol::CommandReply& r);
+  void on_register_reply(const protocol::RegisterReply& r);
+  void write_technique();
   void on_board_heartbeat(const protocol::HeartbeatBoard& h);
   void on_fault_bits(std::uint16_t faults);
   void log(const std::string& line);
@@ -108,6 +113,8 @@ class BoardLink {
   double rehandshake_at_ = -1;
   std::uint8_t hb_seq_ = 0;
   std::uint8_t cmd_seq_ = 0;
+  std::uint8_t reg_seq_ = 0;
+  int technique_retries_ = 0;
   double last_arm_ = -1e9;
   bool arm_after_patch_ = false;
   std::uint16_t board_faults_ = 0;

@@ -36,6 +36,7 @@ struct RunStats {
   std::uint64_t propagation_steps = 0, downloads = 0, handoffs = 0, cut_events = 0, contact_events = 0;
   std::uint64_t faults = 0, handshakes = 0, reconnects = 0, decode_errors = 0;
   std::uint64_t arm_commands = 0, command_refusals = 0, other_tool_states = 0, handler_errors = 0;
+  std::uint64_t register_writes_ok = 0;  // technique register writes the board confirmed
   // cutting: cuts started, face transitions applied, patch re-downloads after a topology change
   std::uint64_t cuts_started = 0, cut_transitions = 0, cut_downloads = 0;
   std::size_t faces_start = 0, faces_now = 0, nodes_start = 0, nodes_now = 0;
