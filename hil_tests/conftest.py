@@ -1,6 +1,7 @@
 """Fixtures of the hardware-in-the-loop bench.
 
     python -m pytest hil_tests                       # --device emulator (default)
+    python -m pytest hil_tests --device native       # the firmware application built for the host, on the bus
     python -m pytest hil_tests --device qemu         # the firmware image in QEMU, UART0 bridged to the bus
     python -m pytest hil_tests --device can --can-interface socketcan --can-channel can0 --can-fd
 
@@ -21,7 +22,7 @@ import pytest
 
 from . import can_config
 from .bench import Bench, contact_centre, make_patch
-from .devices import DeviceUnavailable, DeviceUnderTest, EmulatorDevice, QemuDevice, RealCanDevice
+from .devices import DeviceUnavailable, DeviceUnderTest, EmulatorDevice, NativeDevice, QemuDevice, RealCanDevice
 from .host_driver import HostTimeout
 from .report import BenchReport
 
@@ -31,7 +32,7 @@ _REPORT: BenchReport | None = None
 
 def pytest_addoption(parser: pytest.Parser) -> None:
     g = parser.getgroup("hil", "hardware-in-the-loop bench")
-    g.addoption("--device", choices=("emulator", "qemu", "can"), default="emulator",
+    g.addoption("--device", choices=("emulator", "native", "qemu", "can"), default="emulator",
                 help="device under test (default emulator)")
     g.addoption("--hil-report", default=None, help="report directory (default build/hil-report/<device>)")
     g.addoption("--can-interface", default=None, help="python-can interface of the real bus (--device can)")
@@ -94,6 +95,8 @@ def _make_device(kind: str) -> DeviceUnderTest:
     above = (float(c[0]), float(c[1]), float(c[2]) + 0.01)   # power-up pose: 10 mm above the contact face
     if kind == "emulator":
         return EmulatorDevice(above)
+    if kind == "native":
+        return NativeDevice(above)
     if kind == "qemu":
         return QemuDevice(above)
     return RealCanDevice()
@@ -154,7 +157,7 @@ def rig(request: pytest.FixtureRequest, device_kind: str) -> Iterator[_Rig | Non
         except DeviceUnavailable as e:
             pytest.skip(str(e))
         assert r.bench is not None
-        if device_kind == "qemu":
+        if device_kind in ("native", "qemu"):
             r.bench.require_protocol()
         yield r
     finally:

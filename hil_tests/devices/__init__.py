@@ -144,7 +144,55 @@ def find_qemu_image() -> Path | None:
     return None
 
 
-class QemuDevice(DeviceUnderTest):
+class SensorLinkDevice(DeviceUnderTest):
+    """A firmware board without encoders whose tool pose the bench sends on the sensor link
+    (firmware/board/qemu-mps2-an386/SENSOR_LINK.md), timed in device time (sensor_motion.DeviceTimeMotion)."""
+
+    def __init__(self, start_point: tuple[float, float, float], loop_rate_hz: float) -> None:
+        self.start_point = start_point
+        self.loop_rate_hz = loop_rate_hz
+        self.motion: DeviceTimeMotion | None = None
+        self.link: object | None = None
+        self.no_motion = f"device {self.name}: not started"
+        self.can_move = False
+
+    def _connect_link(self, port: int, timeout: float, what: str) -> object:
+        """The connected sensor-link client; DeviceUnavailable (after stop()) when there is none."""
+        try:
+            mod = load_sensor_link()
+        except FileNotFoundError as e:
+            self.stop()
+            raise DeviceUnavailable(f"device {self.name}: {e}; the bench cannot move the instrument") from None
+        link = mod.SensorLink()
+        try:
+            link.connect("127.0.0.1", port, timeout=timeout)
+        except Exception as e:
+            self.stop()
+            raise DeviceUnavailable(f"{what} (127.0.0.1:{port}): {e}") from None
+        self.link = link
+        return link
+
+    def _motion_ok(self) -> bool:
+        return self.motion is None or self.motion.error is None
+
+    def move(self, point: tuple[float, float, float], seconds: float) -> None:
+        if self.motion is None:
+            raise DeviceUnavailable(self.no_motion)
+        if self.motion.error is not None:
+            raise AssertionError(self.motion.error)
+        self.motion.move(point, seconds)
+
+    def _stop_motion(self) -> None:
+        if self.motion is not None:
+            self.motion.stop()      # closes the link too
+            self.motion = None
+        elif self.link is not None:
+            self.link.close()       # type: ignore[attr-defined]
+        self.link = None
+        self.can_move = False
+
+
+class QemuDevice(SensorLinkDevice):
     """The firmware image in qemu-system-arm -M mps2-an386 (scenario `run`, 10 kHz SysTick): UART0 bridged to
     the bus, UART1 the sensor link that carries the tool pose (the image has no encoders; the bench plays the
     mechanism and the hand, in device time: hil_tests/devices/sensor_motion.py)."""
@@ -157,16 +205,11 @@ class QemuDevice(DeviceUnderTest):
     time_scale = 3.0
 
     def __init__(self, start_point: tuple[float, float, float], loop_rate_hz: float = 10000.0) -> None:
-        self.start_point = start_point
-        self.loop_rate_hz = loop_rate_hz
+        super().__init__(start_point, loop_rate_hz)
         self.qemu: subprocess.Popen[bytes] | None = None
         self.bridge: subprocess.Popen[bytes] | None = None
-        self.motion: DeviceTimeMotion | None = None
-        self.link: object | None = None
-        self.no_motion = "device qemu: not started"
         self.logs: list[IO[bytes]] = []
         self.image: Path | None = None
-        self.can_move = False
 
     def start(self, bus_port: int, channel: str, log_dir: Path) -> None:
         import shutil
@@ -196,19 +239,7 @@ class QemuDevice(DeviceUnderTest):
             [sys.executable, "-m", "hapticsim.vbus.uart_bridge", "--serial-port", str(uart0),
              "--bus-port", str(bus_port), "--channel", channel],
             stdin=subprocess.DEVNULL, stdout=blog, stderr=blog, cwd=REPO, env=env)
-        try:
-            mod = load_sensor_link()
-        except FileNotFoundError as e:
-            self.stop()
-            raise DeviceUnavailable(f"device qemu: {e}; the bench cannot move the instrument") from None
-        link = mod.SensorLink()
-        try:
-            link.connect("127.0.0.1", uart1, timeout=30.0)
-        except Exception as e:
-            self.stop()
-            raise DeviceUnavailable(f"QEMU did not serve UART1 (127.0.0.1:{uart1}): {e}; "
-                                    f"see {log_dir}/qemu.log") from None
-        self.link = link
+        link = self._connect_link(uart1, 30.0, f"QEMU did not serve UART1 (see {log_dir}/qemu.log)")
         motion = DeviceTimeMotion(link, self.start_point, self.loop_rate_hz)
         try:
             motion.start(timeout=15.0)
@@ -231,29 +262,104 @@ class QemuDevice(DeviceUnderTest):
 
     def alive(self) -> bool:
         procs_up = all(p is not None and p.poll() is None for p in (self.qemu, self.bridge))
-        return procs_up and (self.motion is None or self.motion.error is None)
-
-    def move(self, point: tuple[float, float, float], seconds: float) -> None:
-        if self.motion is None:
-            raise DeviceUnavailable(self.no_motion)
-        if self.motion.error is not None:
-            raise AssertionError(self.motion.error)
-        self.motion.move(point, seconds)
+        return procs_up and self._motion_ok()
 
     def stop(self) -> None:
-        if self.motion is not None:
-            self.motion.stop()      # closes the link too
-            self.motion = None
-        elif self.link is not None:
-            self.link.close()       # type: ignore[attr-defined]
-        self.link = None
-        self.can_move = False
+        self._stop_motion()
         _stop_process(self.bridge)
         _stop_process(self.qemu)
         self.bridge = self.qemu = None
         for f in self.logs:
             f.close()
         self.logs = []
+
+
+NATIVE_BUILD_DIRS = ("build/host", "build/host-debug")
+
+
+def find_native_board() -> Path | None:
+    """hapticsim-board-native: HAPTICSIM_NATIVE_BIN, else the host build's (cmake --preset host)."""
+    env = os.environ.get("HAPTICSIM_NATIVE_BIN")
+    if env:
+        return Path(env) if Path(env).is_file() and os.access(env, os.X_OK) else None
+    for d in NATIVE_BUILD_DIRS:
+        p = REPO / d / "firmware" / "board" / "host" / "hapticsim-board-native"
+        if p.is_file() and os.access(p, os.X_OK):
+            return p
+    return None
+
+
+class NativeDevice(SensorLinkDevice):
+    """The firmware application built for the host (firmware/board/host: hapticsim-board-native), on the bus as
+    a node of its own, its fast loop ticking in real time at 10 kHz; the tool pose comes over its sensor link (the
+    QEMU image's UART1 protocol on a loopback TCP port), timed in device time like QEMU's
+    (hil_tests/devices/sensor_motion.py)."""
+
+    name = "native"
+    patches_known = True
+    # Real time like the emulator and a real board; a descheduled board skips ticks (counted on its stats
+    # line), which only slows device time.
+    time_scale = 1.0
+
+    def __init__(self, start_point: tuple[float, float, float], loop_rate_hz: float = 10000.0) -> None:
+        super().__init__(start_point, loop_rate_hz)
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.log: IO[bytes] | None = None
+        self.log_path: Path | None = None
+        self.binary: Path | None = None
+
+    def start(self, bus_port: int, channel: str, log_dir: Path) -> None:
+        exe = find_native_board()
+        if exe is None:
+            raise DeviceUnavailable("hapticsim-board-native is not built: cmake --preset host && cmake --build "
+                                    "--preset host --target hapticsim-board-native, or set HAPTICSIM_NATIVE_BIN")
+        self.binary = exe
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.log_path = log_dir / "native-board.log"
+        self.log = open(self.log_path, "wb")
+        # Its stdout is the log file (a pipe nobody reads would fill up and stall the tick loop).
+        self.proc = subprocess.Popen(
+            [str(exe), "--bus-port", str(bus_port), "--channel", channel, "--sensor-port", "0",
+             "--stats-period", "5"], stdin=subprocess.DEVNULL, stdout=self.log, stderr=self.log, cwd=REPO)
+        sensor_port = self._wait_ready(30.0)
+        link = self._connect_link(sensor_port, 10.0, f"device native: no sensor link (see {self.log_path})")
+        motion = DeviceTimeMotion(link, self.start_point, self.loop_rate_hz)
+        try:
+            motion.start(timeout=10.0)
+        except Exception:
+            self.stop()
+            raise
+        self.motion = motion
+        self.can_move = True
+
+    def _wait_ready(self, timeout: float) -> int:
+        assert self.proc is not None and self.log_path is not None
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            text = self.log_path.read_text(errors="replace")
+            for line in text.splitlines():
+                if line.startswith("NATIVE_READY "):
+                    fields = dict(kv.split("=", 1) for kv in line.split()[1:] if "=" in kv)
+                    return int(fields["sensor_port"])
+            if self.proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        code = self.proc.poll()
+        tail = self.log_path.read_text(errors="replace")[-400:]
+        self.stop()
+        raise DeviceUnavailable(f"device native: no NATIVE_READY within {timeout:.0f} s (exit code {code}): {tail}")
+
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None and self._motion_ok()
+
+    def stop(self) -> None:
+        self._stop_motion()
+        # SIGTERM: the board prints its final statistics line (ticks, overruns, skipped) into the log.
+        _stop_process(self.proc)
+        self.proc = None
+        if self.log is not None:
+            self.log.close()
+            self.log = None
 
 
 class RealCanDevice(DeviceUnderTest):
