@@ -74,3 +74,24 @@ def test_poses_follow_the_path_in_device_time(ticks_per_sample: int) -> None:
         assert p == pytest.approx(a + (b - a) * min_jerk(s), abs=1e-12)
     assert moving[-1][1] == pytest.approx(b)
     assert all(ax == AXIS for _tk, _p, ax in link.sent)
+
+
+def test_follow_streams_a_path_in_device_time() -> None:
+    rate = 10000.0
+    link = ScriptedLink(50)
+    m = DeviceTimeMotion(link, (0.0, 0.0, 0.01), rate)
+    m.start()
+    try:
+        m.follow(lambda t: (t, -2.0 * t, 0.01))
+        t0 = m.path_t0
+        deadline = time.monotonic() + 20.0
+        while m.path_elapsed() < 0.1 and time.monotonic() < deadline:
+            time.sleep(0.002)
+        assert m.error is None
+    finally:
+        m.stop()
+    following = [(tk, p) for tk, p, _ax in link.sent if tk / rate > t0]
+    assert len(following) >= 10
+    for tk, p in following:
+        t = tk / rate - t0
+        assert p == pytest.approx((t, -2.0 * t, 0.01), abs=1e-12)

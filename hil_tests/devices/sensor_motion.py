@@ -8,12 +8,15 @@ first fast-loop tick that ran on it; the next sample is computed at that tick. T
 pose that is ahead of its own clock, however slowly it runs.
 
 Motion commands have the emulator bench's semantics (hil_tests/devices/emulator_board.py): a straight line
-from where the tool is now, minimum-jerk profile; a new command pre-empts the rest of the previous one.
+from where the tool is now, minimum-jerk profile; a new command pre-empts the rest of the previous one. `follow`
+streams a whole path instead (a scripted hand's trajectory, hapticsim.emulator.hand.Trajectory.position), in
+device seconds from the call.
 """
 from __future__ import annotations
 
 import importlib.util
 import threading
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import ModuleType
 
@@ -57,6 +60,8 @@ class DeviceTimeMotion:
         self.seg_len = 0.0
         self.device_s = 0.0        # last acknowledged board time (s)
         self.samples = 0
+        self.path: Callable[[float], Sequence[float]] | None = None
+        self.path_t0 = 0.0
         self.error: str | None = None
         self._stop = threading.Event()
         self._moved = threading.Event()
@@ -70,14 +75,29 @@ class DeviceTimeMotion:
 
     def move(self, to: tuple[float, float, float], seconds: float) -> None:
         with self.lock:
+            self.path = None
             self.seg_from = self.here.copy()
             self.seg_to = np.array(to, dtype=np.float64)
             self.seg_t0 = self.device_s
             self.seg_len = max(float(seconds), 1e-4)
         self._moved.set()
 
+    def follow(self, path: Callable[[float], Sequence[float]]) -> None:
+        """Streams path(t), t in device seconds since this call, until the next move or follow."""
+        with self.lock:
+            self.path = path
+            self.path_t0 = self.device_s
+        self._moved.set()
+
+    def path_elapsed(self) -> float:
+        """Device seconds since the last follow()."""
+        with self.lock:
+            return self.device_s - self.path_t0
+
     def _target(self, t: float) -> tuple[npt.NDArray[np.float64], bool]:
         with self.lock:
+            if self.path is not None:
+                return np.asarray(self.path(t - self.path_t0), dtype=np.float64), True
             s = (t - self.seg_t0) / self.seg_len if self.seg_len > 0 else 1.0
             p = self.seg_from + (self.seg_to - self.seg_from) * min_jerk(s)
             return p, s < 1.0

@@ -54,3 +54,22 @@ def test_ctrl_c_stops_every_part(tmp_path: Path) -> None:
     import socket
     with socket.socket() as s:
         assert s.connect_ex(("127.0.0.1", port)) != 0
+
+
+def test_short_demo_against_the_native_board(tmp_path: Path) -> None:
+    """--device native: the firmware built for the host is the board; the scripted hand's trajectory reaches it
+    over its sensor link, so the press makes contact and the cutting strokes cut (the default scene cuts)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+    from hil_tests.devices import find_native_board
+    if find_native_board() is None:
+        pytest.skip("hapticsim-board-native not built")
+    r = subprocess.run([sys.executable, "-m", "hapticsim.demo", "--device", "native", "--seconds", "4", "--out",
+                        str(tmp_path), "--no-record", "--quiet", "--no-dds"], capture_output=True, text=True,
+                       timeout=110)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "== summary ==" in r.stdout and "loop 10000 Hz" in r.stdout, r.stdout
+    stats = next(ln for ln in r.stdout.splitlines() if ln.startswith("native board: NATIVE_STATS final"))
+    f = dict(kv.split("=", 1) for kv in stats.split()[4:])
+    assert int(f["pose_samples"]) > 100 and float(f["max_force_n"]) > 0.0 and f["faults"] == "0x0"
+    cuts = next(ln for ln in r.stdout.splitlines() if ln.startswith("cuts:"))
+    assert not cuts.startswith("cuts: 0 cut events"), cuts

@@ -1,13 +1,23 @@
 """Runs the whole system on one scene and prints a summary.
 
-    python -m hapticsim.demo [--scene host/scenes/default.toml] [--seconds 10] [--out build/demo]
+    python -m hapticsim.demo [--device emulator|native|qemu] [--scene host/scenes/default.toml] [--seconds 10]
+                             [--out build/demo]
 
 Starts, in this order, each as its own process group so that Ctrl-C reaches only this script, which then
 stops them in reverse order: the virtual CAN bus (hapticsim-vbus, a free port on 127.0.0.1), the host
-(hapticsim, waits for the board's identity), the DDS recorder (unless --no-record), and the Python device
-emulator with a scenario (press and slide; press and cutting strokes when the scene can be cut). Shows
-the host's progress lines while it runs, then the host's summary (rates, latencies, bus load, force
-error) and the plots the report wrote from the recording.
+(hapticsim, waits for the board's identity), the DDS recorder (unless --no-record), and the device with a
+scenario (press and slide; press and cutting strokes when the scene can be cut). Shows the host's progress
+lines while it runs, then the host's summary (rates, latencies, bus load, force error) and the plots the
+report wrote from the recording.
+
+The device (--device): `emulator` (default) the Python device emulator, its scripted hand holding the handle
+through the hand's impedance; `native` the firmware application built for the host (hapticsim-board-native,
+real time, 10 kHz); `qemu` the firmware image in QEMU (UART0 bridged to the bus). The two firmware boards have
+no encoders: the tool pose goes over their sensor link, the same scripted hand trajectory
+(hapticsim.emulator.scenarios) streamed as the tool point in the board's own time (the emulator's
+`--drive script`: the tool on the path, without a hand impedance). Nothing is built here: tools/run-demo builds
+the host, the bus and the native board; the QEMU image comes from `cmake --preset fw-qemu` (or
+HAPTICSIM_QEMU_ELF).
 """
 from __future__ import annotations
 
@@ -91,10 +101,15 @@ class Child:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="hapticsim.demo", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="hapticsim.demo", description=__doc__.split("\n\n")[0],
+                                 epilog=__doc__.split("\n\n")[3], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--device", choices=("emulator", "native", "qemu"), default="emulator",
+                    help="the board: emulator (Python device emulator), native (the firmware built for the host), "
+                         "qemu (the firmware image in QEMU); default emulator")
     ap.add_argument("--scene", type=Path, default=None, help="scene file (default host/scenes/default.toml)")
     ap.add_argument("--seconds", type=float, default=10.0, help="run time (s), default 10")
-    ap.add_argument("--scenario", default=None, help="emulator scenario (default: cut when the scene cuts, else press-slide)")
+    ap.add_argument("--scenario", default=None,
+                    help="hand script (default: cut when the scene cuts, else press-slide)")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default build/demo)")
     ap.add_argument("--no-record", action="store_true", help="no DDS recording and no plots")
     ap.add_argument("--no-dds", action="store_true", help="the host publishes nothing on DDS (implies --no-record)")
@@ -136,6 +151,9 @@ def main(argv: list[str] | None = None) -> int:
     old = signal.signal(signal.SIGINT, on_sigint)
     signal.signal(signal.SIGTERM, on_sigint)
     children: list[Child] = []
+    board = None
+    emu: Child | None = None
+    device_failed = False
     summary_path = out / "summary.json"
     summary_path.unlink(missing_ok=True)
     (out / "force.csv").unlink(missing_ok=True)
@@ -157,22 +175,46 @@ def main(argv: list[str] | None = None) -> int:
                 children.append(Child("recorder", [sys.executable, "-m", "hapticsim.dds.recorder", "--out",
                                                    str(out / "run.jsonl"), "--domain", str(domain), "--seconds",
                                                    f"{args.seconds + 60.0:g}"], out / "recorder.log"))
-            emu = Child("emulator", [sys.executable, "-m", "hapticsim.emulator", "--bus", url, "--scenario", scenario,
-                                     f"--contact-point={point}", "--duration", f"{args.seconds:g}", "--no-status",
-                                     "--log", str(out / "emulator.csv")], out / "emulator.log")
-            children.append(emu)
-            # The emulator's run (its own --duration in emulator time) is the length of the demo; the host
-            # and the recorder run until it has finished, with a generous cap for a loaded machine.
+            if args.device == "emulator":
+                emu = Child("emulator", [sys.executable, "-m", "hapticsim.emulator", "--bus", url, "--scenario",
+                                         scenario, f"--contact-point={point}", "--duration", f"{args.seconds:g}",
+                                         "--no-status", "--log", str(out / "emulator.csv")], out / "emulator.log")
+                children.append(emu)
+            else:
+                from .firmware_board import BoardUnavailable, FirmwareBoard
+                board = FirmwareBoard(args.device, point, scenario, args.seconds, out / "board-logs")
+                try:
+                    board.start(vbus.port)
+                except BoardUnavailable as e:
+                    print(f"demo: --device {args.device}: {e}", file=sys.stderr)
+                    board = None
+                    interrupted = True
+                    device_failed = True
+
+            def device_running() -> bool:
+                if emu is not None:
+                    return emu.proc.poll() is None
+                return board is not None and board.running()
+
+            # The device's run (--seconds in its own time) is the length of the demo; the host and the recorder
+            # run until it has finished, with a generous cap for a loaded machine.
             deadline = time.monotonic() + 2.0 * args.seconds + 30.0
-            while (not interrupted and host.proc.poll() is None and emu.proc.poll() is None
+            while (not interrupted and host.proc.poll() is None and device_running()
                    and time.monotonic() < deadline):
                 time.sleep(0.1)
-            if interrupted:
+            if interrupted and not device_failed:
                 print("demo: interrupted: stopping every part", flush=True)
+            if board is not None:
+                why = board.error()
+                if why is not None:
+                    print(f"demo: {why}", file=sys.stderr)
+                board.stop()
             # Reverse order: the emulator, the recorder, then the host (it prints its summary on SIGINT).
             for c in reversed(children):
                 c.stop(signal.SIGINT, timeout=15.0)
     finally:
+        if board is not None:
+            board.stop()
         for c in children:
             if c.proc.poll() is None:
                 c.stop(signal.SIGKILL)
@@ -180,9 +222,12 @@ def main(argv: list[str] | None = None) -> int:
     print("\n== summary ==")
     text = [ln for ln in host.lines if not ln.startswith("progress:")]
     print("\n".join(ln for ln in text if ln.strip()))
-    emu_done = [ln for ln in emu.lines if ln.startswith("emulator done")]
-    if emu_done:
-        print(emu_done[-1])
+    if emu is not None:
+        emu_done = [ln for ln in emu.lines if ln.startswith("emulator done")]
+        if emu_done:
+            print(emu_done[-1])
+    elif board is not None:
+        print(board.summary())
     summary = json.loads(summary_path.read_text()) if summary_path.is_file() else None
     plots: list[str] = []
     if record and (out / "run.jsonl").is_file() and (out / "run.jsonl").stat().st_size > 0:
@@ -193,7 +238,10 @@ def main(argv: list[str] | None = None) -> int:
         if rep.returncode != 0:
             print(f"report failed: {rep.stderr.strip()[-500:]}")
     print("plots: " + (", ".join(plots) if plots else "none"))
-    print(f"logs: {out}/host.log, emulator.log, emulator.csv, force.csv" + (", run.jsonl" if record else ""))
+    device_logs = "emulator.log, emulator.csv" if emu is not None else "board-logs/"
+    print(f"logs: {out}/host.log, {device_logs}, force.csv" + (", run.jsonl" if record else ""))
+    if device_failed:
+        return 2
     if summary is None:
         print("demo: the host wrote no summary (see host.log)", file=sys.stderr)
         return 1
