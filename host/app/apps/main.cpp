@@ -37,7 +37,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (opt.suggest_contact) {
-    const auto p = app::suggest_contact_point(scene);
+    const auto kind = opt.contact_kind == "node"   ? app::ContactKind::kNode
+                      : opt.contact_kind == "edge" ? app::ContactKind::kEdge
+                                                   : app::ContactKind::kFace;
+    const auto p = app::suggest_contact_point(scene, kind);
     std::printf("%.6f,%.6f,%.6f\n", p.x, p.y, p.z);
     return 0;
   }

@@ -23,7 +23,8 @@ std::string usage() {
          "       [--profile fd|classic] [--tool NAME] [--seconds S] [--ring-rate HZ] [--approach M]\n"
          "       [--handshake-timeout S] [--dds] [--dds-config FILE] [--dds-domain N] [--summary-json FILE] [--force-log FILE.csv]\n"
          "       [--progress]\n"
-         "       hapticsim --scene FILE --suggest-contact   (prints x,y,z of a surface point to press)\n";
+         "       hapticsim --scene FILE --suggest-contact [--contact-kind face|node|edge]\n"
+         "                 (prints x,y,z of a surface point to press: inside a face (default), on a node, mid-edge)\n";
 }
 
 Options parse_options(const std::vector<std::string>& args) {
@@ -51,6 +52,12 @@ Options parse_options(const std::vector<std::string>& args) {
     else if (a == "--force-log") o.force_log = value();
     else if (a == "--progress") o.progress = true;
     else if (a == "--suggest-contact") o.suggest_contact = true;
+    else if (a == "--contact-kind") {
+      o.contact_kind = value();
+      if (o.contact_kind != "face" && o.contact_kind != "node" && o.contact_kind != "edge") {
+        throw UsageError("--contact-kind '" + o.contact_kind + "': expected face, node or edge");
+      }
+    }
     else throw UsageError("unknown option '" + a + "'");
   }
   if (o.bus.empty() && !o.suggest_contact) throw UsageError("--bus: required (socketcand://127.0.0.1:PORT/CHANNEL)");

@@ -85,7 +85,7 @@ SceneHit SceneContact::find(const mesh::Vec3d& tool_point, const mesh::Vec3d& ax
   return best;
 }
 
-mesh::Vec3d suggest_contact_point(const mesh::Scene& scene) {
+mesh::Vec3d suggest_contact_point(const mesh::Scene& scene, ContactKind kind) {
   if (scene.objects.empty()) return {};
   const mesh::Mesh& m = scene.objects.front().mesh;
   mesh::Vec3d c{};
@@ -95,6 +95,7 @@ mesh::Vec3d suggest_contact_point(const mesh::Scene& scene) {
   // exactly on a vertex or an edge.
   double best = std::numeric_limits<double>::infinity();
   mesh::Vec3d out = c;
+  mesh::Vec3d node = c, edge = c;
   for (mesh::Index f = 0; f < m.face_count(); ++f) {
     const auto& fn = m.face_nodes[f];
     const mesh::Vec3d a = m.home[fn[0]], b = m.home[fn[1]], d = m.home[fn[2]];
@@ -103,9 +104,14 @@ mesh::Vec3d suggest_contact_point(const mesh::Scene& scene) {
     const mesh::Vec3d ctr = (a * 0.5 + b * 0.3 + d * 0.2);
     const double dx = ctr.x - c.x, dy = ctr.y - c.y;
     const double r = dx * dx + dy * dy - 1e-3 * ctr.z;  // prefer the top when several layers overlap
-    if (r < best) { best = r; out = ctr; }
+    if (r < best) {
+      best = r;
+      out = ctr;
+      node = a;
+      edge = (a + b) * 0.5;
+    }
   }
-  return out;
+  return kind == ContactKind::kNode ? node : kind == ContactKind::kEdge ? edge : out;
 }
 
 }  // namespace hapticsim::app

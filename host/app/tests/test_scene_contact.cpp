@@ -90,6 +90,18 @@ TEST(SceneContact, SuggestedPointIsOnAnUpFacingSurfaceOfEveryExampleScene) {
     const auto hit = search.find(p + mesh::Vec3d{0, 0, 0.002}, {0, 0, 1}, 0.02, 0.006);
     ASSERT_TRUE(hit.hit) << name;
     EXPECT_NEAR(hit.t, -0.002, 1e-6) << name;
+    // On a node: a mesh node's home; mid-edge: halfway between two nodes of one face, on the surface too.
+    const auto n = app::suggest_contact_point(scene, app::ContactKind::kNode);
+    const auto& m = scene.objects[0].mesh;
+    EXPECT_TRUE(std::any_of(m.home.begin(), m.home.end(), [&](const mesh::Vec3d& h) { return core::norm(h - n) == 0.0; }))
+        << name;
+    const auto e = app::suggest_contact_point(scene, app::ContactKind::kEdge);
+    EXPECT_TRUE(std::any_of(m.face_nodes.begin(), m.face_nodes.end(), [&](const auto& f) {
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (core::norm((m.home[f[k]] + m.home[f[(k + 1) % 3]]) * 0.5 - e) == 0.0) return true;
+      }
+      return false;
+    })) << name;
   }
 }
 

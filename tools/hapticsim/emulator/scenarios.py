@@ -26,6 +26,12 @@ def press_slide(c: Vec, depth: float = 0.003, slide: float = 0.015) -> Trajector
                                                                     + 0.01 * UP, 0.4, "lift-off"))
 
 
+def fast_slide(c: Vec, depth: float = 0.003, slide: float = 0.03) -> Trajectory:
+    """A slide across many faces (and patches) at 0.1 m/s, then back and lift-off."""
+    return (approach_press(c, depth).by([slide, 0.0, 0.0], 0.3, "slide").by([-slide, 0.0, 0.0], 0.3, "slide")
+            .hold(0.2).move(c + 0.01 * UP, 0.3, "lift-off"))
+
+
 def lift_off(c: Vec) -> Trajectory:
     return approach_press(c).move(c + 0.01 * UP, 0.3, "lift-off").hold(0.2, "free")
 
@@ -56,6 +62,7 @@ def hold_still(c: Vec) -> Trajectory:
 SCENARIOS: dict[str, Callable[[Vec], Trajectory]] = {
     "press": approach_press,
     "press-slide": press_slide,
+    "slide-fast": fast_slide,
     "lift-off": lift_off,
     "cut": cutting_strokes,
     "tremor": tremor,

@@ -24,6 +24,7 @@ struct Options {
   std::string force_log;            // CSV: every aligned board force next to the full-mesh reference
   bool progress = false;            // a status line on stderr once a second
   bool suggest_contact = false;     // print a surface point of the scene for the tool to press, then exit
+  std::string contact_kind = "face";  // that point inside a face, on a node or in the middle of an edge
 };
 
 class UsageError : public std::runtime_error {

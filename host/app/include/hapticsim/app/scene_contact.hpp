@@ -68,8 +68,11 @@ class SceneContact {
   std::size_t last_candidates_ = 0;
 };
 
-// A surface point for a scripted tool to press: the centre of the face nearest the first object's
-// centroid seen from above (+z), lifted to the face. For the demo and the tests.
-[[nodiscard]] mesh::Vec3d suggest_contact_point(const mesh::Scene& scene);
+// A surface point for a scripted tool to press, on the up-facing face (+z) of the first object nearest its
+// centroid seen from above: inside that face off its centre (so the tool starts on no node or edge), or
+// exactly on its first node ("node"), or in the middle of its first edge ("edge"). For the demo, the fidelity
+// benchmark and the tests.
+enum class ContactKind : std::uint8_t { kFace = 0, kNode = 1, kEdge = 2 };
+[[nodiscard]] mesh::Vec3d suggest_contact_point(const mesh::Scene& scene, ContactKind kind = ContactKind::kFace);
 
 }  // namespace hapticsim::app
