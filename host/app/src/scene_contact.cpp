@@ -101,7 +101,9 @@ mesh::Vec3d suggest_contact_point(const mesh::Scene& scene, ContactKind kind) {
     const mesh::Vec3d a = m.home[fn[0]], b = m.home[fn[1]], d = m.home[fn[2]];
     const mesh::Vec3d n = core::face_normal(a, b, d);
     if (n.z <= 0.5 * std::sqrt(core::dot(n, n))) continue;
-    const mesh::Vec3d ctr = (a * 0.5 + b * 0.3 + d * 0.2);
+    // Weights away from a tie between corners: on the example meshes the nearest node (block 610) is a by a
+    // clear margin, so every implementation of the selection picks the same node.
+    const mesh::Vec3d ctr = (a * 0.6 + b * 0.25 + d * 0.15);
     const double dx = ctr.x - c.x, dy = ctr.y - c.y;
     const double r = dx * dx + dy * dy - 1e-3 * ctr.z;  // prefer the top when several layers overlap
     if (r < best) {

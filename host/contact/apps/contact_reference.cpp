@@ -4,11 +4,12 @@
 //                               --trajectory TRAJ.csv [--technique sticky_node|shrink_face|push_face]
 //                               [--reach M] [--out FORCES.csv]
 //
-// Output CSV (stdout by default): t,fx,fy,fz,in_contact,face, one row per trajectory sample: the
-// force on the tool (N, the net spring force on the constrained node(s) of the technique, [0095],
+// Output CSV (stdout by default): t,fx,fy,fz,in_contact,face,fn,nx,ny,nz, one row per trajectory sample:
+// the force on the tool (N, the net spring force on the constrained node(s) of the technique, [0095],
 // plus friction) once the whole mesh is in static equilibrium with the constrained nodes held
-// (FullMeshReference), whether the tool point is in contact and the contact face (the scene
-// object's face id / the patch's face index; -1 when free). Exit 0 on success, 2 on bad input
+// (FullMeshReference), whether the tool point is in contact, the contact face (the scene object's
+// face id / the patch's face index; -1 when free), and the spring force's component along the contact
+// face's outward home normal with that normal (block 655's feedback of [0095]). Exit 0 on success, 2 on bad input
 // (the message on stderr names the file, key or column, the index and the value).
 #include <cstdio>
 #include <cstring>
@@ -122,16 +123,18 @@ int main(int argc, char** argv) {
       out = std::fopen(out_path.c_str(), "w");
       if (out == nullptr) return usage((out_path + ": cannot open for writing").c_str());
     }
-    std::fprintf(out, "t,fx,fy,fz,in_contact,face\n");
+    std::fprintf(out, "t,fx,fy,fz,in_contact,face,fn,nx,ny,nz\n");
     int unconverged = 0;
     for (std::size_t k = 0; k < traj.size(); ++k) {
       const double dt = k == 0 ? 0.0 : traj[k].t - traj[k - 1].t;
       const hcn::ReferenceSample s = ref.sample(session, traj[k].point, traj[k].axis, dt);
       if (!s.converged) ++unconverged;
       const auto& f = s.point.out.force;
-      std::fprintf(out, "%.9g,%.12g,%.12g,%.12g,%d,%d\n", traj[k].t, s.point.in_contact ? f.x : 0.0,
-                   s.point.in_contact ? f.y : 0.0, s.point.in_contact ? f.z : 0.0, s.point.in_contact ? 1 : 0,
-                   s.point.in_contact ? s.point.face : -1);
+      const bool c = s.point.in_contact;
+      const auto& n = s.point.out.unit_normal;
+      std::fprintf(out, "%.9g,%.12g,%.12g,%.12g,%d,%d,%.12g,%.9g,%.9g,%.9g\n", traj[k].t, c ? f.x : 0.0, c ? f.y : 0.0,
+                   c ? f.z : 0.0, c ? 1 : 0, c ? s.point.face : -1, c ? s.point.out.normal : 0.0, c ? n.x : 0.0,
+                   c ? n.y : 0.0, c ? n.z : 0.0);
     }
     if (out != stdout) std::fclose(out);
     if (unconverged > 0) {

@@ -27,7 +27,7 @@ set_tests_properties(contact_reference_cli_scene PROPERTIES PASS_REGULAR_EXPRESS
 add_test(NAME contact_reference_cli_patch
          COMMAND hapticsim-contact-reference --patch ${CMAKE_CURRENT_SOURCE_DIR}/data/patch.json
                  --trajectory ${CMAKE_CURRENT_SOURCE_DIR}/data/press_patch.csv --technique sticky_node)
-set_tests_properties(contact_reference_cli_patch PROPERTIES PASS_REGULAR_EXPRESSION ",1,[0-9]+\n")
+set_tests_properties(contact_reference_cli_patch PROPERTIES PASS_REGULAR_EXPRESSION ",1,[0-9]+,[-0-9.e]+,[-0-9.e]+,[-0-9.e]+,[-0-9.e]+\n")
 add_test(NAME contact_reference_cli_bad_input
          COMMAND hapticsim-contact-reference --patch ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_patch.json
                  --trajectory ${CMAKE_CURRENT_SOURCE_DIR}/data/press_patch.csv)
