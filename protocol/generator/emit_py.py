@@ -1,5 +1,6 @@
-"""Writes tools/hapticsim/protocol/_spec.py: enums, flag sets, registers, profiles and one dataclass per message
-and struct, each with a LAYOUT table that hapticsim.protocol.codec interprets."""
+"""Writes tools/hapticsim/protocol/_spec.py: enums, flag sets, the board's state machine and commands, registers,
+profiles and one dataclass per message and struct, each with a LAYOUT table that hapticsim.protocol.codec
+interprets."""
 
 from __future__ import annotations
 
@@ -44,7 +45,7 @@ def emit(spec: Spec) -> str:
          "from __future__ import annotations\n",
          "import enum",
          "from dataclasses import dataclass, field",
-         "from typing import ClassVar, Optional\n",
+         "from typing import ClassVar, NamedTuple, Optional\n",
          "from hapticsim.protocol.wire import FieldSpec\n",
          f"PROTOCOL_VERSION = ({spec.version[0]}, {spec.version[1]})",
          "CAPACITIES: dict[str, int] = {" + ", ".join(f"{k!r}: {v}" for k, v in spec.capacities.items()) + "}\n"]
@@ -60,12 +61,65 @@ def emit(spec: Spec) -> str:
         for n, b in fl.bits.items():
             o.append(f"    {n.upper()} = 1 << {b}")
         o.append("\n")
-        o.append(f"{fl.name.upper()}_MASK = 0x{fl.mask:X}\n")
-    o.append("# Register table: id -> (name, type, unit, min, max, default, writable)")
-    o.append("REGISTERS: dict[int, tuple[str, str, str, float, float, float, bool]] = {")
+        o.append(f"{fl.name.upper()}_MASK = 0x{fl.mask:X}")
+        for g, members in fl.groups.items():
+            o.append(f"{fl.name.upper()}_{g.upper()} = {pascal(fl.name)}(0x{fl.group_mask(g):X})  # {', '.join(members)}")
+        o.append("")
+    b = spec.board
+    assert b is not None
+    o.append("# The board's closed state machine: state -> event -> next state; a pair not listed is rejected and the")
+    o.append("# state stays.")
+    o.append("TRANSITIONS: dict[BoardState, dict[BoardEvent, BoardState]] = {")
+    for st, row in b.transitions.items():
+        cells = ", ".join(f"BoardEvent.{ev.upper()}: BoardState.{to.upper()}" for ev, to in row.items())
+        o.append(f"    BoardState.{st.upper()}: {{{cells}}},")
+    o.append("}")
+    o.append("# The states in which the motor outputs are driven.")
+    o.append("DRIVING_STATES: frozenset[BoardState] = frozenset({"
+             + ", ".join(f"BoardState.{st.upper()}" for st in b.driving) + "})\n")
+    o.append("")
+    o.append("class CommandSpec(NamedTuple):")
+    o.append('    """What a host command does: the state-machine event it raises (None: none), and whether only a')
+    o.append('    lock-step board runs it (else the reply is `unsupported`)."""\n')
+    o.append("    event: Optional[BoardEvent]")
+    o.append("    lockstep: bool\n")
+    o.append("")
+    o.append("COMMANDS: dict[CommandOp, CommandSpec] = {")
+    for op, c in b.commands.items():
+        ev = f"BoardEvent.{c['event'].upper()}" if c.get("event") else "None"
+        o.append(f"    CommandOp.{op.upper()}: CommandSpec({ev}, {bool(c.get('lockstep'))!r}),")
+    o.append("}\n")
+    o.append("")
+    o.append("class RegisterSpec(NamedTuple):")
+    o.append('    """One row of the register table (protocol/spec/messages.yaml, `registers`, which gives the order of the')
+    o.append("    write checks). min/max/default in the register's unit; an f32 register compares the written float with")
+    o.append('    min_f32/max_f32, the nearest floats of min/max. values: "", "technique" or "feature_bits"."""\n')
+    o.append("    id: int")
+    o.append("    name: str")
+    o.append("    type: str")
+    o.append("    unit: str")
+    o.append("    min: float")
+    o.append("    max: float")
+    o.append("    default: float")
+    o.append("    writable_in: frozenset[BoardState]")
+    o.append("    feature: FeatureBits")
+    o.append("    values: str")
+    o.append("    doc: str\n")
+    o.append("    @property")
+    o.append("    def writable(self) -> bool:")
+    o.append("        return bool(self.writable_in)\n")
+    o.append("")
+    o.append("REGISTER_SPECS: dict[int, RegisterSpec] = {")
     for r in spec.registers:
-        o.append(f"    0x{r.id:02X}: ({r.name!r}, {r.type!r}, {r.unit!r}, {r.min!r}, {r.max!r}, {r.default!r}, "
-                 f"{r.access == 'rw'!r}),")
+        wi = "frozenset({" + ", ".join(f"BoardState.{st.upper()}" for st in r.writable_in) + "})" if r.writable_in \
+            else "frozenset()"
+        feat = f"FeatureBits.{r.feature.upper()}" if r.feature else "FeatureBits(0)"
+        o.append(f"    0x{r.id:02X}: RegisterSpec(0x{r.id:02X}, {r.name!r}, {r.type!r}, {r.unit!r}, {r.min!r}, {r.max!r}, "
+                 f"{r.default!r}, {wi}, {feat}, {r.values!r}, {r.doc!r}),")
+    o.append("}")
+    o.append("# The same table as tuples: id -> (name, type, unit, min, max, default, writable).")
+    o.append("REGISTERS: dict[int, tuple[str, str, str, float, float, float, bool]] = {")
+    o.append("    rid: (r.name, r.type, r.unit, r.min, r.max, r.default, r.writable) for rid, r in REGISTER_SPECS.items()")
     o.append("}\n")
     o.append("# Profiles: name -> settings (rates in messages per second, nodes per update of the node streams).")
     o.append("PROFILES: dict[str, dict[str, object]] = {")

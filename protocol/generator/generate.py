@@ -5,7 +5,8 @@
     python protocol/generator/generate.py --out DIR  # write the same tree below DIR (CI diffs it: freshness)
 
 Outputs (paths relative to the repository root):
-    protocol/include/protocol/spec_enums.hpp, spec_registers.hpp, spec_messages.hpp   C++ header-only codec
+    protocol/include/protocol/spec_enums.hpp, spec_board.hpp, spec_registers.hpp,
+        spec_messages.hpp, spec_testing.hpp                                             C++ header-only codec
     tools/hapticsim/protocol/_spec.py                                                   Python message set
     protocol/generated/hapticsim.dbc                                                    DBC (CAN FD)
     protocol/README.md (the blocks between <!-- generated:NAME --> markers)             tables
@@ -120,12 +121,43 @@ def readme_blocks(spec: Spec) -> dict[str, str]:
                   + f". {f.doc}")
     blocks["enums"] = "\n".join(el)
 
-    rl = ["| id | register | type | unit | min | max | default | access | meaning |",
-          "|---|---|---|---|---:|---:|---:|---|---|"]
+    b = spec.board
+    assert b is not None
+    named = {tuple(v): k for k, v in b.state_sets.items()}
+
+    def states_text(states: list[str]) -> str:
+        return named.get(tuple(states), ", ".join(states))
+
+    rl = ["| id | register | type | unit | min | max | default | writable in | needs | meaning |",
+          "|---|---|---|---|---:|---:|---:|---|---|---|"]
     for r in spec.registers:
+        needs = f"feature `{r.feature}`" if r.feature else ""
+        if r.values:
+            needs = (needs + "; " if needs else "") + f"built-in {r.values}"
         rl.append(f"| 0x{r.id:02X} | `{r.name}` | {r.type} | {r.unit} | {r.min:g} | {r.max:g} | {r.default:g} | "
-                  f"{r.access} | {r.doc} |")
+                  f"{states_text(r.writable_in)} | {needs} | {r.doc} |")
     blocks["registers"] = "\n".join(rl)
+
+    events = list(spec.enums["board_event"].values)
+    sl = ["| state | " + " | ".join(f"`{e}`" for e in events) + " | outputs |",
+          "|---|" + "---|" * len(events) + "---|"]
+    for st, row in b.transitions.items():
+        cells = " | ".join(row.get(e, "") for e in events)
+        sl.append(f"| `{st}` | {cells} | {'driven' if st in b.driving else 'off'} |")
+    sl.append("")
+    sl.append("An empty cell is a rejected event (the state stays). " + ", ".join(
+        f"`{k}` = {', '.join(v) if v else 'no state'}" for k, v in b.state_sets.items()) + ".")
+    sl.append("")
+    sl.append("| command | raises event | only on a lock-step board |")
+    sl.append("|---|---|---|")
+    for op, c in b.commands.items():
+        sl.append(f"| `{op}` | {c.get('event', '')} | {'yes' if c.get('lockstep') else ''} |")
+    fb = spec.flags["fault_bits"]
+    if fb.groups:
+        sl.append("")
+        sl.append("Fault classes (`fault_bits`): " + "; ".join(f"`{g}`: {', '.join(m)}" for g, m in fb.groups.items())
+                  + "; every other bit is cleared by `clear_fault` (and by a new handshake).")
+    blocks["board"] = "\n".join(sl)
 
     shapes = {}
     for m in spec.messages:
@@ -163,6 +195,7 @@ def outputs(spec: Spec) -> dict[str, str]:
     readme = (ROOT / "protocol" / "README.md").read_text(encoding="utf-8")
     return {
         "protocol/include/protocol/spec_enums.hpp": emit_cpp.emit_enums(spec),
+        "protocol/include/protocol/spec_board.hpp": emit_cpp.emit_board(spec),
         "protocol/include/protocol/spec_registers.hpp": emit_cpp.emit_registers(spec),
         "protocol/include/protocol/spec_messages.hpp": emit_cpp.emit_messages(spec),
         "protocol/include/protocol/spec_testing.hpp": emit_cpp.emit_testing(spec),

@@ -48,6 +48,13 @@ class Flags:
     doc: str
     base: str
     bits: dict[str, int]
+    groups: dict[str, list[str]] = field(default_factory=dict)  # named subsets of the bits
+
+    def group_mask(self, group: str) -> int:
+        m = 0
+        for b in self.groups[group]:
+            m |= 1 << self.bits[b]
+        return m
 
     @property
     def mask(self) -> int:
@@ -116,8 +123,23 @@ class Register:
     min: float
     max: float
     default: float
-    access: str
+    writable_in: list[str]  # board states in which a write is accepted; empty: read-only
     doc: str
+    feature: str = ""  # feature bit the register needs built in ("" none)
+    values: str = ""  # "technique" (names a feature-gated enum member), "feature_bits" (a set of them) or ""
+
+    @property
+    def writable(self) -> bool:
+        return bool(self.writable_in)
+
+
+@dataclass
+class Board:
+    """The board's contract beyond the messages: state machine, driving states, commands."""
+    transitions: dict[str, dict[str, str]]  # state -> event -> next state
+    driving: list[str]
+    state_sets: dict[str, list[str]]
+    commands: dict[str, dict[str, Any]]  # command_op -> {event: board_event} and/or {lockstep: True}
 
 
 @dataclass
@@ -147,6 +169,7 @@ class Spec:
     structs: dict[str, Struct]
     messages: list[Message]
     profiles: dict[str, Profile] = field(default_factory=dict)
+    board: Board | None = None
 
     def message(self, name: str) -> Message:
         for m in self.messages:
@@ -208,6 +231,44 @@ def _parse_field(raw: Any, where: str, spec: Spec) -> Field:
     return f
 
 
+def _parse_board(raw: Any, p: str, spec: Spec) -> Board | None:
+    if raw is None:
+        return None
+    where = f"{p}: board"
+    states = spec.enums.get("board_state")
+    events = spec.enums.get("board_event")
+    ops = spec.enums.get("command_op")
+    _need(states is not None and events is not None and ops is not None, where,
+          "needs the enums board_state, board_event and command_op")
+    assert states is not None and events is not None and ops is not None
+    tr: dict[str, dict[str, str]] = {}
+    for st, row in raw.get("transitions", {}).items():
+        _need(st in states.values, f"{where}.transitions", f"{st!r} is not a board_state")
+        tr[str(st)] = {}
+        for ev, to in (row or {}).items():
+            _need(ev in events.values, f"{where}.transitions.{st}", f"{ev!r} is not a board_event")
+            _need(to in states.values, f"{where}.transitions.{st}.{ev}", f"{to!r} is not a board_state")
+            tr[str(st)][str(ev)] = str(to)
+    _need(set(tr) == set(states.values), f"{where}.transitions", "every board_state needs a row (possibly {})")
+    driving = [str(x) for x in raw.get("driving", [])]
+    for st in driving:
+        _need(st in states.values, f"{where}.driving", f"{st!r} is not a board_state")
+    sets = {str(k): [str(x) for x in (v or [])] for k, v in raw.get("state_sets", {}).items()}
+    for k, v in sets.items():
+        for st in v:
+            _need(st in states.values, f"{where}.state_sets.{k}", f"{st!r} is not a board_state")
+    cmds: dict[str, dict[str, Any]] = {}
+    for op, c in raw.get("commands", {}).items():
+        _need(op in ops.values, f"{where}.commands", f"{op!r} is not a command_op")
+        c = dict(c or {})
+        _need(set(c) <= {"event", "lockstep"}, f"{where}.commands.{op}", f"keys {sorted(c)} expected event/lockstep")
+        if "event" in c:
+            _need(c["event"] in events.values, f"{where}.commands.{op}", f"event {c['event']!r} is not a board_event")
+        cmds[str(op)] = c
+    _need(set(cmds) == set(ops.values), f"{where}.commands", "every command_op needs an entry")
+    return Board(tr, driving, sets, cmds)
+
+
 def load(path: Path) -> Spec:
     text = path.read_text(encoding="utf-8")
     raw = yaml.safe_load(text)
@@ -237,14 +298,47 @@ def load(path: Path) -> Spec:
         for bname, b in bits.items():
             _need(0 <= b < width, f"{p}: flags.{name}.{bname}", f"bit {b} expected 0..{width - 1}")
         _need(len(set(bits.values())) == len(bits), f"{p}: flags.{name}", "duplicate bit")
-        spec.flags[name] = Flags(name, str(fl.get("doc", "")), base, bits)
+        groups = {str(g): [str(b) for b in members] for g, members in fl.get("groups", {}).items()}
+        for g, members in groups.items():
+            for b in members:
+                _need(b in bits, f"{p}: flags.{name}.groups.{g}", f"{b!r} is not a bit (have {sorted(bits)})")
+        spec.flags[name] = Flags(name, str(fl.get("doc", "")), base, bits, groups)
+    spec.board = _parse_board(raw.get("board"), p, spec)
     seen_reg: set[int] = set()
     for i, r in enumerate(raw.get("registers", [])):
-        where = f"{p}: registers[{i}]"
+        where = f"{p}: registers[{i}] ({r.get('name')})"
+        _need(spec.board is not None, where, "registers need the `board` section (state sets)")
+        assert spec.board is not None
+        wi = r.get("writable_in")
+        states = spec.enums["board_state"].values
+        if isinstance(wi, str):
+            _need(wi in spec.board.state_sets, where,
+                  f"writable_in {wi!r} is not a state set (have {sorted(spec.board.state_sets)})")
+            writable_in = list(spec.board.state_sets[wi])
+        else:
+            _need(isinstance(wi, list), where, f"writable_in {wi!r} expected a state set name or a list of states")
+            writable_in = [str(x) for x in wi]
+            for st in writable_in:
+                _need(st in states, where, f"writable_in state {st!r} is not a board_state")
         reg = Register(int(r["id"]), str(r["name"]), str(r["type"]), str(r.get("unit", "")), float(r["min"]),
-                       float(r["max"]), float(r["default"]), str(r["access"]), str(r.get("doc", "")))
+                       float(r["max"]), float(r["default"]), writable_in, str(r.get("doc", "")),
+                       str(r.get("feature", "")), str(r.get("values", "")))
         _need(reg.type in ("u32", "f32"), where, f"type {reg.type!r} expected u32 or f32")
-        _need(reg.access in ("rw", "ro"), where, f"access {reg.access!r} expected rw or ro")
+        _need(not reg.feature or reg.feature in spec.flags["feature_bits"].bits, where,
+              f"feature {reg.feature!r} is not a feature_bits bit")
+        _need(reg.values in ("", "technique", "feature_bits"), where,
+              f"values {reg.values!r} expected technique or feature_bits")
+        if reg.values == "technique":
+            for t in spec.enums["technique"].values:
+                _need(t in spec.flags["feature_bits"].bits, where, f"technique {t!r} has no same-named feature bit")
+            _need(reg.type == "u32" and reg.max <= max(spec.enums["technique"].values.values()), where,
+                  "a technique register is a u32 within the technique values")
+        if reg.values == "feature_bits":
+            _need(reg.type == "u32" and reg.max <= spec.flags["feature_bits"].mask, where,
+                  f"a feature_bits register is a u32 within the mask 0x{spec.flags['feature_bits'].mask:X}")
+        if reg.type == "u32":
+            _need(all(float(x).is_integer() and 0 <= x <= 0xFFFFFFFF for x in (reg.min, reg.max, reg.default)),
+                  where, "u32 min/max/default must be integers in 0..2^32-1")
         _need(reg.id not in seen_reg and 0 < reg.id < 256, where, f"id {reg.id} duplicate or outside 1..255")
         _need(reg.min <= reg.default <= reg.max, where, f"default {reg.default} outside [{reg.min}, {reg.max}]")
         seen_reg.add(reg.id)

@@ -11,7 +11,9 @@
 # that bit is set in the message's `features` field ("a patch without cutting carries no cut fields").
 
 # 2.0: reg and op are plain u8 ids, command/command_reply added, patch_node carries its home spring.
-protocol_version: {major: 2, minor: 0}
+# 2.1: the board's contract (state machine, commands, fault classes, register access by state) is part of the spec;
+# fault bits stack_guard and self_test; registers watchdog_ramp and force_at_full_duty_x/y/z.
+protocol_version: {major: 2, minor: 1}
 
 capacities:
   patch_nodes: 32      # board-simulated nodes of the local patch (contact face + level-one nodes)
@@ -24,6 +26,10 @@ enums:
   board_state:
     doc: State machine of the actuator board; the host uses the same values.
     values: {boot: 0, idle: 1, ready: 2, in_contact: 3, fault: 4, timeout: 5}
+  board_event:
+    doc: Input of the board's state machine (the transition table under `board`); never on the wire.
+    values: {boot_ok: 0, boot_failed: 1, arm: 2, disarm: 3, contact_begin: 4, contact_end: 5, watchdog_expired: 6,
+             fault: 7, clear_fault: 8}
   host_state:
     doc: State of the host simulator, carried in its heartbeat.
     values: {starting: 0, running: 1, paused: 2, stopping: 3}
@@ -48,10 +54,16 @@ enums:
 
 flags:
   fault_bits:
-    doc: Latched board faults; any bit forces the board into `fault` and zero motor force.
+    doc: "Latched board faults. Every bit but watchdog_expired forces the board into `fault` and zero motor force;
+      watchdog_expired is the latch of the host watchdog (state timeout, or idle after a disarm)."
     base: u16
     bits: {watchdog_expired: 0, force_limit: 1, slew_limit: 2, non_finite: 3, encoder_fault: 4, bus_off: 5,
-           rx_overrun: 6, patch_invalid: 7, saturation: 8, over_temperature: 9, under_voltage: 10, config_invalid: 11}
+           rx_overrun: 6, patch_invalid: 7, saturation: 8, over_temperature: 9, under_voltage: 10, config_invalid: 11,
+           stack_guard: 12, self_test: 13}
+    # Named subsets (masks in the generated code). Which command clears a latched bit:
+    groups:
+      cleared_by_arm: [watchdog_expired]  # only an explicit arm; clear_fault and a new handshake keep it
+      needs_reset: [stack_guard, self_test]  # never cleared over the bus: the board must restart
   feature_bits:
     doc: Features built into a board (identity) and enabled for a scene (register features_enabled, patch features).
     base: u16
@@ -65,30 +77,77 @@ flags:
     base: u8
     bits: {cuttable: 0, layered: 1, fixed_boundary: 2}
 
+board:
+  # The board's closed state machine: a (state, event) pair that is not listed is rejected with the state unchanged,
+  # so no event moves the board into a driving state by a path nobody wrote down.
+  transitions:
+    boot: {boot_ok: idle, boot_failed: fault, fault: fault}
+    idle: {arm: ready, fault: fault}
+    ready: {contact_begin: in_contact, disarm: idle, watchdog_expired: timeout, fault: fault}
+    in_contact: {contact_end: ready, disarm: idle, watchdog_expired: timeout, fault: fault}
+    timeout: {arm: ready, disarm: idle, fault: fault}
+    fault: {clear_fault: idle}
+  # The motor outputs are driven only in these states; timeout ramps them down, fault cuts them at once.
+  driving: [ready, in_contact]
+  # Named sets of states for the registers' `writable_in`.
+  state_sets:
+    never: []
+    any: [boot, idle, ready, in_contact, fault, timeout]
+    not_driving: [boot, idle, fault, timeout]
+  # The state-machine event each host command raises; `lockstep`: only a lock-step board runs it (else `unsupported`).
+  commands:
+    disarm: {event: disarm}
+    arm: {event: arm}
+    clear_fault: {event: clear_fault}
+    step: {lockstep: true}
+
 registers:
-  # type: u32 or f32 (the value travels as the 32-bit pattern). access: rw or ro.
-  - {id: 0x01, name: features_enabled, type: u32, unit: "", min: 0, max: 65535, default: 0, access: rw,
-     doc: "feature_bits the scene uses; bits the board lacks are rejected (unsupported_feature)"}
-  - {id: 0x02, name: technique, type: u32, unit: "", min: 0, max: 2, default: 0, access: rw, doc: "technique enum"}
-  - {id: 0x03, name: stiffness_gain, type: f32, unit: "1", min: 0.0, max: 4.0, default: 1.0, access: rw,
+  # type: u32 or f32 (the value travels as the 32-bit pattern). writable_in: a state set of `board` or a list of
+  # states; `never` is read-only. feature: the register exists only on a board built with that feature bit.
+  # values: the value names an enumeration member whose same-named feature bit the board must have (technique), or
+  # is a set of feature_bits the board must have (feature_bits).
+  # A write is checked in this order, the first failure is the reply's status and leaves the value unchanged:
+  # unknown_register, read_only (writable_in never), out_of_range (outside [min, max] or not finite),
+  # unsupported_feature (feature or values not built in), wrong_state (the board's state is not in writable_in).
+  # A read answers unknown_register or unsupported_feature (feature not built in), else ok with the value.
+  - {id: 0x01, name: features_enabled, type: u32, unit: "", min: 0, max: 255, default: 0, writable_in: not_driving,
+     values: feature_bits, doc: "feature_bits the scene uses; bits the board lacks are rejected (unsupported_feature)"}
+  - {id: 0x02, name: technique, type: u32, unit: "", min: 0, max: 2, default: 0, writable_in: not_driving,
+     values: technique, doc: "technique enum; a technique the board lacks is rejected (unsupported_feature)"}
+  - {id: 0x03, name: stiffness_gain, type: f32, unit: "1", min: 0.0, max: 4.0, default: 1.0, writable_in: not_driving,
      doc: "scale on the patch spring force before the force limit"}
-  - {id: 0x04, name: damping_gain, type: f32, unit: "1", min: 0.0, max: 4.0, default: 1.0, access: rw, doc: "scale on k_d"}
-  - {id: 0x05, name: force_limit, type: f32, unit: N, min: 0.0, max: 20.0, default: 8.0, access: rw,
+  - {id: 0x04, name: damping_gain, type: f32, unit: "1", min: 0.0, max: 4.0, default: 1.0, writable_in: not_driving,
+     doc: "scale on k_d"}
+  - {id: 0x05, name: force_limit, type: f32, unit: N, min: 0.0, max: 20.0, default: 8.0, writable_in: not_driving,
      doc: "magnitude limit of the commanded force"}
-  - {id: 0x06, name: slew_limit, type: f32, unit: N/s, min: 0.0, max: 20000.0, default: 2000.0, access: rw,
+  - {id: 0x06, name: slew_limit, type: f32, unit: N/s, min: 0.0, max: 20000.0, default: 2000.0, writable_in: not_driving,
      doc: "rate limit of the commanded force"}
-  - {id: 0x07, name: tool_state_rate, type: u32, unit: Hz, min: 0, max: 1000, default: 1000, access: rw, doc: "0 stops the stream"}
-  - {id: 0x08, name: patch_state_rate, type: u32, unit: Hz, min: 0, max: 1000, default: 1000, access: rw, doc: "0 stops the stream"}
-  - {id: 0x09, name: force_report_rate, type: u32, unit: Hz, min: 0, max: 1000, default: 50, access: rw, doc: "0 stops the stream"}
-  - {id: 0x0A, name: heartbeat_rate, type: u32, unit: Hz, min: 1, max: 100, default: 10, access: rw, doc: "board heartbeat"}
-  - {id: 0x0B, name: watchdog_timeout, type: u32, unit: ms, min: 10, max: 5000, default: 200, access: rw,
+  - {id: 0x07, name: tool_state_rate, type: u32, unit: Hz, min: 0, max: 1000, default: 1000, writable_in: any,
+     doc: "0 stops the stream"}
+  - {id: 0x08, name: patch_state_rate, type: u32, unit: Hz, min: 0, max: 1000, default: 1000, writable_in: any,
+     doc: "0 stops the stream"}
+  - {id: 0x09, name: force_report_rate, type: u32, unit: Hz, min: 0, max: 1000, default: 50, writable_in: any,
+     doc: "0 stops the stream"}
+  - {id: 0x0A, name: heartbeat_rate, type: u32, unit: Hz, min: 1, max: 100, default: 10, writable_in: not_driving,
+     doc: "board heartbeat"}
+  - {id: 0x0B, name: watchdog_timeout, type: u32, unit: ms, min: 10, max: 5000, default: 200, writable_in: not_driving,
      doc: "no valid host frame for this long latches watchdog_expired"}
-  - {id: 0x0C, name: nodes_per_update, type: u32, unit: "", min: 1, max: 32, default: 32, access: rw,
+  - {id: 0x0C, name: nodes_per_update, type: u32, unit: "", min: 1, max: 32, default: 32, writable_in: any,
      doc: "patch nodes per patch_state update (classic profile streams fewer, round-robin)"}
-  - {id: 0x0D, name: cut_threshold, type: f32, unit: N, min: 0.0, max: 50.0, default: 3.0, access: rw,
-     doc: "cutting force threshold [0112]"}
-  - {id: 0x0E, name: loop_rate, type: u32, unit: Hz, min: 0, max: 100000, default: 10000, access: ro, doc: "fast loop rate"}
-  - {id: 0x0F, name: uptime, type: u32, unit: ms, min: 0, max: 4294967295, default: 0, access: ro, doc: "board uptime"}
+  - {id: 0x0D, name: cut_threshold, type: f32, unit: N, min: 0.0, max: 50.0, default: 3.0, writable_in: not_driving,
+     feature: cutting, doc: "cutting force threshold [0112]; a patch's own threshold takes precedence, 0 disables"}
+  - {id: 0x0E, name: loop_rate, type: u32, unit: Hz, min: 0, max: 100000, default: 10000, writable_in: never,
+     doc: "fast loop rate"}
+  - {id: 0x0F, name: uptime, type: u32, unit: ms, min: 0, max: 4294967295, default: 0, writable_in: never,
+     doc: "board uptime"}
+  - {id: 0x10, name: watchdog_ramp, type: u32, unit: ms, min: 1, max: 1000, default: 20, writable_in: not_driving,
+     doc: "after a watchdog expiry the force ramps to zero within this time (and back up after arm)"}
+  - {id: 0x11, name: force_at_full_duty_x, type: f32, unit: N, min: 0.01, max: 100.0, default: 4.0,
+     writable_in: not_driving, doc: "force the x axis produces at 100 % PWM duty (actuator calibration)"}
+  - {id: 0x12, name: force_at_full_duty_y, type: f32, unit: N, min: 0.01, max: 100.0, default: 4.0,
+     writable_in: not_driving, doc: "as force_at_full_duty_x, y axis"}
+  - {id: 0x13, name: force_at_full_duty_z, type: f32, unit: N, min: 0.01, max: 100.0, default: 4.0,
+     writable_in: not_driving, doc: "as force_at_full_duty_x, z axis"}
 
 structs:
   node_delta:

@@ -5,6 +5,7 @@
 #include "protocol/frame_timing.hpp"
 #include "protocol/node_stream.hpp"
 #include "protocol/reassembler.hpp"
+#include "protocol/spec_board.hpp"
 #include "protocol/spec_enums.hpp"
 #include "protocol/spec_messages.hpp"
 #include "protocol/spec_registers.hpp"
@@ -30,5 +31,8 @@ extern "C" unsigned protocol_check(const unsigned char* data, unsigned len, unsi
   constexpr std::array<std::uint8_t, 9> kCheck{'1', '2', '3', '4', '5', '6', '7', '8', '9'};
   static_assert(hp::crc16(kCheck) == 0x29B1, "CRC-16/CCITT-FALSE check value");
   static_assert(hp::worst_case_frame_bits(64, true, true).total() == 33 + 679, "FD frame bits");
+  static_assert(hp::next_state(hp::BoardState::kIdle, hp::BoardEvent::kArm) == hp::BoardState::kReady, "board table");
+  static_assert(hp::register_index(hp::Register::kForceLimit) < hp::kRegisters.size(), "register index");
+  seen += hp::drives_outputs(static_cast<hp::BoardState>(len % 6u)) ? 1u : 0u;
   return seen;
 }

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <limits>
 #include <random>
@@ -95,7 +96,7 @@ TEST(Codec, UnknownRegisterIdAndCommandOpDecodeAndEchoIntact) {
     hp::RegisterRead back{};
     ASSERT_EQ(hp::decode(buf, back), hp::Error::kOk) << id;
     EXPECT_EQ(static_cast<unsigned>(back.reg), id);
-    EXPECT_EQ(hp::find_register(back.reg) == nullptr, id == 0 || id > 0x0F) << id;
+    EXPECT_EQ(hp::find_register(back.reg) == nullptr, !hp::is_valid_register(static_cast<std::uint8_t>(id))) << id;
     hp::RegisterReply rep{back.reg, back.seq, hp::RegisterStatus::kUnknownRegister, 0};
     hp::RegisterReply rep_back{};
     ASSERT_EQ(hp::decode(encode_vec(rep), rep_back), hp::Error::kOk);
@@ -257,8 +258,46 @@ TEST(Codec, RegisterTableIsConsistent) {
     EXPECT_LE(r.min, r.default_value) << r.name;
     EXPECT_LE(r.default_value, r.max) << r.name;
     EXPECT_EQ(hp::find_register(r.id), &r);
+    EXPECT_EQ(r.writable, r.writable_states != 0) << r.name;
+    EXPECT_EQ(r.writable_states & ~0x3Fu, 0u) << r.name;  // board_state bits only
+    EXPECT_EQ(r.feature & ~hp::feature_bits::kAll, 0u) << r.name;
+    if (r.type == hp::RegisterType::kU32) {
+      EXPECT_EQ(static_cast<double>(r.min_raw), r.min) << r.name;
+      EXPECT_EQ(static_cast<double>(r.max_raw), r.max) << r.name;
+      EXPECT_EQ(static_cast<double>(r.default_raw), r.default_value) << r.name;
+    } else {
+      EXPECT_EQ(std::bit_cast<float>(r.min_raw), static_cast<float>(r.min)) << r.name;
+      EXPECT_EQ(std::bit_cast<float>(r.max_raw), static_cast<float>(r.max)) << r.name;
+      EXPECT_EQ(std::bit_cast<float>(r.default_raw), static_cast<float>(r.default_value)) << r.name;
+    }
   }
   EXPECT_EQ(hp::find_register(static_cast<hp::Register>(0xEE)), nullptr);
+  EXPECT_EQ(hp::register_index(static_cast<hp::Register>(0xEE)), hp::kRegisters.size());
+}
+
+// The generated transition table is closed: every pair is a transition or rejected with the state unchanged, and
+// only the listed pairs lead into a driving state.
+TEST(Codec, BoardTransitionTableIsClosed) {
+  int into_driving = 0;
+  for (std::size_t s = 0; s < hp::kBoardStateCount; ++s) {
+    for (std::size_t e = 0; e < hp::kBoardEventCount; ++e) {
+      bool ok = false;
+      const auto from = static_cast<hp::BoardState>(s);
+      const hp::BoardState to = hp::next_state(from, static_cast<hp::BoardEvent>(e), &ok);
+      if (!ok) {
+        EXPECT_EQ(to, from);
+      }
+      if (ok && hp::drives_outputs(to) && !hp::drives_outputs(from)) ++into_driving;
+    }
+  }
+  EXPECT_EQ(into_driving, 2);  // idle --arm--> ready and timeout --arm--> ready
+  bool ok = true;
+  EXPECT_EQ(hp::next_state(hp::BoardState::kFault, hp::BoardEvent::kArm, &ok), hp::BoardState::kFault);
+  EXPECT_FALSE(ok);
+  EXPECT_EQ(hp::next_state(static_cast<hp::BoardState>(9), hp::BoardEvent::kArm, &ok), static_cast<hp::BoardState>(9));
+  EXPECT_FALSE(ok);
+  for (const hp::CommandInfo& c : hp::kCommands) EXPECT_EQ(hp::find_command(c.op), &c);
+  EXPECT_EQ(hp::find_command(static_cast<hp::CommandOp>(0xEE)), nullptr);
 }
 
 TEST(Codec, StreamsFitOneCanFdFrame) {

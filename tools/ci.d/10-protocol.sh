@@ -13,7 +13,8 @@ tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 "$PY" protocol/generator/generate.py --out "$tmp/gen"
 stale=0
-for f in protocol/include/protocol/spec_enums.hpp protocol/include/protocol/spec_registers.hpp \
+for f in protocol/include/protocol/spec_enums.hpp protocol/include/protocol/spec_board.hpp \
+         protocol/include/protocol/spec_registers.hpp \
          protocol/include/protocol/spec_messages.hpp protocol/include/protocol/spec_testing.hpp \
          tools/hapticsim/protocol/_spec.py protocol/generated/hapticsim.dbc protocol/README.md; do
   if ! diff -u "$f" "$tmp/gen/$f" >/dev/null; then

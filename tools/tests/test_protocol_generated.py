@@ -13,6 +13,7 @@ ROOT = Path(__file__).resolve().parents[2]
 GEN = ROOT / "protocol" / "generator" / "generate.py"
 OUTPUTS = [
     "protocol/include/protocol/spec_enums.hpp",
+    "protocol/include/protocol/spec_board.hpp",
     "protocol/include/protocol/spec_registers.hpp",
     "protocol/include/protocol/spec_messages.hpp",
     "protocol/include/protocol/spec_testing.hpp",
@@ -34,6 +35,13 @@ def test_generated_files_are_fresh(tmp_path: Path) -> None:
     (("base: i16, scale: 1.0e-3, unit: N, count: 3", "base: f64, scale: 1.0e-3, unit: N, count: 3"), "fixed base 'f64'"),
     (("max: stream_nodes}", "max: 40}"), "does not fit one CAN FD frame"),
     (("patch_state: 1000, ring_update: 20", "patch_state: 2000, ring_update: 20"), "exceeds the limit 40 %"),
+    (("idle: {arm: ready, fault: fault}", "idle: {arm: readyy, fault: fault}"), "'readyy' is not a board_state"),
+    (("idle: {arm: ready, fault: fault}", "idle: {arms: ready, fault: fault}"), "'arms' is not a board_event"),
+    (("    step: {lockstep: true}\n", ""), "every command_op needs an entry"),
+    (("default: 8.0, writable_in: not_driving", "default: 8.0, writable_in: not_drivin"),
+     "writable_in 'not_drivin' is not a state set"),
+    (("feature: cutting, doc:", "feature: cuting, doc:"), "feature 'cuting' is not a feature_bits bit"),
+    (("needs_reset: [stack_guard, self_test]", "needs_reset: [stack_guard, self_tests]"), "'self_tests' is not a bit"),
 ])
 def test_spec_errors_are_clear(tmp_path: Path, edit: tuple[str, str], needle: str) -> None:
     text = (ROOT / "protocol" / "spec" / "messages.yaml").read_text()

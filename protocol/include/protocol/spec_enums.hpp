@@ -8,7 +8,7 @@
 namespace hapticsim::protocol {
 
 inline constexpr std::uint8_t kProtocolVersionMajor = 2;
-inline constexpr std::uint8_t kProtocolVersionMinor = 0;
+inline constexpr std::uint8_t kProtocolVersionMinor = 1;
 
 // State machine of the actuator board; the host uses the same values.
 enum class BoardState : std::uint8_t {
@@ -42,6 +42,51 @@ constexpr const char* to_string(BoardState v) noexcept {
     case BoardState::kInContact: return "in_contact";
     case BoardState::kFault: return "fault";
     case BoardState::kTimeout: return "timeout";
+  }
+  return "?";
+}
+
+// Input of the board's state machine (the transition table under `board`); never on the wire.
+enum class BoardEvent : std::uint8_t {
+  kBootOk = 0,
+  kBootFailed = 1,
+  kArm = 2,
+  kDisarm = 3,
+  kContactBegin = 4,
+  kContactEnd = 5,
+  kWatchdogExpired = 6,
+  kFault = 7,
+  kClearFault = 8,
+};
+
+constexpr bool is_valid_board_event(std::uint8_t v) noexcept {
+  switch (v) {
+    case 0:
+    case 1:
+    case 2:
+    case 3:
+    case 4:
+    case 5:
+    case 6:
+    case 7:
+    case 8:
+      return true;
+    default:
+      return false;
+  }
+}
+
+constexpr const char* to_string(BoardEvent v) noexcept {
+  switch (v) {
+    case BoardEvent::kBootOk: return "boot_ok";
+    case BoardEvent::kBootFailed: return "boot_failed";
+    case BoardEvent::kArm: return "arm";
+    case BoardEvent::kDisarm: return "disarm";
+    case BoardEvent::kContactBegin: return "contact_begin";
+    case BoardEvent::kContactEnd: return "contact_end";
+    case BoardEvent::kWatchdogExpired: return "watchdog_expired";
+    case BoardEvent::kFault: return "fault";
+    case BoardEvent::kClearFault: return "clear_fault";
   }
   return "?";
 }
@@ -282,6 +327,10 @@ enum class Register : std::uint8_t {
   kCutThreshold = 13,
   kLoopRate = 14,
   kUptime = 15,
+  kWatchdogRamp = 16,
+  kForceAtFullDutyX = 17,
+  kForceAtFullDutyY = 18,
+  kForceAtFullDutyZ = 19,
 };
 
 constexpr bool is_valid_register(std::uint8_t v) noexcept {
@@ -301,6 +350,10 @@ constexpr bool is_valid_register(std::uint8_t v) noexcept {
     case 13:
     case 14:
     case 15:
+    case 16:
+    case 17:
+    case 18:
+    case 19:
       return true;
     default:
       return false;
@@ -324,11 +377,15 @@ constexpr const char* to_string(Register v) noexcept {
     case Register::kCutThreshold: return "cut_threshold";
     case Register::kLoopRate: return "loop_rate";
     case Register::kUptime: return "uptime";
+    case Register::kWatchdogRamp: return "watchdog_ramp";
+    case Register::kForceAtFullDutyX: return "force_at_full_duty_x";
+    case Register::kForceAtFullDutyY: return "force_at_full_duty_y";
+    case Register::kForceAtFullDutyZ: return "force_at_full_duty_z";
   }
   return "?";
 }
 
-// Latched board faults; any bit forces the board into `fault` and zero motor force.
+// Latched board faults. Every bit but watchdog_expired forces the board into `fault` and zero motor force; watchdog_expired is the latch of the host watchdog (state timeout, or idle after a disarm).
 namespace fault_bits {
 inline constexpr std::uint16_t kWatchdogExpired = static_cast<std::uint16_t>(1u << 0);
 inline constexpr std::uint16_t kForceLimit = static_cast<std::uint16_t>(1u << 1);
@@ -342,7 +399,13 @@ inline constexpr std::uint16_t kSaturation = static_cast<std::uint16_t>(1u << 8)
 inline constexpr std::uint16_t kOverTemperature = static_cast<std::uint16_t>(1u << 9);
 inline constexpr std::uint16_t kUnderVoltage = static_cast<std::uint16_t>(1u << 10);
 inline constexpr std::uint16_t kConfigInvalid = static_cast<std::uint16_t>(1u << 11);
-inline constexpr std::uint16_t kAll = static_cast<std::uint16_t>(0xFFFu);
+inline constexpr std::uint16_t kStackGuard = static_cast<std::uint16_t>(1u << 12);
+inline constexpr std::uint16_t kSelfTest = static_cast<std::uint16_t>(1u << 13);
+inline constexpr std::uint16_t kAll = static_cast<std::uint16_t>(0x3FFFu);
+// watchdog_expired
+inline constexpr std::uint16_t kClearedByArm = static_cast<std::uint16_t>(0x1u);
+// stack_guard, self_test
+inline constexpr std::uint16_t kNeedsReset = static_cast<std::uint16_t>(0x3000u);
 }  // namespace fault_bits
 
 // Features built into a board (identity) and enabled for a scene (register features_enabled, patch features).

@@ -4,16 +4,27 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
+#include "protocol/spec_board.hpp"
 #include "protocol/spec_enums.hpp"
 
 namespace hapticsim::protocol {
 
 enum class RegisterType : std::uint8_t { kU32, kF32 };
 
-// One row of the register table. min/max/default are in the register's unit; a write outside [min, max]
-// is refused with register_status::out_of_range and leaves the register unchanged.
+// What a register's value names beyond its range: nothing, a technique (its same-named feature bit must be
+// built in) or a set of feature_bits (all of them must be built in).
+enum class RegisterValues : std::uint8_t { kPlain, kTechnique, kFeatureBits };
+
+// One row of the register table. min/max/default are in the register's unit; the *_raw members are the same
+// values as they travel (u32: the integer; f32: the bit pattern of the nearest float, which is what a write
+// is compared with). A write is checked in this order, the first failure is the reply's status and leaves
+// the value unchanged: unknown_register, read_only (writable_states == 0), out_of_range (outside
+// [min, max] or not finite), unsupported_feature (`feature` or the named values not built in), wrong_state
+// (the board's state bit not in writable_states). A read answers unsupported_feature when `feature` is not
+// built in.
 struct RegisterInfo {
   Register id;
   const char* name;
@@ -23,32 +34,59 @@ struct RegisterInfo {
   double max;
   double default_value;
   bool writable;
+  std::uint32_t min_raw;
+  std::uint32_t max_raw;
+  std::uint32_t default_raw;
+  std::uint8_t writable_states;  // state_bit() of each board_state in which a write is accepted
+  std::uint16_t feature;         // feature_bits the register needs built in (0: none)
+  RegisterValues values;
 };
 
-inline constexpr std::array<RegisterInfo, 15> kRegisters{{
-    {Register::kFeaturesEnabled, "features_enabled", RegisterType::kU32, "", 0.0, 65535.0, 0.0, true},
-    {Register::kTechnique, "technique", RegisterType::kU32, "", 0.0, 2.0, 0.0, true},
-    {Register::kStiffnessGain, "stiffness_gain", RegisterType::kF32, "1", 0.0, 4.0, 1.0, true},
-    {Register::kDampingGain, "damping_gain", RegisterType::kF32, "1", 0.0, 4.0, 1.0, true},
-    {Register::kForceLimit, "force_limit", RegisterType::kF32, "N", 0.0, 20.0, 8.0, true},
-    {Register::kSlewLimit, "slew_limit", RegisterType::kF32, "N/s", 0.0, 20000.0, 2000.0, true},
-    {Register::kToolStateRate, "tool_state_rate", RegisterType::kU32, "Hz", 0.0, 1000.0, 1000.0, true},
-    {Register::kPatchStateRate, "patch_state_rate", RegisterType::kU32, "Hz", 0.0, 1000.0, 1000.0, true},
-    {Register::kForceReportRate, "force_report_rate", RegisterType::kU32, "Hz", 0.0, 1000.0, 50.0, true},
-    {Register::kHeartbeatRate, "heartbeat_rate", RegisterType::kU32, "Hz", 1.0, 100.0, 10.0, true},
-    {Register::kWatchdogTimeout, "watchdog_timeout", RegisterType::kU32, "ms", 10.0, 5000.0, 200.0, true},
-    {Register::kNodesPerUpdate, "nodes_per_update", RegisterType::kU32, "", 1.0, 32.0, 32.0, true},
-    {Register::kCutThreshold, "cut_threshold", RegisterType::kF32, "N", 0.0, 50.0, 3.0, true},
-    {Register::kLoopRate, "loop_rate", RegisterType::kU32, "Hz", 0.0, 100000.0, 10000.0, false},
-    {Register::kUptime, "uptime", RegisterType::kU32, "ms", 0.0, 4294967295.0, 0.0, false},
+inline constexpr std::array<RegisterInfo, 19> kRegisters{{
+    {Register::kFeaturesEnabled, "features_enabled", RegisterType::kU32, "", 0.0, 255.0, 0.0, true, 0x00000000u, 0x000000FFu, 0x00000000u, 0x33u, 0x0u, RegisterValues::kFeatureBits},
+    {Register::kTechnique, "technique", RegisterType::kU32, "", 0.0, 2.0, 0.0, true, 0x00000000u, 0x00000002u, 0x00000000u, 0x33u, 0x0u, RegisterValues::kTechnique},
+    {Register::kStiffnessGain, "stiffness_gain", RegisterType::kF32, "1", 0.0, 4.0, 1.0, true, 0x00000000u, 0x40800000u, 0x3F800000u, 0x33u, 0x0u, RegisterValues::kPlain},
+    {Register::kDampingGain, "damping_gain", RegisterType::kF32, "1", 0.0, 4.0, 1.0, true, 0x00000000u, 0x40800000u, 0x3F800000u, 0x33u, 0x0u, RegisterValues::kPlain},
+    {Register::kForceLimit, "force_limit", RegisterType::kF32, "N", 0.0, 20.0, 8.0, true, 0x00000000u, 0x41A00000u, 0x41000000u, 0x33u, 0x0u, RegisterValues::kPlain},
+    {Register::kSlewLimit, "slew_limit", RegisterType::kF32, "N/s", 0.0, 20000.0, 2000.0, true, 0x00000000u, 0x469C4000u, 0x44FA0000u, 0x33u, 0x0u, RegisterValues::kPlain},
+    {Register::kToolStateRate, "tool_state_rate", RegisterType::kU32, "Hz", 0.0, 1000.0, 1000.0, true, 0x00000000u, 0x000003E8u, 0x000003E8u, 0x3Fu, 0x0u, RegisterValues::kPlain},
+    {Register::kPatchStateRate, "patch_state_rate", RegisterType::kU32, "Hz", 0.0, 1000.0, 1000.0, true, 0x00000000u, 0x000003E8u, 0x000003E8u, 0x3Fu, 0x0u, RegisterValues::kPlain},
+    {Register::kForceReportRate, "force_report_rate", RegisterType::kU32, "Hz", 0.0, 1000.0, 50.0, true, 0x00000000u, 0x000003E8u, 0x00000032u, 0x3Fu, 0x0u, RegisterValues::kPlain},
+    {Register::kHeartbeatRate, "heartbeat_rate", RegisterType::kU32, "Hz", 1.0, 100.0, 10.0, true, 0x00000001u, 0x00000064u, 0x0000000Au, 0x33u, 0x0u, RegisterValues::kPlain},
+    {Register::kWatchdogTimeout, "watchdog_timeout", RegisterType::kU32, "ms", 10.0, 5000.0, 200.0, true, 0x0000000Au, 0x00001388u, 0x000000C8u, 0x33u, 0x0u, RegisterValues::kPlain},
+    {Register::kNodesPerUpdate, "nodes_per_update", RegisterType::kU32, "", 1.0, 32.0, 32.0, true, 0x00000001u, 0x00000020u, 0x00000020u, 0x3Fu, 0x0u, RegisterValues::kPlain},
+    {Register::kCutThreshold, "cut_threshold", RegisterType::kF32, "N", 0.0, 50.0, 3.0, true, 0x00000000u, 0x42480000u, 0x40400000u, 0x33u, 0x8u, RegisterValues::kPlain},
+    {Register::kLoopRate, "loop_rate", RegisterType::kU32, "Hz", 0.0, 100000.0, 10000.0, false, 0x00000000u, 0x000186A0u, 0x00002710u, 0x00u, 0x0u, RegisterValues::kPlain},
+    {Register::kUptime, "uptime", RegisterType::kU32, "ms", 0.0, 4294967295.0, 0.0, false, 0x00000000u, 0xFFFFFFFFu, 0x00000000u, 0x00u, 0x0u, RegisterValues::kPlain},
+    {Register::kWatchdogRamp, "watchdog_ramp", RegisterType::kU32, "ms", 1.0, 1000.0, 20.0, true, 0x00000001u, 0x000003E8u, 0x00000014u, 0x33u, 0x0u, RegisterValues::kPlain},
+    {Register::kForceAtFullDutyX, "force_at_full_duty_x", RegisterType::kF32, "N", 0.01, 100.0, 4.0, true, 0x3C23D70Au, 0x42C80000u, 0x40800000u, 0x33u, 0x0u, RegisterValues::kPlain},
+    {Register::kForceAtFullDutyY, "force_at_full_duty_y", RegisterType::kF32, "N", 0.01, 100.0, 4.0, true, 0x3C23D70Au, 0x42C80000u, 0x40800000u, 0x33u, 0x0u, RegisterValues::kPlain},
+    {Register::kForceAtFullDutyZ, "force_at_full_duty_z", RegisterType::kF32, "N", 0.01, 100.0, 4.0, true, 0x3C23D70Au, 0x42C80000u, 0x40800000u, 0x33u, 0x0u, RegisterValues::kPlain},
 }};
+
+// Index of a register id in kRegisters, or kRegisters.size() for an unknown id. Constant-folded for a
+// constant id, so a value store indexed by it costs one load.
+constexpr std::size_t register_index(Register id) noexcept {
+  for (std::size_t i = 0; i < kRegisters.size(); ++i) {
+    if (kRegisters[i].id == id) return i;
+  }
+  return kRegisters.size();
+}
 
 // Row of a register id, or nullptr.
 constexpr const RegisterInfo* find_register(Register id) noexcept {
-  for (const RegisterInfo& r : kRegisters) {
-    if (r.id == id) return &r;
+  const std::size_t i = register_index(id);
+  return i < kRegisters.size() ? &kRegisters[i] : nullptr;
+}
+
+// The feature bit a technique needs built in (technique and feature_bits share the names).
+constexpr std::uint16_t technique_feature(Technique t) noexcept {
+  switch (t) {
+    case Technique::kStickyNode: return feature_bits::kStickyNode;
+    case Technique::kShrinkFace: return feature_bits::kShrinkFace;
+    case Technique::kPushFace: return feature_bits::kPushFace;
   }
-  return nullptr;
+  return 0;
 }
 
 }  // namespace hapticsim::protocol

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import ClassVar, Optional
+from typing import ClassVar, NamedTuple, Optional
 
 from hapticsim.protocol.wire import FieldSpec
 
-PROTOCOL_VERSION = (2, 0)
+PROTOCOL_VERSION = (2, 1)
 CAPACITIES: dict[str, int] = {'patch_nodes': 32, 'patch_springs': 128, 'patch_faces': 64, 'patch_ring': 32, 'stream_nodes': 19}
 
 class BoardState(enum.IntEnum):
@@ -23,6 +23,20 @@ class BoardState(enum.IntEnum):
     IN_CONTACT = 3
     FAULT = 4
     TIMEOUT = 5
+
+
+class BoardEvent(enum.IntEnum):
+    """Input of the board's state machine (the transition table under `board`); never on the wire."""
+
+    BOOT_OK = 0
+    BOOT_FAILED = 1
+    ARM = 2
+    DISARM = 3
+    CONTACT_BEGIN = 4
+    CONTACT_END = 5
+    WATCHDOG_EXPIRED = 6
+    FAULT = 7
+    CLEAR_FAULT = 8
 
 
 class HostState(enum.IntEnum):
@@ -109,10 +123,14 @@ class Register(enum.IntEnum):
     CUT_THRESHOLD = 13
     LOOP_RATE = 14
     UPTIME = 15
+    WATCHDOG_RAMP = 16
+    FORCE_AT_FULL_DUTY_X = 17
+    FORCE_AT_FULL_DUTY_Y = 18
+    FORCE_AT_FULL_DUTY_Z = 19
 
 
 class FaultBits(enum.IntFlag):
-    """Latched board faults; any bit forces the board into `fault` and zero motor force."""
+    """Latched board faults. Every bit but watchdog_expired forces the board into `fault` and zero motor force; watchdog_expired is the latch of the host watchdog (state timeout, or idle after a disarm)."""
 
     WATCHDOG_EXPIRED = 1 << 0
     FORCE_LIMIT = 1 << 1
@@ -126,9 +144,13 @@ class FaultBits(enum.IntFlag):
     OVER_TEMPERATURE = 1 << 9
     UNDER_VOLTAGE = 1 << 10
     CONFIG_INVALID = 1 << 11
+    STACK_GUARD = 1 << 12
+    SELF_TEST = 1 << 13
 
 
-FAULT_BITS_MASK = 0xFFF
+FAULT_BITS_MASK = 0x3FFF
+FAULT_BITS_CLEARED_BY_ARM = FaultBits(0x1)  # watchdog_expired
+FAULT_BITS_NEEDS_RESET = FaultBits(0x3000)  # stack_guard, self_test
 
 class FeatureBits(enum.IntFlag):
     """Features built into a board (identity) and enabled for a scene (register features_enabled, patch features)."""
@@ -169,23 +191,82 @@ class MaterialFlags(enum.IntFlag):
 
 MATERIAL_FLAGS_MASK = 0x7
 
-# Register table: id -> (name, type, unit, min, max, default, writable)
+# The board's closed state machine: state -> event -> next state; a pair not listed is rejected and the
+# state stays.
+TRANSITIONS: dict[BoardState, dict[BoardEvent, BoardState]] = {
+    BoardState.BOOT: {BoardEvent.BOOT_OK: BoardState.IDLE, BoardEvent.BOOT_FAILED: BoardState.FAULT, BoardEvent.FAULT: BoardState.FAULT},
+    BoardState.IDLE: {BoardEvent.ARM: BoardState.READY, BoardEvent.FAULT: BoardState.FAULT},
+    BoardState.READY: {BoardEvent.CONTACT_BEGIN: BoardState.IN_CONTACT, BoardEvent.DISARM: BoardState.IDLE, BoardEvent.WATCHDOG_EXPIRED: BoardState.TIMEOUT, BoardEvent.FAULT: BoardState.FAULT},
+    BoardState.IN_CONTACT: {BoardEvent.CONTACT_END: BoardState.READY, BoardEvent.DISARM: BoardState.IDLE, BoardEvent.WATCHDOG_EXPIRED: BoardState.TIMEOUT, BoardEvent.FAULT: BoardState.FAULT},
+    BoardState.TIMEOUT: {BoardEvent.ARM: BoardState.READY, BoardEvent.DISARM: BoardState.IDLE, BoardEvent.FAULT: BoardState.FAULT},
+    BoardState.FAULT: {BoardEvent.CLEAR_FAULT: BoardState.IDLE},
+}
+# The states in which the motor outputs are driven.
+DRIVING_STATES: frozenset[BoardState] = frozenset({BoardState.READY, BoardState.IN_CONTACT})
+
+
+class CommandSpec(NamedTuple):
+    """What a host command does: the state-machine event it raises (None: none), and whether only a
+    lock-step board runs it (else the reply is `unsupported`)."""
+
+    event: Optional[BoardEvent]
+    lockstep: bool
+
+
+COMMANDS: dict[CommandOp, CommandSpec] = {
+    CommandOp.DISARM: CommandSpec(BoardEvent.DISARM, False),
+    CommandOp.ARM: CommandSpec(BoardEvent.ARM, False),
+    CommandOp.CLEAR_FAULT: CommandSpec(BoardEvent.CLEAR_FAULT, False),
+    CommandOp.STEP: CommandSpec(None, True),
+}
+
+
+class RegisterSpec(NamedTuple):
+    """One row of the register table (protocol/spec/messages.yaml, `registers`, which gives the order of the
+    write checks). min/max/default in the register's unit; an f32 register compares the written float with
+    min_f32/max_f32, the nearest floats of min/max. values: "", "technique" or "feature_bits"."""
+
+    id: int
+    name: str
+    type: str
+    unit: str
+    min: float
+    max: float
+    default: float
+    writable_in: frozenset[BoardState]
+    feature: FeatureBits
+    values: str
+    doc: str
+
+    @property
+    def writable(self) -> bool:
+        return bool(self.writable_in)
+
+
+REGISTER_SPECS: dict[int, RegisterSpec] = {
+    0x01: RegisterSpec(0x01, 'features_enabled', 'u32', '', 0.0, 255.0, 0.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), 'feature_bits', 'feature_bits the scene uses; bits the board lacks are rejected (unsupported_feature)'),
+    0x02: RegisterSpec(0x02, 'technique', 'u32', '', 0.0, 2.0, 0.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), 'technique', 'technique enum; a technique the board lacks is rejected (unsupported_feature)'),
+    0x03: RegisterSpec(0x03, 'stiffness_gain', 'f32', '1', 0.0, 4.0, 1.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', 'scale on the patch spring force before the force limit'),
+    0x04: RegisterSpec(0x04, 'damping_gain', 'f32', '1', 0.0, 4.0, 1.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', 'scale on k_d'),
+    0x05: RegisterSpec(0x05, 'force_limit', 'f32', 'N', 0.0, 20.0, 8.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', 'magnitude limit of the commanded force'),
+    0x06: RegisterSpec(0x06, 'slew_limit', 'f32', 'N/s', 0.0, 20000.0, 2000.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', 'rate limit of the commanded force'),
+    0x07: RegisterSpec(0x07, 'tool_state_rate', 'u32', 'Hz', 0.0, 1000.0, 1000.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.READY, BoardState.IN_CONTACT, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', '0 stops the stream'),
+    0x08: RegisterSpec(0x08, 'patch_state_rate', 'u32', 'Hz', 0.0, 1000.0, 1000.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.READY, BoardState.IN_CONTACT, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', '0 stops the stream'),
+    0x09: RegisterSpec(0x09, 'force_report_rate', 'u32', 'Hz', 0.0, 1000.0, 50.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.READY, BoardState.IN_CONTACT, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', '0 stops the stream'),
+    0x0A: RegisterSpec(0x0A, 'heartbeat_rate', 'u32', 'Hz', 1.0, 100.0, 10.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', 'board heartbeat'),
+    0x0B: RegisterSpec(0x0B, 'watchdog_timeout', 'u32', 'ms', 10.0, 5000.0, 200.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', 'no valid host frame for this long latches watchdog_expired'),
+    0x0C: RegisterSpec(0x0C, 'nodes_per_update', 'u32', '', 1.0, 32.0, 32.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.READY, BoardState.IN_CONTACT, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', 'patch nodes per patch_state update (classic profile streams fewer, round-robin)'),
+    0x0D: RegisterSpec(0x0D, 'cut_threshold', 'f32', 'N', 0.0, 50.0, 3.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits.CUTTING, '', "cutting force threshold [0112]; a patch's own threshold takes precedence, 0 disables"),
+    0x0E: RegisterSpec(0x0E, 'loop_rate', 'u32', 'Hz', 0.0, 100000.0, 10000.0, frozenset(), FeatureBits(0), '', 'fast loop rate'),
+    0x0F: RegisterSpec(0x0F, 'uptime', 'u32', 'ms', 0.0, 4294967295.0, 0.0, frozenset(), FeatureBits(0), '', 'board uptime'),
+    0x10: RegisterSpec(0x10, 'watchdog_ramp', 'u32', 'ms', 1.0, 1000.0, 20.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', 'after a watchdog expiry the force ramps to zero within this time (and back up after arm)'),
+    0x11: RegisterSpec(0x11, 'force_at_full_duty_x', 'f32', 'N', 0.01, 100.0, 4.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', 'force the x axis produces at 100 % PWM duty (actuator calibration)'),
+    0x12: RegisterSpec(0x12, 'force_at_full_duty_y', 'f32', 'N', 0.01, 100.0, 4.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', 'as force_at_full_duty_x, y axis'),
+    0x13: RegisterSpec(0x13, 'force_at_full_duty_z', 'f32', 'N', 0.01, 100.0, 4.0, frozenset({BoardState.BOOT, BoardState.IDLE, BoardState.FAULT, BoardState.TIMEOUT}), FeatureBits(0), '', 'as force_at_full_duty_x, z axis'),
+}
+# The same table as tuples: id -> (name, type, unit, min, max, default, writable).
 REGISTERS: dict[int, tuple[str, str, str, float, float, float, bool]] = {
-    0x01: ('features_enabled', 'u32', '', 0.0, 65535.0, 0.0, True),
-    0x02: ('technique', 'u32', '', 0.0, 2.0, 0.0, True),
-    0x03: ('stiffness_gain', 'f32', '1', 0.0, 4.0, 1.0, True),
-    0x04: ('damping_gain', 'f32', '1', 0.0, 4.0, 1.0, True),
-    0x05: ('force_limit', 'f32', 'N', 0.0, 20.0, 8.0, True),
-    0x06: ('slew_limit', 'f32', 'N/s', 0.0, 20000.0, 2000.0, True),
-    0x07: ('tool_state_rate', 'u32', 'Hz', 0.0, 1000.0, 1000.0, True),
-    0x08: ('patch_state_rate', 'u32', 'Hz', 0.0, 1000.0, 1000.0, True),
-    0x09: ('force_report_rate', 'u32', 'Hz', 0.0, 1000.0, 50.0, True),
-    0x0A: ('heartbeat_rate', 'u32', 'Hz', 1.0, 100.0, 10.0, True),
-    0x0B: ('watchdog_timeout', 'u32', 'ms', 10.0, 5000.0, 200.0, True),
-    0x0C: ('nodes_per_update', 'u32', '', 1.0, 32.0, 32.0, True),
-    0x0D: ('cut_threshold', 'f32', 'N', 0.0, 50.0, 3.0, True),
-    0x0E: ('loop_rate', 'u32', 'Hz', 0.0, 100000.0, 10000.0, False),
-    0x0F: ('uptime', 'u32', 'ms', 0.0, 4294967295.0, 0.0, False),
+    rid: (r.name, r.type, r.unit, r.min, r.max, r.default, r.writable) for rid, r in REGISTER_SPECS.items()
 }
 
 # Profiles: name -> settings (rates in messages per second, nodes per update of the node streams).
