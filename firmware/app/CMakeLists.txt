@@ -27,9 +27,11 @@ add_library(hapticsim_fw_app STATIC
   patch_contact_engine.cpp
   registers.cpp
   self_test.cpp
-  state_machine.cpp
 )
 target_link_libraries(hapticsim_fw_app PUBLIC hapticsim_core hapticsim_fw_features PRIVATE hapticsim_warnings)
+# The board's contract (states, commands, faults, registers) is the protocol's generated headers, needed even
+# when protocol/ is not a component of this build.
+target_include_directories(hapticsim_fw_app PUBLIC ${PROJECT_SOURCE_DIR}/protocol/include)
 target_compile_features(hapticsim_fw_app PUBLIC cxx_std_20)
 
 # The bus glue needs the generated protocol codec; without protocol/ in the build (a partial

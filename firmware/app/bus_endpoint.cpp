@@ -3,8 +3,6 @@
 #include "app/patch_download.hpp"
 #include "protocol/node_stream.hpp"
 
-#include <bit>
-#include <cmath>
 #include <span>
 
 namespace hapticsim::fw {
@@ -12,158 +10,40 @@ namespace {
 
 namespace p = hapticsim::protocol;
 
-std::uint32_t raw_default(const p::RegisterInfo& info) {
-  if (info.type == p::RegisterType::kF32) return std::bit_cast<std::uint32_t>(static_cast<float>(info.default_value));
-  return static_cast<std::uint32_t>(info.default_value);
-}
-
-// The protocol table's own range check (type-aware). NaN and infinities are out of range.
-bool in_protocol_range(const p::RegisterInfo& info, std::uint32_t raw) {
-  if (info.type == p::RegisterType::kF32) {
-    const float v = std::bit_cast<float>(raw);
-    if (!std::isfinite(v)) return false;
-    const double d = static_cast<double>(v);
-    return d >= info.min && d <= info.max;
-  }
-  const double d = static_cast<double>(raw);
-  return d >= info.min && d <= info.max;
-}
-
-p::RegisterStatus from_firmware(RegStatus s) {
-  switch (s) {
-    case RegStatus::kOk: return p::RegisterStatus::kOk;
-    case RegStatus::kUnknownRegister: return p::RegisterStatus::kUnknownRegister;
-    case RegStatus::kReadOnly: return p::RegisterStatus::kReadOnly;
-    case RegStatus::kOutOfRange:
-    case RegStatus::kNotFinite: return p::RegisterStatus::kOutOfRange;
-    case RegStatus::kBusy: return p::RegisterStatus::kWrongState;
-  }
-  return p::RegisterStatus::kOutOfRange;
-}
-
-std::uint16_t fw_reg(Reg r) { return static_cast<std::uint16_t>(r); }
-
 std::span<const std::uint8_t> payload(const p::Frame& f) { return {f.data.data(), f.len}; }
 
 // A multi-frame transfer silent this long is dropped (a patch_download takes a few ms on CAN FD).
 constexpr std::uint64_t kReassemblyTimeoutUs = 500'000;
 
-p::CommandStatus to_protocol(CommandStatus s) {
-  switch (s) {
-    case CommandStatus::kOk: return p::CommandStatus::kOk;
-    case CommandStatus::kWrongState: return p::CommandStatus::kWrongState;
-    case CommandStatus::kFaultsLatched: return p::CommandStatus::kFaultsLatched;
-  }
-  return p::CommandStatus::kWrongState;
-}
-
-core::Technique to_core(std::uint32_t t) {
-  switch (t) {
-    case 1: return core::Technique::kShrinkFace;
-    case 2: return core::Technique::kPushFace;
-    default: return core::Technique::kStickyNode;
-  }
-}
-
-bool technique_built(std::uint32_t t) {
-  if (t == 1) return kFeatureShrinkFace;
-  if (t == 2) return kFeaturePushFace;
-  return t == 0;
-}
+// The core's technique enumeration follows the protocol's numbering (the technique register holds the protocol's
+// value).
+static_assert(static_cast<int>(core::Technique::kStickyNode) == static_cast<int>(p::Technique::kStickyNode) &&
+                  static_cast<int>(core::Technique::kShrinkFace) == static_cast<int>(p::Technique::kShrinkFace) &&
+                  static_cast<int>(core::Technique::kPushFace) == static_cast<int>(p::Technique::kPushFace),
+              "core::Technique and the protocol's technique enum must agree");
 
 }  // namespace
 
 BusEndpoint::BusEndpoint(FirmwareApp& app, const BuildInfo& build, protocol::Profile profile,
                          PatchContactEngine* engine)
     : app_(app), build_(build), profile_(profile), engine_(engine), reasm_(profile, kReassemblyTimeoutUs) {
-  for (const p::RegisterInfo& info : p::kRegisters) {
-    const auto id = static_cast<std::uint8_t>(info.id);
-    if (id < sizeof(shadow_) / sizeof(shadow_[0])) shadow_[id] = raw_default(info);
-    // The bus contract's defaults apply to the firmware too (one source of truth); a default the firmware's
-    // own range refuses keeps the firmware default.
-    if (info.writable) (void)write(info.id, raw_default(info));
-  }
   apply_engine_config();
 }
 
 void BusEndpoint::apply_engine_config() {
   if (engine_ == nullptr) return;
-  engine_->set_technique(to_core(shadow_[static_cast<std::uint8_t>(p::Register::kTechnique)]));
-  engine_->set_stiffness_gain(std::bit_cast<float>(shadow_[static_cast<std::uint8_t>(p::Register::kStiffnessGain)]));
+  const RegisterFile& regs = app_.registers();
+  // In range by the register's checks (0..2), and built in (unsupported_feature otherwise).
+  engine_->set_technique(static_cast<core::Technique>(regs.u32<p::Register::kTechnique>()));
+  engine_->set_stiffness_gain(regs.f32<p::Register::kStiffnessGain>());
 }
 
-std::uint32_t BusEndpoint::now_ms() const {
-  return static_cast<std::uint32_t>(static_cast<std::uint64_t>(app_.uptime_ticks()) * 1000u /
-                                    (build_.tick_rate_hz == 0 ? 1u : build_.tick_rate_hz));
-}
-
-std::uint16_t BusEndpoint::protocol_faults(std::uint32_t f) {
-  std::uint16_t b = 0;
-  if ((f & kFaultNonFiniteForce) != 0) b = static_cast<std::uint16_t>(b | p::fault_bits::kNonFinite);
-  if ((f & kFaultConfig) != 0) b = static_cast<std::uint16_t>(b | p::fault_bits::kConfigInvalid);
-  if ((f & kFaultPatchInvalid) != 0) b = static_cast<std::uint16_t>(b | p::fault_bits::kPatchInvalid);
-  if ((f & kFaultWatchdogExpired) != 0) b = static_cast<std::uint16_t>(b | p::fault_bits::kWatchdogExpired);
-  return b;
-}
-
-p::RegisterStatus BusEndpoint::read(p::Register id, std::uint32_t* raw) const {
-  const p::RegisterInfo* info = p::find_register(id);
-  if (info == nullptr) return p::RegisterStatus::kUnknownRegister;
-  std::uint32_t v = 0;
-  switch (id) {
-    case p::Register::kForceLimit: return from_firmware(app_.read_register(fw_reg(Reg::kForceLimitN), raw));
-    case p::Register::kSlewLimit: return from_firmware(app_.read_register(fw_reg(Reg::kSlewLimitNps), raw));
-    case p::Register::kWatchdogTimeout:
-      return from_firmware(app_.read_register(fw_reg(Reg::kWatchdogTimeoutMs), raw));
-    case p::Register::kCutThreshold:
-      if (!kFeatureCutting) return p::RegisterStatus::kUnsupportedFeature;
-      return from_firmware(app_.read_register(fw_reg(Reg::kCutThresholdN), raw));
-    case p::Register::kHeartbeatRate:
-      (void)app_.read_register(fw_reg(Reg::kHeartbeatPeriodMs), &v);
-      *raw = v == 0 ? 0u : (1000u + v / 2u) / v;
-      return p::RegisterStatus::kOk;
-    case p::Register::kLoopRate: *raw = build_.tick_rate_hz; return p::RegisterStatus::kOk;
-    case p::Register::kUptime:
-      *raw = static_cast<std::uint32_t>(static_cast<std::uint64_t>(app_.uptime_ticks()) * 1000u /
-                                        (build_.tick_rate_hz == 0 ? 1u : build_.tick_rate_hz));
-      return p::RegisterStatus::kOk;
-    default: *raw = shadow_[static_cast<std::uint8_t>(id) & 31u]; return p::RegisterStatus::kOk;
-  }
-}
+p::RegisterStatus BusEndpoint::read(p::Register id, std::uint32_t* raw) const { return app_.read_register(id, raw); }
 
 p::RegisterStatus BusEndpoint::write(p::Register id, std::uint32_t raw) {
-  const p::RegisterInfo* info = p::find_register(id);
-  if (info == nullptr) return p::RegisterStatus::kUnknownRegister;
-  if (!info->writable) return p::RegisterStatus::kReadOnly;
-  if (!in_protocol_range(*info, raw)) return p::RegisterStatus::kOutOfRange;
-  // The stream rates do not shape the force: the host may change them while the board drives. Everything else
-  // waits for a state without force.
-  const bool stream = id == p::Register::kToolStateRate || id == p::Register::kPatchStateRate ||
-                      id == p::Register::kForceReportRate || id == p::Register::kNodesPerUpdate;
-  if (!stream && drives_outputs(app_.state())) return p::RegisterStatus::kWrongState;
-  switch (id) {
-    case p::Register::kForceLimit: return from_firmware(app_.write_register(fw_reg(Reg::kForceLimitN), raw));
-    case p::Register::kSlewLimit: return from_firmware(app_.write_register(fw_reg(Reg::kSlewLimitNps), raw));
-    case p::Register::kWatchdogTimeout:
-      return from_firmware(app_.write_register(fw_reg(Reg::kWatchdogTimeoutMs), raw));
-    case p::Register::kCutThreshold:
-      if (!kFeatureCutting) return p::RegisterStatus::kUnsupportedFeature;
-      return from_firmware(app_.write_register(fw_reg(Reg::kCutThresholdN), raw));
-    case p::Register::kHeartbeatRate:
-      // The protocol range (>= 1 Hz) keeps the division defined.
-      return from_firmware(app_.write_register(fw_reg(Reg::kHeartbeatPeriodMs), 1000u / raw));
-    case p::Register::kFeaturesEnabled:
-      // A scene may enable only what this image was built with.
-      if ((raw & ~kCapabilities) != 0) return p::RegisterStatus::kUnsupportedFeature;
-      break;
-    case p::Register::kTechnique:
-      if (!technique_built(raw)) return p::RegisterStatus::kUnsupportedFeature;
-      break;
-    default: break;
-  }
-  shadow_[static_cast<std::uint8_t>(id) & 31u] = raw;
-  apply_engine_config();
-  return p::RegisterStatus::kOk;
+  const p::RegisterStatus st = app_.write_register(id, raw);
+  if (st == p::RegisterStatus::kOk) apply_engine_config();
+  return st;
 }
 
 template <typename Msg>
@@ -289,7 +169,7 @@ void BusEndpoint::dispatch(std::uint16_t id, std::span<const std::uint8_t> in, F
         p::Identity idm{};
         idm.version_major = p::kProtocolVersionMajor;
         idm.version_minor = p::kProtocolVersionMinor;
-        idm.features = static_cast<std::uint16_t>(kCapabilities & p::feature_bits::kAll);
+        idm.features = kCapabilities;
         idm.max_nodes = static_cast<std::uint8_t>(p::kMaxPatchNodes);
         idm.max_springs = static_cast<std::uint8_t>(p::kMaxPatchSprings);
         idm.max_faces = static_cast<std::uint8_t>(p::kMaxPatchFaces);
@@ -331,46 +211,42 @@ void BusEndpoint::on_heartbeat(const p::HeartbeatHost& m) {
 
 void BusEndpoint::on_command(const p::Command& m, FrameSink sink, void* ctx) {
   p::CommandStatus st = p::CommandStatus::kOk;
-  switch (static_cast<std::uint8_t>(m.op)) {
-    case static_cast<std::uint8_t>(p::CommandOp::kDisarm): (void)app_.execute(Command::kDisarm); break;
-    case static_cast<std::uint8_t>(p::CommandOp::kArm): st = to_protocol(app_.execute(Command::kArm)); break;
-    case static_cast<std::uint8_t>(p::CommandOp::kClearFault):
-      st = to_protocol(app_.execute(Command::kClearFault));
-      // The host downloads again after a fault: the patch that may have caused it is gone.
-      if (st == p::CommandStatus::kOk && engine_ != nullptr) engine_->clear();
-      break;
-    case static_cast<std::uint8_t>(p::CommandOp::kStep):
-      if (!lockstep_) {
-        st = p::CommandStatus::kUnsupported;
-      } else if (m.arg < 1u || m.arg > 0xFFFFu || step_reply_pending_) {
-        st = p::CommandStatus::kBadArgument;
-      } else {
-        steps_remaining_ = m.arg;
-        step_reply_pending_ = true;
-        step_seq_ = m.seq;
-        return;  // answered after the last tick (on_tick)
-      }
-      break;
-    default: st = p::CommandStatus::kUnknownCommand; break;
+  const p::CommandInfo* info = p::find_command(m.op);
+  if (info != nullptr && info->lockstep) {
+    // step: lock-step virtual time, run by the board's loop (steps_pending) and answered after the last tick.
+    if (!lockstep_) {
+      st = p::CommandStatus::kUnsupported;
+    } else if (m.arg < 1u || m.arg > 0xFFFFu || step_reply_pending_) {
+      st = p::CommandStatus::kBadArgument;
+    } else {
+      steps_remaining_ = m.arg;
+      step_reply_pending_ = true;
+      step_seq_ = m.seq;
+      return;
+    }
+  } else {
+    st = app_.execute(m.op);  // unknown_command for an op outside the spec
+    // The host downloads again after a fault: the patch that may have caused it is gone.
+    if (m.op == p::CommandOp::kClearFault && st == p::CommandStatus::kOk && engine_ != nullptr) engine_->clear();
   }
   p::CommandReply r{};
   r.op = m.op;
   r.seq = m.seq;
   r.status = st;
-  r.state = static_cast<p::BoardState>(app_.state());
-  r.faults = protocol_faults(app_.fault_flags());
+  r.state = app_.state();
+  r.faults = app_.fault_flags();
   r.tick = app_.uptime_ticks();
   emit(r, sink, ctx);
 }
 
 void BusEndpoint::patch_fault(int detail, FrameSink sink, void* ctx) {
-  const std::uint32_t before = app_.fault_flags();
-  app_.raise_fault(kFaultPatchInvalid);
+  const FaultBits before = app_.fault_flags();
+  app_.raise_fault(p::fault_bits::kPatchInvalid);
   p::Fault fm{};
-  fm.faults = protocol_faults(app_.fault_flags());
-  fm.raised = protocol_faults(app_.fault_flags() & ~before);
+  fm.faults = app_.fault_flags();
+  fm.raised = static_cast<std::uint16_t>(app_.fault_flags() & ~before);
   if (fm.raised == 0) fm.raised = p::fault_bits::kPatchInvalid;
-  fm.state = static_cast<p::BoardState>(app_.state());
+  fm.state = app_.state();
   fm.detail = detail < 0 || detail > 254 ? std::uint8_t{255} : static_cast<std::uint8_t>(detail);
   fm.tick = static_cast<std::uint16_t>(app_.uptime_ticks());
   emit(fm, sink, ctx);
@@ -382,9 +258,8 @@ void BusEndpoint::on_patch(FrameSink sink, void* ctx) {
     ++counters_.rx_ignored;
     return;
   }
-  const float gain = std::bit_cast<float>(shadow_[static_cast<std::uint8_t>(p::Register::kDampingGain)]);
-  const PatchLoadResult r =
-      load_patch_download(download_, *engine_, static_cast<std::uint16_t>(kCapabilities & p::feature_bits::kAll), gain);
+  const float gain = app_.registers().f32<p::Register::kDampingGain>();
+  const PatchLoadResult r = load_patch_download(download_, *engine_, kCapabilities, gain);
   if (!r.ok) patch_fault(r.index, sink, ctx);
 }
 
@@ -399,8 +274,7 @@ void BusEndpoint::on_ring(const p::RingUpdate& m, FrameSink sink, void* ctx) {
   if (!engine_->set_ring(m.first_node, m.count, d)) patch_fault(m.first_node + m.count - 1, sink, ctx);
 }
 
-bool BusEndpoint::due(p::Register rate_reg, std::uint32_t phase) const {
-  const std::uint32_t rate = shadow_[static_cast<std::uint8_t>(rate_reg) & 31u];
+bool BusEndpoint::due(std::uint32_t rate, std::uint32_t phase) const {
   if (rate == 0) return false;
   std::uint32_t period = (build_.tick_rate_hz + rate / 2u) / rate;
   if (period == 0) period = 1;
@@ -411,7 +285,7 @@ bool BusEndpoint::due(p::Register rate_reg, std::uint32_t phase) const {
 
 void BusEndpoint::patch_state(FrameSink sink, void* ctx) {
   const int n = engine_->meta().board_nodes;
-  std::uint32_t per = shadow_[static_cast<std::uint8_t>(p::Register::kNodesPerUpdate)];
+  std::uint32_t per = app_.registers().u32<p::Register::kNodesPerUpdate>();
   if (per == 0 || per > static_cast<std::uint32_t>(n)) per = static_cast<std::uint32_t>(n);
   // Round-robin when the profile streams fewer nodes per update than the patch has.
   const std::uint32_t start = per < static_cast<std::uint32_t>(n) ? (patch_updates_ * per) % static_cast<std::uint32_t>(n) : 0u;
@@ -480,7 +354,8 @@ void BusEndpoint::streams(const TickOutput& o, const ToolState& tool, FrameSink 
     if (o.cutting && !o.cut_event && (o.contact_events & kEventFaceChanged) != 0) cut(p::CutKind::kFaceTransition);
     if (o.cut_stop) cut(p::CutKind::kCutStop);
   }
-  if (due(p::Register::kToolStateRate, 0)) {
+  const RegisterFile& regs = app_.registers();
+  if (due(regs.u32<p::Register::kToolStateRate>(), 0)) {
     p::ToolState ts{};
     ts.flags = flags;
     ts.tick = tick;
@@ -488,7 +363,7 @@ void BusEndpoint::streams(const TickOutput& o, const ToolState& tool, FrameSink 
     ts.axis = {tool.axis.x, tool.axis.y, tool.axis.z};
     emit(ts, sink, ctx);
   }
-  if (due(p::Register::kForceReportRate, 3)) {
+  if (due(regs.u32<p::Register::kForceReportRate>(), 3)) {
     p::ForceReport fr{};
     fr.flags = flags;
     fr.tick = static_cast<std::uint16_t>(tick);
@@ -496,19 +371,21 @@ void BusEndpoint::streams(const TickOutput& o, const ToolState& tool, FrameSink 
     fr.normal = o.normal_n;
     emit(fr, sink, ctx);
   }
-  if (engine_ != nullptr && engine_->has_patch() && due(p::Register::kPatchStateRate, 5)) patch_state(sink, ctx);
+  if (engine_ != nullptr && engine_->has_patch() && due(regs.u32<p::Register::kPatchStateRate>(), 5)) {
+    patch_state(sink, ctx);
+  }
 }
 
 void BusEndpoint::on_tick(const TickOutput& o, const ToolState& tool, FrameSink sink, void* ctx) {
   streams(o, tool, sink, ctx);
-  const std::uint32_t faults = app_.fault_flags();
+  const FaultBits faults = app_.fault_flags();
   const bool raised = (faults & ~last_faults_) != 0;
   if (o.heartbeat_due) {
     p::HeartbeatBoard hb{};
-    hb.state = static_cast<p::BoardState>(o.heartbeat.state);
+    hb.state = o.heartbeat.state;
     hb.seq = o.heartbeat.sequence;
-    hb.faults = protocol_faults(faults);
-    hb.uptime = now_ms();
+    hb.faults = faults;
+    hb.uptime = app_.uptime_ms();
     hb.rx_frames = static_cast<std::uint16_t>(counters_.rx_frames);
     hb.tx_frames = static_cast<std::uint16_t>(counters_.tx_frames);
     hb.rx_errors = static_cast<std::uint16_t>(counters_.rx_errors);
@@ -518,12 +395,10 @@ void BusEndpoint::on_tick(const TickOutput& o, const ToolState& tool, FrameSink 
   // At once when raised (a watchdog expiry too), and with each heartbeat while the board sits in `fault`.
   if (raised || (o.heartbeat_due && o.state == State::kFault && faults != 0)) {
     p::Fault fm{};
-    fm.faults = protocol_faults(faults);
-    fm.raised = protocol_faults(faults & ~last_faults_);
-    fm.state = static_cast<p::BoardState>(o.state);
-    // Firmware flags without a protocol bit (stack guard, self test) travel in detail; 255 otherwise.
-    const std::uint32_t own = faults & (kFaultStackGuard | kFaultSelfTest);
-    fm.detail = own != 0 ? static_cast<std::uint8_t>(own) : std::uint8_t{255};
+    fm.faults = faults;
+    fm.raised = static_cast<std::uint16_t>(faults & ~last_faults_);
+    fm.state = o.state;
+    fm.detail = 255;
     fm.tick = static_cast<std::uint16_t>(app_.uptime_ticks());
     emit(fm, sink, ctx);
   }
@@ -536,8 +411,8 @@ void BusEndpoint::on_tick(const TickOutput& o, const ToolState& tool, FrameSink 
       r.op = p::CommandOp::kStep;
       r.seq = step_seq_;
       r.status = p::CommandStatus::kOk;
-      r.state = static_cast<p::BoardState>(app_.state());
-      r.faults = protocol_faults(faults);
+      r.state = app_.state();
+      r.faults = faults;
       r.tick = app_.uptime_ticks();
       emit(r, sink, ctx);
     }

@@ -16,9 +16,9 @@
 // Only a message that decodes without error feeds the watchdog (a babbling or corrupted bus must not keep it
 // alive); only `command arm` re-arms it after an expiry.
 //
-// Registers: the protocol's register table (ids, types, ranges, defaults) is the bus contract. Registers
-// with a safety meaning map onto RegisterFile, so a write must pass both the protocol's range and the
-// firmware's own (safety) range; the others are kept in a shadow store and applied to the engine.
+// Registers: the app's RegisterFile holds the protocol's register table (ids, types, ranges, defaults, writable
+// states, features); a read or write is answered with its status as it is. Accepted writes of the engine's
+// registers (technique, stiffness_gain) are applied to the engine at once, the others at the next tick boundary.
 // Work per frame: O(frame) plus O(patch) for a completed patch_download; no allocation; replies go to a
 // caller-supplied sink. Memory: one decoded PatchDownload (~4 KiB) and the reassembler's slots.
 #pragma once
@@ -30,6 +30,7 @@
 #include "app/patch_contact_engine.hpp"
 #include "protocol/reassembler.hpp"
 #include "protocol/spec_messages.hpp"
+#include "protocol/spec_board.hpp"
 #include "protocol/spec_registers.hpp"
 #include "protocol/transport.hpp"
 
@@ -47,8 +48,8 @@ struct BusCounters {
 
 class BusEndpoint {
  public:
-  // Applies the protocol's register defaults to the app (call before boot(), while not driving).
-  // `engine` (may be null: no patch support) is the engine the app runs.
+  // `engine` (may be null: no patch support) is the engine the app runs; it gets the technique and stiffness gain
+  // of the app's registers.
   BusEndpoint(FirmwareApp& app, const BuildInfo& build, protocol::Profile profile,
               PatchContactEngine* engine = nullptr);
 
@@ -70,9 +71,6 @@ class BusEndpoint {
   protocol::RegisterStatus read(protocol::Register id, std::uint32_t* raw) const;
   protocol::RegisterStatus write(protocol::Register id, std::uint32_t raw);
 
-  // Firmware fault flags -> protocol fault bits (flags without a protocol bit are carried in fault.detail).
-  static std::uint16_t protocol_faults(std::uint32_t firmware_flags);
-
  private:
   template <typename Msg>
   void emit(const Msg& m, FrameSink sink, void* ctx);
@@ -84,17 +82,15 @@ class BusEndpoint {
   void patch_fault(int detail, FrameSink sink, void* ctx);
   void streams(const TickOutput& o, const ToolState& tool, FrameSink sink, void* ctx);
   void patch_state(FrameSink sink, void* ctx);
-  bool due(protocol::Register rate_reg, std::uint32_t phase) const;
+  bool due(std::uint32_t rate_hz, std::uint32_t phase) const;
   void apply_engine_config();
-  std::uint32_t now_ms() const;
 
   FirmwareApp& app_;
   BuildInfo build_;
   protocol::Profile profile_;
   BusCounters counters_{};
-  std::uint32_t shadow_[32]{};  // by protocol register id (ids are < 32)
   std::uint8_t transfer_id_[4]{};
-  std::uint32_t last_faults_ = 0;
+  FaultBits last_faults_ = 0;
   PatchContactEngine* engine_ = nullptr;
   protocol::Reassembler<2, protocol::PatchDownload::kMaxSize> reasm_;
   protocol::PatchDownload download_{};

@@ -2,13 +2,14 @@
 
 namespace hapticsim::fw {
 
+namespace p = hapticsim::protocol;
+
 FirmwareApp::FirmwareApp(ContactEngine& engine, const BuildInfo& build)
     : engine_(engine),
       build_(build),
       dt_(1.0f / static_cast<float>(build.tick_rate_hz == 0 ? 1u : build.tick_rate_hz)),
       regs_(build) {
   apply_config();
-  regs_.set_live(sm_.state(), faults_);
 }
 
 std::uint32_t FirmwareApp::ms_to_ticks(std::uint32_t ms) const {
@@ -16,12 +17,28 @@ std::uint32_t FirmwareApp::ms_to_ticks(std::uint32_t ms) const {
   return t == 0 ? 1u : static_cast<std::uint32_t>(t);
 }
 
+std::uint32_t FirmwareApp::uptime_ms() const {
+  return static_cast<std::uint32_t>(static_cast<std::uint64_t>(ticks_) * 1000u /
+                                    (build_.tick_rate_hz == 0 ? 1u : build_.tick_rate_hz));
+}
+
+p::RegisterStatus FirmwareApp::read_register(p::Register id, std::uint32_t* raw) const {
+  const p::RegisterStatus st = regs_.read(id, raw);
+  if (st == p::RegisterStatus::kOk && id == p::Register::kUptime) *raw = uptime_ms();
+  return st;
+}
+
 void FirmwareApp::apply_config() {
-  const AppConfig& c = regs_.config();
-  output_.configure(OutputLimits{c.force_limit_n, c.slew_n_per_s, dt_});
-  watchdog_.configure(ms_to_ticks(c.watchdog_timeout_ms), ms_to_ticks(c.watchdog_ramp_ms));
-  heartbeat_.set_period(ms_to_ticks(c.heartbeat_period_ms));
-  duty_.configure(c.force_at_full_duty_n);
+  output_.configure(OutputLimits{regs_.f32<p::Register::kForceLimit>(), regs_.f32<p::Register::kSlewLimit>(), dt_});
+  watchdog_.configure(ms_to_ticks(regs_.u32<p::Register::kWatchdogTimeout>()),
+                      ms_to_ticks(regs_.u32<p::Register::kWatchdogRamp>()));
+  // The spec's range (>= 1 Hz) keeps the division defined; the period rounds to the nearest tick.
+  const std::uint32_t rate = regs_.u32<p::Register::kHeartbeatRate>();
+  heartbeat_.set_period((build_.tick_rate_hz + rate / 2u) / (rate == 0 ? 1u : rate));
+  const float full_duty[3] = {regs_.f32<p::Register::kForceAtFullDutyX>(), regs_.f32<p::Register::kForceAtFullDutyY>(),
+                              regs_.f32<p::Register::kForceAtFullDutyZ>()};
+  duty_.configure(full_duty);
+  cut_threshold_n_ = regs_.f32<p::Register::kCutThreshold>();
 }
 
 void FirmwareApp::handle(Event e) {
@@ -34,38 +51,39 @@ void FirmwareApp::handle(Event e) {
     case State::kInContact:
     case State::kTimeout: break;
   }
-  regs_.set_live(sm_.state(), faults_);
 }
 
 void FirmwareApp::boot(bool self_check_ok) {
-  if (!self_check_ok) faults_ |= kFaultSelfTest;
+  if (!self_check_ok) faults_ = static_cast<FaultBits>(faults_ | p::fault_bits::kSelfTest);
   handle(self_check_ok ? Event::kBootOk : Event::kBootFailed);
 }
 
 CommandStatus FirmwareApp::execute(Command c) {
-  switch (c) {
-    case Command::kArm:
-      if ((faults_ & ~kFaultWatchdogExpired) != 0) return CommandStatus::kFaultsLatched;
+  const p::CommandInfo* info = p::find_command(c);
+  if (info == nullptr) return CommandStatus::kUnknownCommand;
+  if (!info->has_event) return CommandStatus::kUnsupported;
+  switch (info->event) {
+    case Event::kArm:
+      if ((faults_ & ~p::fault_bits::kClearedByArm) != 0) return CommandStatus::kFaultsLatched;
       if (drives_outputs(sm_.state())) return CommandStatus::kOk;
-      handle(Event::kArm);
-      if (sm_.state() != State::kReady) return CommandStatus::kWrongState;
-      faults_ &= ~kFaultWatchdogExpired;  // the only way out of the latch ([issue 9] latching watchdog)
+      handle(info->event);
+      if (!drives_outputs(sm_.state())) return CommandStatus::kWrongState;
+      // The only way out of the watchdog latch.
+      faults_ = static_cast<FaultBits>(faults_ & ~p::fault_bits::kClearedByArm);
       watchdog_.arm();
-      regs_.set_live(sm_.state(), faults_);
       return CommandStatus::kOk;
-    case Command::kDisarm: handle(Event::kDisarm); return CommandStatus::kOk;
-    case Command::kClearFault:
+    case Event::kClearFault:
       if (sm_.state() != State::kFault) return CommandStatus::kWrongState;
-      if ((faults_ & kNonClearableFaults) != 0) return CommandStatus::kFaultsLatched;
-      faults_ &= kFaultWatchdogExpired;
-      handle(Event::kClearFault);
+      if ((faults_ & p::fault_bits::kNeedsReset) != 0) return CommandStatus::kFaultsLatched;
+      faults_ = static_cast<FaultBits>(faults_ & p::fault_bits::kClearedByArm);
+      handle(info->event);
       return CommandStatus::kOk;
+    default: handle(info->event); return CommandStatus::kOk;  // disarm
   }
-  return CommandStatus::kWrongState;
 }
 
-void FirmwareApp::raise_fault(std::uint32_t flags) {
-  faults_ |= flags;
+void FirmwareApp::raise_fault(FaultBits flags) {
+  faults_ = static_cast<FaultBits>(faults_ | flags);
   handle(Event::kFault);
 }
 
@@ -75,7 +93,7 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
   if (regs_.take_dirty()) apply_config();
 
   if (watchdog_.tick()) {
-    faults_ |= kFaultWatchdogExpired;
+    faults_ = static_cast<FaultBits>(faults_ | p::fault_bits::kWatchdogExpired);
     handle(Event::kWatchdogExpired);
   }
 
@@ -103,7 +121,7 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
     // and stops below kCutReleaseFraction of it or when contact ends: one cut per excursion. While cutting, the
     // feedback gives (kCutFeedbackScale).
     const float thr =
-        contact.patch_cut_threshold_n > 0.0f ? contact.patch_cut_threshold_n : regs_.config().cut_threshold_n;
+        contact.patch_cut_threshold_n > 0.0f ? contact.patch_cut_threshold_n : cut_threshold_n_;
     const bool touching = s == State::kInContact;
     if (!cutting_ && touching && thr > 0.0f && contact.cut_force_n > thr) {
       cutting_ = true;
@@ -122,7 +140,7 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
   const bool driving = s != State::kFault;
   const OutputResult r = output_.step(requested, driving ? watchdog_.enable() : 0.0f);
   if (r.rejected_non_finite) {
-    raise_fault(kFaultNonFiniteForce);
+    raise_fault(p::fault_bits::kNonFinite);
     s = sm_.state();
   }
   const Vec3f force = s == State::kFault ? Vec3f{} : r.force;

@@ -19,9 +19,12 @@
 
 namespace hapticsim::fw {
 
-enum class Command : std::uint8_t { kArm = 0, kDisarm = 1, kClearFault = 2 };
-// Why a command was refused (the protocol's command_status maps onto it).
-enum class CommandStatus : std::uint8_t { kOk = 0, kWrongState = 1, kFaultsLatched = 2 };
+// Host commands and their results are the protocol's (command_op, command_status); the state-machine event each
+// command raises is the spec's (protocol::kCommands).
+using Command = protocol::CommandOp;
+using CommandStatus = protocol::CommandStatus;
+// Latched faults are the protocol's fault_bits.
+using FaultBits = std::uint16_t;
 
 struct TickOutput {
   Vec3f force{};           // commanded force (N), finite and limited
@@ -64,19 +67,24 @@ class FirmwareApp {
     return sm_.state() != before;
   }
   // The command with its status, as the bus answers it. Arm while driving is kOk (nothing to do); arm with a
-  // latched fault other than the watchdog's is kFaultsLatched; clear_fault outside `fault` is kWrongState.
-  // Arm clears the watchdog latch; clear_fault never does.
+  // latched fault outside fault_bits::kClearedByArm is kFaultsLatched; clear_fault outside `fault` is kWrongState,
+  // with a fault_bits::kNeedsReset bit latched kFaultsLatched. Arm clears the kClearedByArm latch; clear_fault never
+  // does. disarm is always kOk. Ops without a state-machine event (step: the bus endpoint's) are kUnsupported, an op
+  // outside the spec kUnknownCommand.
   CommandStatus execute(Command c);
   // Faults found outside the tick (stack canary, driver errors): latched, outputs cut.
-  void raise_fault(std::uint32_t flags);
+  void raise_fault(FaultBits flags);
 
-  RegStatus read_register(std::uint16_t id, std::uint32_t* raw) const { return regs_.read(id, raw); }
-  RegStatus write_register(std::uint16_t id, std::uint32_t raw) {
-    return regs_.write(id, raw, drives_outputs(sm_.state()));
+  // Register access by protocol id (RegisterFile's checks, with the board's state now); uptime reads the tick
+  // count in ms.
+  protocol::RegisterStatus read_register(protocol::Register id, std::uint32_t* raw) const;
+  protocol::RegisterStatus write_register(protocol::Register id, std::uint32_t raw) {
+    return regs_.write(id, raw, sm_.state());
   }
+  const RegisterFile& registers() const { return regs_; }
 
   State state() const { return sm_.state(); }
-  std::uint32_t fault_flags() const { return faults_; }
+  FaultBits fault_flags() const { return faults_; }
   const HostWatchdog& watchdog() const { return watchdog_; }
   const OutputStage& output_stage() const { return output_; }
   std::uint32_t uptime_ticks() const { return ticks_; }
@@ -84,6 +92,8 @@ class FirmwareApp {
 
   // Milliseconds to ticks at the build's tick rate, at least one tick.
   std::uint32_t ms_to_ticks(std::uint32_t ms) const;
+  // Board time in ms (the uptime register).
+  std::uint32_t uptime_ms() const;
 
  private:
   void apply_config();
@@ -98,9 +108,10 @@ class FirmwareApp {
   OutputStage output_{OutputLimits{}};
   DutyMap duty_{};  // force -> per-axis duty, the calibration's reciprocals (apply_config)
   Heartbeat heartbeat_{1};
-  std::uint32_t faults_ = 0;
+  FaultBits faults_ = 0;
   std::uint32_t ticks_ = 0;
   std::uint32_t cuts_ = 0;
+  float cut_threshold_n_ = 0.0f;  // the cut_threshold register, as applied at the last tick boundary
   bool cutting_ = false;
 };
 

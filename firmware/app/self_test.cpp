@@ -63,9 +63,13 @@ bool check_app_cycle() {
     app.on_host_traffic();
     o = app.tick(ToolState{});
   }
-  const bool limited = o.state == State::kInContact && std::fabs(o.force.z - 5.0f) < 1.0e-4f;
-  // Host goes silent: 100 ms timeout + 20 ms ramp at 10 kHz.
-  for (int i = 0; i < 1200; ++i) o = app.tick(ToolState{});
+  // The spec's defaults: the force limit, and the watchdog's timeout plus its ramp once the host goes silent.
+  const RegisterFile& regs = app.registers();
+  const float limit = regs.f32<protocol::Register::kForceLimit>();
+  const bool limited = o.state == State::kInContact && std::fabs(o.force.z - limit) < 1.0e-4f;
+  const std::uint32_t silent = app.ms_to_ticks(regs.u32<protocol::Register::kWatchdogTimeout>() +
+                                               regs.u32<protocol::Register::kWatchdogRamp>());
+  for (std::uint32_t i = 0; i < silent + 2u; ++i) o = app.tick(ToolState{});
   return limited && o.state == State::kTimeout && o.force == Vec3f{};
 }
 

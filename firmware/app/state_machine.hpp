@@ -1,51 +1,32 @@
-// The board's operating state (issue 9 item 1): boot, idle, ready, in contact, fault, timeout.
-// A closed transition table: every (state, event) pair is either a listed transition or rejected with the
-// state unchanged, so no event can move the board into a driving state by a path nobody wrote down.
-//
-//   boot      --boot_ok--> idle            --boot_failed / fault--> fault
-//   idle      --arm--> ready
-//   ready     --contact_begin--> in_contact   --disarm--> idle   --watchdog_expired--> timeout
-//   in_contact--contact_end--> ready          --disarm--> idle   --watchdog_expired--> timeout
-//   timeout   --arm--> ready (explicit re-arm)--disarm--> idle
-//   fault     --clear_fault--> idle (only when the caller has checked the cause is gone)
-//   any state but boot and fault --fault--> fault
-// Outputs are driven only in ready and in_contact; timeout ramps them down, fault cuts them at once.
+// The board's operating state machine. The states, events and the closed transition table are the protocol's
+// (protocol/spec/messages.yaml, `board`; generated into protocol/spec_board.hpp): every (state, event) pair is
+// either a listed transition or rejected with the state unchanged, so no event moves the board into a driving
+// state by a path nobody wrote down. The emulator runs the same generated table.
+// Outputs are driven only in the spec's driving states (ready, in_contact); timeout ramps them down, fault cuts
+// them at once.
 #pragma once
 
 #include <cstdint>
 
+#include "protocol/spec_board.hpp"
+
 namespace hapticsim::fw {
 
-enum class State : std::uint8_t { kBoot = 0, kIdle = 1, kReady = 2, kInContact = 3, kFault = 4, kTimeout = 5 };
-inline constexpr int kStateCount = 6;
-
-enum class Event : std::uint8_t {
-  kBootOk = 0,
-  kBootFailed,
-  kArm,
-  kDisarm,
-  kContactBegin,
-  kContactEnd,
-  kWatchdogExpired,
-  kFault,
-  kClearFault,
-};
-inline constexpr int kEventCount = 9;
-
-const char* state_name(State s);
-const char* event_name(Event e);
-
-// The transition table itself: the next state, or `from` with *accepted = false when the pair is not a
-// transition. Pure, so tests can walk all pairs.
-State next_state(State from, Event e, bool* accepted);
-
-inline bool drives_outputs(State s) { return s == State::kReady || s == State::kInContact; }
+using State = protocol::BoardState;
+using Event = protocol::BoardEvent;
+using protocol::drives_outputs;
+using protocol::next_state;
 
 class StateMachine {
  public:
   State state() const { return state_; }
   // Applies the event; returns whether it was a transition. Rejections are counted (diagnostics).
-  bool handle(Event e);
+  bool handle(Event e) {
+    bool ok = false;
+    state_ = next_state(state_, e, &ok);
+    if (!ok) ++rejected_;
+    return ok;
+  }
   std::uint32_t rejected_count() const { return rejected_; }
 
  private:

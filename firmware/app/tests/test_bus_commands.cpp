@@ -35,7 +35,7 @@ TEST(BusCommands, ArmDisarmAndStatuses) {
 TEST(BusCommands, FaultNeedsClearBeforeArm) {
   Rig r;
   r.app.boot(true);
-  r.app.raise_fault(fw::kFaultNonFiniteForce);
+  r.app.raise_fault(p::fault_bits::kNonFinite);
   p::CommandReply rep = r.command(p::CommandOp::kArm);
   EXPECT_EQ(rep.status, p::CommandStatus::kFaultsLatched);
   EXPECT_EQ(rep.faults, p::fault_bits::kNonFinite);
@@ -49,7 +49,7 @@ TEST(BusCommands, FaultNeedsClearBeforeArm) {
 TEST(BusCommands, StackGuardCannotBeClearedOverTheBus) {
   Rig r;
   r.app.boot(true);
-  r.app.raise_fault(fw::kFaultStackGuard);
+  r.app.raise_fault(p::fault_bits::kStackGuard);
   EXPECT_EQ(r.command(p::CommandOp::kClearFault).status, p::CommandStatus::kFaultsLatched);
   EXPECT_EQ(r.app.state(), fw::State::kFault);
 }
@@ -114,7 +114,7 @@ TEST(BusCommands, HeartbeatRunningArmsACleanIdleBoard) {
 TEST(BusCommands, IdentityClearsFaultsButNotTheWatchdog) {
   Rig r;
   r.app.boot(true);
-  r.app.raise_fault(fw::kFaultNonFiniteForce);
+  r.app.raise_fault(p::fault_bits::kNonFinite);
   r.send(p::IdentityRequest{p::kProtocolVersionMajor, p::kProtocolVersionMinor});
   EXPECT_EQ(r.app.state(), fw::State::kIdle);
   EXPECT_EQ(r.app.fault_flags(), 0u);

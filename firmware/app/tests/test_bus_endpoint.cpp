@@ -22,7 +22,7 @@ std::uint32_t f32(float v) { return std::bit_cast<std::uint32_t>(v); }
 TEST(BusEndpoint, ProtocolDefaultsReachTheFirmware) {
   Rig r;
   for (const p::RegisterInfo& info : p::kRegisters) {
-    if (info.id == p::Register::kUptime) continue;
+    if (info.id == p::Register::kUptime || info.id == p::Register::kLoopRate) continue;
     const p::RegisterReply rep = r.read(info.id);
     if (info.id == p::Register::kCutThreshold && !fw::kFeatureCutting) {
       EXPECT_EQ(rep.status, p::RegisterStatus::kUnsupportedFeature);
@@ -33,20 +33,17 @@ TEST(BusEndpoint, ProtocolDefaultsReachTheFirmware) {
                                                           : static_cast<double>(rep.value);
     EXPECT_NEAR(got, info.default_value, 1e-6 * (1.0 + info.default_value)) << info.name;
   }
-  EXPECT_EQ(r.app.output_stage().limits().max_force_n, 5.0f);  // applied at the next tick boundary
   r.app.tick(fw::ToolState{});
   EXPECT_NEAR(r.app.output_stage().limits().max_force_n, static_cast<float>(p::find_register(p::Register::kForceLimit)->default_value), 1e-6f);
 }
 
-TEST(BusEndpoint, WritesAreCheckedAgainstBothRanges) {
+TEST(BusEndpoint, WritesAreCheckedAgainstTheSpecRange) {
   Rig r;
   EXPECT_EQ(r.write(p::Register::kForceLimit, f32(2.5f)).status, p::RegisterStatus::kOk);
   EXPECT_EQ(std::bit_cast<float>(r.read(p::Register::kForceLimit).value), 2.5f);
   EXPECT_EQ(r.write(p::Register::kForceLimit, f32(25.0f)).status, p::RegisterStatus::kOutOfRange);
   EXPECT_EQ(r.write(p::Register::kForceLimit, f32(std::numeric_limits<float>::quiet_NaN())).status,
             p::RegisterStatus::kOutOfRange);
-  // 0.5 N/s passes the protocol's range but not the firmware's safety range (>= 1 N/s).
-  EXPECT_EQ(r.write(p::Register::kSlewLimit, f32(0.5f)).status, p::RegisterStatus::kOutOfRange);
   const p::RegisterReply ro = r.write(p::Register::kLoopRate, 5);
   EXPECT_EQ(ro.status, p::RegisterStatus::kReadOnly);
   EXPECT_EQ(ro.value, 10000u);  // the reply carries the value in effect
@@ -56,9 +53,10 @@ TEST(BusEndpoint, WritesAreCheckedAgainstBothRanges) {
 TEST(BusEndpoint, HeartbeatRateMapsToThePeriod) {
   Rig r;
   ASSERT_EQ(r.write(p::Register::kHeartbeatRate, 50).status, p::RegisterStatus::kOk);
-  std::uint32_t period = 0;
-  r.app.read_register(static_cast<std::uint16_t>(fw::Reg::kHeartbeatPeriodMs), &period);
-  EXPECT_EQ(period, 20u);
+  r.app.tick(fw::ToolState{});
+  int beats = 0;
+  for (int i = 0; i < 2000; ++i) beats += r.app.tick(fw::ToolState{}).heartbeat_due ? 1 : 0;
+  EXPECT_EQ(beats, 10);  // 50 Hz at 10 kHz
   EXPECT_EQ(r.read(p::Register::kHeartbeatRate).value, 50u);
 }
 
@@ -124,7 +122,7 @@ TEST(BusEndpoint, HeartbeatAndFaultMessages) {
   EXPECT_EQ(hb.faults, 0u);
 
   r.out.clear();
-  r.app.raise_fault(fw::kFaultNonFiniteForce);
+  r.app.raise_fault(p::fault_bits::kNonFinite);
   o = r.app.tick(fw::ToolState{});
   r.ep.on_tick(o, fw::ToolState{}, Rig::sink, &r);
   const p::Fault fm = r.reply<p::Fault>();
@@ -140,8 +138,18 @@ TEST(BusEndpoint, HeartbeatAndFaultMessages) {
   }
 }
 
-TEST(BusEndpoint, StateValuesMatchTheProtocol) {
-  for (int s = 0; s < fw::kStateCount; ++s) {
-    EXPECT_STREQ(fw::state_name(static_cast<fw::State>(s)), p::to_string(static_cast<p::BoardState>(s)));
+// The engine's registers reach the engine: technique and stiffness gain at once, refused while driving.
+TEST(BusEndpoint, TechniqueRegisterFollowsTheBuild) {
+  Rig r;
+  for (const auto t : {p::Technique::kStickyNode, p::Technique::kShrinkFace, p::Technique::kPushFace}) {
+    const bool built = (fw::kCapabilities & p::technique_feature(t)) != 0;
+    EXPECT_EQ(r.write(p::Register::kTechnique, static_cast<std::uint32_t>(t)).status,
+              built ? p::RegisterStatus::kOk : p::RegisterStatus::kUnsupportedFeature)
+        << p::to_string(t);
   }
+  EXPECT_EQ(r.write(p::Register::kTechnique, 3u).status, p::RegisterStatus::kOutOfRange);
+  r.app.boot(true);
+  ASSERT_TRUE(r.app.command(fw::Command::kArm));
+  EXPECT_EQ(r.write(p::Register::kTechnique, 0u).status, p::RegisterStatus::kWrongState);
+  EXPECT_EQ(r.write(p::Register::kToolStateRate, 100u).status, p::RegisterStatus::kOk);
 }

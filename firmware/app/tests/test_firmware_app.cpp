@@ -8,6 +8,7 @@
 #include "app/firmware_app.hpp"
 
 namespace fw = hapticsim::fw;
+namespace p = hapticsim::protocol;
 using fw::State;
 using fw::Vec3f;
 
@@ -36,12 +37,10 @@ struct Rig {
     }
     return o;
   }
-  void write_f(fw::Reg r, float v) {
-    ASSERT_EQ(app.write_register(static_cast<std::uint16_t>(r), std::bit_cast<std::uint32_t>(v)), fw::RegStatus::kOk);
+  void write_f(p::Register r, float v) {
+    ASSERT_EQ(app.write_register(r, std::bit_cast<std::uint32_t>(v)), p::RegisterStatus::kOk);
   }
-  void write_u(fw::Reg r, std::uint32_t v) {
-    ASSERT_EQ(app.write_register(static_cast<std::uint16_t>(r), v), fw::RegStatus::kOk);
-  }
+  void write_u(p::Register r, std::uint32_t v) { ASSERT_EQ(app.write_register(r, v), p::RegisterStatus::kOk); }
 };
 
 }  // namespace
@@ -71,9 +70,9 @@ TEST(FirmwareApp, ContactEdgesDriveTheStateMachine) {
 
 TEST(FirmwareApp, WatchdogTimeoutRampsToZeroInBoundedTimeAndLatches) {
   Rig r;
-  r.write_u(fw::Reg::kWatchdogTimeoutMs, 10);  // 100 ticks
-  r.write_u(fw::Reg::kWatchdogRampMs, 5);      // 50 ticks
-  r.write_f(fw::Reg::kSlewLimitNps, 20000.0f);
+  r.write_u(p::Register::kWatchdogTimeout, 10);  // 100 ticks
+  r.write_u(p::Register::kWatchdogRamp, 5);      // 50 ticks
+  r.write_f(p::Register::kSlewLimit, 20000.0f);
   r.app.boot(true);
   ASSERT_TRUE(r.app.command(fw::Command::kArm));
   r.engine.next = {Vec3f{0, 2.0f, 0}, true, 0.0f};
@@ -117,7 +116,7 @@ TEST(FirmwareApp, NanFromTheEngineFaultsAndCutsOutputs) {
   fw::TickOutput o = r.run(1, true);
   EXPECT_EQ(o.state, State::kFault);
   EXPECT_EQ(o.force, Vec3f{});
-  EXPECT_NE(r.app.fault_flags() & fw::kFaultNonFiniteForce, 0u);
+  EXPECT_NE(r.app.fault_flags() & p::fault_bits::kNonFinite, 0u);
   // A healthy engine again does not restore force by itself.
   r.engine.next = {Vec3f{0, 0, 1.0f}, true, 0.0f};
   EXPECT_EQ(r.run(100, true).force, Vec3f{});
@@ -130,7 +129,7 @@ TEST(FirmwareApp, NanFromTheEngineFaultsAndCutsOutputs) {
 TEST(FirmwareApp, StackGuardFaultCannotBeCleared) {
   Rig r;
   r.app.boot(true);
-  r.app.raise_fault(fw::kFaultStackGuard);
+  r.app.raise_fault(p::fault_bits::kStackGuard);
   EXPECT_EQ(r.app.state(), State::kFault);
   EXPECT_FALSE(r.app.command(fw::Command::kClearFault));
   EXPECT_EQ(r.app.state(), State::kFault);
@@ -146,7 +145,8 @@ TEST(FirmwareApp, FailedBootStaysInFault) {
 
 TEST(FirmwareApp, ExtremeStiffForceIsLimited) {
   Rig r;
-  r.write_f(fw::Reg::kForceLimitN, 3.0f);
+  r.write_f(p::Register::kForceLimit, 3.0f);
+  r.write_f(p::Register::kSlewLimit, 500.0f);
   r.app.boot(true);
   r.app.command(fw::Command::kArm);
   r.engine.next = {Vec3f{1e30f, -1e30f, 0}, true, 0.0f};
@@ -155,7 +155,7 @@ TEST(FirmwareApp, ExtremeStiffForceIsLimited) {
     const fw::TickOutput o = r.run(1, true);
     const float n = hapticsim::core::norm(o.force);
     ASSERT_LE(n, 3.0f + 1e-5f);
-    ASSERT_LE(std::fabs(n - prev), 500.0f * 1e-4f + 1e-5f) << i;  // default slew 500 N/s
+    ASSERT_LE(std::fabs(n - prev), 500.0f * 1e-4f + 1e-5f) << i;  // slew 500 N/s
     prev = n;
     ASSERT_LE(std::fabs(o.duty.d[0]), 1.0f);
   }
@@ -166,11 +166,12 @@ TEST(FirmwareApp, ConfigurationIsRefusedWhileDrivingAndAppliedAtTickBoundary) {
   Rig r;
   r.app.boot(true);
   r.app.command(fw::Command::kArm);
-  EXPECT_EQ(r.app.write_register(static_cast<std::uint16_t>(fw::Reg::kForceLimitN), std::bit_cast<std::uint32_t>(1.0f)),
-            fw::RegStatus::kBusy);
+  EXPECT_EQ(r.app.write_register(p::Register::kForceLimit, std::bit_cast<std::uint32_t>(1.0f)),
+            p::RegisterStatus::kWrongState);
   r.app.command(fw::Command::kDisarm);
-  r.write_f(fw::Reg::kForceLimitN, 1.0f);
-  EXPECT_EQ(r.app.output_stage().limits().max_force_n, 5.0f);  // not yet: between ticks
+  r.write_f(p::Register::kForceLimit, 1.0f);
+  const float spec_default = static_cast<float>(p::find_register(p::Register::kForceLimit)->default_value);
+  EXPECT_EQ(r.app.output_stage().limits().max_force_n, spec_default);  // not yet: between ticks
   r.run(1, true);
   EXPECT_EQ(r.app.output_stage().limits().max_force_n, 1.0f);
 }
@@ -178,7 +179,7 @@ TEST(FirmwareApp, ConfigurationIsRefusedWhileDrivingAndAppliedAtTickBoundary) {
 TEST(FirmwareApp, CutEventIsOneEdgePerExcursion) {
   if (!fw::kFeatureCutting) GTEST_SKIP() << "cutting is switched off in this build";
   Rig r;
-  r.write_f(fw::Reg::kCutThresholdN, 2.0f);
+  r.write_f(p::Register::kCutThreshold, 2.0f);
   r.app.boot(true);
   r.app.command(fw::Command::kArm);
   int events = 0;
@@ -193,11 +194,11 @@ TEST(FirmwareApp, CutEventIsOneEdgePerExcursion) {
 
 TEST(FirmwareApp, HeartbeatCarriesStateAndUptime) {
   Rig r;
-  r.write_u(fw::Reg::kHeartbeatPeriodMs, 1);  // every 10 ticks
+  r.write_u(p::Register::kHeartbeatRate, 100);  // every 100 ticks
   r.app.boot(true);
   int beats = 0;
   fw::HeartbeatPayload last{};
-  for (int i = 0; i < 100; ++i) {
+  for (int i = 0; i < 1000; ++i) {
     const fw::TickOutput o = r.run(1, true);
     if (o.heartbeat_due) {
       ++beats;
@@ -207,16 +208,42 @@ TEST(FirmwareApp, HeartbeatCarriesStateAndUptime) {
   EXPECT_EQ(beats, 10);
   EXPECT_EQ(last.state, State::kIdle);
   EXPECT_EQ(last.sequence, 9);
-  EXPECT_EQ(last.uptime_ticks, 91u);
+  EXPECT_EQ(last.uptime_ticks, 901u);
 }
 
-TEST(FirmwareApp, RegistersReportLiveStateAndBuild) {
+TEST(FirmwareApp, RegistersReportLoopRateAndUptime) {
   Rig r;
   r.app.boot(true);
-  r.app.command(fw::Command::kArm);
+  r.run(25, true);
   std::uint32_t v = 0;
-  ASSERT_EQ(r.app.read_register(static_cast<std::uint16_t>(fw::Reg::kState), &v), fw::RegStatus::kOk);
-  EXPECT_EQ(v, static_cast<std::uint32_t>(State::kReady));
-  ASSERT_EQ(r.app.read_register(static_cast<std::uint16_t>(fw::Reg::kBuildId), &v), fw::RegStatus::kOk);
-  EXPECT_EQ(v, 42u);
+  ASSERT_EQ(r.app.read_register(p::Register::kLoopRate, &v), p::RegisterStatus::kOk);
+  EXPECT_EQ(v, 10000u);
+  ASSERT_EQ(r.app.read_register(p::Register::kUptime, &v), p::RegisterStatus::kOk);
+  EXPECT_EQ(v, 2u);  // 25 ticks at 10 kHz
+  EXPECT_EQ(r.app.write_register(p::Register::kUptime, 0u), p::RegisterStatus::kReadOnly);
+}
+
+// Every register the app applies takes effect at the next tick boundary (the rest are the bus endpoint's).
+TEST(FirmwareApp, AppliedRegistersTakeEffect) {
+  Rig r;
+  r.write_f(p::Register::kForceLimit, 2.0f);
+  r.write_f(p::Register::kSlewLimit, 300.0f);
+  r.write_u(p::Register::kWatchdogTimeout, 30);
+  r.write_u(p::Register::kWatchdogRamp, 7);
+  r.write_u(p::Register::kHeartbeatRate, 50);
+  r.write_f(p::Register::kForceAtFullDutyX, 8.0f);
+  r.app.boot(true);
+  r.run(1, true);
+  EXPECT_EQ(r.app.output_stage().limits().max_force_n, 2.0f);
+  EXPECT_EQ(r.app.output_stage().limits().max_slew_n_per_s, 300.0f);
+  EXPECT_EQ(r.app.watchdog().timeout_ticks(), 300u);
+  EXPECT_EQ(r.app.watchdog().ramp_ticks(), 70u);
+  r.app.command(fw::Command::kArm);
+  r.engine.next = {Vec3f{1.0f, 0, 0}, true, 0.0f};
+  fw::TickOutput o = r.run(400, true);
+  EXPECT_NEAR(o.force.x, 1.0f, 1e-5f);
+  EXPECT_NEAR(o.duty.d[0], 1.0f / 8.0f, 1e-5f);  // 8 N at full duty
+  int beats = 0;
+  for (int i = 0; i < 1000; ++i) beats += r.run(1, true).heartbeat_due ? 1 : 0;
+  EXPECT_EQ(beats, 5);  // 50 Hz
 }

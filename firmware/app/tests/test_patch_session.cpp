@@ -483,7 +483,7 @@ TEST(PatchSession, StiffLightPatchStaysFiniteAndLimited) {
     ASSERT_TRUE(std::isfinite(o.force.x) && std::isfinite(o.force.y) && std::isfinite(o.force.z));
     ASSERT_LE(std::sqrt(o.force.x * o.force.x + o.force.y * o.force.y + o.force.z * o.force.z), 8.0f + 1e-4f);
   }
-  EXPECT_EQ(r.app.fault_flags() & fw::kFaultNonFiniteForce, 0u);
+  EXPECT_EQ(r.app.fault_flags() & hapticsim::protocol::fault_bits::kNonFinite, 0u);
   EXPECT_GT(r.app.output_stage().last_output().z, 1.0f);
 }
 

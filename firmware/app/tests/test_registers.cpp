@@ -1,105 +1,178 @@
-// Register access: validation of every write, read-only identity, no partial effect on rejection.
+// The firmware's register behaviour for every register of the spec (protocol/spec/messages.yaml, generated
+// kRegisters): the default on read, writes at and beyond the range, writes in every board state, the features a
+// register or a value needs, and the order of the checks. Driven from the table, so a register added to the spec
+// is tested without touching this file; tools/tests/test_emulator_registers.py holds the emulator to the same.
 #include <gtest/gtest.h>
 
 #include <bit>
 #include <cmath>
-#include <cstring>
+#include <cstdint>
 #include <limits>
-#include <set>
 
 #include "app/registers.hpp"
 
 namespace fw = hapticsim::fw;
-using fw::Reg;
-using fw::RegStatus;
+namespace p = hapticsim::protocol;
+using p::RegisterStatus;
 
 namespace {
-std::uint16_t id(Reg r) { return static_cast<std::uint16_t>(r); }
+
+constexpr fw::BuildInfo kBuild{0x000102u, 0xdeadbeefu, 8000u};
+constexpr std::uint16_t kEverything = p::feature_bits::kAll;
+
 std::uint32_t f(float v) { return std::bit_cast<std::uint32_t>(v); }
-fw::RegisterFile make() { return fw::RegisterFile(fw::BuildInfo{0x000102u, 0xdeadbeefu, 10000u}); }
+
+// A state in which the register is writable (the first one), or kBoot for a read-only one.
+fw::State writable_state(const p::RegisterInfo& info) {
+  for (std::size_t s = 0; s < p::kBoardStateCount; ++s) {
+    if ((info.writable_states & p::state_bit(static_cast<fw::State>(s))) != 0) return static_cast<fw::State>(s);
+  }
+  return fw::State::kBoot;
+}
+
+std::uint32_t read_ok(const fw::RegisterFile& r, p::Register id) {
+  std::uint32_t v = 0xA5A5A5A5u;
+  EXPECT_EQ(r.read(id, &v), RegisterStatus::kOk) << p::to_string(id);
+  return v;
+}
+
 }  // namespace
 
-TEST(Registers, TableIdsAndNamesAreUnique) {
-  std::size_t n = 0;
-  const fw::RegInfo* t = fw::RegisterFile::table(&n);
-  ASSERT_GT(n, 10u);
-  std::set<std::uint16_t> ids;
-  std::set<std::string> names;
-  for (std::size_t i = 0; i < n; ++i) {
-    EXPECT_TRUE(ids.insert(static_cast<std::uint16_t>(t[i].id)).second) << t[i].name;
-    EXPECT_TRUE(names.insert(t[i].name).second) << t[i].name;
-    if (t[i].writable) {
-      EXPECT_LE(t[i].min, t[i].max) << t[i].name;
+TEST(Registers, EveryRegisterReadsItsSpecDefault) {
+  const fw::RegisterFile r(kBuild, kEverything);
+  for (const p::RegisterInfo& info : p::kRegisters) {
+    const std::uint32_t want = info.id == p::Register::kLoopRate ? kBuild.tick_rate_hz : info.default_raw;
+    EXPECT_EQ(read_ok(r, info.id), want) << info.name;
+  }
+}
+
+TEST(Registers, EveryWritableRegisterTakesItsBoundsAndRefusesBeyond) {
+  for (const p::RegisterInfo& info : p::kRegisters) {
+    if (!info.writable) continue;
+    fw::RegisterFile r(kBuild, kEverything);
+    const fw::State s = writable_state(info);
+    for (std::uint32_t v : {info.min_raw, info.max_raw, info.default_raw}) {
+      EXPECT_EQ(r.write(info.id, v, s), RegisterStatus::kOk) << info.name << " = " << v;
+      EXPECT_EQ(read_ok(r, info.id), v) << info.name;
+    }
+    (void)r.take_dirty();
+    std::uint32_t beyond[4] = {};
+    int n = 0;
+    if (info.type == p::RegisterType::kU32) {
+      if (info.min_raw > 0u) beyond[n++] = info.min_raw - 1u;
+      if (info.max_raw < 0xFFFFFFFFu) beyond[n++] = info.max_raw + 1u;
+    } else {
+      const float lo = std::bit_cast<float>(info.min_raw);
+      const float hi = std::bit_cast<float>(info.max_raw);
+      beyond[n++] = f(std::nextafter(lo, -std::numeric_limits<float>::infinity()));
+      beyond[n++] = f(std::nextafter(hi, std::numeric_limits<float>::infinity()));
+      beyond[n++] = f(std::numeric_limits<float>::quiet_NaN());
+      beyond[n++] = f(std::numeric_limits<float>::infinity());
+    }
+    ASSERT_GT(n, 0) << info.name << ": a register whose range is everything";
+    for (int k = 0; k < n; ++k) {
+      EXPECT_EQ(r.write(info.id, beyond[k], s), RegisterStatus::kOutOfRange) << info.name << " = " << beyond[k];
+      EXPECT_EQ(read_ok(r, info.id), info.default_raw) << info.name << ": a refused write changed the value";
+    }
+    EXPECT_FALSE(r.take_dirty()) << info.name << ": a refused write marked the configuration changed";
+  }
+}
+
+TEST(Registers, EveryRegisterIsWritableInExactlyItsSpecStates) {
+  for (const p::RegisterInfo& info : p::kRegisters) {
+    for (std::size_t s = 0; s < p::kBoardStateCount; ++s) {
+      fw::RegisterFile r(kBuild, kEverything);
+      const auto state = static_cast<fw::State>(s);
+      // A value other than the default, so an accepted write is visible.
+      const std::uint32_t v = info.default_raw == info.max_raw ? info.min_raw : info.max_raw;
+      const RegisterStatus want = !info.writable                                       ? RegisterStatus::kReadOnly
+                                  : (info.writable_states & p::state_bit(state)) != 0 ? RegisterStatus::kOk
+                                                                                       : RegisterStatus::kWrongState;
+      EXPECT_EQ(r.write(info.id, v, state), want) << info.name << " in " << p::to_string(state);
+      const std::uint32_t now = read_ok(r, info.id);
+      if (want == RegisterStatus::kOk) {
+        EXPECT_EQ(now, v) << info.name;
+      } else if (info.id != p::Register::kLoopRate) {
+        EXPECT_EQ(now, info.default_raw) << info.name << " in " << p::to_string(state);
+      }
     }
   }
 }
 
-TEST(Registers, IdentityIsReadOnlyAndReadable) {
-  fw::RegisterFile r = make();
-  std::uint32_t v = 0;
-  ASSERT_EQ(r.read(id(Reg::kBuildId), &v), RegStatus::kOk);
-  EXPECT_EQ(v, 0xdeadbeefu);
-  ASSERT_EQ(r.read(id(Reg::kCapabilityBits), &v), RegStatus::kOk);
-  EXPECT_EQ(v, fw::kCapabilities);
-  EXPECT_NE(v & fw::kCapStickyNode, 0u);
-  for (Reg ro : {Reg::kFirmwareVersion, Reg::kBuildId, Reg::kCapabilityBits, Reg::kTickRateHz, Reg::kState,
-                 Reg::kFaultFlags}) {
-    EXPECT_EQ(r.write(id(ro), 1u, false), RegStatus::kReadOnly);
+TEST(Registers, ForceShapingRegistersWaitForAStateWithoutForce) {
+  // The safety reading of the spec's writable states: nothing but the stream rates changes while driving.
+  for (const p::RegisterInfo& info : p::kRegisters) {
+    const bool stream = info.id == p::Register::kToolStateRate || info.id == p::Register::kPatchStateRate ||
+                        info.id == p::Register::kForceReportRate || info.id == p::Register::kNodesPerUpdate;
+    EXPECT_EQ((info.writable_states & p::kDrivingStates) != 0, stream) << info.name;
   }
 }
 
-TEST(Registers, UnknownIdsAreRejected) {
-  fw::RegisterFile r = make();
-  std::uint32_t v = 123;
-  EXPECT_EQ(r.read(0x7777, &v), RegStatus::kUnknownRegister);
-  EXPECT_EQ(v, 123u);
-  EXPECT_EQ(r.write(0x7777, 0, false), RegStatus::kUnknownRegister);
+TEST(Registers, UnknownIdsAreAnsweredUnknown) {
+  fw::RegisterFile r(kBuild, kEverything);
+  for (unsigned id = 0; id < 256; ++id) {
+    const auto reg = static_cast<p::Register>(id);
+    if (p::find_register(reg) != nullptr) continue;
+    std::uint32_t v = 123;
+    EXPECT_EQ(r.read(reg, &v), RegisterStatus::kUnknownRegister) << id;
+    EXPECT_EQ(v, 123u);
+    EXPECT_EQ(r.write(reg, 0, fw::State::kIdle), RegisterStatus::kUnknownRegister) << id;
+  }
 }
 
-TEST(Registers, FloatWritesAreRangeAndFiniteChecked) {
-  fw::RegisterFile r = make();
-  (void)r.take_dirty();
-  const std::uint16_t lim = id(Reg::kForceLimitN);
-  EXPECT_EQ(r.write(lim, f(std::numeric_limits<float>::quiet_NaN()), false), RegStatus::kNotFinite);
-  EXPECT_EQ(r.write(lim, f(std::numeric_limits<float>::infinity()), false), RegStatus::kNotFinite);
-  EXPECT_EQ(r.write(lim, f(-0.5f), false), RegStatus::kOutOfRange);
-  EXPECT_EQ(r.write(lim, f(20.001f), false), RegStatus::kOutOfRange);
-  EXPECT_FALSE(r.take_dirty());  // nothing was applied
-  EXPECT_EQ(r.config().force_limit_n, 5.0f);
-  EXPECT_EQ(r.write(lim, f(2.5f), false), RegStatus::kOk);
+TEST(Registers, FeaturesTheBoardLacksAreUnsupported) {
+  const std::uint16_t sticky_only = p::feature_bits::kStickyNode;
+  fw::RegisterFile r(kBuild, sticky_only);
+  for (const p::RegisterInfo& info : p::kRegisters) {
+    if ((info.feature & ~sticky_only) == 0) continue;
+    std::uint32_t v = 0;
+    EXPECT_EQ(r.read(info.id, &v), RegisterStatus::kUnsupportedFeature) << info.name;
+    EXPECT_EQ(r.write(info.id, info.default_raw, writable_state(info)), RegisterStatus::kUnsupportedFeature)
+        << info.name;
+  }
+  const fw::State idle = fw::State::kIdle;
+  EXPECT_EQ(r.write(p::Register::kTechnique, static_cast<std::uint32_t>(p::Technique::kShrinkFace), idle),
+            RegisterStatus::kUnsupportedFeature);
+  EXPECT_EQ(r.write(p::Register::kTechnique, static_cast<std::uint32_t>(p::Technique::kPushFace), idle),
+            RegisterStatus::kUnsupportedFeature);
+  EXPECT_EQ(r.write(p::Register::kTechnique, static_cast<std::uint32_t>(p::Technique::kStickyNode), idle),
+            RegisterStatus::kOk);
+  EXPECT_EQ(r.write(p::Register::kFeaturesEnabled, p::feature_bits::kStickyNode | p::feature_bits::kCutting, idle),
+            RegisterStatus::kUnsupportedFeature);
+  EXPECT_EQ(r.write(p::Register::kFeaturesEnabled, p::feature_bits::kStickyNode, idle), RegisterStatus::kOk);
+  EXPECT_EQ(read_ok(r, p::Register::kTechnique), 0u);
+}
+
+TEST(Registers, ChecksRunInTheSpecOrder) {
+  // read_only before out_of_range, out_of_range before unsupported_feature, that before wrong_state.
+  fw::RegisterFile r(kBuild, p::feature_bits::kStickyNode);
+  const fw::State driving = fw::State::kReady;
+  EXPECT_EQ(r.write(p::Register::kLoopRate, 0xFFFFFFFFu, driving), RegisterStatus::kReadOnly);
+  EXPECT_EQ(r.write(p::Register::kTechnique, 7u, driving), RegisterStatus::kOutOfRange);
+  EXPECT_EQ(r.write(p::Register::kCutThreshold, f(-1.0f), driving), RegisterStatus::kOutOfRange);
+  EXPECT_EQ(r.write(p::Register::kCutThreshold, f(1.0f), driving), RegisterStatus::kUnsupportedFeature);
+  EXPECT_EQ(r.write(p::Register::kTechnique, 2u, driving), RegisterStatus::kUnsupportedFeature);
+  EXPECT_EQ(r.write(p::Register::kForceLimit, f(1.0f), driving), RegisterStatus::kWrongState);
+}
+
+TEST(Registers, TypedGettersReadTheStore) {
+  fw::RegisterFile r(kBuild, kEverything);
+  ASSERT_EQ(r.write(p::Register::kForceLimit, f(2.5f), fw::State::kIdle), RegisterStatus::kOk);
+  ASSERT_EQ(r.write(p::Register::kWatchdogTimeout, 321u, fw::State::kIdle), RegisterStatus::kOk);
+  EXPECT_EQ(r.f32<p::Register::kForceLimit>(), 2.5f);
+  EXPECT_EQ(r.u32<p::Register::kWatchdogTimeout>(), 321u);
+  EXPECT_EQ(r.u32<p::Register::kLoopRate>(), kBuild.tick_rate_hz);
+  r.set_readonly(p::Register::kUptime, 77u);
+  EXPECT_EQ(read_ok(r, p::Register::kUptime), 77u);
   EXPECT_TRUE(r.take_dirty());
   EXPECT_FALSE(r.take_dirty());
+}
+
+TEST(Registers, TheImageReportsItsBuiltFeatures) {
+  const fw::RegisterFile r(kBuild);
+  EXPECT_EQ(r.built_features(), fw::kCapabilities);
+  EXPECT_NE(fw::kCapabilities & p::feature_bits::kStickyNode, 0u);
+  EXPECT_EQ((fw::kCapabilities & p::feature_bits::kCutting) != 0, fw::kFeatureCutting);
   std::uint32_t v = 0;
-  ASSERT_EQ(r.read(lim, &v), RegStatus::kOk);
-  EXPECT_EQ(std::bit_cast<float>(v), 2.5f);
-}
-
-TEST(Registers, IntegerWritesAreRangeChecked) {
-  fw::RegisterFile r = make();
-  const std::uint16_t wd = id(Reg::kWatchdogTimeoutMs);
-  EXPECT_EQ(r.write(wd, 0u, false), RegStatus::kOutOfRange);  // a watchdog cannot be switched off
-  EXPECT_EQ(r.write(wd, 10001u, false), RegStatus::kOutOfRange);
-  EXPECT_EQ(r.write(wd, 0xffffffffu, false), RegStatus::kOutOfRange);
-  EXPECT_EQ(r.write(wd, 1u, false), RegStatus::kOk);
-  EXPECT_EQ(r.config().watchdog_timeout_ms, 1u);
-}
-
-TEST(Registers, ConfigurationIsBusyWhileDriving) {
-  fw::RegisterFile r = make();
-  EXPECT_EQ(r.write(id(Reg::kForceLimitN), f(1.0f), true), RegStatus::kBusy);
-  EXPECT_EQ(r.config().force_limit_n, 5.0f);
-}
-
-TEST(Registers, CutThresholdExistsOnlyInCuttingBuilds) {
-  fw::RegisterFile r = make();
-  std::uint32_t v = 0;
-  EXPECT_EQ(r.read(id(Reg::kCutThresholdN), &v) == RegStatus::kOk, fw::kFeatureCutting);
-  EXPECT_EQ((fw::kCapabilities & fw::kCapCutting) != 0, fw::kFeatureCutting);
-}
-
-TEST(Registers, StatusNamesAreDistinct) {
-  std::set<std::string> names;
-  for (int s = 0; s <= static_cast<int>(RegStatus::kBusy); ++s) {
-    EXPECT_TRUE(names.insert(fw::reg_status_name(static_cast<RegStatus>(s))).second);
-  }
+  EXPECT_EQ(r.read(p::Register::kCutThreshold, &v) == RegisterStatus::kOk, fw::kFeatureCutting);
 }

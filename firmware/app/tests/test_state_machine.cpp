@@ -1,4 +1,6 @@
-// The closed transition table: every (state, event) pair checked against an independent expectation.
+// The closed transition table (the spec's, generated into protocol/spec_board.hpp): every (state, event) pair
+// checked against an expectation written out here, so a change of the board's state machine in the spec is a
+// deliberate change of this safety test too.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -6,11 +8,12 @@
 #include "app/state_machine.hpp"
 
 namespace fw = hapticsim::fw;
+namespace p = hapticsim::protocol;
 using fw::Event;
 using fw::State;
 
 namespace {
-// The expected table, written out independently of the implementation's switch.
+// The expected table, written out independently of the spec.
 struct Expected {
   State from;
   Event e;
@@ -39,8 +42,8 @@ constexpr Expected kAllowed[] = {
 
 TEST(StateMachine, EveryPairMatchesTheTable) {
   int accepted_total = 0;
-  for (int s = 0; s < fw::kStateCount; ++s) {
-    for (int e = 0; e < fw::kEventCount; ++e) {
+  for (int s = 0; s < static_cast<int>(p::kBoardStateCount); ++s) {
+    for (int e = 0; e < static_cast<int>(p::kBoardEventCount); ++e) {
       const State from = static_cast<State>(s);
       const Event ev = static_cast<Event>(e);
       State want = from;
@@ -53,8 +56,8 @@ TEST(StateMachine, EveryPairMatchesTheTable) {
       }
       bool ok = !want_ok;
       const State got = fw::next_state(from, ev, &ok);
-      EXPECT_EQ(got, want) << fw::state_name(from) << " + " << fw::event_name(ev);
-      EXPECT_EQ(ok, want_ok) << fw::state_name(from) << " + " << fw::event_name(ev);
+      EXPECT_EQ(got, want) << p::to_string(from) << " + " << p::to_string(ev);
+      EXPECT_EQ(ok, want_ok) << p::to_string(from) << " + " << p::to_string(ev);
       accepted_total += ok ? 1 : 0;
     }
   }
@@ -62,9 +65,9 @@ TEST(StateMachine, EveryPairMatchesTheTable) {
 }
 
 TEST(StateMachine, OnlyReadyAndInContactDrive) {
-  for (int s = 0; s < fw::kStateCount; ++s) {
+  for (int s = 0; s < static_cast<int>(p::kBoardStateCount); ++s) {
     const State st = static_cast<State>(s);
-    EXPECT_EQ(fw::drives_outputs(st), st == State::kReady || st == State::kInContact) << fw::state_name(st);
+    EXPECT_EQ(fw::drives_outputs(st), st == State::kReady || st == State::kInContact) << p::to_string(st);
   }
 }
 
@@ -83,12 +86,12 @@ TEST(StateMachine, NoPathFromFaultToDrivingWithoutClearAndArm) {
 }
 
 TEST(StateMachine, NamesAreDistinct) {
-  for (int a = 0; a < fw::kStateCount; ++a) {
-    for (int b = a + 1; b < fw::kStateCount; ++b) {
-      EXPECT_STRNE(fw::state_name(static_cast<State>(a)), fw::state_name(static_cast<State>(b)));
+  for (int a = 0; a < static_cast<int>(p::kBoardStateCount); ++a) {
+    for (int b = a + 1; b < static_cast<int>(p::kBoardStateCount); ++b) {
+      EXPECT_STRNE(p::to_string(static_cast<State>(a)), p::to_string(static_cast<State>(b)));
     }
   }
-  for (int a = 0; a < fw::kEventCount; ++a) {
-    EXPECT_STRNE(fw::event_name(static_cast<Event>(a)), "?");
+  for (int a = 0; a < static_cast<int>(p::kBoardEventCount); ++a) {
+    EXPECT_STRNE(p::to_string(static_cast<Event>(a)), "?");
   }
 }

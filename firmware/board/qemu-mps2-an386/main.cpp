@@ -122,11 +122,12 @@ int selftest() {
   hb::stop_tick();
   report("app_outputs_zero_without_contact", hb::g_outputs.duty[0] == 0.0f && hb::g_outputs.duty[2] == 0.0f);
 
-  std::uint32_t caps = 0, build = 0;
-  const bool regs_ok = g_app.read_register(static_cast<std::uint16_t>(fw::Reg::kCapabilityBits), &caps) ==
-                           fw::RegStatus::kOk &&
-                       g_app.read_register(static_cast<std::uint16_t>(fw::Reg::kBuildId), &build) == fw::RegStatus::kOk;
-  report("registers_identity", regs_ok && caps == fw::kCapabilities);
+  std::uint32_t rate = 0;
+  const std::uint32_t caps = fw::kCapabilities;
+  const std::uint32_t build = fw::firmware_build_info().build_id;
+  const bool regs_ok = g_app.read_register(hapticsim::protocol::Register::kLoopRate, &rate) ==
+                       hapticsim::protocol::RegisterStatus::kOk;
+  report("registers_identity", regs_ok && rate == fw::firmware_build_info().tick_rate_hz);
   sh::write("BUILD_ID ");
   sh::write_hex(build);
   sh::write(" CAPABILITIES ");
