@@ -2,29 +2,15 @@
 
 #include <cmath>
 
-#include "app/features.hpp"
-#include "app/finite_guard.hpp"
-#include "core/features.hpp"
-#include "core/contact_technique.hpp"
-
 namespace hapticsim::fw {
 namespace {
 
 using V = core::Vec3<float>;
 
-// The core is compiled with exactly the image's feature switches (a switched-off technique costs no code), and
-// the capabilities the board reports are the same bits.
-constexpr core::FeatureSet kBoardFeatures{kFeatureCutting, kFeaturePushFace, kFeatureShrinkFace, kFeatureFriction,
-                                          kFeatureSecondTool};
-static_assert(core::capability_bits(kBoardFeatures) == kCapabilities, "reported capabilities = compiled features");
-
-// Outward normal of face f on home positions (counter-clockwise seen from outside).
-V home_normal(const PatchContactEngine::PatchT& p, int f) {
-  const V& a = p.home[p.face_node[f][0]];
-  const V n = core::cross(p.home[p.face_node[f][1]] - a, p.home[p.face_node[f][2]] - a);
-  const float len = core::norm(n);
-  return len > 0.0f ? n / len : V{};
-}
+// The core's events are the bus's contact_event kinds, bit for bit: the engine passes them on as they are.
+static_assert(+kEventContactMade == +core::kTickContactMade && +kEventFaceChanged == +core::kTickFaceChanged &&
+                  +kEventLeavingPatch == +core::kTickLeavingPatch && +kEventContactLost == +core::kTickContactLost,
+              "contact event bits");
 
 }  // namespace
 
@@ -61,10 +47,7 @@ core::Status PatchContactEngine::commit(const PatchMeta& m) {
 void PatchContactEngine::clear() {
   if (b_.store.pending()) swap_in();
   active_ = false;
-  state_.release();
-  home_cache_.reset();
-  in_contact_ = leaving_ = false;
-  face_ = -1;
+  tick_.reset();
   reset_velocity();
 }
 
@@ -81,14 +64,29 @@ bool PatchContactEngine::set_ring(int first, int count, const float (*delta)[3])
 }
 
 void PatchContactEngine::set_technique(core::Technique t) {
-  prm_.technique = t;
-  prm_.combine = core::default_combine(t);
+  core::TechniqueParams<float> prm = tick_.params();
+  prm.technique = t;
+  prm.combine = core::default_combine(t);
+  (void)tick_.set_params(prm, kReachM);  // refused parameters render no force (BoardTick)
+  params_changed();
+}
+
+void PatchContactEngine::params_changed() {
+  // The velocity filter's per-tick weights for this tick period (exp once here, not per tick).
+  const float dt = tick_.params().dt;
+  velocity_keep_ = dt > 0.0f ? std::exp(-dt / kVelocityTauS) : 0.0f;
+  velocity_gain_ = dt > 0.0f ? (1.0f - velocity_keep_) / dt : 0.0f;
+}
+
+void PatchContactEngine::retime(float dt) {
+  (void)tick_.set_dt(dt);
   params_changed();
 }
 
 void PatchContactEngine::swap_in() {
-  int tracked = face_;
-  (void)b_.store.take_pending(state_, tracked);
+  // Without host ids the store cannot map the contact state: the constrained nodes are chosen afresh, on the
+  // face the host built the new patch around, which a tool in contact continues on.
+  (void)tick_.take_pending(b_.store, meta_[1].contact_face);
   patch_ = &b_.store.active();
   meta_[0] = meta_[1];
   bool friction = false;
@@ -97,12 +95,6 @@ void PatchContactEngine::swap_in() {
   friction_patch_ = friction;
   for (int k = 0; k < meta_[0].ring_nodes; ++k) b_.ring_home[0][k] = b_.ring_home[1][k];
   active_ = true;
-  // Without host ids the store cannot map the contact state: the constrained nodes are chosen afresh, on the
-  // face the host built the new patch around.
-  state_.release();
-  home_cache_.reset();
-  leaving_ = false;
-  if (in_contact_) face_ = meta_[0].contact_face;
 }
 
 V PatchContactEngine::displacement(int i) const {
@@ -117,102 +109,41 @@ ContactResult PatchContactEngine::step(const ToolState& tool, float dt) {
     reset_velocity();  // no estimate across ticks the engine did not follow
     return no_contact();
   }
-  // No usable tool pose (no sample yet, a broken sensor): nothing touches. The axis must be a direction and the
-  // point finite, or the line test has nothing to test.
-  // (Squared: |axis| in (0.5, 2) is |axis|^2 in (0.25, 4), without the square root; NaN fails either way.)
-  const float axis_len2 = core::norm_squared(tool.axis);
-  if (!(axis_len2 > 0.25f && axis_len2 < 4.0f) || !all_finite(tool.point)) {
+  // No usable tool pose (no sample yet, a broken sensor): nothing touches, the contact state stays.
+  if (!core::usable_tool_pose(tool.point, tool.axis)) {
     reset_velocity();
     return no_contact();
   }
-  // The parameters are validated when they change (the tick period is the only one that can change here;
-  // board_params() sets the [0130] first-bullet propagation once), not every tick: method600_validated.
-  if (!(dt == prm_.dt)) {
-    prm_.dt = dt;
-    params_changed();
-  }
+  // The parameters are validated when they change (the tick period is the only one that can change here), not
+  // every tick.
+  if (!(dt == tick_.params().dt)) retime(dt);
+  core::ContactInput<float>& in = tick_.input();
   if constexpr (kBoardFeatures.friction) {
     // Block 650's friction needs the tool velocity ([0130]): the tool point's difference per tick, low-passed
     // (time constant kVelocityTauS) so that poses arriving slower than the tick (QEMU's 1 kHz samples) or an
     // encoder count do not make the friction force chatter. The workspace frame: a new patch origin is no motion.
-    // Only on a patch with a friction coefficient (none: no friction to render); the estimate starts afresh when such a patch follows one without, and after a jump of more than
-    // kVelocityJumpM in one tick (10 m/s: not a hand's motion but ticks the engine did not see, such as a fault,
-    // whose displacement is no velocity).
+    // Only on a patch with a friction coefficient (none: no friction to render); the estimate starts afresh when
+    // such a patch follows one without, and after a jump of more than kVelocityJumpM in one tick (10 m/s: not a
+    // hand's motion but ticks the engine did not see, such as a fault, whose displacement is no velocity).
     if (friction_patch_) {
       const V moved = tool.point - last_point_;
       if (velocity_primed_ && core::norm_squared(moved) <= kVelocityJumpM * kVelocityJumpM) {
-        in_.tool_velocity = in_.tool_velocity * velocity_keep_ + moved * velocity_gain_;
+        in.tool_velocity = in.tool_velocity * velocity_keep_ + moved * velocity_gain_;
       } else {
-        in_.tool_velocity = V{};
+        in.tool_velocity = V{};
       }
       last_point_ = tool.point;
       velocity_primed_ = true;
     }
   }
-  PatchT& p = *patch_;
   const PatchMeta& m = meta_[0];
-  in_.tool_point = tool.point - m.origin;
-  const V& x = in_.tool_point;
-  std::uint8_t events = 0;
-  // Every result of a tick with a tool pose, each member given: a ContactResult built member by member after its
-  // default construction is zero-filled first.
-  auto result = [&](const V& force, bool touching, float normal_n) {
-    return ContactResult{force, touching, normal_n, events, touching ? face_ : -1, m.cut_threshold_n, x};
-  };
-  const core::ContactTrack<float> tr =
-      core::track_contact(p, in_contact_ ? face_ : m.contact_face, x, tool.axis, on_current_, 1.0f, cache_);
-
-  if (tr.in_contact) {
-    if (!in_contact_) {
-      events |= kEventContactMade;
-    } else if (tr.face != face_) {
-      events |= kEventFaceChanged;
-    }
-    in_contact_ = true;
-    leaving_ = false;
-    face_ = tr.face;
-    for (int k = 0; k < 3; ++k) in_.bary[k] = tr.bary[k];
-  } else if (in_contact_) {
-    const V n = home_normal(p, face_);
-    const float depth = core::dot(n, p.home[p.face_node[face_][0]] - x);
-    if (depth > 0.0f) {
-      // Under the surface beyond every face we hold: keep rendering on the last face, tell the host once.
-      if (!leaving_) events |= kEventLeavingPatch;
-      leaving_ = true;
-      for (int k = 0; k < 3; ++k) in_.bary[k] = 1.0f / 3.0f;
-    } else {
-      events |= kEventContactLost;
-      in_contact_ = leaving_ = false;
-      face_ = -1;
-      state_.release();
-      return result(V{}, false, 0.0f);
-    }
-  } else {
-    return result(V{}, false, 0.0f);
-  }
-
-  if (!prm_ok_) {
-    // Parameters the core refuses (a broken tick period): as a failed method-600 tick, no force.
-    last_iterations_ = 0;
-    return result(V{}, true, 0.0f);
-  }
-  in_.face = face_;
-  if (lean_ && p.law == core::ForceLaw::kHooke) {
-    // The boards' configuration: method 600's body under the lean policy (the same result as below).
-    core::LeanStickyForce<float> lf;
-    if (!core::method600_lean<kBoardFeatures>(p, state_, in_, prm_, lf)) {
-      last_iterations_ = 0;
-      return result(V{}, true, 0.0f);
-    }
-    last_iterations_ = 1;
-    return result(lf.force * stiffness_gain_, true, lf.normal * stiffness_gain_);
-  }
-  const core::ContactOutput<float> out = core::method600_validated<kBoardFeatures>(p, state_, in_, prm_);
-  last_iterations_ = out.iterations;
-  // A failed tick (bad parameters) must not leave a stale force on the hand: the output stage's finite guard
-  // faults on NaN, and a zero force is the safe request.
-  if (!out.status.ok()) return result(V{}, true, 0.0f);
-  return result(out.force * stiffness_gain_, true, out.normal * stiffness_gain_);
+  in.tool_point = tool.point - m.origin;
+  // Every member given: a ContactResult built member by member after its default construction is zero-filled
+  // first.
+  return tick_.tick(*patch_, tool.axis, [&](const core::TickResult<float>& r) {
+    return ContactResult{r.force * stiffness_gain_, r.in_contact, r.normal * stiffness_gain_, r.events, r.face,
+                         m.cut_threshold_n, in.tool_point};
+  });
 }
 
 }  // namespace hapticsim::fw

@@ -1,5 +1,7 @@
-// The board's contact engine on the downloaded local patch: block 540 face tracking inside the patch, then
-// method 600 (sticky node / shrink face / push face, [0087]-[0101]) of firmware/core, then the haptic force.
+// The board's contact engine on the downloaded local patch: core::BoardTick (block 540 face tracking inside the
+// patch, the contact events, method 600 of firmware/core for sticky node / shrink face / push face, [0087]-[0101],
+// and the haptic force) behind the app's ContactEngine interface, with the board's tool-velocity estimate and
+// stiffness gain.
 //
 // Double buffer: the core's PatchStore (core/patch_store.hpp). The download fills its back buffer (begin_load,
 // the add_* calls, commit -> publish with the whole-patch validation) while the front one runs; step() takes the
@@ -9,22 +11,22 @@
 // carry-over of node positions cannot apply: the nodes get id -1, the constrained nodes are re-selected on the
 // new patch, and the output stage's slew limit bounds any force step at the swap.
 //
-// Face tracking (block 540, [0108]-[0110]): while in contact the current face and its neighbours are tested on
-// home positions; no hit while the tool point is still under the current face's home plane means the tool is
-// leaving the patch: the engine keeps rendering on the last face and reports kEventLeavingPatch once (the host
-// answers with the next patch). No hit above the plane: contact lost ([0106]).
+// Leaving the patch (core/board_tick.hpp): the tool under the last face's home plane beyond every face of the
+// patch keeps rendering on that face and reports kEventLeavingPatch once (the host answers with the next
+// patch). No hit above the plane: contact lost ([0106]).
 //
 // Memory: the two Patch buffers live in a PatchBuffers object the caller owns (a zero-initialised static, so
-// .bss rather than .data: nothing to copy from flash at start-up); the engine holds the contact
-// state. No heap. Time per tick: face tracking O(faces) worst case, method 600 as firmware/core/README.md states.
+// .bss rather than .data: nothing to copy from flash at start-up); the engine holds the contact state. No heap.
+// Time per tick: the BoardTick's (method 600's, firmware/core/README.md).
 #pragma once
 
 #include <cmath>
 #include <cstdint>
 
 #include "app/contact_engine.hpp"
-#include "core/contact_technique.hpp"
-#include "core/face_tracking.hpp"
+#include "app/features.hpp"
+#include "core/board_tick.hpp"
+#include "core/features.hpp"
 #include "core/patch.hpp"
 #include "core/patch_store.hpp"
 #include "core/status.hpp"
@@ -48,6 +50,12 @@ struct PatchMeta {
 
 using BoardPatch = core::Patch<float, kPatchMaxNodes, kPatchMaxSprings, kPatchMaxFaces>;
 
+// The core is compiled with exactly the image's feature switches (a switched-off technique costs no code), and
+// the capabilities the board reports are the same bits.
+inline constexpr core::FeatureSet kBoardFeatures{kFeatureCutting, kFeaturePushFace, kFeatureShrinkFace,
+                                                 kFeatureFriction, kFeatureSecondTool};
+static_assert(core::capability_bits(kBoardFeatures) == kCapabilities, "reported capabilities = compiled features");
+
 // The patch store, and the download positions of the ring nodes of the active [0] and the back [1] patch
 // (ring_update deltas are relative to them). All zero bytes by default: a static one sits in .bss.
 struct PatchBuffers {
@@ -60,9 +68,10 @@ class PatchContactEngine final : public ContactEngine {
   using PatchT = BoardPatch;
 
   explicit PatchContactEngine(PatchBuffers& buffers) : b_(buffers), patch_(&buffers.store.active()) {
+    (void)tick_.set_params(board_params(), kReachM);
     params_changed();
   }
-  // Not copyable: cache_ points into the engine itself.
+  // Not copyable: one engine per patch store.
   PatchContactEngine(const PatchContactEngine&) = delete;
   PatchContactEngine& operator=(const PatchContactEngine&) = delete;
 
@@ -96,64 +105,50 @@ class PatchContactEngine final : public ContactEngine {
   const PatchT& patch() const { return b_.store.active(); }
   // Displacement of board node i from its home position (m), for the patch_state stream.
   core::Vec3<float> displacement(int i) const;
-  bool in_contact() const { return in_contact_; }
-  int face() const { return face_; }
-  int last_iterations() const { return last_iterations_; }
+  bool in_contact() const { return tick_.in_contact(); }
+  int face() const { return tick_.face(); }
 
  private:
   void swap_in();
   void reset_velocity() {
     velocity_primed_ = false;
-    in_.tool_velocity = core::Vec3<float>{};
+    tick_.input().tool_velocity = core::Vec3<float>{};
   }
-  // What of prm_ the tick uses that does not depend on the tick, taken when prm_ changes (construction,
-  // set_technique, a new tick period in step), not every tick.
-  void params_changed() {
-    prm_ok_ = core::validate(prm_).ok();
-    // The velocity filter's per-tick weights for this tick period (exp once here, not per tick).
-    velocity_keep_ = prm_.dt > 0.0f ? std::exp(-prm_.dt / kVelocityTauS) : 0.0f;
-    velocity_gain_ = prm_.dt > 0.0f ? (1.0f - velocity_keep_) / prm_.dt : 0.0f;
-    on_current_ = prm_.technique == core::Technique::kPushFace;
-    lean_ = prm_ok_ && core::lean_sticky_applies(prm_);
-    cache_ = prm_.relax.lean ? &home_cache_ : nullptr;
-  }
+  // What of the parameters the engine itself derives (the velocity filter's per-tick weights), when they change.
+  void params_changed();
+  // A new tick period: out of step(), so the change's work stays out of the tick's frame.
+#if __has_cpp_attribute(gnu::noinline)
+  [[gnu::noinline]]
+#endif
+  void retime(float dt);
 
+  // The members step() reads every tick first (small offsets: one load each), the tick's large state last.
   PatchBuffers& b_;
   // &b_.store.active(), taken when the store's front changes (swap_in), not read through the store every tick.
   PatchT* patch_;
-  PatchMeta meta_[2]{};  // [0] active, [1] back (published)
   bool active_ = false;  // a patch runs (false before the first one and after clear())
-  std::uint32_t generation_ = 0;
-  core::ContactState<float, kPatchMaxNodes> state_{};
-  core::HomeFaceCache<float> home_cache_{};  // block 540 fast path on the current face; reset with every patch
-  // The work bound of one tick: the unbounded loop does not fit the 100 us tick, so the board runs method 600's
-  // lean policy (core::lean_sticky_params): one iteration per tick, one Propagation::kInnerFirst pass spread over
-  // ticks with at most 2 free-node updates per tick, warm-started tick to tick ([0130] first bullet), the sticky
-  // node placed on the tool point (snap_held, [0087]). fw_report.py prints its cost next to its force error
-  // against a converged solve.
-  static core::TechniqueParams<float> board_params() { return core::lean_sticky_params<float>(2); }
-  core::TechniqueParams<float> prm_ = board_params();
-  // Set by params_changed() only.
-  bool prm_ok_ = false;                          // validate(prm_).ok()
-  bool on_current_ = false;                      // block 540 on the current face (push face)
-  bool lean_ = false;                            // core::lean_sticky_applies (with a Hooke patch)
-  core::HomeFaceCache<float>* cache_ = nullptr;  // the fast path's cache, if the lean path is on
+  bool friction_patch_ = false;  // a face of the running patch has a friction coefficient (set by swap_in)
+  bool velocity_primed_ = false;
   float stiffness_gain_ = 1.0f;
   // Tool velocity for block 650's friction (see step()): first-order low pass of the per-tick difference.
   static constexpr float kVelocityTauS = 0.005f;
   static constexpr float kVelocityJumpM = 0.001f;  // a larger move in one tick restarts the estimate
   float velocity_keep_ = 0.0f;   // exp(-dt / tau)
   float velocity_gain_ = 0.0f;   // (1 - keep) / dt
-  bool velocity_primed_ = false;
-  bool friction_patch_ = false;  // a face of the running patch has a friction coefficient (set by swap_in)
   core::Vec3<float> last_point_{};
-  // Block 605's input of this tick, filled in place: the tool point in the patch frame, the contact face and its
-  // weights, the velocity estimate (friction). The board's cuts are the app's decision: no cutting tool here.
-  core::ContactInput<float> in_{};
-  bool in_contact_ = false;
-  bool leaving_ = false;
-  int face_ = -1;
-  int last_iterations_ = 0;
+  PatchMeta meta_[2]{};  // [0] active, [1] back (published)
+  std::uint32_t generation_ = 0;
+  // The work bound of one tick: the unbounded loop does not fit the 100 us tick, so the board runs method 600's
+  // lean policy (core::lean_sticky_params): one iteration per tick, one Propagation::kInnerFirst pass spread over
+  // ticks with at most 2 free-node updates per tick, warm-started tick to tick ([0130] first bullet), the sticky
+  // node placed on the tool point (snap_held, [0087]). fw_report.py prints its cost next to its force error
+  // against a converged solve.
+  static core::TechniqueParams<float> board_params() { return core::lean_sticky_params<float>(2); }
+  // How deep below the surface along the axis the tool point still touches it (m): the whole patch.
+  static constexpr float kReachM = 1.0f;
+  // The tick: contact state, block 605's input (the tool point in the patch frame, the velocity estimate; the
+  // board's cuts are the app's decision, so no cutting tool), the parameters.
+  core::BoardTick<PatchT, kBoardFeatures> tick_{};
 };
 
 }  // namespace hapticsim::fw

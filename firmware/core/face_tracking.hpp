@@ -83,7 +83,7 @@ struct ContactTrack {
 };
 
 // The current face's plane and barycentric dual basis on HOME positions, for the interior fast path of
-// track_contact (issue #9 fast-loop cost: the watertight test was ~1/10 of the boards' tick). Home positions only
+// track_contact (the watertight test is the costly part of block 540 on the boards' tick). Home positions only
 // change with a new patch, so the owner builds it once per contact face and must reset() it whenever the patch
 // changes (a swap, a clear). A default one is empty.
 template <typename T>

@@ -1,5 +1,5 @@
 // Build-time feature set of the core ("leave out what a scene does not need").
-// A FeatureSet is a template argument of method600 and FastLoop; every use is `if constexpr`, so a feature
+// A FeatureSet is a template argument of method600 and BoardTick; every use is `if constexpr`, so a feature
 // that is off leaves no code in the image (fw_report.py --feature-sizes measures each one). The board builds
 // its FeatureSet from the HAPTICSIM_FEATURE_* switches (firmware/app/features.hpp), and the capabilities it
 // reports come from the same switches; capability_bits() gives the bus's bit layout so the two can be

@@ -1,4 +1,4 @@
-// The board's double-buffered patch store (issue #9 item 1): the fast loop runs on the active patch while
+// The board's double-buffered patch store: the fast loop (core/board_tick.hpp) runs on the active patch while
 // the download from the host fills the back buffer; a validated back buffer takes over at the start of a
 // tick, never in the middle of one, and without a step in the force.
 //

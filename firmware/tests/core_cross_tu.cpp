@@ -1,8 +1,8 @@
 // Compiled for the Cortex-M4F by the firmware_core_cross_compile test: includes every core header
 // and instantiates the float code paths the board uses, with the board's default capacities.
+#include "core/board_tick.hpp"
 #include "core/contact_technique.hpp"
 #include "core/face_tracking.hpp"
-#include "core/fast_loop.hpp"
 #include "core/features.hpp"
 #include "core/haptic_force.hpp"
 #include "core/inlining.hpp"
@@ -55,18 +55,20 @@ extern "C" float hapticsim_core_cross_tick(float x, float y, float z) {
   return out.normal + hc::force_bar_fraction(out.normal, 5.0f) + static_cast<float>(nd);
 }
 
-// The board's fast loop with a reduced feature set (sticky node only), through the patch store.
+// The board's one tick with a reduced feature set (sticky node only) and the lean configuration, through the
+// patch store.
 static hc::PatchStore<hc::Patch<float, 32, 128, 64>> g_store;
-static hc::FastLoop<hc::Patch<float, 32, 128, 64>, hc::FeatureSet{false, false, false, false, false}> g_loop;
+static hc::BoardTick<hc::Patch<float, 32, 128, 64>, hc::FeatureSet{false, false, false, false, false}> g_tick;
 
-extern "C" float hapticsim_core_cross_fast_loop(float x, float y, float z) {
+extern "C" float hapticsim_core_cross_board_tick(float x, float y, float z) {
   if (!g_store.has_active()) {
-    hc::TechniqueParams<float> prm;
-    prm.node_budget = 4;
-    if (!g_loop.configure(prm).ok()) return -1.0f;
+    if (!g_tick.set_params(hc::lean_sticky_params<float>(2), 1.0f).ok()) return -1.0f;
   }
-  hc::TickInput<float> in;
-  in.tool_point = {x, y, z};
-  const auto o = g_loop.tick(g_store, in);
-  return o.normal + (o.left_patch ? 1.0f : 0.0f);
+  (void)g_tick.take_pending(g_store, 0);
+  if (!g_store.has_active() || !hc::usable_tool_pose(hc::Vec3<float>{x, y, z}, hc::Vec3<float>{0.0f, 0.0f, 1.0f})) {
+    return 0.0f;
+  }
+  g_tick.input().tool_point = {x, y, z};
+  const auto o = g_tick.tick(g_store.active(), {0.0f, 0.0f, 1.0f});
+  return o.normal + ((o.events & hc::kTickLeavingPatch) != 0 ? 1.0f : 0.0f);
 }

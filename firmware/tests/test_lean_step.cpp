@@ -1,4 +1,4 @@
-// The boards' lean per-tick path (issue #9 fast-loop cost): lean_node_step must give node_step's step wherever it
+// The boards' lean per-tick path: lean_node_step must give node_step's step wherever it
 // accepts and refuse everywhere else; snap_held places the constrained node on its target; the face normal cache
 // follows the contact face; and the whole budgeted, lean, snapped loop stays finite and settles without
 // oscillating on stiff springs, light nodes and deep presses.

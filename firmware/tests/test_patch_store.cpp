@@ -1,6 +1,8 @@
-// The double-buffered patch store and the fast loop: bad patches refused with the element named, a new
-// patch taking over at a tick boundary without a force step, the left-the-patch and cut events, the
-// FeatureSet gating, and the bounded per-tick loop on stiff, light, deeply pressed float32 patches.
+// The double-buffered patch store and the board's one tick (core::BoardTick): bad patches refused with the
+// element named, a new patch taking over at a tick boundary without a force step, the contact events (leaving
+// the patch keeps rendering on the last face and is reported once; lifting off ends the contact), the cut's
+// rising edge, the FeatureSet gating, the lean-or-general choice, and the bounded per-tick loop on stiff, light,
+// deeply pressed float32 patches.
 #include "core/patch_store.hpp"
 
 #include <gtest/gtest.h>
@@ -8,7 +10,7 @@
 #include <cmath>
 #include <memory>
 
-#include "core/fast_loop.hpp"
+#include "core/board_tick.hpp"
 #include "patch_fixtures.hpp"
 
 namespace hc = hapticsim::core;
@@ -37,11 +39,20 @@ ht::GridSpec<float> grid() {
   return g;
 }
 
-hc::TickInput<float> press(float x, float y, float depth) {
-  hc::TickInput<float> in;
-  in.tool_point = {x, y, -depth};
-  return in;
+template <hc::FeatureSet F = hc::kAllFeatures>
+using Tick = hc::BoardTick<P, F>;
+
+// One board tick as the engine runs it: a pending patch first, then the tool point pressing at (x, y) `depth`
+// below the sheet (axis +z). `swapped` (optional): a new patch took over at this tick.
+template <hc::FeatureSet F>
+hc::TickResult<float> press(Tick<F>& t, Store& s, float x, float y, float depth, bool* swapped = nullptr) {
+  const hc::SwapResult sw = t.take_pending(s);
+  if (swapped != nullptr) *swapped = sw.swapped;
+  t.input().tool_point = {x, y, -depth};
+  return t.tick(s.active(), {0.0f, 0.0f, 1.0f});
 }
+
+bool has(const hc::TickResult<float>& r, hc::TickEvent e) { return (r.events & e) != 0; }
 
 hc::TechniqueParams<float> converging() {
   hc::TechniqueParams<float> prm;
@@ -135,11 +146,11 @@ TEST(PatchStore, BeginIsRefusedWhileAPublishedPatchWaitsForTheTick) {
 // presses: the new patch must take over at a tick boundary with no step in the force.
 TEST(PatchStore, SwapWhilePressingKeepsTheForceContinuous) {
   auto store = std::make_unique<Store>();
-  auto loop = std::make_unique<hc::FastLoop<P>>();
+  auto tick = std::make_unique<Tick<>>();
   hc::TechniqueParams<float> prm;
   prm.propagation = hc::Propagation::kOnePassPerIteration;
   prm.max_iterations = 1;  // the bounded board configuration: the patch is mid-solve at the swap
-  ASSERT_TRUE(loop->configure(prm).ok());
+  ASSERT_TRUE(tick->set_params(prm).ok());
   const ht::GridSpec<float> g = grid();
   ASSERT_TRUE(load_grid(*store, 1, g).ok());
   float worst_step = 0.0f, worst_step_at_swap = 0.0f, last = 0.0f;
@@ -150,12 +161,15 @@ TEST(PatchStore, SwapWhilePressingKeepsTheForceContinuous) {
       // The host's copy: the same mesh region at home positions (older than the board's), new ids order.
       ASSERT_TRUE(load_grid(*store, static_cast<std::uint32_t>(k), g).ok());
     }
-    const hc::TickOutput<float> o = loop->tick(*store, press(0.0123f, 0.0114f, depth));
+    bool swapped = false;
+    const hc::TickResult<float> o = press(*tick, *store, 0.0123f, 0.0114f, depth, &swapped);
     ASSERT_TRUE(o.status.ok());
     ASSERT_TRUE(o.in_contact);
+    EXPECT_EQ(o.events & (hc::kTickContactMade | hc::kTickContactLost), k == 0 ? hc::kTickContactMade : 0)
+        << "a hand-off is not a lost / made pair, tick " << k;
     if (k > 0 && k % 200 != 0) {
       const float step = std::fabs(o.normal - last);
-      if (o.swapped) {
+      if (swapped) {
         worst_step_at_swap = std::max(worst_step_at_swap, step);
         ++swaps;
       } else {
@@ -173,102 +187,174 @@ TEST(PatchStore, SwapWhilePressingKeepsTheForceContinuous) {
 // test above can fail. Pin that by swapping with the tool lifted first, then pressing again.
 TEST(PatchStore, FreeToolTakesTheHostPositions) {
   auto store = std::make_unique<Store>();
-  hc::FastLoop<P> loop;
-  ASSERT_TRUE(loop.configure(converging()).ok());
+  Tick<> tick;
+  ASSERT_TRUE(tick.set_params(converging()).ok());
   ht::GridSpec<float> g = grid();
   ASSERT_TRUE(load_grid(*store, 1, g).ok());
-  ASSERT_TRUE(loop.tick(*store, press(0.0123f, 0.0114f, 0.001f)).in_contact);
-  const hc::TickOutput<float> up = loop.tick(*store, press(0.0123f, 0.0114f, -0.001f));
-  EXPECT_TRUE(up.contact_ended);
-  EXPECT_FALSE(up.left_patch);  // lifted off, not slid out
+  ASSERT_TRUE(press(tick, *store, 0.0123f, 0.0114f, 0.001f).in_contact);
+  const hc::TickResult<float> up = press(tick, *store, 0.0123f, 0.0114f, -0.001f);
+  EXPECT_FALSE(up.in_contact);
+  EXPECT_EQ(up.events, hc::kTickContactLost);  // lifted off, not slid out
+  EXPECT_EQ(tick.contact().held_count, 0);
   g.z = 0.0001f;                // the host moved the region (method 300) while the tool was free
   ASSERT_TRUE(load_grid(*store, 2, g).ok());
-  (void)loop.tick(*store, press(0.0123f, 0.0114f, -0.001f));
+  (void)press(tick, *store, 0.0123f, 0.0114f, -0.001f);
   EXPECT_FLOAT_EQ(store->active().pos[14].z, 0.0001f);
 }
 
-TEST(FastLoop, LeavingThePatchIsAnEventDistinctFromLiftingOff) {
+// Sliding beyond the patch's faces under the surface is not a lift-off: the tick keeps rendering on the last
+// face (the sticky node stays held, the force stays on), reports leaving the patch exactly once, and ends the
+// contact only when the tool comes up above that face's home plane.
+TEST(BoardTick, LeavingThePatchKeepsRenderingAndIsReportedOnce) {
   auto store = std::make_unique<Store>();
-  hc::FastLoop<P> loop;
-  ASSERT_TRUE(loop.configure(converging()).ok());
+  Tick<> tick;
+  ASSERT_TRUE(tick.set_params(converging()).ok());
   ASSERT_TRUE(load_grid(*store, 1, grid()).ok());
-  // Slide along x at 1 mm depth from the middle over the patch edge (x = 25 mm).
-  bool left = false, began = false;
-  for (int k = 0; k <= 40 && !left; ++k) {
+  // Slide along x at 1 mm depth from the middle over the patch edge (x = 25 mm) and 15 mm beyond it.
+  int made = 0, leaving = 0, lost = 0, leaving_ticks = 0, last_face = -1;
+  for (int k = 0; k <= 60; ++k) {
     const float x = 0.0123f + 0.0005f * static_cast<float>(k);
-    const hc::TickOutput<float> o = loop.tick(*store, press(x, 0.0114f, 0.001f));
+    const hc::TickResult<float> o = press(tick, *store, x, 0.0114f, 0.001f);
     ASSERT_TRUE(o.status.ok());
-    began = began || o.contact_began;
-    if (o.contact_ended) {
-      EXPECT_TRUE(o.left_patch);
+    made += has(o, hc::kTickContactMade) ? 1 : 0;
+    lost += has(o, hc::kTickContactLost) ? 1 : 0;
+    EXPECT_TRUE(o.in_contact) << "x " << x;
+    if (x < 0.0249f) {
+      EXPECT_FALSE(has(o, hc::kTickLeavingPatch)) << "x " << x;
+      last_face = o.face;
+    }
+    if (has(o, hc::kTickLeavingPatch)) {
+      ++leaving;
       EXPECT_GT(x, 0.025f);
-      left = true;
+    }
+    if (x > 0.0255f) {
+      ++leaving_ticks;
+      EXPECT_EQ(o.face, last_face) << "rendering continues on the last face";
+      EXPECT_GT(o.normal, 0.0f) << "x " << x;
+      EXPECT_EQ(tick.contact().held_count, 1);
     }
   }
-  EXPECT_TRUE(began);
-  EXPECT_TRUE(left);
-  EXPECT_EQ(loop.state().held_count, 0);
+  EXPECT_EQ(made, 1);
+  EXPECT_EQ(leaving, 1);
+  EXPECT_EQ(lost, 0);
+  EXPECT_GT(leaving_ticks, 20);
+  // Up above the last face's home plane: contact lost, the constrained node freed.
+  const hc::TickResult<float> up = press(tick, *store, 0.040f, 0.0114f, -0.001f);
+  EXPECT_EQ(up.events, hc::kTickContactLost);
+  EXPECT_FALSE(up.in_contact);
+  EXPECT_EQ(up.face, -1);
+  EXPECT_EQ(tick.contact().held_count, 0);
+  // Back on the patch: a new contact, which may leave the patch again (reported again).
+  EXPECT_EQ(press(tick, *store, 0.0123f, 0.0114f, 0.001f).events, hc::kTickContactMade);
+  int again = 0;
+  for (int k = 1; k <= 40; ++k) again += has(press(tick, *store, 0.0123f + 0.0005f * static_cast<float>(k), 0.0114f, 0.001f), hc::kTickLeavingPatch);
+  EXPECT_EQ(again, 1);
 }
 
-TEST(FastLoop, CutIsARisingEdgeAndOnlyInCuttingBuilds) {
+TEST(BoardTick, CutIsARisingEdgeAndOnlyInCuttingBuilds) {
   auto store = std::make_unique<Store>();
-  hc::FastLoop<P> loop;
+  Tick<> tick;
   constexpr hc::FeatureSet kNoCut{false, true, true, true, false};
-  hc::FastLoop<P, kNoCut> no_cut;
-  ASSERT_TRUE(loop.configure(converging()).ok());
-  ASSERT_TRUE(no_cut.configure(converging()).ok());
+  Tick<kNoCut> no_cut;
+  ASSERT_TRUE(tick.set_params(converging()).ok());
+  ASSERT_TRUE(no_cut.set_params(converging()).ok());
+  tick.set_cutting_tool(true, 0.3f);
+  no_cut.set_cutting_tool(true, 0.3f);
   ASSERT_TRUE(load_grid(*store, 1, grid()).ok());
   int cuts = 0, cuts_off = 0;
-  for (int k = 0; k < 40; ++k) {
-    hc::TickInput<float> in = press(0.0123f, 0.0114f, 0.0002f * static_cast<float>(k + 1));
-    in.cutting_tool = true;
-    in.cut_threshold = 0.3f;
-    const hc::TickOutput<float> o = loop.tick(*store, in);
-    cuts += o.cut ? 1 : 0;
-  }
+  for (int k = 0; k < 40; ++k) cuts += press(tick, *store, 0.0123f, 0.0114f, 0.0002f * static_cast<float>(k + 1)).cut ? 1 : 0;
   EXPECT_EQ(cuts, 1);
   auto store2 = std::make_unique<Store>();
   ASSERT_TRUE(load_grid(*store2, 1, grid()).ok());
   for (int k = 0; k < 40; ++k) {
-    hc::TickInput<float> in = press(0.0123f, 0.0114f, 0.0002f * static_cast<float>(k + 1));
-    in.cutting_tool = true;
-    in.cut_threshold = 0.3f;
-    cuts_off += no_cut.tick(*store2, in).cut ? 1 : 0;
+    cuts_off += press(no_cut, *store2, 0.0123f, 0.0114f, 0.0002f * static_cast<float>(k + 1)).cut ? 1 : 0;
   }
   EXPECT_EQ(cuts_off, 0);
 }
 
-TEST(FastLoop, TechniquesTheBuildLacksAreRefused) {
+TEST(BoardTick, TechniquesTheBuildLacksAreRefusedAndRenderNoForce) {
   constexpr hc::FeatureSet kSticky{false, false, false, false, false};
-  hc::FastLoop<P, kSticky> loop;
-  hc::TechniqueParams<float> prm;
+  Tick<kSticky> tick;
+  hc::TechniqueParams<float> prm = converging();
   prm.technique = hc::Technique::kPushFace;
-  EXPECT_EQ(loop.configure(prm).code, hc::StatusCode::kUnsupported);
+  EXPECT_EQ(tick.set_params(prm).code, hc::StatusCode::kUnsupported);
+  // A refused parameter set still tracks the contact (the events reach the host) but renders nothing.
+  auto store = std::make_unique<Store>();
+  ASSERT_TRUE(load_grid(*store, 1, grid()).ok());
+  const hc::TickResult<float> r = press(tick, *store, 0.0123f, 0.0114f, 0.001f);
+  EXPECT_TRUE(r.in_contact);
+  EXPECT_EQ(r.events, hc::kTickContactMade);
+  EXPECT_EQ(r.status.code, hc::StatusCode::kUnsupported);
+  EXPECT_EQ(r.force.z, 0.0f);
+  EXPECT_EQ(r.iterations, 0);
   prm.technique = hc::Technique::kShrinkFace;
-  EXPECT_EQ(loop.configure(prm).code, hc::StatusCode::kUnsupported);
+  EXPECT_EQ(tick.set_params(prm).code, hc::StatusCode::kUnsupported);
   prm.technique = hc::Technique::kStickyNode;
-  EXPECT_TRUE(loop.configure(prm).ok());
+  EXPECT_TRUE(tick.set_params(prm).ok());
+  const hc::TickResult<float> ok = press(tick, *store, 0.0123f, 0.0114f, 0.001f);
+  EXPECT_TRUE(ok.status.ok());
+  EXPECT_EQ(ok.events, 0);  // the same contact continues
+  EXPECT_GE(ok.iterations, 1);
+  EXPECT_GT(std::fabs(ok.normal), 0.0f);  // rendered now
+  EXPECT_FALSE(tick.set_params(prm, 0.0f).ok());  // no reach
+  EXPECT_FALSE(tick.set_dt(-1.0f).ok());
   static_assert(hc::capability_bits(kSticky) == 1u);
   static_assert(hc::capability_bits(hc::kAllFeatures) == 0x3fu);
-  static_assert(hc::FastLoop<P, kSticky>::kTools == 1 && hc::FastLoop<P>::kTools == 2);
-  // Not configured, bad tool input: a status, never a crash.
-  hc::FastLoop<P> fresh;
-  auto store = std::make_unique<Store>();
-  EXPECT_FALSE(fresh.tick(*store, press(0.0f, 0.0f, 0.0f)).status.ok());
-  ASSERT_TRUE(fresh.configure(converging()).ok());
-  hc::TickInput<float> bad = press(0.0f, 0.0f, 0.0f);
-  bad.tool_point.x = std::nanf("");
-  EXPECT_EQ(fresh.tick(*store, bad).status.field, hc::Field::kToolPoint);
-  bad = press(0.0f, 0.0f, 0.0f);
-  bad.tool_axis = {0.0f, 0.0f, 0.0f};
-  EXPECT_EQ(fresh.tick(*store, bad).status.field, hc::Field::kToolAxis);
-  EXPECT_FALSE(fresh.tick(*store, press(0.0f, 0.0f, 0.001f)).in_contact);  // no patch yet: free
+  // The tool poses the tick accepts.
+  EXPECT_TRUE(hc::usable_tool_pose(hc::Vec3<float>{0.0f, 0.0f, 0.0f}, hc::Vec3<float>{0.0f, 0.0f, 1.0f}));
+  EXPECT_FALSE(hc::usable_tool_pose(hc::Vec3<float>{std::nanf(""), 0.0f, 0.0f}, hc::Vec3<float>{0.0f, 0.0f, 1.0f}));
+  EXPECT_FALSE(hc::usable_tool_pose(hc::Vec3<float>{0.0f, INFINITY, 0.0f}, hc::Vec3<float>{0.0f, 0.0f, 1.0f}));
+  EXPECT_FALSE(hc::usable_tool_pose(hc::Vec3<float>{}, hc::Vec3<float>{0.0f, 0.0f, 0.0f}));
+  EXPECT_FALSE(hc::usable_tool_pose(hc::Vec3<float>{}, hc::Vec3<float>{0.0f, 0.0f, 2.5f}));
+  EXPECT_FALSE(hc::usable_tool_pose(hc::Vec3<float>{}, hc::Vec3<float>{0.0f, std::nanf(""), 1.0f}));
+}
+
+// The boards' configuration runs method 600's lean instantiation; a cutting tool (which the lean policy does
+// not render) turns the same parameters over to the general one. With no cut threshold both render the same
+// force, move the same nodes and count the same passes, tick by tick, bit for bit.
+TEST(BoardTick, LeanAndGeneralInstantiationsAgreeThroughTheTick) {
+  auto lean_store = std::make_unique<Store>();
+  auto general_store = std::make_unique<Store>();
+  ht::GridSpec<float> g = grid();
+  g.n = 8;
+  ASSERT_TRUE(load_grid(*lean_store, 1, g).ok());
+  ASSERT_TRUE(load_grid(*general_store, 1, g).ok());
+  Tick<> lean, general;
+  const hc::TechniqueParams<float> prm = hc::lean_sticky_params<float>(2);
+  ASSERT_TRUE(hc::lean_sticky_applies(prm));
+  ASSERT_TRUE(lean.set_params(prm).ok());
+  ASSERT_TRUE(general.set_params(prm).ok());
+  general.set_cutting_tool(true, 0.0f);
+  int passes = 0, iterations = 0;
+  for (int k = 0; k < 600; ++k) {
+    const float x = 0.0173f + 0.004f * static_cast<float>(k % 300) / 300.0f;
+    const float depth = 0.0005f + 0.001f * static_cast<float>(k % 200) / 200.0f;
+    const hc::TickResult<float> a = press(lean, *lean_store, x, 0.0164f, depth);
+    const hc::TickResult<float> b = press(general, *general_store, x, 0.0164f, depth);
+    ASSERT_TRUE(a.status.ok() && b.status.ok());
+    ASSERT_EQ(a.events, b.events) << "tick " << k;
+    ASSERT_EQ(a.face, b.face) << "tick " << k;
+    ASSERT_EQ(a.force.x, b.force.x) << "tick " << k;
+    ASSERT_EQ(a.force.y, b.force.y) << "tick " << k;
+    ASSERT_EQ(a.force.z, b.force.z) << "tick " << k;
+    ASSERT_EQ(a.normal, b.normal) << "tick " << k;
+    ASSERT_EQ(a.iterations, b.iterations) << "tick " << k;
+    ASSERT_EQ(a.passes, b.passes) << "tick " << k;
+    passes += a.passes;
+    iterations += a.iterations;
+  }
+  for (int i = 0; i < lean_store->active().node_count; ++i) {
+    EXPECT_EQ(lean_store->active().pos[i].z, general_store->active().pos[i].z) << "node " << i;
+  }
+  EXPECT_EQ(iterations, 600);
+  EXPECT_GT(passes, 0);
+  EXPECT_LT(passes, 600);  // two node updates per tick: a pass spans several ticks
 }
 
 // The bounded per-tick loops (one iteration, one pass; and a node budget) on stiff springs, light nodes
 // and large penetrations, float32: finite, no oscillation of the felt force, and over ticks the same
 // force as a converged solve.
-TEST(FastLoop, BoundedLoopIsStableAndConvergesOverTicksWhenStiff) {
+TEST(BoardTick, BoundedLoopIsStableAndConvergesOverTicksWhenStiff) {
   for (const float ks : {2e4f, 2e6f}) {
     for (const int budget : {0, 4}) {
       ht::GridSpec<float> g = grid();
@@ -280,19 +366,19 @@ TEST(FastLoop, BoundedLoopIsStableAndConvergesOverTicksWhenStiff) {
       auto ref_store = std::make_unique<Store>();
       ASSERT_TRUE(load_grid(*store, 1, g).ok());
       ASSERT_TRUE(load_grid(*ref_store, 1, g).ok());
-      hc::FastLoop<P> loop, ref;
+      Tick<> tick, ref;
       hc::TechniqueParams<float> prm;
       prm.propagation = hc::Propagation::kOnePassPerIteration;
       prm.max_iterations = 1;
       prm.node_budget = budget;
-      ASSERT_TRUE(loop.configure(prm).ok());
-      ASSERT_TRUE(ref.configure(converging()).ok());
-      const hc::TickInput<float> in = press(0.0173f, 0.0164f, 0.02f);  // 4 spacings deep
-      hc::TickOutput<float> o, r;
+      ASSERT_TRUE(tick.set_params(prm).ok());
+      ASSERT_TRUE(ref.set_params(converging()).ok());
+      // 4 spacings deep.
+      hc::TickResult<float> o, r;
       int reversals = 0;
       float last = 0.0f, last_inc = 0.0f;
       for (int k = 0; k < 1500; ++k) {
-        o = loop.tick(*store, in);
+        o = press(tick, *store, 0.0173f, 0.0164f, 0.02f);
         ASSERT_TRUE(o.status.ok());
         ASSERT_TRUE(std::isfinite(o.normal) && hc::is_finite(o.force)) << "tick " << k;
         const float inc = o.normal - last;
@@ -302,7 +388,7 @@ TEST(FastLoop, BoundedLoopIsStableAndConvergesOverTicksWhenStiff) {
         }
         last = o.normal;
       }
-      for (int k = 0; k < 3; ++k) r = ref.tick(*ref_store, in);
+      for (int k = 0; k < 3; ++k) r = press(ref, *ref_store, 0.0173f, 0.0164f, 0.02f);
       for (int i = 0; i < store->active().node_count; ++i) ASSERT_TRUE(hc::is_finite(store->active().pos[i]));
       EXPECT_LE(reversals, 2) << "ks " << ks << " budget " << budget;
       EXPECT_GT(r.normal, 0.0f);
@@ -311,25 +397,25 @@ TEST(FastLoop, BoundedLoopIsStableAndConvergesOverTicksWhenStiff) {
   }
 }
 
-TEST(FastLoop, NodeBudgetBoundsTheWorkPerTick) {
+TEST(BoardTick, NodeBudgetBoundsTheWorkPerTick) {
   auto store = std::make_unique<Store>();
   ht::GridSpec<float> g = grid();
   g.n = 8;  // 36 free nodes
   ASSERT_TRUE(load_grid(*store, 1, g).ok());
-  hc::FastLoop<P> loop;
+  Tick<> tick;
   hc::TechniqueParams<float> prm;
   prm.node_budget = 5;
   prm.max_iterations = 10;
-  ASSERT_TRUE(loop.configure(prm).ok());
+  ASSERT_TRUE(tick.set_params(prm).ok());
   int completed = 0;
   for (int k = 0; k < 14; ++k) {
-    const hc::TickOutput<float> o = loop.tick(*store, press(0.0173f, 0.0164f, 0.001f));
+    const hc::TickResult<float> o = press(tick, *store, 0.0173f, 0.0164f, 0.001f);
     ASSERT_TRUE(o.in_contact);
     EXPECT_EQ(o.iterations, 1);  // the budget ends the tick's first iteration
     completed += o.passes;
     EXPECT_LE(o.passes, 1);
   }
   // 35 movable nodes (36 free minus the sticky one) at 5 per tick: a pass every 7 ticks.
-  EXPECT_EQ(loop.state().order_count, 35);
+  EXPECT_EQ(tick.contact().order_count, 35);
   EXPECT_EQ(completed, 2);
 }

@@ -25,7 +25,7 @@ V build_sheet(PatchT& p, Note note, int nodes, const Material& m, bool free_firs
     core::NodeInit<float> n;
     n.position = x;
     n.home = x;
-    // (A downloaded ring node has mass 1 and no home spring; the core bench keeps its session-2 sheet.)
+    // (A downloaded ring node has mass 1 and no home spring; the core cases keep home springs on the ring.)
     const bool ring_node = fixed && free_first;
     n.mass = ring_node ? 1.0f : m.mass;
     n.home_spring = {ring_node ? 0.0f : m.home_ks, 0.0f, 0.0f};
@@ -143,7 +143,8 @@ void CoreContactEngine::configure(int nodes, LoopVariant variant, bool stiff) {
       prm.relax.max_passes = 100;
       break;
   }
-  (void)loop_.configure(prm);
+  tick_.reset();
+  (void)tick_.set_params(prm);
   reset_totals();
 }
 
@@ -193,19 +194,15 @@ V BoardEngineBench::tip(unsigned k) const {
 }
 
 fw::ContactResult CoreContactEngine::step(const fw::ToolState& tool, float dt) {
-  core::TickInput<float> in;
-  in.tool_point = tool.point;
-  in.tool_axis = tool.axis;
-  in.dt = dt;
-  const core::TickOutput<float> o = loop_.tick(store_, in);
+  (void)tick_.take_pending(store_);
+  if (!store_.has_active() || !core::usable_tool_pose(tool.point, tool.axis)) return fw::no_contact();
+  if (!(dt == tick_.params().dt)) (void)tick_.set_dt(dt);
+  tick_.input().tool_point = tool.point;
+  const core::TickResult<float> o = tick_.tick(store_.active(), tool.axis);
   total_iterations_ += static_cast<unsigned>(o.iterations);
   total_passes_ += static_cast<unsigned>(o.passes);
   last_normal_ = o.normal;
-  fw::ContactResult r;
-  r.force = o.force;
-  r.in_contact = o.in_contact;
-  r.cut_force_n = o.normal;
-  return r;
+  return fw::ContactResult{o.force, o.in_contact, o.normal, o.events, o.face, 0.0f, tool.point};
 }
 
 }  // namespace hapticsim::board

@@ -1,7 +1,7 @@
 // The contact core behind the app's ContactEngine interface, as the board runs it: a PatchStore (the
-// double-buffered patch the download fills) and core::FastLoop (patch swap at the tick boundary, block 540
-// face tracking, method 600, force, events), with the image's feature switches (app/features.hpp) as the
-// core's FeatureSet. For the cycle measurement it builds its own test patches of 7, 16, 32 and 64 nodes
+// double-buffered patch the download fills) and the board's one tick, core::BoardTick (patch swap at the tick
+// boundary, block 540 face tracking, events, method 600, force), with the image's feature switches
+// (fw::kBoardFeatures) as the core's FeatureSet, under the parameter sets of the bench's rows. For the cycle measurement it builds its own test patches of 7, 16, 32 and 64 nodes
 // through the same begin/publish path the download uses: flat triangulated sheets whose boundary is the
 // fixed level-two ring (a hexagon - one node and its six neighbours - for 7 nodes, grids 4x4, 8x4, 8x8 for
 // the others), in a normal and a stiff variant (stiff springs, light nodes, deep presses).
@@ -10,19 +10,16 @@
 #include "app/contact_engine.hpp"
 #include "app/features.hpp"
 #include "app/patch_contact_engine.hpp"
-#include "core/fast_loop.hpp"
+#include "core/board_tick.hpp"
 
 namespace hapticsim::board {
 
-inline constexpr core::FeatureSet kBoardFeatures{fw::kFeatureCutting, fw::kFeaturePushFace, fw::kFeatureShrinkFace,
-                                                 fw::kFeatureFriction, fw::kFeatureSecondTool};
-// What the board reports over the bus is what the core was compiled with.
-static_assert(core::capability_bits(kBoardFeatures) == fw::kCapabilities, "capabilities must follow the core build");
+using fw::kBoardFeatures;
 
 // How the technique is run per tick (the rows of fw_report.py's cost and error tables).
 enum class LoopVariant : unsigned char {
-  kFullLoopS1 = 0,   // session-1 default: full block 640 loop, up to 50 iterations per tick
-  kOnePassS1 = 1,    // session-1 [0130] variant: one pass per iteration, up to 50 iterations per tick
+  kFullLoopS1 = 0,   // the default TechniqueParams: full block 640 loop, up to 50 iterations per tick
+  kOnePassS1 = 1,    // [0130] one pass per iteration, up to 50 iterations per tick
   kOnePass1 = 2,     // [0130] one pass per iteration, ONE iteration per tick (warm-started over ticks)
   kBudget4 = 3,      // one iteration per tick, at most 4 node moves per tick (a pass spans several ticks)
   kReference = 4,    // converged solve: full loop to tight thresholds (the error reference)
@@ -37,6 +34,7 @@ class CoreContactEngine final : public fw::ContactEngine {
  public:
   using P = core::Patch<float, 64, 224, 128>;
   using Store = core::PatchStore<P>;
+  using Tick = core::BoardTick<P, kBoardFeatures>;
 
   // Builds the patch for `nodes` (7, 16, 32 or 64; anything else gives the 64-node grid) and publishes it.
   void configure(int nodes, LoopVariant variant, bool stiff = false);
@@ -49,14 +47,14 @@ class CoreContactEngine final : public fw::ContactEngine {
   unsigned long long total_passes() const { return total_passes_; }
   void reset_totals() { total_iterations_ = total_passes_ = 0; }
   float last_normal() const { return last_normal_; }
-  // For the untimed-by-default phase measurement of the cycle bench: the patch and the loop as they run.
+  // For the untimed-by-default phase measurement of the cycle bench: the patch and the tick as they run.
   Store& store() { return store_; }
-  const core::FastLoop<P, kBoardFeatures>& loop() const { return loop_; }
+  const Tick& tick() const { return tick_; }
 
  private:
   Store& store_ = storage();
   static Store& storage();
-  core::FastLoop<P, kBoardFeatures> loop_{};
+  Tick tick_{};
   core::Vec3<float> centre_{};
   bool stiff_ = false;
   float last_normal_ = 0.0f;

@@ -69,7 +69,7 @@ std::uint64_t measure(Fn&& fn, int reps) {
 // window), then the real tick advances the patch untimed. So every phase sees the inputs the running tick
 // sees, and the sum of the phases can be compared with the whole tick measured in the same run.
 enum Phase : unsigned {
-  kPhaseTrack = 0,     // block 540: track_contact on home positions (FastLoop's reach)
+  kPhaseTrack = 0,     // block 540: track_contact on home positions (the tick's reach)
   kPhaseSelect,        // validate(prm) + block 610 select_sticky + the held-set compare
   kPhaseLevels,        // compute_levels + compute_order (only runs when the held set changes)
   kPhaseHeld,          // blocks 620-635: move_held_node of the sticky node
@@ -78,7 +78,7 @@ enum Phase : unsigned {
   kPhaseNetForce,      // of which: the net spring force on the held node alone (static_net_force)
   kPhaseOneStep,       // one relax_step of the first node in block 640's order (the per-node kernel alone)
   kPhaseMethod600,     // method600 as a whole (610..655)
-  kPhaseFastLoop,      // FastLoop::tick as a whole (swap check, argument checks, 540, 600)
+  kPhaseBoardTick,     // BoardTick: take_pending + tick as a whole (swap check, 540, events, 600)
   kPhaseCount
 };
 const char* phase_name(unsigned ph) {
@@ -92,7 +92,7 @@ const char* phase_name(unsigned ph) {
     case kPhaseNetForce: return "held_net_force";
     case kPhaseOneStep: return "one_node_step";
     case kPhaseMethod600: return "method600_total";
-    case kPhaseFastLoop: return "fastloop_tick";
+    case kPhaseBoardTick: return "fastloop_tick";  // (fw_report.py's name for the row)
   }
   return "?";
 }
@@ -119,9 +119,10 @@ struct PhaseCtx {
   BenchP* p = nullptr;
   BenchState* st = nullptr;
   CoreContactEngine::Store* store = nullptr;
-  core::FastLoop<BenchP, kBoardFeatures>* loop = nullptr;
+  CoreContactEngine::Tick* tick = nullptr;
   core::HomeFaceCache<float>* cache = nullptr;
   core::TechniqueParams<float> prm{};
+  float reach = 0.0f;
   core::ContactInput<float> in{};
   core::Vec3<float> tp{};
   int face = -1;
@@ -131,7 +132,7 @@ struct PhaseCtx {
 // One function per phase, none inlined into another: each has its own small frame (the MPU guard is 1 KiB) and
 // the timed call costs the same few instructions for all of them.
 [[gnu::noinline]] int ph_track(PhaseCtx& c) {
-  return core::track_contact(*c.p, c.face, c.tp, core::Vec3<float>{0.0f, 0.0f, 1.0f}, false, 0.05f,
+  return core::track_contact(*c.p, c.face, c.tp, core::Vec3<float>{0.0f, 0.0f, 1.0f}, false, c.reach,
                              c.prm.relax.lean ? c.cache : nullptr).face;
 }
 [[gnu::noinline]] int ph_select(PhaseCtx& c) {
@@ -172,11 +173,10 @@ struct PhaseCtx {
   return core::static_net_force(*c.p, c.st->held[0], c.p->pos[c.st->held[0]]).z > 0.0f;
 }
 [[gnu::noinline]] int ph_method600(PhaseCtx& c) { return core::method600<kBoardFeatures>(*c.p, *c.st, c.in, c.prm).iterations; }
-[[gnu::noinline]] int ph_fastloop(PhaseCtx& c) {
-  core::TickInput<float> ti;
-  ti.tool_point = c.tp;
-  ti.dt = 1e-4f;
-  return c.loop->tick(*c.store, ti).iterations;
+[[gnu::noinline]] int ph_board_tick(PhaseCtx& c) {
+  (void)c.tick->take_pending(*c.store);
+  c.tick->input().tool_point = c.tp;
+  return c.tick->tick(*c.p, core::Vec3<float>{0.0f, 0.0f, 1.0f}).iterations;
 }
 
 int run_phase(unsigned ph, PhaseCtx& c) {
@@ -190,7 +190,7 @@ int run_phase(unsigned ph, PhaseCtx& c) {
     case kPhaseForce: return ph_force(c);
     case kPhaseNetForce: return ph_net_force(c);
     case kPhaseMethod600: return ph_method600(c);
-    case kPhaseFastLoop: return ph_fastloop(c);
+    case kPhaseBoardTick: return ph_board_tick(c);
   }
   return 0;
 }
@@ -204,7 +204,7 @@ int run_phase(unsigned ph, PhaseCtx& c) {
   std::uint64_t phase_counts[kPhaseCount] = {};
   static core::Vec3<float> saved_pos[BenchP::kMaxNodes];
   static BenchState st;
-  static core::FastLoop<BenchP, kBoardFeatures> loop_copy;
+  static CoreContactEngine::Tick tick_copy;
   static core::HomeFaceCache<float> home_cache;
   static PhaseCtx c;
   home_cache.reset();
@@ -214,23 +214,25 @@ int run_phase(unsigned ph, PhaseCtx& c) {
   c.p = &p;
   c.st = &st;
   c.store = &store;
-  c.loop = &loop_copy;
+  c.tick = &tick_copy;
   c.cache = &home_cache;
   for (int t = 0; t < kIterations; ++t) {
     c.tp = core_engine.tip(k);
-    c.face = core_engine.loop().face();
+    c.face = core_engine.tick().face();
     for (int i = 0; i < p.node_count; ++i) saved_pos[i] = p.pos[i];
-    c.prm = core_engine.loop().params();
+    c.prm = core_engine.tick().params();
     c.prm.dt = 1e-4f;
-    const core::ContactTrack<float> tr = core::track_contact(p, c.face, c.tp, core::Vec3<float>{0.0f, 0.0f, 1.0f}, false, 0.05f);
+    c.reach = core_engine.tick().reach();
+    const core::ContactTrack<float> tr =
+        core::track_contact(p, c.face, c.tp, core::Vec3<float>{0.0f, 0.0f, 1.0f}, false, c.reach);
     c.in = core::ContactInput<float>{};
     c.in.face = tr.face < 0 ? 0 : tr.face;
     for (int q = 0; q < 3; ++q) c.in.bary[q] = tr.bary[q];
     c.in.tool_point = c.tp;
     for (unsigned ph = 0; ph < kPhaseCount; ++ph) {
       for (int i = 0; i < p.node_count; ++i) p.pos[i] = saved_pos[i];
-      st = core_engine.loop().state();
-      if (ph == kPhaseFastLoop) loop_copy = core_engine.loop();
+      st = core_engine.tick().contact();
+      if (ph == kPhaseBoardTick) tick_copy = core_engine.tick();
       const std::uint32_t t0 = now();
       const int sink = run_phase(ph, c);
       phase_counts[ph] += elapsed(t0, now());
@@ -363,7 +365,8 @@ int run_cycle_bench(fw::PatchContactEngine& board_engine) {
         kIterations);
     print_case("standin_spring_sweep", nodes, c, empty, milli_ipc);
   }
-  // The core's fast loop (patch store + block 540 face tracking + method 600, sticky node) through the app.
+  // The board's one tick (patch store + block 540 face tracking + events + method 600, sticky node) through the
+  // app, under each row's parameters.
   static CoreContactEngine core_engine;
   static fw::FirmwareApp core_app(core_engine, build);
   core_app.boot(true);

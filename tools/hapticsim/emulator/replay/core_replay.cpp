@@ -1,5 +1,6 @@
-// Replay program for the emulator cross-check: runs the C++ firmware core (firmware/core, method 600 and
-// face tracking) on a patch and tool trajectory read from stdin, in the text format documented in
+// Replay program for the emulator cross-check: runs the board's tick of the C++ firmware core
+// (firmware/core/board_tick.hpp: the patch store, block 540 face tracking, the contact events, method 600) on a
+// patch and tool trajectory read from stdin, in the text format documented in
 // hapticsim/emulator/crosscheck.py, and prints one line per tick: fx fy fz fn in_contact face.
 // Built on the fly by tools/tests/test_emulator_crosscheck.py (g++ -std=c++20 -I firmware); it is a test
 // harness on the host, not firmware, so it may use iostreams.
@@ -7,9 +8,9 @@
 #include <iostream>
 #include <string>
 
-#include "core/contact_technique.hpp"
-#include "core/face_tracking.hpp"
+#include "core/board_tick.hpp"
 #include "core/patch.hpp"
+#include "core/patch_store.hpp"
 
 namespace core = hapticsim::core;
 using T = double;
@@ -26,7 +27,9 @@ static bool expect(std::istream& in, const char* key, long& n) {
 }
 
 int main() {
-  static PatchT p;  // large: keep it off the stack
+  static core::PatchStore<PatchT> store;  // large: keep it off the stack
+  if (!store.begin(1).ok()) return 2;
+  PatchT& p = store.back();
   long n = 0;
   if (!expect(std::cin, "nodes", n)) return 2;
   for (long i = 0; i < n; ++i) {
@@ -61,7 +64,6 @@ int main() {
       return 2;
     }
   }
-  p.finalize();
   long contact_face = 0, technique = 0, combine = 0, iterations = 1, push_on_current = 1, ticks = 0;
   T dt = T(1e-3);
   std::string key;
@@ -78,8 +80,19 @@ int main() {
   prm.combine = combine == 0 ? core::ForceCombine::kAverage : core::ForceCombine::kBarycentric;
   prm.dt = dt;
   prm.propagation = core::Propagation::kFullLoop;  // converged every tick: compared in holds
-  static core::ContactState<T, 64> st;
-  int face = -1;
+  static core::BoardTick<PatchT> tick;
+  const core::Status ps = tick.set_params(prm, T(1));
+  // Push face may choose its face on the current (deformed) positions, as the board does, or on home ([0108]
+  // allows both); the other techniques always decide on home.
+  tick.set_push_face_on_current(push_on_current != 0);
+  const core::Status pub = store.publish();
+  if (!ps.ok() || !pub.ok()) {
+    std::fprintf(stderr, "replay input: %s (%s)\n", core::to_string(ps.ok() ? pub.code : ps.code),
+                 core::to_string(ps.ok() ? pub.field : ps.field));
+    return 2;
+  }
+  // A first contact is searched from the face the host built the patch around, as on the board.
+  (void)tick.take_pending(store, static_cast<int>(contact_face));
   for (long t = 0; t < ticks; ++t) {
     core::Vec3<T> tool{}, axis{};
     std::cin >> tool.x >> tool.y >> tool.z >> axis.x >> axis.y >> axis.z;
@@ -87,28 +100,22 @@ int main() {
       std::fprintf(stderr, "tick %ld: bad tool line\n", t);
       return 2;
     }
-    // Push face may choose its face on the current (deformed) positions, as the board does, or on home
-    // ([0108] allows both); the other techniques always decide on home.
-    const bool on_current = prm.technique == core::Technique::kPushFace && push_on_current != 0;
-    const core::ContactTrack<T> tr = core::track_contact(p, face, tool, axis, on_current, T(1));
-    if (!tr.in_contact) {
-      st.release();
-      face = -1;
+    if (!core::usable_tool_pose(tool, axis)) {
+      std::fprintf(stderr, "tick %ld: unusable tool pose\n", t);
+      return 2;
+    }
+    tick.input().tool_point = tool;
+    const core::TickResult<T> r = tick.tick(store.active(), axis);
+    if (!r.in_contact) {
       std::printf("0 0 0 0 0 -1\n");
       continue;
     }
-    face = tr.face;
-    core::ContactInput<T> in;
-    in.face = tr.face;
-    for (int k = 0; k < 3; ++k) in.bary[k] = tr.bary[k];
-    in.tool_point = tool;
-    const core::ContactOutput<T> out = core::method600(p, st, in, prm);
-    if (!out.status.ok()) {
-      std::fprintf(stderr, "tick %ld: method600 %s\n", t, core::to_string(out.status.code));
+    if (!r.status.ok()) {
+      std::fprintf(stderr, "tick %ld: method600 %s\n", t, core::to_string(r.status.code));
       return 3;
     }
-    const core::Vec3<T> f = out.unit_normal * out.normal;
-    std::printf("%.12g %.12g %.12g %.12g 1 %d\n", f.x, f.y, f.z, out.normal, face);
+    const core::Vec3<T> f = tick.contact().unit_normal * r.normal;
+    std::printf("%.12g %.12g %.12g %.12g 1 %d\n", f.x, f.y, f.z, r.normal, r.face);
   }
   return 0;
 }
