@@ -41,13 +41,10 @@ from .state_machine import Event, State, StateMachine, drives_outputs
 log = logging.getLogger("hapticsim.emulator")
 
 NO_FACE = 255
+# The features this emulator implements (its "build"; DeviceConfig.features may leave some out).
 BUILT_IN = (P.FeatureBits.STICKY_NODE | P.FeatureBits.SHRINK_FACE | P.FeatureBits.PUSH_FACE
             | P.FeatureBits.CUTTING | P.FeatureBits.FRICTION)
-# Registers that do not shape the force: writable while the board drives (as in the firmware).
-_STREAM_REGISTERS = frozenset({"tool_state_rate", "patch_state_rate", "force_report_rate", "nodes_per_update"})
-_TECHNIQUE_FEATURE = {Technique.STICKY_NODE: P.FeatureBits.STICKY_NODE,
-                      Technique.SHRINK_FACE: P.FeatureBits.SHRINK_FACE,
-                      Technique.PUSH_FACE: P.FeatureBits.PUSH_FACE}
+_COMMAND_OPS = frozenset(int(op) for op in P.CommandOp)
 
 
 def pack_delta_array(d: npt.NDArray[np.float64]) -> tuple[int, npt.NDArray[np.int64]]:
@@ -81,7 +78,6 @@ class DeviceConfig:
     firmware_version: int = 0xE001
     features: int = int(BUILT_IN)
     tool_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
-    watchdog_ramp_ms: float = 20.0       # force reaches zero this long after the expiry (the bound)
     cutting_tool: bool = True
     # None: per technique, the combination whose force steps least when the face changes under a sliding
     # tool. Push face uses the barycentric weights (the tool force itself; the 1/3 mean is a third of it);
@@ -106,13 +102,13 @@ class TickResult:
 class Device:
     def __init__(self, config: DeviceConfig | None = None) -> None:
         self.cfg = config or DeviceConfig()
-        self.regs = RegisterFile(P.REGISTERS)
+        self.regs = RegisterFile(self.cfg.features)
         self.regs.set_internal("loop_rate", self.cfg.loop_rate_hz)
         self.sm = StateMachine()
         self.tick_count = 0
         self.dt = 1.0 / self.cfg.loop_rate_hz
         self.watchdog = HostWatchdog(self._ms_to_ticks(self.regs["watchdog_timeout"]),
-                                     self._ms_to_ticks(self.cfg.watchdog_ramp_ms))
+                                     self._ms_to_ticks(self.regs["watchdog_ramp"]))
         self.output = OutputStage(self._limits())
         self.faults = P.FaultBits(0)
         self.faults_reported = P.FaultBits(0)
@@ -160,7 +156,7 @@ class Device:
         self.faults |= bits
         self.last_reason = reason
         log.error("fault %s (detail %d): %s", bits.name, detail, reason)
-        if bits & ~P.FaultBits.WATCHDOG_EXPIRED:
+        if bits & ~P.FAULT_BITS_CLEARED_BY_ARM:
             self.sm.handle(Event.FAULT)
             self.output.trip()
             self.watchdog.disarm()
@@ -226,36 +222,41 @@ class Device:
     def _arm(self) -> bool:
         if not self.sm.handle(Event.ARM):
             return False
-        self.faults &= ~P.FaultBits.WATCHDOG_EXPIRED
+        self.faults &= ~P.FAULT_BITS_CLEARED_BY_ARM
         self.watchdog.arm()
         if self.loop is not None and self.loop.in_contact:
             self.sm.handle(Event.CONTACT_BEGIN)  # armed while the tool already touches
         return True
 
-    def _clear_faults(self) -> bool:
-        """fault -> idle with every latched bit but watchdog_expired cleared; False when not in fault."""
+    def _clear_faults(self) -> P.CommandStatus:
+        """fault -> idle with every latched bit but the arm-only latch (watchdog_expired) cleared; wrong_state when
+        not in fault, faults_latched while a bit that needs a reset is latched."""
         if self.sm.state != State.FAULT:
-            return False
-        self.faults &= P.FaultBits.WATCHDOG_EXPIRED
+            return P.CommandStatus.WRONG_STATE
+        if self.faults & P.FAULT_BITS_NEEDS_RESET:
+            return P.CommandStatus.FAULTS_LATCHED
+        self.faults &= P.FAULT_BITS_CLEARED_BY_ARM
         self.sm.handle(Event.CLEAR_FAULT)
         self.loop = None
         self.pending = None
-        return True
+        return P.CommandStatus.OK
 
     def _on_command(self, msg: P.Command) -> None:
         op, seq, st = int(msg.op), int(msg.seq), P.CommandStatus.OK
-        if op == P.CommandOp.DISARM:
+        spec = P.COMMANDS.get(P.CommandOp(op)) if op in _COMMAND_OPS else None
+        if spec is None:
+            st = P.CommandStatus.UNKNOWN_COMMAND
+        elif spec.event == Event.DISARM:
             if self.sm.handle(Event.DISARM):
                 self.watchdog.disarm()
-        elif op == P.CommandOp.ARM:
-            if self.faults & ~P.FaultBits.WATCHDOG_EXPIRED:
+        elif spec.event == Event.ARM:
+            if self.faults & ~P.FAULT_BITS_CLEARED_BY_ARM:
                 st = P.CommandStatus.FAULTS_LATCHED
             elif not drives_outputs(self.sm.state) and not self._arm():
                 st = P.CommandStatus.WRONG_STATE
-        elif op == P.CommandOp.CLEAR_FAULT:
-            if not self._clear_faults():
-                st = P.CommandStatus.WRONG_STATE
-        elif op == P.CommandOp.STEP:
+        elif spec.event == Event.CLEAR_FAULT:
+            st = self._clear_faults()
+        elif spec.lockstep:
             if not self.cfg.lockstep:
                 st = P.CommandStatus.UNSUPPORTED
             elif not 1 <= int(msg.arg) <= 0xFFFF or self._step_reply is not None:
@@ -265,7 +266,7 @@ class Device:
                 self._step_reply = (op, seq)
                 return  # answered after the last tick
         else:
-            st = P.CommandStatus.UNKNOWN_COMMAND
+            st = P.CommandStatus.UNSUPPORTED  # an op the spec gives an event this board does not handle
         if st != P.CommandStatus.OK:
             self.last_reason = f"command op {op} seq {seq}: {st.name.lower()} in state {self.sm.state.name.lower()}"
             log.warning("%s", self.last_reason)
@@ -277,8 +278,9 @@ class Device:
 
     def _on_register_read(self, msg: P.RegisterRead) -> None:
         rid = int(msg.reg)
-        if rid not in self.regs.defs:
-            self._send(P.RegisterReply(reg=msg.reg, seq=msg.seq, status=P.RegisterStatus.UNKNOWN_REGISTER, value=0))
+        status = self.regs.read_status(rid)
+        if status != "ok":
+            self._send(P.RegisterReply(reg=msg.reg, seq=msg.seq, status=P.RegisterStatus[status.upper()], value=0))
             return
         if self.regs.defs[rid].name == "uptime":
             self.regs.set_internal("uptime", int(self.tick_count * 1000 // self.cfg.loop_rate_hz) & 0xFFFFFFFF)
@@ -286,35 +288,21 @@ class Device:
 
     def _on_register_write(self, msg: P.RegisterWrite) -> None:
         rid = int(msg.reg)
-        status, value, reason = self.regs.check(rid, int(msg.value))
-        if status == "ok":
-            name = self.regs.defs[rid].name
-            if name not in _STREAM_REGISTERS and self.sm.state in (State.READY, State.IN_CONTACT):
-                # As the firmware (firmware/app/bus_endpoint.cpp): only the stream rates may change while the
-                # board drives the motors; everything that shapes the force waits for a state without force.
-                status, reason = "wrong_state", (
-                    f"register {name}: written while the board drives ({self.sm.state.name}); disarm first "
-                    f"(only {', '.join(sorted(_STREAM_REGISTERS))} may change while armed)")
-            elif name == "features_enabled" and int(value) & ~self.cfg.features:
-                status, reason = "unsupported_feature", (
-                    f"features_enabled = 0x{int(value):X}: the board has only 0x{self.cfg.features:X}")
-            elif name == "technique" and not int(_TECHNIQUE_FEATURE[Technique(int(value))]) & self.cfg.features:
-                status, reason = "unsupported_feature", f"technique {Technique(int(value)).name} is not built in"
+        status, reason = self.regs.write(rid, int(msg.value), self.sm.state)
         if status != "ok":
             log.warning("register write rejected: %s", reason)
             self.last_reason = reason
-            current = self.regs.raw(rid) if rid in self.regs.defs else 0
+            current = self.regs.raw(rid) if self.regs.read_status(rid) == "ok" else 0
             self._send(P.RegisterReply(reg=msg.reg, seq=msg.seq, status=P.RegisterStatus[status.upper()],
                                        value=current))
             return
-        self.regs.values[rid] = value
         self._apply_registers()
         self._send(P.RegisterReply(reg=msg.reg, seq=msg.seq, status=P.RegisterStatus.OK, value=self.regs.raw(rid)))
 
     def _apply_registers(self) -> None:
         self.output.limits = self._limits()
         self.watchdog.configure(self._ms_to_ticks(self.regs["watchdog_timeout"]),
-                                self._ms_to_ticks(self.cfg.watchdog_ramp_ms))
+                                self._ms_to_ticks(self.regs["watchdog_ramp"]))
         for lp in (self.loop, self.pending[0] if self.pending else None):
             if lp is not None:
                 lp.config = self._loop_config()
