@@ -147,12 +147,14 @@ void ForceErrorMeter::step(std::uint16_t tick, double t, const PatchManager& pat
   while (settle-- > 0 && ref.prop->step()) {
   }
   if (!pending_) return;
+  // The board sends its force report and a patch state on the same tick, or (a board whose loop runs faster
+  // than its streams) on ticks a little apart: the first complete state at or after the report's tick, within
+  // kAlignTicks, is its state.
   const auto lag = static_cast<std::uint16_t>(tick - pending_tick_);
-  if (lag != 0) {
-    if (lag < 0x8000) {  // that tick's patch state never completed: no aligned reference
-      pending_ = false;
-      ++st_.force_unaligned;
-    }
+  if (lag >= 0x8000) return;  // a state from before the report: wait for the next one
+  if (lag > kAlignTicks) {
+    pending_ = false;
+    ++st_.force_unaligned;
     return;
   }
   pending_ = false;

@@ -8,8 +8,8 @@
 // positions ([0104], [0108]), or the three face nodes combined by core::default_combine. A board that renders
 // only the normal component is compared with the reference's normal component.
 //
-// The board sends its force report and then the patch state of the same tick; the report waits for that
-// state. Reports while cutting ([0112]: the cut's give) or saturated are left out and counted. The force step
+// The board sends its force report and then the patch state of the same tick (or one a few ticks later, on a
+// board whose loop runs faster than its streams); the report waits for that state. Reports while cutting ([0112]: the cut's give) or saturated are left out and counted. The force step
 // at each hand-off is the first report after the new patch streams against the last one before it was sent.
 #pragma once
 #include <array>
@@ -31,6 +31,7 @@ class ForceErrorMeter {
  public:
   static constexpr double kMinDisplacement = 1e-10;  // m per step below which a reference node stops ([0060])
   static constexpr int kSettleSteps = 64;            // reference steps when the held set changes
+  static constexpr std::uint16_t kAlignTicks = 20;   // board ticks between a report and its patch state, at most
 
   // Builds the reference physics when the scene has contact. `force_log`: a CSV of every aligned sample
   // (empty: none; SessionError when it cannot be written).
