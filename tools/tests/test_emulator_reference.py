@@ -64,7 +64,8 @@ def test_full_mesh_hold_agrees_with_the_host_reference(exe: Path, depth: float) 
     sample = np.array([99, 199, 299, 599, 1049, 1199])  # approach, press and the hold; compared in the hold
     ref = reference_forces(exe, p, Technique.STICKY_NODE, (sample + 1) * 1e-3, pts[sample],
                            np.tile(UP, (len(sample), 1)))
-    assert ref.shape == (len(sample), 6)
+    assert ref.shape == (len(sample), 10)
+    assert np.allclose(ref[:, 6], np.einsum("ij,ij->i", ref[:, 1:4], ref[:, 7:10]))  # fn = F . n
     assert np.allclose(ref[:, 0], (sample + 1) * 1e-3)
     hold = sample >= 1000
     assert np.all(ref[hold, 4] == 1.0)

@@ -3,7 +3,8 @@
 The reference holds the technique's constrained node(s) on the tool and solves the WHOLE mesh to static
 equilibrium (Newton) at every sample, so it is the converged force the board's local patch approximates
 (host/contact/README.md documents the program). This module writes its inputs (a JSON mesh with the
-arrays of `Patch`, a trajectory CSV t,x,y,z,ax,ay,az), runs it and reads its CSV t,fx,fy,fz,in_contact,face.
+arrays of `Patch`, a trajectory CSV t,x,y,z,ax,ay,az), runs it and reads its CSV
+t,fx,fy,fz,in_contact,face,fn,nx,ny,nz.
 
 The program is found at $HAPTICSIM_CONTACT_REFERENCE, else in the build directories the project's presets
 use (`find_reference`); build it with
@@ -69,7 +70,8 @@ def trajectory_csv(t: npt.NDArray[np.float64], points: npt.NDArray[np.float64], 
 def reference_forces(exe: Path, patch: Patch, technique: Technique, t: npt.NDArray[np.float64],
                      points: npt.NDArray[np.float64], axes: npt.NDArray[np.float64],
                      timeout: float = 1800.0) -> npt.NDArray[np.float64]:
-    """Rows t, fx, fy, fz, in_contact, face, one per sample. Raises RuntimeError with the program's
+    """Rows t, fx, fy, fz, in_contact, face, fn, nx, ny, nz, one per sample (fn: the force's component along the
+    contact face's outward normal n). Raises RuntimeError with the program's
     message when it refuses the input."""
     with tempfile.TemporaryDirectory(prefix="hapticsim-ref-") as tmp:
         mesh, traj = Path(tmp) / "mesh.json", Path(tmp) / "trajectory.csv"
@@ -81,5 +83,5 @@ def reference_forces(exe: Path, patch: Patch, technique: Technique, t: npt.NDArr
         raise RuntimeError(f"{exe.name} exited {r.returncode}: {r.stderr.strip()[-600:]}")
     lines = [ln for ln in r.stdout.splitlines() if ln.strip() and not ln.startswith("#")]
     if not lines or not lines[0].startswith("t,"):
-        raise RuntimeError(f"{exe.name}: expected a CSV header t,fx,fy,fz,in_contact,face, got {lines[:1]}")
+        raise RuntimeError(f"{exe.name}: expected a CSV header t,fx,fy,fz,in_contact,face,..., got {lines[:1]}")
     return np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from hapticsim.vbus.server_process import repo_root
+from hapticsim.emulator.reference import find_reference
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -27,11 +27,9 @@ class TruthError(RuntimeError):
 
 
 def find_reference_binary() -> Path | None:
-    env = os.environ.get("HAPTICSIM_CONTACT_REFERENCE_BIN")
-    if env:
-        return Path(env) if Path(env).is_file() else None
-    p = repo_root() / "build" / "host" / "host" / "contact" / "hapticsim-contact-reference"
-    return p if p.is_file() else None
+    """hapticsim-contact-reference, where the emulator's cross-check finds it ($HAPTICSIM_CONTACT_REFERENCE or the
+    presets' build folders)."""
+    return find_reference()[0]
 
 
 def truth_forces(scene: Path, technique: str, t: FloatArray, points: FloatArray, axes: FloatArray | None = None,
@@ -44,8 +42,7 @@ def truth_forces(scene: Path, technique: str, t: FloatArray, points: FloatArray,
     Raises TruthError naming the binary, the scene and the reference's message when it cannot run."""
     exe = find_reference_binary()
     if exe is None:
-        raise TruthError("hapticsim-contact-reference is not built (cmake --build --preset host "
-                         "--target hapticsim-contact-reference, or set HAPTICSIM_CONTACT_REFERENCE_BIN)")
+        raise TruthError(find_reference()[1])
     n = len(t)
     if axes is None:
         axes = np.tile(np.array([0.0, 0.0, 1.0]), (n, 1))
