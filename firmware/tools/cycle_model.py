@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Cortex-M4F cycle model of the boards' fast-loop tick from QEMU's per-instruction exec trace.
 
-The QEMU image's `trace[=K]` scenario (firmware/board/qemu-mps2-an386/cycle_bench.cpp, run_trace_bench) sets up
+The QEMU image's `trace[=K]` scenario (firmware/bench/cycle_bench.cpp, run_trace_bench) sets up
 the boards' engine exactly as the `cycles` scenario's board_engine cases (7/16/32 nodes, 400 settling ticks) and
 runs K ticks between calls of trace_window_begin(nodes) and trace_window_end(). QEMU 7.2 runs it with
 `-singlestep -d exec,nochain`, which logs one line per executed instruction (one translation block per
@@ -653,8 +653,8 @@ def function_table(m: WindowModel, top: int = 15) -> str:
                      f"{m.per_tick(rest_high):.1f}", f"{rest_low / rest_n:.2f}", f"{rest_high / rest_n:.2f}",
                      f"{100 * rest_high / m.high:.1f}"])
     note = ""
-    if any(r[0].startswith("board::") for r in rows):
-        note = "\nboard::* rows: the bench's tool trajectory and tick loop (in the SysTick figures too)."
+    if any(r[0].startswith("bench::") for r in rows):
+        note = "\nbench::* rows: the bench's tool trajectory and tick loop (in the SysTick figures too)."
     return table(["function (self)", "instr/tick", "cycles low", "cycles high", "CPI low", "CPI high",
                   "% of cycles (high)"], rows) + note
 

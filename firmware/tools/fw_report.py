@@ -102,8 +102,10 @@ FRAME_RE = re.compile(r"(\d+) bytes \(([a-z,]+)\)")
 def load_callgraph(build: Path, image_dir: str) -> dict[str, Fn]:
     fns: dict[str, Fn] = {}
     edges: list[tuple[str, str]] = []
-    dirs = [build / "firmware" / "app", build / "firmware" / "board" / "cortex_m", build / image_dir]
-    for d in dirs:
+    # (firmware/bench: the QEMU image's bench scenarios, absent from the other images' builds.)
+    dirs = [build / "firmware" / "app", build / "firmware" / "board" / "cortex_m", build / "firmware" / "bench",
+            build / image_dir]
+    for d in (d for d in dirs if d.is_dir()):
         for ci in d.rglob("*.ci"):
             for line in ci.read_text(errors="replace").splitlines():
                 if m := NODE_RE.match(line):
@@ -250,13 +252,14 @@ def cycles_report(elf: Path) -> tuple[str, bool, dict[int, float]]:
             f"us = instructions x CPI / 170 MHz, CPI {CPI_TYPICAL} typical, {CPI_PESSIMISTIC} pessimistic.\n"
             "Every case is one full FirmwareApp tick (safety layer included); baseline = safety_layer_only\n"
             "(no contact engine work). standin_spring_sweep = every patch spring's force + node update;\n"
-            "core_* = core::FastLoop (patch store, face tracking, method 600, sticky node) on flat patches\n"
-            "with a fixed boundary ring, the tool pressing 0.5..1.5 mm (triangle wave). *_50it_s1: up to 50\n"
-            "iterations per tick (full loop or one pass per iteration), the converging reference\n"
-            "configuration; *_1it: one [0130] pass and one iteration per tick, warm-started over ticks;\n"
+            "core_* = core::BoardTick (patch store, face tracking, method 600, sticky node) on flat patches\n"
+            "with a fixed boundary ring, the tool pressing 0.5..1.5 mm (triangle wave). *_50it: up to 50\n"
+            "iterations per tick (full loop or one pass per iteration: the default TechniqueParams and its\n"
+            "[0130] variant); *_1it: one [0130] pass and one iteration per tick, warm-started over ticks;\n"
             "*_1it_4nodes: the same with at most 4 node moves per tick (node_budget); *_lean: the lean\n"
             "per-tick path (snap_held, relax.lean: lean Hooke node step and held-node force, cached face normal,\n"
-            "block 540 interior fast path); *_Nnodes_lean: N node moves per tick. board_engine = the engine the\n"
+            "block 540 interior fast path); *_Nnodes_lean: N node moves per tick; core_innerfirst_*: the passes'\n"
+            "depths in the ruler order (Propagation::kInnerFirst). board_engine = the engine the\n"
             "boards run (app/PatchContactEngine with board_params) loaded through its download path (up to 32\n"
             "nodes: the protocol's capacity); board_engine_friction = the same at 32 nodes with friction 0.3 on\n"
             "every face and the press sliding +-0.2 mm (block 650's friction and the tool-velocity estimate).\n")
@@ -338,7 +341,7 @@ class ModelRun(threading.Thread):
 
 
 PHASE_ORDER = ["face_tracking", "validate_select", "levels_order", "held_node", "node_updates", "one_node_step",
-               "haptic_force", "held_net_force", "method600_total", "fastloop_tick"]
+               "haptic_force", "held_net_force", "method600_total", "board_tick"]
 
 
 def phase_table(variant: str, phases: list[tuple[str, str, int, float]], node_updates: dict[int, float],
@@ -358,7 +361,7 @@ def phase_table(variant: str, phases: list[tuple[str, str, int, float]], node_up
                 "one_node_step": "relax_step of one node (degree 6 + home)",
                 "held_net_force": "of haptic_force: static_net_force alone",
                 "method600_total": "610..655 as one call",
-                "fastloop_tick": "checks + 540 + 600"}.get(name, "")
+                "board_tick": "checks + 540 + 600"}.get(name, "")
         rows.append([name] + [f"{by.get((name, n), 0.0):.0f}" for n in sizes] + [note])
     rows.append(["node updates per tick"] + [f"{node_updates.get(n, 0.0):.2f}" for n in sizes] + [""])
     rows.append(["per node update"] + [f"{by.get(('node_updates', n), 0.0) / node_updates[n]:.0f}"
@@ -367,8 +370,8 @@ def phase_table(variant: str, phases: list[tuple[str, str, int, float]], node_up
         rows.append(["safety_layer_only (baseline)"] + [f"{base:.0f}" for _ in sizes] + ["same run"])
     rows.append([f"app tick ({variant})"] + [f"{whole.get(n, 0.0):.0f}" for n in sizes] + ["CYCLES row"])
     if base is not None:
-        rows.append(["app tick - fastloop_tick - baseline"] +
-                    [f"{whole.get(n, 0.0) - by.get(('fastloop_tick', n), 0.0) - base:.0f}" for n in sizes] +
+        rows.append(["app tick - board_tick - baseline"] +
+                    [f"{whole.get(n, 0.0) - by.get(('board_tick', n), 0.0) - base:.0f}" for n in sizes] +
                     ["app glue + engine adapter"])
     return (f"Phases of {variant}, instructions per tick, same trajectory (each phase from the tick's start state,\n"
             "its call included, so the phases do not add up exactly to the tick):\n"

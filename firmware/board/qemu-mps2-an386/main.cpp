@@ -26,12 +26,12 @@
 #include "app/firmware_app.hpp"
 #include "app/self_test.hpp"
 #include "app/stack_guard.hpp"
+#include "bench/cycle_bench.hpp"
 #include "cortex_m/cortex_m.hpp"
 #include "cortex_m/mpu_guard.hpp"
 #include "cortex_m/runtime.hpp"
 #include "qemu-mps2-an386/board.hpp"
 #include "qemu-mps2-an386/cmsdk_uart.hpp"
-#include "qemu-mps2-an386/cycle_bench.hpp"
 #include "qemu-mps2-an386/semihosting.hpp"
 #include "qemu-mps2-an386/tx_ring.hpp"
 
@@ -306,13 +306,13 @@ int hb::board_main() {
   } else if (std::strcmp(scenario, "stack") == 0) {
     sh::exit(recurse(0) == 0 ? 1 : 2);
   } else if (std::strcmp(scenario, "cycles") == 0) {
-    sh::exit(hb::run_cycle_bench(g_engine));
+    sh::exit(hapticsim::bench::run_cycle_bench(g_engine));
   } else if (std::strncmp(scenario, "trace", 5) == 0 && (scenario[5] == '\0' || scenario[5] == '=')) {
     int ticks = 0;
     for (const char* p = scenario + 5 + (scenario[5] == '=' ? 1 : 0); *p >= '0' && *p <= '9' && ticks < 100000; ++p) {
       ticks = ticks * 10 + (*p - '0');
     }
-    sh::exit(hb::run_trace_bench(g_engine, ticks > 0 ? ticks : 20));
+    sh::exit(hapticsim::bench::run_trace_bench(g_engine, ticks > 0 ? ticks : 20));
   } else if (std::strcmp(scenario, "run") == 0) {
     run_forever(false);
   } else if (std::strcmp(scenario, "lockstep") == 0) {

@@ -1,6 +1,6 @@
-#include "qemu-mps2-an386/spring_sweep_engine.hpp"
+#include "bench/spring_sweep_engine.hpp"
 
-namespace hapticsim::board {
+namespace hapticsim::bench {
 
 void SpringSweepEngine::configure(int nodes) {
   n_ = nodes < 3 ? 3 : (nodes > kMaxNodes ? kMaxNodes : nodes);
@@ -49,4 +49,4 @@ fw::ContactResult SpringSweepEngine::step(const fw::ToolState& tool, float dt) {
   return r;
 }
 
-}  // namespace hapticsim::board
+}  // namespace hapticsim::bench

@@ -1,10 +1,11 @@
 // The contact core behind the app's ContactEngine interface, as the board runs it: a PatchStore (the
 // double-buffered patch the download fills) and the board's one tick, core::BoardTick (patch swap at the tick
 // boundary, block 540 face tracking, events, method 600, force), with the image's feature switches
-// (fw::kBoardFeatures) as the core's FeatureSet, under the parameter sets of the bench's rows. For the cycle measurement it builds its own test patches of 7, 16, 32 and 64 nodes
-// through the same begin/publish path the download uses: flat triangulated sheets whose boundary is the
-// fixed level-two ring (a hexagon - one node and its six neighbours - for 7 nodes, grids 4x4, 8x4, 8x8 for
-// the others), in a normal and a stiff variant (stiff springs, light nodes, deep presses).
+// (fw::kBoardFeatures) as the core's FeatureSet, under the parameter sets of the bench's rows. It builds its own
+// test patches of 7, 16, 32 and 64 nodes through the same begin/publish path the download uses: flat
+// triangulated sheets whose boundary is the fixed level-two ring (a hexagon - one node and its six neighbours -
+// for 7 nodes, grids 4x4, 8x4, 8x8 for the others), in a normal and a stiff variant (stiff springs, light nodes,
+// deep presses).
 #pragma once
 
 #include "app/contact_engine.hpp"
@@ -12,14 +13,14 @@
 #include "app/patch_contact_engine.hpp"
 #include "core/board_tick.hpp"
 
-namespace hapticsim::board {
+namespace hapticsim::bench {
 
 using fw::kBoardFeatures;
 
 // How the technique is run per tick (the rows of fw_report.py's cost and error tables).
 enum class LoopVariant : unsigned char {
-  kFullLoopS1 = 0,   // the default TechniqueParams: full block 640 loop, up to 50 iterations per tick
-  kOnePassS1 = 1,    // [0130] one pass per iteration, up to 50 iterations per tick
+  kFullLoop50 = 0,   // the default TechniqueParams: full block 640 loop, up to 50 iterations per tick
+  kOnePass50 = 1,    // [0130] one pass per iteration, up to 50 iterations per tick
   kOnePass1 = 2,     // [0130] one pass per iteration, ONE iteration per tick (warm-started over ticks)
   kBudget4 = 3,      // one iteration per tick, at most 4 node moves per tick (a pass spans several ticks)
   kReference = 4,    // converged solve: full loop to tight thresholds (the error reference)
@@ -86,4 +87,4 @@ class BoardEngineBench {
   unsigned generation_ = 0;
 };
 
-}  // namespace hapticsim::board
+}  // namespace hapticsim::bench

@@ -1,10 +1,8 @@
-// A stand-in contact engine for the cycle measurement until the core's patch technique is available
-// (issue 9 item 4). Per tick it does the work the patch technique is bounded by: the net spring force
-// ([0055] equations (1)-(2), core/spring_force.hpp) of every spring of an n-node patch - three edge springs
-// per node, as a triangle mesh has about three edges per vertex, plus one home spring per node - then an
-// explicit node update, and returns the reaction on the node the tool holds. It goes through the same
-// ContactEngine interface the real technique will, so the harness and the report stay unchanged when
-// that drops in.
+// A stand-in contact engine of the cycle bench (the standin_spring_sweep rows): per tick the net spring force
+// ([0055] equations (1)-(2), core/spring_force.hpp) of every spring of an n-node patch - three edge springs per
+// node, as a triangle mesh has about three edges per vertex, plus one home spring per node - then an explicit
+// node update, returning the reaction on the node the tool holds. The cost of sweeping every spring once,
+// behind the same ContactEngine interface as the boards' engine.
 #pragma once
 
 #include <cstdint>
@@ -12,7 +10,7 @@
 #include "app/contact_engine.hpp"
 #include "core/spring_force.hpp"
 
-namespace hapticsim::board {
+namespace hapticsim::bench {
 
 class SpringSweepEngine final : public fw::ContactEngine {
  public:
@@ -41,4 +39,4 @@ class SpringSweepEngine final : public fw::ContactEngine {
   static constexpr float mass_ = 0.002f;
 };
 
-}  // namespace hapticsim::board
+}  // namespace hapticsim::bench

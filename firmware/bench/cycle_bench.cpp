@@ -1,16 +1,19 @@
-#include "qemu-mps2-an386/cycle_bench.hpp"
+#include "bench/cycle_bench.hpp"
 
 #include <cstdint>
 #include <initializer_list>
 
 #include "app/firmware_app.hpp"
+#include "bench/core_engine.hpp"
+#include "bench/spring_sweep_engine.hpp"
 #include "cortex_m/cortex_m.hpp"
 #include "qemu-mps2-an386/semihosting.hpp"
-#include "qemu-mps2-an386/core_engine.hpp"
-#include "qemu-mps2-an386/spring_sweep_engine.hpp"
 
-namespace hapticsim::board {
+namespace hapticsim::bench {
 namespace {
+
+namespace semihost = board::semihost;
+namespace systick = board::systick;
 
 constexpr int kIterations = 2000;
 // Ticks of the force-error comparison: one period of the pressing trajectory from the first touch.
@@ -19,8 +22,8 @@ core::Vec3<float> g_ref[kErrTicks];  // the converged solve's force per tick (.b
 
 const char* variant_name(LoopVariant v) {
   switch (v) {
-    case LoopVariant::kFullLoopS1: return "core_fullloop_50it_s1";
-    case LoopVariant::kOnePassS1: return "core_onepass_50it_s1";
+    case LoopVariant::kFullLoop50: return "core_fullloop_50it";
+    case LoopVariant::kOnePass50: return "core_onepass_50it";
     case LoopVariant::kOnePass1: return "core_onepass_1it";
     case LoopVariant::kBudget4: return "core_onepass_1it_4nodes";
     case LoopVariant::kReference: return "core_reference";
@@ -92,7 +95,7 @@ const char* phase_name(unsigned ph) {
     case kPhaseNetForce: return "held_net_force";
     case kPhaseOneStep: return "one_node_step";
     case kPhaseMethod600: return "method600_total";
-    case kPhaseBoardTick: return "fastloop_tick";  // (fw_report.py's name for the row)
+    case kPhaseBoardTick: return "board_tick";
   }
   return "?";
 }
@@ -371,7 +374,7 @@ int run_cycle_bench(fw::PatchContactEngine& board_engine) {
   static fw::FirmwareApp core_app(core_engine, build);
   core_app.boot(true);
   core_app.command(fw::Command::kArm);
-  constexpr LoopVariant kTimed[] = {LoopVariant::kFullLoopS1, LoopVariant::kOnePassS1, LoopVariant::kOnePass1,
+  constexpr LoopVariant kTimed[] = {LoopVariant::kFullLoop50, LoopVariant::kOnePass50, LoopVariant::kOnePass1,
                                     LoopVariant::kBudget4, LoopVariant::kBudget4Lean, LoopVariant::kBudget3Lean,
                                     LoopVariant::kBudget2Lean, LoopVariant::kBudget2Inner};
   for (const LoopVariant variant : kTimed) {
@@ -408,7 +411,7 @@ int run_cycle_bench(fw::PatchContactEngine& board_engine) {
   static BoardEngineBench board(board_engine);
   run_board_cases(board, board_engine, build, empty, milli_ipc);
   // Phases of the configuration the boards run (PatchContactEngine::board_params: 2 lean node updates, passes in
-  // the ruler order) and of the 4- and 3-update lean paths they ran before, same trajectory.
+  // the ruler order) and of the 4- and 3-update lean paths in level order, same trajectory.
   for (const LoopVariant pv : {LoopVariant::kBudget4Lean, LoopVariant::kBudget3Lean, LoopVariant::kBudget2Inner}) {
     for (int nodes : {7, 16, 32, 64}) run_phases(core_engine, pv, nodes, empty, milli_ipc);
   }
@@ -500,7 +503,7 @@ int run_trace_bench(fw::PatchContactEngine& board_engine, int ticks) {
   return 0;
 }
 
-}  // namespace hapticsim::board
+}  // namespace hapticsim::bench
 
 // Empty, never inlined, never merged with each other (different asm text): the trace tool keeps the PCs
 // executed between a return from trace_window_begin and the entry of trace_window_end.

@@ -8,7 +8,7 @@ namespace hapticsim::fw {
 class PatchContactEngine;
 }
 
-namespace hapticsim::board {
+namespace hapticsim::bench {
 
 // Prints "CAL ..." and "CYCLES ..." lines over semihosting; returns 0. `board_engine` is the image's own
 // engine (idle in this scenario), measured as the boards run it.
@@ -21,7 +21,7 @@ int run_cycle_bench(fw::PatchContactEngine& board_engine);
 // around the window, calibrated in the same run); returns 0.
 int run_trace_bench(fw::PatchContactEngine& board_engine, int ticks);
 
-}  // namespace hapticsim::board
+}  // namespace hapticsim::bench
 
 // The trace window markers (C names, so they are found by name in the symbol table and QEMU's log).
 extern "C" {

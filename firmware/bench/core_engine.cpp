@@ -1,6 +1,6 @@
-#include "qemu-mps2-an386/core_engine.hpp"
+#include "bench/core_engine.hpp"
 
-namespace hapticsim::board {
+namespace hapticsim::bench {
 namespace {
 
 using V = core::Vec3<float>;
@@ -109,9 +109,9 @@ void CoreContactEngine::configure(int nodes, LoopVariant variant, bool stiff) {
   core::TechniqueParams<float> prm{};
   prm.technique = core::Technique::kStickyNode;
   switch (variant) {
-    case LoopVariant::kFullLoopS1:
+    case LoopVariant::kFullLoop50:
       break;
-    case LoopVariant::kOnePassS1:
+    case LoopVariant::kOnePass50:
       prm.propagation = core::Propagation::kOnePassPerIteration;
       break;
     case LoopVariant::kOnePass1:
@@ -205,4 +205,4 @@ fw::ContactResult CoreContactEngine::step(const fw::ToolState& tool, float dt) {
   return fw::ContactResult{o.force, o.in_contact, o.normal, o.events, o.face, 0.0f, tool.point};
 }
 
-}  // namespace hapticsim::board
+}  // namespace hapticsim::bench
