@@ -37,7 +37,7 @@ struct ContactResult {
 };
 
 // The result of a tick without contact, every member given: `ContactResult{}` is zero-filled by a memset call
-// first on the Cortex-M4F build (44 bytes, ~50 instructions).
+// first on the Cortex-M4F build.
 inline ContactResult no_contact() { return ContactResult{{}, false, 0.0f, 0, -1, 0.0f, {}}; }
 
 class ContactEngine {

@@ -147,7 +147,7 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
 
   const bool heartbeat_due = heartbeat_.tick();
   // Every member given, in declaration order: a TickOutput filled in after its default construction is
-  // zero-filled by a 96-byte memset call first (~60 instructions per tick, fw_report.py); the heartbeat payload
+  // zero-filled by a memset call first; the heartbeat payload
   // too is built in place rather than as a local copied in.
   return TickOutput{force,
                     duty_.map_finite(force),  // finite: the output stage's final guard, or the fault zero

@@ -16,10 +16,9 @@ using Vec3f = core::Vec3<float>;
 
 // Largest absolute component; used to pre-scale so that |f|^2 cannot overflow for huge forces.
 // core::max_of (a compare and a conditional move) rather than std::fmax, which is an out-of-line newlib call
-// classifying both arguments on the Cortex-M4F (~40 instructions, four per tick here: ~1/4 of the safety
-// layer's cost under QEMU, fw_report.py). Only the NaN case differs, and it gives no other result: the callers
-// pass finite vectors (the output stage's finite guard runs first), and a NaN component makes the scaled
-// vector below NaN either way, which the final finite guard zeroes.
+// classifying both arguments on the Cortex-M4F (four per tick here). Only the NaN case differs, and it gives
+// no other result: the callers pass finite vectors (the output stage's finite guard runs first), and a NaN
+// component makes the scaled vector below NaN either way, which the final finite guard zeroes.
 inline float max_abs_component(const Vec3f& f) {
   return core::max_of(std::fabs(f.x), core::max_of(std::fabs(f.y), std::fabs(f.z)));
 }

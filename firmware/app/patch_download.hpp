@@ -1,5 +1,5 @@
 // patch_download (protocol/) -> the back buffer of the PatchContactEngine, validated element by element
-// (issue 9 item 2: indices, ranges, finite values). A refused patch never reaches the fast loop: the running
+// (indices, ranges, finite values). A refused patch never reaches the fast loop: the running
 // patch keeps running until the fault handling stops it, and the result names the offending element so the
 // fault reply can carry its index (fault.detail).
 //

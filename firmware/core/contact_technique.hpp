@@ -334,8 +334,8 @@ template <class P>
     // A ring node (p.fixed: the host sets its position, the board never moves it) of a face at the patch
     // border takes no step: zero compliance, so the constraint is met by the other two nodes. Its tangent
     // stiffness within the patch has no home spring and almost nothing across the sheet (springs near their
-    // rest length), so K^-1 F of it was a step of tens of millimetres: on the slide onto such a face it sank
-    // the ring node 0.2 m, the deformed face flipped and the normal force went negative (push face only: the
+    // rest length), so K^-1 F of it would be a step of tens of millimetres: on a slide onto such a face the
+    // ring node would sink, the deformed face flip and the normal force turn negative (push face only: the
     // other techniques move no ring node of a face with other nodes).
     if (p.fixed[i]) {
       f[k] = u[k] = Vec3<T>{};

@@ -123,7 +123,7 @@ namespace detail {
 // above 1e-4. Far from every edge, vertex and limit, the watertight test (line_triangle.hpp) gives the same
 // hit: its edge functions and these weights differ by rounding (~1e-7 relative), three orders below the
 // margins; on or near an edge (where the watertight tie-breaks matter) this returns false and the caller runs
-// the watertight test. Cost: about 40 instructions and one division, against ~340 for the watertight test.
+// the watertight test. Cost: one division and the three weights, a fraction of the watertight test's.
 template <class P>
 inline bool fast_home_weights(const HomeFaceCache<typename P::Scalar>& c, const Vec3<typename P::Scalar>& tool_point,
                               const Vec3<typename P::Scalar>& axis, typename P::Scalar reach,
@@ -151,7 +151,7 @@ template <class P>
 inline ContactTrack<typename P::Scalar> fast_home_track(const P& p, int face, const typename P::Scalar (&w)[3]) {
   const int* fn = p.face_node[face];
   // Every member given: a ContactTrack filled in after its default construction is zero-filled by a memset
-  // call first (~40 instructions per board tick, fw_report.py).
+  // call first.
   return ContactTrack<typename P::Scalar>{true, false, face, {w[0], w[1], w[2]},
                                           p.home[fn[0]] * w[0] + p.home[fn[1]] * w[1] + p.home[fn[2]] * w[2]};
 }

@@ -1,7 +1,6 @@
 // Scalar helpers for the hot loops. The Cortex-M4F's FPv4 unit has no VMAXNM/VMINNM, and newlib's
-// fmaxf/fminf are out-of-line calls that classify both arguments (~50 instructions each, measured
-// with arm-none-eabi-objdump: 33 call sites in the fast loop before this header). These compile to a
-// compare and a conditional move. NaN handling differs from std::fmax: max_of(a, NaN) is a, but
+// fmaxf/fminf are out-of-line calls that classify both arguments. These compile to a compare and a
+// conditional move. NaN handling differs from std::fmax: max_of(a, NaN) is a, but
 // max_of(NaN, b) is NaN; every caller passes finite values or checks them right after.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Magnitude clamp and slew-rate limit (issue 9 item 2).
+// Magnitude clamp and slew-rate limit: the vector keeps its direction, the step is bounded by rate * dt.
 #include <gtest/gtest.h>
 
 #include <cfloat>
