@@ -198,6 +198,13 @@ void BoardLink::on_identity(const hp::Identity& id, BoardListener& listener) {
   // heartbeat and the arm command (a board that drives its motors refuses it: see on_register_reply).
   technique_retries_ = 0;
   write_technique();
+  for (const Write& w : extra_writes_) {
+    hp::RegisterWrite m{};
+    m.reg = w.reg;
+    m.seq = reg_seq_++;
+    m.value = w.value;
+    send(m);
+  }
   send_heartbeat(hp::HostState::kRunning);
   // Arm explicitly (this also clears a latched watchdog expiry), and again once a patch is on the board.
   send_command(hp::CommandOp::kArm);
@@ -225,7 +232,15 @@ void BoardLink::write_technique() {
 }
 
 void BoardLink::on_register_reply(const hp::RegisterReply& r) {
-  if (r.reg != hp::Register::kTechnique) return;
+  if (r.reg != hp::Register::kTechnique) {
+    if (r.status != hp::RegisterStatus::kOk) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "board refused register %u: status %s (its value stays %u)",
+                    static_cast<unsigned>(r.reg), hp::to_string(r.status), static_cast<unsigned>(r.value));
+      log(buf);
+    }
+    return;
+  }
   if (r.status == hp::RegisterStatus::kOk && r.value == static_cast<std::uint32_t>(req_.technique)) {
     ++st_.register_writes_ok;
     return;

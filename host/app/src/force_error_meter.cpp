@@ -33,7 +33,8 @@ ForceErrorMeter::ForceErrorMeter(mesh::Scene& scene, const Requirements& req, co
   if (!force_log.empty()) {
     log_.open(force_log);
     if (!log_) throw SessionError("--force-log " + force_log + ": cannot write the file");
-    log_ << "t_s,tick,patch_id,face,board_fx,board_fy,board_fz,board_fn,ref_fx,ref_fy,ref_fz,ref_fn,event\n";
+    log_ << "t_s,tick,patch_id,face,board_fx,board_fy,board_fz,board_fn,ref_fx,ref_fy,ref_fz,ref_fn,event,"
+            "tool_x,tool_y,tool_z\n";
   }
 }
 
@@ -62,7 +63,7 @@ void ForceErrorMeter::on_patch_state_of(std::uint8_t patch_id) {
   if (handoff_pending_ && patch_id == handoff_patch_) handoff_running_ = true;
 }
 
-void ForceErrorMeter::on_force(const hp::ForceReport& fr, bool have_patch) {
+void ForceErrorMeter::on_force(const hp::ForceReport& fr, bool have_patch, const mesh::Vec3d& tool_point) {
   ++st_.force_reports;
   for (std::size_t i = 0; i < 3; ++i) last_force_[i] = fr.force[i];
   if (handoff_pending_ && handoff_running_) {
@@ -76,6 +77,7 @@ void ForceErrorMeter::on_force(const hp::ForceReport& fr, bool have_patch) {
     pending_flags_ = fr.flags;
     pending_fn_ = fr.normal;
     pending_f_ = last_force_;
+    pending_point_ = tool_point;
   }
 }
 
@@ -180,11 +182,11 @@ void ForceErrorMeter::step(std::uint16_t tick, double t, const PatchManager& pat
   st_.force_board_n.add(core::norm(board));
   st_.force_normal_err_n.add(std::abs(ref_n - pending_fn_));
   if (log_.is_open()) {
-    char buf[320];
-    std::snprintf(buf, sizeof buf, "%.6f,%u,%u,%u,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%s\n", t,
-                  static_cast<unsigned>(tick), static_cast<unsigned>(patches.patch_id()),
+    char buf[400];
+    std::snprintf(buf, sizeof buf, "%.6f,%u,%u,%u,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%s,%.7f,%.7f,%.7f\n", t,
+                  static_cast<unsigned>(pending_tick_), static_cast<unsigned>(patches.patch_id()),
                   static_cast<unsigned>(patches.board_face()), board.x, board.y, board.z, pending_fn_, r.x, r.y, r.z,
-                  ref_n, event_);
+                  ref_n, event_, pending_point_.x, pending_point_.y, pending_point_.z);
     log_ << buf;
     event_ = "";
   }

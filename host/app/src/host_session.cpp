@@ -66,6 +66,9 @@ struct HostSession::Impl final : BoardListener {
     for (std::size_t i = 0; i < physics.object_count(); ++i) views.push_back(physics.positions(i));
     search.build(scene, views);
     patches.on_download([this](DownloadKind k, std::uint8_t id) { meter.on_download(k, id); });
+    if (opt.force_report_rate > 0) {
+      link.write_at_handshake(hp::Register::kForceReportRate, static_cast<std::uint32_t>(opt.force_report_rate));
+    }
     st.faces_start = st.faces_now = total_faces(scene);
     st.nodes_start = st.nodes_now = total_nodes(scene);
   }
@@ -132,7 +135,7 @@ struct HostSession::Impl final : BoardListener {
   }
 
   void on_force_report(const hp::ForceReport& fr) override {
-    meter.on_force(fr, patches.has_patch());
+    meter.on_force(fr, patches.has_patch(), tool_point);
     feed.force(fr, clock.now());
   }
 

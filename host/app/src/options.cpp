@@ -22,7 +22,7 @@ std::string usage() {
   return "usage: hapticsim [--scene FILE] --bus socketcand://127.0.0.1:PORT/CHANNEL | socketcan://IFACE\n"
          "       [--profile fd|classic] [--tool NAME] [--seconds S] [--ring-rate HZ] [--approach M]\n"
          "       [--handshake-timeout S] [--dds] [--dds-config FILE] [--dds-domain N] [--summary-json FILE] [--force-log FILE.csv]\n"
-         "       [--progress]\n"
+         "       [--force-report-rate HZ] [--progress]\n"
          "       hapticsim --scene FILE --suggest-contact [--contact-kind face|node|edge]\n"
          "                 (prints x,y,z of a surface point to press: inside a face (default), on a node, mid-edge)\n";
 }
@@ -45,6 +45,7 @@ Options parse_options(const std::vector<std::string>& args) {
     else if (a == "--handshake-timeout") o.handshake_timeout = number(a, value(), 0.1, 600);
     else if (a == "--ring-rate") o.ring_rate = number(a, value(), 1, 1000);
     else if (a == "--approach") o.approach = number(a, value(), 0, 0.1);
+    else if (a == "--force-report-rate") o.force_report_rate = number(a, value(), 1, 1000);
     else if (a == "--dds") o.dds = true;
     else if (a == "--dds-config") { o.dds_config = value(); o.dds = true; }
     else if (a == "--dds-domain") o.dds_domain = static_cast<unsigned>(number(a, value(), 0, 230));

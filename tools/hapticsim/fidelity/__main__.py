@@ -38,17 +38,13 @@ def contact_point(scene: Path, kind: str) -> str:
     return r.stdout.strip()
 
 
-def reference_split(rec: Recording, truth: np.ndarray, peak: float) -> tuple[float, float]:
-    """rms of (host reference - truth) and (board - host reference) over the force log's aligned samples, %."""
-    if rec.host_reference.shape[0] == 0 or peak <= 0:
+def reference_split(rec: Recording, truth: np.ndarray, keep: np.ndarray, peak: float) -> tuple[float, float]:
+    """rms of (host reference - truth) and (board - host reference) over the samples compared, % of the peak."""
+    if peak <= 0 or not keep.any():
         return math.nan, math.nan
-    index = {int(t) & 0xFFFF: i for i, t in enumerate(rec.tick)}
-    rows = [(index[int(r[0]) & 0xFFFF], r) for r in rec.host_reference if int(r[0]) & 0xFFFF in index]
-    if not rows:
-        return math.nan, math.nan
-    tr = np.array([truth[i] for i, _ in rows])
-    board = np.array([r[1:4] for _, r in rows])
-    ref = np.array([r[4:7] for _, r in rows])
+    tr = truth[keep]
+    board = rec.host_reference[keep, 1:4]
+    ref = rec.host_reference[keep, 4:7]
     a = np.linalg.norm(ref - tr, axis=1)
     b = np.linalg.norm(board - ref, axis=1)
     return 100.0 * float(np.sqrt(np.mean(a * a))) / peak, 100.0 * float(np.sqrt(np.mean(b * b))) / peak
@@ -88,7 +84,7 @@ def plot(out: Path, name: str, rec: Recording, truth: np.ndarray, keep: np.ndarr
     for k in np.nonzero(np.diff(rec.patch_id[keep]) != 0)[0]:
         ax[1].axvline(t[k + 1], color="0.6", lw=0.6, ls="--")
     ax[1].set_ylabel("|F_board - F_truth| (N)")
-    ax[1].set_xlabel("device time (s); dashed: patch swaps")
+    ax[1].set_xlabel("host time (s); dashed: patch swaps")
     fig.tight_layout()
     p = out / (name.replace(" ", "_").replace("/", "_") + ".png")
     fig.savefig(p, dpi=110)
@@ -96,13 +92,14 @@ def plot(out: Path, name: str, rec: Recording, truth: np.ndarray, keep: np.ndarr
     return p
 
 
-def run_one(case: Case, technique: str, device: str, out: Path) -> dict[str, object]:
+def run_one(case: Case, technique: str, device: str, out: Path, host_args: tuple[str, ...] = ()) -> dict[str, object]:
     work = out / "runs" / f"{case.name.replace(' ', '_')}_{technique}_{device}"
     scene = scene_variant(case, technique, work / "scene")
-    rec = run_case(scene, case.scenario, contact_point(scene, case.contact_kind), case.seconds, work, device)
+    rec = run_case(scene, case.scenario, contact_point(scene, case.contact_kind), case.seconds, work, device,
+                   host_args)
     keep = np.ones(len(rec.t), dtype=bool)
-    if rec.first_cut_tick is not None:
-        keep &= (rec.tick & 0xFFFF) < rec.first_cut_tick
+    if rec.first_cut_row is not None:
+        keep[rec.first_cut_row:] = False
     t0 = time.monotonic()
     truth, truth_contact = truth_forces(scene, technique, rec.t[keep], rec.points[keep], work=work)
     truth_s = time.monotonic() - t0
@@ -112,7 +109,7 @@ def run_one(case: Case, technique: str, device: str, out: Path) -> dict[str, obj
     tc[keep] = truth_contact
     f = fidelity(rec.force[keep], truth, rec.contact[keep], truth_contact, rec.points[keep], rec.patch_id[keep],
                  rec.face[keep])
-    ref_truth, board_ref = reference_split(rec, full_truth, f.peak_n)
+    ref_truth, board_ref = reference_split(rec, full_truth, keep, f.peak_n)
     png = plot(out, f"{case.name} - {technique} - {device}", rec, full_truth, keep)
     return {"case": case, "technique": technique, "device": device, "fid": f, "rec": rec, "png": png,
             "ref_truth": ref_truth, "board_ref": board_ref, "truth_s": truth_s}
@@ -152,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--techniques", default=",".join(TECHNIQUES), help="comma-separated (default all three)")
     ap.add_argument("--devices", default="emulator", help="comma-separated devices (default emulator)")
     ap.add_argument("--out", type=Path, default=repo_root() / "build" / "fidelity", help="report folder")
+    ap.add_argument("--host-args", default="", help="extra host options, space-separated (e.g. '--ring-rate 1000')")
     a = ap.parse_args(argv)
     techniques = [t for t in a.techniques.split(",") if t]
     for t in techniques:
@@ -180,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
                 k += 1
                 print(f"[{k}/{total}] {case.name} / {technique} / {device} ...", flush=True)
                 try:
-                    r = run_one(case, technique, device, a.out)
+                    r = run_one(case, technique, device, a.out, tuple(a.host_args.split()))
                     f: Fidelity = r["fid"]  # type: ignore[assignment]
                     print(f"    rms {f.rms_pct:.2f} % max {f.max_pct:.2f} % of peak {f.peak_n:.4f} N, "
                           f"truth {r['truth_s']:.1f} s", flush=True)
@@ -188,8 +186,9 @@ def main(argv: list[str] | None = None) -> int:
                     r = {"case": case, "technique": technique, "device": device, "error": str(e)[:200]}
                     print(f"    failed: {e}", flush=True)
                 rows.append(r)
+    cmd = " ".join(["python -m hapticsim.fidelity", *(argv if argv is not None else sys.argv[1:])])
     lines = ["# Fidelity: the force at the hand against the full-mesh truth", "",
-             "`python -m hapticsim.fidelity" + (" --quick" if a.quick else "") + "`; errors in % of each run's peak "
+             f"`{cmd}`; errors in % of each run's peak "
              "truth force; steps beyond the truth's own step; energy: sum F . dx over the closed path (> 0: the "
              "rendering gave the hand energy).", "", *table(rows), ""]
     for c in chosen:

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "hapticsim/app/capabilities.hpp"
 #include "hapticsim/app/run_stats.hpp"
@@ -45,6 +46,10 @@ class BoardLink {
  public:
   BoardLink(transport::Transport& bus, protocol::Profile profile, const Requirements& req, std::string scene_file,
             std::string bus_name, double handshake_timeout_s, const SessionClock& clock, RunStats& st);
+
+  // A register to write after every handshake, before the board is armed (the technique register is always
+  // written). A refusal is logged; the run goes on with the board's value.
+  void write_at_handshake(protocol::Register reg, std::uint32_t value) { extra_writes_.push_back({reg, value}); }
 
   // Encodes and sends `m`; false when the codec or the transport refused it (the rest of the transfer is not sent).
   template <typename Msg>
@@ -120,6 +125,11 @@ class BoardLink {
   std::uint16_t board_faults_ = 0;
   protocol::BoardState board_state_ = protocol::BoardState::kBoot;
   std::string last_logged_;
+  struct Write {
+    protocol::Register reg;
+    std::uint32_t value;
+  };
+  std::vector<Write> extra_writes_;
 };
 
 }  // namespace hapticsim::app

@@ -41,7 +41,8 @@ class ForceErrorMeter {
   void on_download(DownloadKind kind, std::uint8_t patch_id);
   void on_face_changed();
   void on_patch_state_of(std::uint8_t patch_id);  // a patch_state of this patch arrived
-  void on_force(const protocol::ForceReport& fr, bool have_patch);
+  // A force report; `tool_point`: the driven tool's latest sample (m), logged with it.
+  void on_force(const protocol::ForceReport& fr, bool have_patch, const mesh::Vec3d& tool_point);
 
   // One reference step at board tick `tick` (the patch state just propagated) and, when the board's report of
   // that tick waits, one error sample. `positions`: the host physics of the patch's object.
@@ -73,6 +74,7 @@ class ForceErrorMeter {
   std::uint8_t pending_flags_ = 0;
   std::array<double, 3> pending_f_{};
   double pending_fn_ = 0;
+  mesh::Vec3d pending_point_{};
   Held ref_held_{};
 
   bool handoff_pending_ = false, handoff_running_ = false;

@@ -17,6 +17,7 @@ struct Options {
   double handshake_timeout = 5.0;   // s without an identity reply before giving up
   double ring_rate = 50.0;          // Hz of ring updates while in contact
   double approach = 0.006;          // m: a face this close ahead of the tool point gets its patch downloaded
+  double force_report_rate = 0;     // Hz written to the board's force_report_rate register; 0: the board's own
   bool dds = false;                 // publish on Cyclone DDS (also implied by --dds-config)
   std::string dds_config;           // file with the Cyclone XML (the lab configuration)
   unsigned dds_domain = 0;          // DDS domain id (tests use their own)
