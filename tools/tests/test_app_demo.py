@@ -27,9 +27,12 @@ def test_short_demo_prints_the_summary(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stdout + r.stderr
     for want in ("== summary ==", "rates: board loop", "latency tool sample -> ring update: p50",
                  "bus load:", "force error |F_board - F_ref|", "F_ref: the whole mesh", "cuts:",
-                 "plots: none", "emulator done"):
+                 "plots: none", "emulator done", "force against the truth (whole mesh converged"):
         assert want in r.stdout, r.stdout
     assert (tmp_path / "summary.json").is_file()
+    # The figure against the truth is computed (samples before the first cut), not just announced.
+    line = next(ln for ln in r.stdout.splitlines() if ln.startswith("force against the truth"))
+    assert " % of the peak " in line and "samples" in line, line
 
 
 def test_ctrl_c_stops_every_part(tmp_path: Path) -> None:

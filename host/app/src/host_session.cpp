@@ -263,6 +263,7 @@ HostSession::HostSession(mesh::Scene scene, Options options, transport::Transpor
   e += im.feed.on() ? ", DDS" : ", no DDS";
   im.enabled = e;
   im.st.enabled = e;
+  if (!im.scene.tools.empty()) im.st.technique = im.scene.tools[im.req.tool].technique;
 }
 
 HostSession::~HostSession() = default;

@@ -54,7 +54,7 @@ std::string summary_json(const RunStats& s) {
   const double loop = s.last_tick_wall > s.first_tick_wall ? static_cast<double>(s.last_tick - s.first_tick) / (s.last_tick_wall - s.first_tick_wall) : 0;
   const double stream = s.patch_last_wall > s.patch_first_wall ? static_cast<double>(s.patch_updates - 1) / (s.patch_last_wall - s.patch_first_wall) : 0;
   std::ostringstream o;
-  o << "{\"wall_s\": " << s.wall_s << ", \"board_loop_hz\": " << loop << ", \"state_stream_hz\": " << stream
+  o << "{\"wall_s\": " << s.wall_s << ", \"technique\": \"" << s.technique << "\"" << ", \"board_loop_hz\": " << loop << ", \"state_stream_hz\": " << stream
     << ", \"propagation_hz\": " << static_cast<double>(s.propagation_steps) / w
     << ", \"latency_p50_ms\": " << s.latency_ms.percentile(50) << ", \"latency_p99_ms\": " << s.latency_ms.percentile(99)
     << ", \"latency_samples\": " << s.latency_ms.size() << ", \"bus_load\": " << s.bus_time_s / w

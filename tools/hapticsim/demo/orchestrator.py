@@ -164,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"virtual bus on 127.0.0.1:{vbus.port}, output in {out}", flush=True)
             host_args = [str(host_bin), "--scene", str(scene), "--bus", url, "--seconds", f"{args.seconds + 60.0:g}",
                          "--handshake-timeout", "20", "--summary-json", str(summary_path),
-                         "--force-log", str(out / "force.csv")]
+                         "--force-log", str(out / "force.csv"), "--force-report-rate", "1000"]
             if not args.quiet:
                 host_args.append("--progress")
             if not args.no_dds:
@@ -237,6 +237,10 @@ def main(argv: list[str] | None = None) -> int:
         plots = sorted(str(p) for p in (out / "report").glob("*.png")) if rep.returncode == 0 else []
         if rep.returncode != 0:
             print(f"report failed: {rep.stderr.strip()[-500:]}")
+    if summary is not None:
+        from hapticsim.fidelity.summary import truth_summary
+
+        print(truth_summary(scene, out / "force.csv", str(summary.get("technique", "")), out / "truth"))
     print("plots: " + (", ".join(plots) if plots else "none"))
     device_logs = "emulator.log, emulator.csv" if emu is not None else "board-logs/"
     print(f"logs: {out}/host.log, {device_logs}, force.csv" + (", run.jsonl" if record else ""))

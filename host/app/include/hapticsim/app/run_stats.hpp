@@ -57,6 +57,7 @@ struct RunStats {
   Samples handoff_step_n;               // |force after - before| at each hand-off (N)
   std::string identity;
   std::string enabled;
+  std::string technique;  // the driven tool's (sticky_node, shrink_face, push_face; empty without tools)
 };
 
 }  // namespace hapticsim::app
