@@ -135,10 +135,12 @@ void BusEndpoint::dispatch(std::uint16_t id, std::span<const std::uint8_t> in, F
         on_patch(sink, ctx);
         return;
       }
-      if (e == p::Error::kNonFinite || e == p::Error::kBadCount || e == p::Error::kBadFlags) {
+      if (e == p::Error::kNonFinite || e == p::Error::kBadCount || e == p::Error::kBadFlags ||
+          e == p::Error::kOutOfRange) {
         // The transfer arrived intact (its CRC matched) but its content is invalid: that is a bad patch, not
         // line noise, and the host is told so (no element index: the decoder stops at the first bad field).
         ++counters_.rx_errors;
+        if (e == p::Error::kOutOfRange) ++counters_.rx_out_of_spec;
         if (engine_ != nullptr) patch_fault(-1, sink, ctx);
         return;
       }
@@ -193,6 +195,7 @@ void BusEndpoint::dispatch(std::uint16_t id, std::span<const std::uint8_t> in, F
   }
   if (e != p::Error::kOk) {
     ++counters_.rx_errors;
+    if (e == p::Error::kOutOfRange) ++counters_.rx_out_of_spec;
     return;
   }
   ++counters_.rx_frames;

@@ -8,11 +8,15 @@
 //                   register_read/write  -> register_reply
 //                   patch_download       multi-frame; validated into the engine's back buffer, swapped at the next
 //                                        tick; a bad patch -> fault patch_invalid with the element index in detail
-//                   ring_update          ring node positions of the running patch
+//                   ring_update          ring node positions of the running patch; a ring_update out of spec
+//                                        (shift > 12, reserved bits or -128 delta, beyond the ring capacity) is
+//                                        rejected by the decoder and never moves a node
 //                   identity_request     -> identity; clears latched faults like clear_fault (never the watchdog
 //                                        latch) and does NOT feed the watchdog: a host that only handshakes is
 //                                        not driving the board
 //   board -> host   heartbeat_board, fault, contact_event, cut_event, tool_state, force_report, patch_state
+// Every decoder checks every field against the spec (protocol/README.md, wire rules): a frame out of spec is
+// counted in rx_errors (and rx_out_of_spec) and dropped whole, so the board keeps its last good patch and ring.
 // Only a message that decodes without error feeds the watchdog (a babbling or corrupted bus must not keep it
 // alive); only `command arm` re-arms it after an expiry.
 //
@@ -40,7 +44,9 @@ using FrameSink = void (*)(void* ctx, const protocol::Frame& f);
 
 struct BusCounters {
   std::uint32_t rx_frames = 0;   // decoded without error
-  std::uint32_t rx_errors = 0;   // failed to decode (bad length, enum, flags, unknown id)
+  std::uint32_t rx_errors = 0;   // failed to decode (bad length, enum, flags, unknown id, out of spec)
+  std::uint32_t rx_out_of_spec = 0;  // of rx_errors: a field outside its spec `valid` rule (out_of_range); the
+                                     // frame was not applied (heartbeat_board reports them in rx_errors)
   std::uint32_t rx_ignored = 0;  // valid ids this endpoint does not handle (multi-frame patch traffic, ...)
   std::uint32_t tx_frames = 0;
   std::uint32_t tx_dropped = 0;  // reported by the board when its Tx queue was full

@@ -36,8 +36,13 @@ def _py_type(spec: Spec, f: Field) -> tuple[str, str]:
 
 def _layout(spec: Spec, f: Field) -> str:
     of = pascal(f.of) if f.of else "None"
+    valid = ""
+    if f.valid is not None:
+        v = f.valid
+        valid = (f", Valid({v.lo}, {v.hi}, {tuple(v.excluded)!r}, {tuple(v.also)!r}, {tuple(v.bits)!r}, "
+                 f"{v.text!r})")
     return (f"FieldSpec({f.name!r}, {f.type!r}, {f.base!r}, {f.count}, {f.scale!r}, {of}, "
-            f"{f.count_field!r}, {f.max}, {f.if_feature!r}, {f.is_count!r})")
+            f"{f.count_field!r}, {f.max}, {f.if_feature!r}, {f.is_count!r}{valid})")
 
 
 def emit(spec: Spec) -> str:
@@ -46,7 +51,7 @@ def emit(spec: Spec) -> str:
          "import enum",
          "from dataclasses import dataclass, field",
          "from typing import ClassVar, NamedTuple, Optional\n",
-         "from hapticsim.protocol.wire import FieldSpec\n",
+         "from hapticsim.protocol.wire import FieldSpec, Valid\n",
          f"PROTOCOL_VERSION = ({spec.version[0]}, {spec.version[1]})",
          "CAPACITIES: dict[str, int] = {" + ", ".join(f"{k!r}: {v}" for k, v in spec.capacities.items()) + "}\n"]
     for e in spec.enums.values():
@@ -161,6 +166,9 @@ def emit(spec: Spec) -> str:
             o.append(f"    SATURATION: ClassVar[Optional[tuple[int, int]]] = ({m.saturation_offset}, {1 << (bit % 8)})")
         else:
             o.append("    SATURATION: ClassVar[Optional[tuple[int, int]]] = None")
+        spans = tuple((sp.first, sp.array, sp.within) for sp in m.spans)
+        o.append("    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.")
+        o.append(f"    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = {spans!r}")
         o.append("    LAYOUT: ClassVar[tuple[FieldSpec, ...]]")
         for f in m.fields:
             if f.is_count:

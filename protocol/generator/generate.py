@@ -49,6 +49,8 @@ def _range(f) -> str:  # type: ignore[no-untyped-def]
         return "finite"
     if f.type in ("enum", "flags", "array"):
         return ""
+    if f.valid is not None:
+        return f.valid.text
     lo, hi = INT_RANGE[f.base]
     return f"{lo} .. {hi}"
 
@@ -98,6 +100,9 @@ def readme_blocks(spec: Spec) -> dict[str, str]:
             if f.is_count:
                 note = "count of the following array. " + note
             fl.append(f"| {i} | `{f.name}` | {_type_text(f)} | {f.unit} | {res} | {_range(f)} | {note} |")
+        for sp in m.spans:
+            cf = next(x.count_field for x in m.fields if x.name == sp.array)
+            fl.append(f"\nIndices: `{sp.first} + {cf} <= {sp.within}` ({sp.within_name}), else `out_of_range`.")
         fl.append("")
     for st in spec.structs.values():
         fl.append(f"#### struct `{st.name}` ({st.size} B)\n")

@@ -65,6 +65,48 @@ class Flags:
 
 
 @dataclass
+class Valid:
+    """The values an integer field may hold beyond its wire type (spec: `valid`). A value is valid when it is one of
+    `also` (sentinels such as 255 = none), or when it lies in [lo, hi], is not one of `excluded` and, if `bits`
+    splits the byte into subfields, sets no bit outside them and keeps each subfield within its max."""
+    lo: int
+    hi: int
+    excluded: list[int] = field(default_factory=list)
+    also: list[int] = field(default_factory=list)
+    bits: list[tuple[str, int, int, int]] = field(default_factory=list)  # (name, lowest bit, width, max)
+    text: str = ""  # the rule in words, for the README and error messages
+
+    @property
+    def bits_mask(self) -> int:
+        m = 0
+        for _, lo, width, _mx in self.bits:
+            m |= ((1 << width) - 1) << lo
+        return m
+
+    def ok(self, v: int) -> bool:
+        if v in self.also:
+            return True
+        if not self.lo <= v <= self.hi or v in self.excluded:
+            return False
+        if self.bits:
+            if v & ~self.bits_mask:
+                return False
+            for _, lo, width, mx in self.bits:
+                if (v >> lo) & ((1 << width) - 1) > mx:
+                    return False
+        return True
+
+
+@dataclass
+class Span:
+    """Message-level index rule (spec: `spans`): first + len(array) <= within, the capacity the indices address."""
+    first: str
+    array: str
+    within: int
+    within_name: str
+
+
+@dataclass
 class Field:
     name: str
     type: str  # scalar name, "fixed", "enum", "flags", "array"
@@ -81,6 +123,7 @@ class Field:
     # A plain u8 on the wire whose values are named by an enum (`names: register`): every value decodes, so a
     # receiver can answer "unknown" instead of failing to decode; the enum stays the source of names and ids.
     names: str = ""
+    valid: Valid | None = None
 
     @property
     def wire_size(self) -> int:
@@ -112,6 +155,7 @@ class Message:
     min_size: int = 0
     max_size: int = 0
     saturation_offset: int = -1
+    spans: list[Span] = field(default_factory=list)
 
 
 @dataclass
@@ -228,7 +272,65 @@ def _parse_field(raw: Any, where: str, spec: Spec) -> Field:
         f.base = "u8"
     else:
         raise SpecError(f"{where}: type {t!r} expected one of {sorted(SCALAR_SIZE)} fixed enum flags array")
+    if "valid" in raw:
+        f.valid = _parse_valid(raw["valid"], f, where, spec)
     return f
+
+
+def _capacity_sum(x: Any, where: str, spec: Spec) -> tuple[int, str]:
+    """A capacity name, a list of them (summed) or an integer."""
+    names = x if isinstance(x, list) else [x]
+    total = 0
+    for n in names:
+        if isinstance(n, int):
+            total += n
+        else:
+            _need(n in spec.capacities, where, f"{n!r} is not a capacity (have {sorted(spec.capacities)})")
+            total += spec.capacities[n]
+    return total, " + ".join(str(n) for n in names)
+
+
+def _parse_valid(raw: Any, f: Field, where: str, spec: Spec) -> Valid:
+    _need(isinstance(raw, dict), where, f"valid {raw!r} expected a mapping")
+    _need(f.type in SCALAR_SIZE and f.base != "f32" and not f.names, where,
+          "valid applies to plain integer fields only")
+    keys = set(raw) - {"min", "max", "below", "not", "or", "bits"}
+    _need(not keys, where, f"valid keys {sorted(keys)} expected min, max, below, not, or, bits")
+    blo, bhi = INT_RANGE[f.base]
+    v = Valid(int(raw.get("min", blo)), int(raw.get("max", bhi)))
+    words = []
+    if "below" in raw:
+        _need("max" not in raw, where, "valid: below and max are exclusive")
+        cap, name = _capacity_sum(raw["below"], where, spec)
+        v.hi = cap - 1
+        words.append(f"< {name} ({cap})")
+    elif "min" in raw or "max" in raw:
+        words.append(f"{v.lo}..{v.hi}")
+    _need(blo <= v.lo <= v.hi <= bhi, where, f"valid range {v.lo}..{v.hi} outside {f.base} {blo}..{bhi}")
+    v.excluded = [int(x) for x in raw.get("not", [])]
+    v.also = [int(x) for x in raw.get("or", [])]
+    for x in v.excluded + v.also:
+        _need(blo <= x <= bhi, where, f"valid value {x} outside {f.base}")
+    if v.excluded:
+        words.append("never " + ", ".join(str(x) for x in v.excluded))
+    for name, b in (raw.get("bits") or {}).items():
+        _need(isinstance(b, dict) and "at" in b, where, f"valid.bits.{name} expected {{at: bit or [lo, hi], max: n}}")
+        at = b["at"] if isinstance(b["at"], list) else [b["at"], b["at"]]
+        lo, hi = int(at[0]), int(at[1])
+        _need(0 <= lo <= hi < SCALAR_SIZE[f.base] * 8, where, f"valid.bits.{name} bits {lo}..{hi} outside the field")
+        width = hi - lo + 1
+        mx = int(b.get("max", (1 << width) - 1))
+        _need(0 <= mx < (1 << width), where, f"valid.bits.{name} max {mx} does not fit {width} bits")
+        _need(not v.bits_mask & (((1 << width) - 1) << lo), where, f"valid.bits.{name} overlaps another subfield")
+        v.bits.append((str(name), lo, width, mx))
+        words.append(f"bits {lo}-{hi} {name}" + (f" 0..{mx}" if mx != (1 << width) - 1 else "") if width > 1
+                     else f"bit {lo} {name}")
+    if v.bits:
+        words.append("other bits 0")
+    if v.also:
+        words.append("or " + ", ".join(str(x) for x in v.also))
+    v.text = ", ".join(words)
+    return v
 
 
 def _parse_board(raw: Any, p: str, spec: Spec) -> Board | None:
@@ -403,6 +505,18 @@ def load(path: Path) -> Spec:
             _need(msg.max_size <= FD_FRAME, where,
                   f"max size {msg.max_size} B does not fit one CAN FD frame (64 B); mark it multi_frame")
         _need(msg.max_size <= 0xFFFF, where, f"max size {msg.max_size} exceeds the 16-bit transfer length")
+        for si, sp in enumerate(m.get("spans", []) or []):
+            sw = f"{where}.spans[{si}]"
+            _need(isinstance(sp, dict) and set(sp) == {"first", "array", "within"}, sw,
+                  "expected {first: field, array: field, within: capacity}")
+            _need(sp["first"] in names and msg.fields[names.index(sp["first"])].type == "u8", sw,
+                  f"first {sp['first']!r} must be a u8 field")
+            _need(sp["array"] in names and msg.fields[names.index(sp["array"])].type == "array", sw,
+                  f"array {sp['array']!r} must be an array field")
+            cap, cname = _capacity_sum(sp["within"], sw, spec)
+            _need(msg.fields[names.index(sp["array"])].max <= cap, sw,
+                  f"array {sp['array']!r} holds more elements than {cname} ({cap})")
+            msg.spans.append(Span(str(sp["first"]), str(sp["array"]), cap, cname))
         spec.messages.append(msg)
     spec.messages.sort(key=lambda x: x.id)
     for name, pr in raw.get("profiles", {}).items():

@@ -9,6 +9,11 @@
 # and unknown bits; an identifier a receiver must be able to answer "unknown" to is a plain u8 instead, with
 # `names: <enum>` naming its known values (register ids, command ops). Arrays are preceded by their count field. Fields with `if_feature` are present only when
 # that bit is set in the message's `features` field ("a patch without cutting carries no cut fields").
+# `valid` narrows an integer field to the values the spec allows: {min, max} or {below: capacity (or a list of
+# capacities, summed)}, `not` (reserved values), `or` (sentinels such as 255 = none) and `bits` (subfields of the
+# byte, each {at: bit or [lo, hi], max}; every other bit must be 0). A message's `spans` say that the indices an
+# array addresses stay inside a capacity: first + len(array) <= within. Both codecs reject a value outside these
+# rules with out_of_range, on decode and on encode.
 
 # 2.0: reg and op are plain u8 ids, command/command_reply added, patch_node carries its home spring.
 # 2.1: the board's contract (state machine, commands, fault classes, register access by state) is part of the spec;
@@ -153,7 +158,7 @@ structs:
   node_delta:
     doc: "Displacement of a node from its home position, block-scaled: LSB = 10 um * 2^shift (shift from the message's `scale`)."
     fields:
-      - {name: d, type: i8, count: 3, unit: LSB, doc: "x, y, z; -128 is never sent"}
+      - {name: d, type: i8, count: 3, unit: LSB, valid: {not: [-128]}, doc: "x, y, z; -128 is reserved (never sent)"}
   patch_node:
     fields:
       - {name: pos, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "position relative to the patch origin"}
@@ -163,14 +168,16 @@ structs:
       - {name: home_k_d, type: f32, unit: N*s/m, doc: "damping constant of the node's home spring [0044], >= 0"}
   patch_spring:
     fields:
-      - {name: a, type: u8, doc: "node index"}
-      - {name: b, type: u8, doc: "node index != a; indices >= node_count name ring nodes (index - node_count)"}
+      - {name: a, type: u8, valid: {below: [patch_nodes, patch_ring]}, doc: "node index"}
+      - {name: b, type: u8, valid: {below: [patch_nodes, patch_ring]},
+         doc: "node index != a; indices >= node_count name ring nodes (index - node_count)"}
       - {name: k_s, type: f32, unit: N/m, doc: "spring constant"}
       - {name: k_d, type: f32, unit: N*s/m, doc: "damping constant"}
       - {name: rest, type: fixed, base: u16, scale: 1.0e-5, unit: m, doc: "rest length, 0..0.655 m"}
   patch_face:
     fields:
-      - {name: n, type: u8, count: 3, doc: "node indices, counter-clockwise seen from outside"}
+      - {name: n, type: u8, count: 3, valid: {below: [patch_nodes, patch_ring]},
+         doc: "node indices (as in patch_spring: >= node_count name ring nodes), counter-clockwise seen from outside"}
   ring_node:
     fields:
       - {name: node, type: u8, doc: "global-to-patch link: index of the ring node in the host's ring ordering"}
@@ -239,7 +246,7 @@ messages:
     doc: The haptic force commanded to the motors.
     saturation_flag: {field: flags, bit: saturated}
     fields:
-      - {name: tool, type: u8}
+      - {name: tool, type: u8, valid: {max: 1}, doc: "0, or 1 with second_tool"}
       - {name: flags, type: flags, of: tool_flags}
       - {name: tick, type: u16, unit: tick}
       - {name: force, type: fixed, base: i16, scale: 1.0e-3, unit: N, count: 3, doc: "feedback force on the hand"}
@@ -250,7 +257,7 @@ messages:
     doc: Tool point and axis from the encoders, per tool.
     saturation_flag: {field: flags, bit: saturated}
     fields:
-      - {name: tool, type: u8, doc: "0, or 1 with second_tool"}
+      - {name: tool, type: u8, valid: {max: 1}, doc: "0, or 1 with second_tool"}
       - {name: flags, type: flags, of: tool_flags}
       - {name: tick, type: u32, unit: tick, doc: "board tick of the encoder sample"}
       - {name: point, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "tool point, workspace frame"}
@@ -265,9 +272,11 @@ messages:
       - {name: seq, type: u8, doc: "update number; all slices of one update share it"}
       - {name: tick, type: u16, unit: tick, doc: "low 16 bits of the board tick"}
       - {name: first_node, type: u8, doc: "patch index of nodes[0]"}
-      - {name: scale, type: u8, doc: "bits 0-3: shift (LSB = 10 um * 2^shift, 0..12); bit 7: saturated"}
+      - {name: scale, type: u8, valid: &node_scale {bits: {shift: {at: [0, 3], max: 12}, saturated: {at: 7}}},
+         doc: "bits 0-3: shift (LSB = 10 um * 2^shift, 0..12); bit 7: saturated; bits 4-6 reserved (0)"}
       - {name: count, type: u8, doc: "nodes in this slice"}
       - {name: nodes, type: array, of: node_delta, count_field: count, max: stream_nodes}
+    spans: [{first: first_node, array: nodes, within: patch_nodes}]
   - name: ring_update
     id: 0x060
     dir: h2b
@@ -276,18 +285,19 @@ messages:
       - {name: patch_id, type: u8}
       - {name: seq, type: u8}
       - {name: first_node, type: u8, doc: "ring index of nodes[0]"}
-      - {name: scale, type: u8, doc: "as in patch_state"}
+      - {name: scale, type: u8, valid: *node_scale, doc: "as in patch_state"}
       - {name: count, type: u8}
       - {name: nodes, type: array, of: node_delta, count_field: count, max: stream_nodes}
+    spans: [{first: first_node, array: nodes, within: patch_ring}]
   - name: contact_event
     id: 0x070
     dir: b2h
     doc: Contact state changes found by the board's fast loop (block 540 follows the face inside the patch).
     fields:
       - {name: kind, type: enum, of: contact_kind}
-      - {name: tool, type: u8}
+      - {name: tool, type: u8, valid: {max: 1}, doc: "0, or 1 with second_tool"}
       - {name: patch_id, type: u8}
-      - {name: face, type: u8, doc: "patch face index now in contact (255 when lost or leaving)"}
+      - {name: face, type: u8, valid: {below: patch_faces, or: [255]}, doc: "patch face index now in contact (255 when lost or leaving)"}
       - {name: tick, type: u32, unit: tick}
   - name: cut_event
     id: 0x080
@@ -296,9 +306,9 @@ messages:
     saturation_flag: {field: flags, bit: saturated}
     fields:
       - {name: kind, type: enum, of: cut_kind}
-      - {name: tool, type: u8}
+      - {name: tool, type: u8, valid: {max: 1}, doc: "0, or 1 with second_tool"}
       - {name: patch_id, type: u8}
-      - {name: face, type: u8, doc: "face being cut (face_transition: the face entered)"}
+      - {name: face, type: u8, valid: {below: patch_faces, or: [255]}, doc: "face being cut (face_transition: the face entered; 255 none)"}
       - {name: flags, type: flags, of: tool_flags}
       - {name: tick, type: u16, unit: tick}
       - {name: point, type: fixed, base: i16, scale: 1.0e-5, unit: m, count: 3, doc: "cut point (transition point) relative to the patch origin"}
@@ -327,7 +337,7 @@ messages:
       - {name: features, type: flags, of: feature_bits, doc: "features this patch uses"}
       - {name: material, type: flags, of: material_flags}
       - {name: origin, type: f32, unit: m, count: 3, doc: "patch origin in the workspace frame"}
-      - {name: contact_face, type: u8, doc: "face index of the current contact face"}
+      - {name: contact_face, type: u8, valid: {below: patch_faces}, doc: "face index of the current contact face"}
       - {name: node_count, type: u8}
       - {name: spring_count, type: u8}
       - {name: face_count, type: u8}

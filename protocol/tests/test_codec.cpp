@@ -307,3 +307,114 @@ TEST(Codec, StreamsFitOneCanFdFrame) {
   EXPECT_GE(hp::kMaxPatchNodes, 32u);
   EXPECT_GE(hp::kMaxPatchSprings, 128u);
 }
+
+// Values the spec's `valid` rules exclude: a node-stream shift above 12, the reserved bits 4-6 of `scale`, the
+// reserved -128 delta, slices beyond the indices they address, a tool beyond 1, face indices beyond the capacity.
+// The decoder rejects each with out_of_range and the encoder refuses to send it.
+TEST(Codec, OutOfSpecValuesAreRejectedBothWays) {
+  hp::RingUpdate ring{};
+  ring.patch_id = 1;
+  ring.first_node = 0;
+  ring.count = 2;
+  ring.scale = 3;
+  ring.nodes[0].d = {10, -20, 30};
+  ring.nodes[1].d = {-127, 127, 0};
+  std::array<std::uint8_t, 64> good{};
+  const hp::EncodeResult enc = hp::encode(ring, good);
+  ASSERT_EQ(enc.error, hp::Error::kOk);
+  // The encoded ring_update with byte `at` replaced by `value`, decoded.
+  const auto decode_with = [&](std::size_t at, std::uint8_t value) {
+    std::array<std::uint8_t, 64> b = good;
+    b[at] = value;
+    hp::RingUpdate back{};
+    return hp::decode(std::span<const std::uint8_t>(b.data(), enc.size), back);
+  };
+  constexpr std::size_t kFirst = 2, kScale = 3, kDelta0 = 5;  // byte offsets in ring_update
+  for (std::uint8_t scale : {std::uint8_t{13}, std::uint8_t{14}, std::uint8_t{15}, std::uint8_t{0x8D},
+                             std::uint8_t{0x10}, std::uint8_t{0x40}}) {
+    EXPECT_EQ(decode_with(kScale, scale), hp::Error::kOutOfRange) << "scale " << int{scale};
+    hp::RingUpdate m = ring;
+    m.scale = scale;
+    std::array<std::uint8_t, 64> out{};
+    EXPECT_EQ(hp::encode(m, out).error, hp::Error::kOutOfRange) << "scale " << int{scale};
+  }
+  for (std::uint8_t scale : {std::uint8_t{0}, std::uint8_t{12}, std::uint8_t{0x8C}}) {
+    EXPECT_EQ(decode_with(kScale, scale), hp::Error::kOk) << "scale " << int{scale};
+  }
+  for (std::size_t c = 0; c < 6; ++c) {
+    EXPECT_EQ(decode_with(kDelta0 + c, 0x80), hp::Error::kOutOfRange) << "component " << c;  // -128
+  }
+  {
+    hp::RingUpdate m = ring;
+    m.nodes[1].d[2] = -128;
+    std::array<std::uint8_t, 64> out{};
+    EXPECT_EQ(hp::encode(m, out).error, hp::Error::kOutOfRange);
+  }
+  // Two entries from the last ring index run past the ring capacity; the last two fit.
+  EXPECT_EQ(decode_with(kFirst, static_cast<std::uint8_t>(hp::kMaxPatchRing - 1)), hp::Error::kOutOfRange);
+  EXPECT_EQ(decode_with(kFirst, static_cast<std::uint8_t>(hp::kMaxPatchRing - 2)), hp::Error::kOk);
+  {
+    hp::PatchState ps{};
+    ps.first_node = static_cast<std::uint8_t>(hp::kMaxPatchNodes);
+    ps.count = 1;
+    std::array<std::uint8_t, 64> out{};
+    EXPECT_EQ(hp::encode(ps, out).error, hp::Error::kOutOfRange);
+    ps.first_node = 0;
+    ps.scale = 13;
+    EXPECT_EQ(hp::encode(ps, out).error, hp::Error::kOutOfRange);
+  }
+  {
+    hp::ToolState ts{};
+    ts.tool = 2;
+    std::array<std::uint8_t, 64> out{};
+    EXPECT_EQ(hp::encode(ts, out).error, hp::Error::kOutOfRange);
+    ts.tool = 1;
+    const hp::EncodeResult r = hp::encode(ts, out);
+    ASSERT_EQ(r.error, hp::Error::kOk);
+    out[0] = 2;
+    hp::ToolState t2{};
+    EXPECT_EQ(hp::decode(std::span<const std::uint8_t>(out.data(), r.size), t2), hp::Error::kOutOfRange);
+  }
+  {
+    const hp::ContactEvent ce{hp::ContactKind::kContactMade, 0, 1, 255, 7};  // 255: no face
+    std::array<std::uint8_t, 64> out{};
+    const hp::EncodeResult r = hp::encode(ce, out);
+    ASSERT_EQ(r.error, hp::Error::kOk);
+    hp::ContactEvent c2{};
+    EXPECT_EQ(hp::decode(std::span<const std::uint8_t>(out.data(), r.size), c2), hp::Error::kOk);
+    out[3] = static_cast<std::uint8_t>(hp::kMaxPatchFaces);
+    EXPECT_EQ(hp::decode(std::span<const std::uint8_t>(out.data(), r.size), c2), hp::Error::kOutOfRange);
+  }
+}
+
+// A patch whose spring or face names a node beyond every capacity, or whose contact face is beyond the face
+// capacity, is out of spec as a whole.
+TEST(Codec, PatchIndicesBeyondTheCapacitiesAreRejected) {
+  hp::PatchDownload pd{};
+  pd.node_count = 3;
+  pd.face_count = 1;
+  pd.spring_count = 1;
+  for (auto& n : pd.nodes) n.mass = 0.01f;
+  pd.faces[0].n = {0, 1, 2};
+  pd.springs[0].a = 0;
+  pd.springs[0].b = 1;
+  std::vector<std::uint8_t> buf(hp::PatchDownload::kMaxSize);
+  ASSERT_EQ(hp::encode(pd, buf).error, hp::Error::kOk);
+  hp::PatchDownload bad = pd;
+  bad.springs[0].b = static_cast<std::uint8_t>(hp::kMaxPatchNodes + hp::kMaxPatchRing);
+  EXPECT_EQ(hp::encode(bad, buf).error, hp::Error::kOutOfRange);
+  bad = pd;
+  bad.faces[0].n[1] = static_cast<std::uint8_t>(hp::kMaxPatchNodes + hp::kMaxPatchRing);
+  EXPECT_EQ(hp::encode(bad, buf).error, hp::Error::kOutOfRange);
+  bad = pd;
+  bad.contact_face = static_cast<std::uint8_t>(hp::kMaxPatchFaces);
+  EXPECT_EQ(hp::encode(bad, buf).error, hp::Error::kOutOfRange);
+  // The same on decode: patch the encoded bytes (spring b sits after the fixed header and the three nodes).
+  const hp::EncodeResult r = hp::encode(pd, buf);
+  ASSERT_EQ(r.error, hp::Error::kOk);
+  const std::size_t spring_b = hp::PatchDownload::kMinSize + 3 * hp::PatchNode::kSize + 1;
+  ASSERT_EQ(buf.at(spring_b), 1);
+  buf.at(spring_b) = 200;
+  hp::PatchDownload back{};
+  EXPECT_EQ(hp::decode(std::span<const std::uint8_t>(buf.data(), r.size), back), hp::Error::kOutOfRange);
+}

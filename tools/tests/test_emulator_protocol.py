@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from hapticsim import protocol as P
+from hapticsim.protocol import node_stream
+from hapticsim.protocol.wire import fd_round_up
 from hapticsim.emulator.device import Device, DeviceConfig
 from hapticsim.emulator.host_stub import HostStub, patch_to_message
 from hapticsim.emulator.link import BusLink
@@ -286,7 +288,7 @@ def bad_patches() -> list[tuple[str, object, int]]:
     m.nodes[4].mass = 0.0
     cases.append(("zero mass", m, 4))
     m = patch_to_message(base, ORIGIN)
-    m.springs[3].b = 200
+    m.springs[3].b = 60  # inside the wire's index range, beyond this patch's nodes and ring
     cases.append(("spring index", m, 3))
     m = patch_to_message(base, ORIGIN)
     m.faces[2].n = (1, 1, 2)
@@ -395,6 +397,35 @@ def test_ring_update_beyond_the_ring_faults_with_the_index(fd_rig: Rig) -> None:
     fault = r.host.last(P.Fault)
     assert fault.raised & P.FaultBits.PATCH_INVALID and fault.detail == ring + 1
     assert r.device.state == State.FAULT and f"{ring} ring nodes" in r.device.last_reason
+
+
+# ring_update bytes: patch_id, seq, first_node, scale, count, then 3 int8 per node.
+OUT_OF_SPEC_RING = [("shift 13", 3, 13), ("shift 15", 3, 15), ("saturated shift 15", 3, 0x8F),
+                    ("reserved scale bit", 3, 0x12), ("-128 delta", 7, 0x80),
+                    ("beyond the ring capacity", 2, P.CAPACITIES["patch_ring"] - 1)]
+
+
+@pytest.mark.parametrize("name,at,value", OUT_OF_SPEC_RING, ids=[c[0] for c in OUT_OF_SPEC_RING])
+def test_out_of_spec_ring_update_is_counted_and_never_applied(fd_rig: Rig, name: str, at: int, value: int) -> None:
+    r = fd_rig.armed_with_patch()
+    assert r.device.loop is not None
+    ring = r.device.loop.x[r.device.ring_index].copy()
+    scale, nodes = node_stream.pack([(0.0, 0.0, -0.001), (0.0005, 0.0, 0.0)])
+    payload = P.encode_payload(P.RingUpdate(patch_id=1, first_node=0, scale=scale, nodes=nodes))[0]
+    good = payload + bytes(fd_round_up(len(payload)) - len(payload))  # one CAN FD frame with its zero padding
+    bad = bytearray(good)
+    bad[at] = value
+    errors = r.device.rx_errors
+    r.host.send_raw(P.RingUpdate.ID, bytes(bad))
+    r.step(1)
+    assert r.device.rx_errors == errors + 1 and r.device.rx_out_of_spec == 1
+    assert np.array_equal(r.device.loop.x[r.device.ring_index], ring)
+    assert r.device.state == State.READY
+    r.step(200)  # the heartbeat reports the rejection
+    assert r.host.last(P.HeartbeatBoard).rx_errors == r.device.rx_errors
+    r.host.send_raw(P.RingUpdate.ID, good)  # the next good update applies
+    r.step(1)
+    assert r.device.loop.x[r.device.ring_index[0], 2] == pytest.approx(ring[0, 2] - 0.001, abs=1e-5)
 
 
 def test_friction_patch_renders_a_tangential_force(fd_rig: Rig) -> None:

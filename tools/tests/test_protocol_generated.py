@@ -42,6 +42,11 @@ def test_generated_files_are_fresh(tmp_path: Path) -> None:
      "writable_in 'not_drivin' is not a state set"),
     (("feature: cutting, doc:", "feature: cuting, doc:"), "feature 'cuting' is not a feature_bits bit"),
     (("needs_reset: [stack_guard, self_test]", "needs_reset: [stack_guard, self_tests]"), "'self_tests' is not a bit"),
+    (("shift: {at: [0, 3], max: 12}", "shift: {at: [0, 3], max: 16}"), "max 16 does not fit 4 bits"),
+    (("saturated: {at: 7}", "saturated: {at: 3}"), "overlaps another subfield"),
+    (("valid: {not: [-128]}", "valid: {nott: [-128]}"), "valid keys ['nott']"),
+    (("valid: {max: 1}", "valid: {max: 300}"), "outside u8"),
+    (("within: patch_ring}", "within: patch_rings}"), "'patch_rings' is not a capacity"),
 ])
 def test_spec_errors_are_clear(tmp_path: Path, edit: tuple[str, str], needle: str) -> None:
     text = (ROOT / "protocol" / "spec" / "messages.yaml").read_text()

@@ -2,8 +2,11 @@
 // through the generated codec (multi-frame patch_download), frames out decoded with the same codec.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <span>
 #include <vector>
 
 #include "app/bus_endpoint.hpp"
@@ -129,6 +132,16 @@ struct Rig {
     ASSERT_TRUE(app.command(fw::Command::kArm));
   }
 };
+
+// A ring_update of ring entries first.. moved by d (m) from their download positions.
+p::RingUpdate ring_update(std::uint8_t patch_id, std::uint8_t first, std::span<const std::array<float, 3>> d) {
+  p::RingUpdate u{};
+  u.patch_id = patch_id;
+  u.first_node = first;
+  u.count = static_cast<std::uint8_t>(d.size());
+  u.scale = p::pack_node_deltas(d, std::span<p::NodeDelta>(u.nodes.data(), d.size()));
+  return u;
+}
 
 }  // namespace
 
@@ -314,7 +327,7 @@ TEST(PatchSession, BadPatchIsRefusedWithTheOffendingIndex) {
       {"negative home damping", [](p::PatchDownload& m) { m.nodes[6].home_k_d = -0.5f; }, 6},
       {"face index beyond the patch", [](p::PatchDownload& m) { m.faces[9].n[1] = 40; }, 9},
       {"degenerate face", [](p::PatchDownload& m) { m.faces[4].n[2] = m.faces[4].n[0]; }, 4},
-      {"contact face beyond the faces", [](p::PatchDownload& m) { m.contact_face = 200; }, 200},
+      {"contact face beyond the faces", [](p::PatchDownload& m) { m.contact_face = 40; }, 40},
       {"feature the image lacks", [](p::PatchDownload& m) { m.features |= p::feature_bits::kJaw; }, 255},
   };
   for (const Case& c : cases) {
@@ -382,12 +395,8 @@ TEST(PatchSession, RingUpdateMovesTheHeldNodes) {
   r.start();
   r.send(grid_patch(4));
   r.tick();
-  p::RingUpdate u{};
-  u.patch_id = 4;
-  u.first_node = 2;
-  u.count = 3;
-  std::array<float, 3> d[3] = {{0, 0, -0.001f}, {0, 0, -0.0012f}, {0, 0, 0.0005f}};
-  u.scale = p::pack_node_deltas(std::span<const std::array<float, 3>>(d, 3), std::span<p::NodeDelta>(u.nodes.data(), 3));
+  const std::array<float, 3> d[3] = {{0, 0, -0.001f}, {0, 0, -0.0012f}, {0, 0, 0.0005f}};
+  p::RingUpdate u = ring_update(4, 2, d);
   const float before = r.engine.patch().pos[9 + 3].z;
   r.send(u);
   EXPECT_NEAR(r.engine.patch().pos[9 + 3].z, before - 0.0012f, 1e-5f);
@@ -664,4 +673,60 @@ TEST(PatchSession, InvalidTickPeriodGivesNoForceUntilAValidOne) {
   }
   const hapticsim::core::Vec3<float> after = r.engine.step(r.tool, 1.0e-4f).force;
   EXPECT_NEAR(after.z, before.z, 1e-3f * before.z);
+}
+
+// A ring_update out of spec (a shift above 12, reserved scale bits, the reserved -128 delta, entries beyond the
+// ring capacity) is rejected by the decoder and counted; it moves no ring node and raises no fault, and the next
+// good update still applies.
+TEST(PatchSession, OutOfSpecRingUpdateIsCountedAndNeverApplied) {
+  Rig r;
+  r.start();
+  r.send(grid_patch(4));
+  r.tick();
+  const std::array<float, 3> d[2] = {{0, 0, -0.001f}, {0.0005f, 0, 0}};
+  const p::RingUpdate u = ring_update(4, 0, d);
+  std::array<std::uint8_t, 64> buf{};
+  const p::EncodeResult er = p::encode(u, buf);
+  ASSERT_EQ(er.error, p::Error::kOk);
+  const auto ring_pos = [&] {
+    std::array<float, 6> v{};
+    for (std::size_t k = 0; k < 2; ++k) {
+      const auto& x = r.engine.patch().pos[9 + k];
+      v[3 * k] = x.x;
+      v[3 * k + 1] = x.y;
+      v[3 * k + 2] = x.z;
+    }
+    return v;
+  };
+  const std::array<float, 6> before = ring_pos();
+  struct Case {
+    const char* what;
+    std::size_t at;
+    std::uint8_t value;
+  };
+  // ring_update bytes: patch_id, seq, first_node, scale, count, then 3 int8 per node.
+  const Case cases[] = {{"shift 13", 3, 13}, {"shift 15", 3, 15}, {"saturated shift 15", 3, 0x8F},
+                        {"reserved scale bit", 3, 0x12}, {"-128 delta", 7, 0x80},
+                        {"beyond the ring capacity", 2, static_cast<std::uint8_t>(p::kMaxPatchRing - 1)}};
+  std::uint32_t n = 0;
+  for (const Case& c : cases) {
+    p::Frame f{p::RingUpdate::kId, static_cast<std::uint8_t>(p::fd_round_up(er.size)), true, {}};
+    std::copy(buf.begin(), buf.begin() + er.size, f.data.begin());
+    f.data[c.at] = c.value;
+    const std::uint32_t errors = r.ep.counters().rx_errors;
+    r.ep.on_frame(f, Rig::sink, &r);
+    ++n;
+    EXPECT_EQ(r.ep.counters().rx_errors, errors + 1) << c.what;
+    EXPECT_EQ(r.ep.counters().rx_out_of_spec, n) << c.what;
+    EXPECT_EQ(ring_pos(), before) << c.what;
+    EXPECT_EQ(r.app.state(), fw::State::kReady) << c.what;
+  }
+  // The heartbeat carries the count.
+  r.out.clear();
+  r.tick(2000);
+  const auto hb = r.all<p::HeartbeatBoard>();
+  ASSERT_FALSE(hb.empty());
+  EXPECT_EQ(hb.back().rx_errors, r.ep.counters().rx_errors);
+  r.send(u);
+  EXPECT_NEAR(r.engine.patch().pos[9].z, before[2] - 0.001f, 1e-5f);
 }

@@ -23,6 +23,7 @@ enum class Error : std::uint8_t {
   kTimeout,         // multi-frame: the transfer in progress timed out before this frame; dropped
   kTooLong,         // multi-frame: announced length exceeds the receiver capacity
   kNoSlot,          // multi-frame: every reassembly slot is busy with a live transfer
+  kOutOfRange,      // a field breaks its spec `valid` rule or an index span (reserved value, beyond a capacity)
 };
 
 // Short stable name, for logs and test messages.
@@ -44,6 +45,7 @@ constexpr const char* error_name(Error e) noexcept {
     case Error::kTimeout: return "timeout";
     case Error::kTooLong: return "too_long";
     case Error::kNoSlot: return "no_slot";
+    case Error::kOutOfRange: return "out_of_range";
   }
   return "unknown";
 }

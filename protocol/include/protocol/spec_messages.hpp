@@ -39,18 +39,26 @@ struct NodeDelta {
 };
 
 namespace detail {
-constexpr void put(Writer& w, const NodeDelta& m, bool& sat) noexcept {
+// False when a field breaks its `valid` rule (nothing written then); a short buffer is the writer's overflow.
+constexpr bool put(Writer& w, const NodeDelta& m, bool& sat) noexcept {
   (void)sat;
-  if (!w.reserve(NodeDelta::kSize)) return;
+  if (!(m.d[0] != -128)) return false;  // never -128
+  if (!(m.d[1] != -128)) return false;  // never -128
+  if (!(m.d[2] != -128)) return false;  // never -128
+  if (!w.reserve(NodeDelta::kSize)) return true;
   w.i8<false>(m.d[0]);
   w.i8<false>(m.d[1]);
   w.i8<false>(m.d[2]);
+  return true;
 }
 constexpr Error get(Reader& r, NodeDelta& m) noexcept {
   if (!r.require(NodeDelta::kSize)) return Error::kTooShort;
   m.d[0] = r.i8<false>();
+  if (!(m.d[0] != -128)) return Error::kOutOfRange;  // never -128
   m.d[1] = r.i8<false>();
+  if (!(m.d[1] != -128)) return Error::kOutOfRange;  // never -128
   m.d[2] = r.i8<false>();
+  if (!(m.d[2] != -128)) return Error::kOutOfRange;  // never -128
   return r.non_finite() ? Error::kNonFinite : Error::kOk;
 }
 template <typename F>
@@ -72,9 +80,10 @@ struct PatchNode {
 };
 
 namespace detail {
-constexpr void put(Writer& w, const PatchNode& m, bool& sat) noexcept {
+// False when a field breaks its `valid` rule (nothing written then); a short buffer is the writer's overflow.
+constexpr bool put(Writer& w, const PatchNode& m, bool& sat) noexcept {
   (void)sat;
-  if (!w.reserve(PatchNode::kSize)) return;
+  if (!w.reserve(PatchNode::kSize)) return true;
   w.fixed<std::int16_t, false>(m.pos[0], 1e-05f, sat);
   w.fixed<std::int16_t, false>(m.pos[1], 1e-05f, sat);
   w.fixed<std::int16_t, false>(m.pos[2], 1e-05f, sat);
@@ -84,6 +93,7 @@ constexpr void put(Writer& w, const PatchNode& m, bool& sat) noexcept {
   w.f32<false>(m.mass);
   w.f32<false>(m.home_k_s);
   w.f32<false>(m.home_k_d);
+  return true;
 }
 constexpr Error get(Reader& r, PatchNode& m) noexcept {
   if (!r.require(PatchNode::kSize)) return Error::kTooShort;
@@ -123,19 +133,25 @@ struct PatchSpring {
 };
 
 namespace detail {
-constexpr void put(Writer& w, const PatchSpring& m, bool& sat) noexcept {
+// False when a field breaks its `valid` rule (nothing written then); a short buffer is the writer's overflow.
+constexpr bool put(Writer& w, const PatchSpring& m, bool& sat) noexcept {
   (void)sat;
-  if (!w.reserve(PatchSpring::kSize)) return;
+  if (!(m.a <= 63)) return false;  // < patch_nodes + patch_ring (64)
+  if (!(m.b <= 63)) return false;  // < patch_nodes + patch_ring (64)
+  if (!w.reserve(PatchSpring::kSize)) return true;
   w.u8<false>(m.a);
   w.u8<false>(m.b);
   w.f32<false>(m.k_s);
   w.f32<false>(m.k_d);
   w.fixed<std::uint16_t, false>(m.rest, 1e-05f, sat);
+  return true;
 }
 constexpr Error get(Reader& r, PatchSpring& m) noexcept {
   if (!r.require(PatchSpring::kSize)) return Error::kTooShort;
   m.a = r.u8<false>();
+  if (!(m.a <= 63)) return Error::kOutOfRange;  // < patch_nodes + patch_ring (64)
   m.b = r.u8<false>();
+  if (!(m.b <= 63)) return Error::kOutOfRange;  // < patch_nodes + patch_ring (64)
   m.k_s = r.f32<false>();
   m.k_d = r.f32<false>();
   m.rest = r.fixed<std::uint16_t, false>(1e-05f);
@@ -158,18 +174,26 @@ struct PatchFace {
 };
 
 namespace detail {
-constexpr void put(Writer& w, const PatchFace& m, bool& sat) noexcept {
+// False when a field breaks its `valid` rule (nothing written then); a short buffer is the writer's overflow.
+constexpr bool put(Writer& w, const PatchFace& m, bool& sat) noexcept {
   (void)sat;
-  if (!w.reserve(PatchFace::kSize)) return;
+  if (!(m.n[0] <= 63)) return false;  // < patch_nodes + patch_ring (64)
+  if (!(m.n[1] <= 63)) return false;  // < patch_nodes + patch_ring (64)
+  if (!(m.n[2] <= 63)) return false;  // < patch_nodes + patch_ring (64)
+  if (!w.reserve(PatchFace::kSize)) return true;
   w.u8<false>(m.n[0]);
   w.u8<false>(m.n[1]);
   w.u8<false>(m.n[2]);
+  return true;
 }
 constexpr Error get(Reader& r, PatchFace& m) noexcept {
   if (!r.require(PatchFace::kSize)) return Error::kTooShort;
   m.n[0] = r.u8<false>();
+  if (!(m.n[0] <= 63)) return Error::kOutOfRange;  // < patch_nodes + patch_ring (64)
   m.n[1] = r.u8<false>();
+  if (!(m.n[1] <= 63)) return Error::kOutOfRange;  // < patch_nodes + patch_ring (64)
   m.n[2] = r.u8<false>();
+  if (!(m.n[2] <= 63)) return Error::kOutOfRange;  // < patch_nodes + patch_ring (64)
   return r.non_finite() ? Error::kNonFinite : Error::kOk;
 }
 template <typename F>
@@ -188,13 +212,15 @@ struct RingNode {
 };
 
 namespace detail {
-constexpr void put(Writer& w, const RingNode& m, bool& sat) noexcept {
+// False when a field breaks its `valid` rule (nothing written then); a short buffer is the writer's overflow.
+constexpr bool put(Writer& w, const RingNode& m, bool& sat) noexcept {
   (void)sat;
-  if (!w.reserve(RingNode::kSize)) return;
+  if (!w.reserve(RingNode::kSize)) return true;
   w.u8<false>(m.node);
   w.fixed<std::int16_t, false>(m.pos[0], 1e-05f, sat);
   w.fixed<std::int16_t, false>(m.pos[1], 1e-05f, sat);
   w.fixed<std::int16_t, false>(m.pos[2], 1e-05f, sat);
+  return true;
 }
 constexpr Error get(Reader& r, RingNode& m) noexcept {
   if (!r.require(RingNode::kSize)) return Error::kTooShort;
@@ -541,6 +567,7 @@ struct ForceReport {
 constexpr EncodeResult encode(const ForceReport& m, std::span<std::uint8_t> out) noexcept {
   Writer w(out);
   bool sat = false;
+  if (!(m.tool <= 1)) return {Error::kOutOfRange, 0, false};  // 0..1
   w.u8(m.tool);
   if ((m.flags & static_cast<std::uint8_t>(~tool_flags::kAll)) != 0) return {Error::kBadFlags, 0, false};
   w.u8(m.flags);
@@ -560,6 +587,7 @@ constexpr EncodeResult encode(const ForceReport& m, std::span<std::uint8_t> out)
 constexpr Error decode(std::span<const std::uint8_t> in, ForceReport& m) noexcept {
   Reader r(in);
   m.tool = r.u8();
+  if (!r.overrun() && !(m.tool <= 1)) return Error::kOutOfRange;  // 0..1
   m.flags = r.u8();
   if ((m.flags & static_cast<std::uint8_t>(~tool_flags::kAll)) != 0) return Error::kBadFlags;
   m.tick = r.u16();
@@ -604,6 +632,7 @@ struct ToolState {
 constexpr EncodeResult encode(const ToolState& m, std::span<std::uint8_t> out) noexcept {
   Writer w(out);
   bool sat = false;
+  if (!(m.tool <= 1)) return {Error::kOutOfRange, 0, false};  // 0..1
   w.u8(m.tool);
   if ((m.flags & static_cast<std::uint8_t>(~tool_flags::kAll)) != 0) return {Error::kBadFlags, 0, false};
   w.u8(m.flags);
@@ -626,6 +655,7 @@ constexpr EncodeResult encode(const ToolState& m, std::span<std::uint8_t> out) n
 constexpr Error decode(std::span<const std::uint8_t> in, ToolState& m) noexcept {
   Reader r(in);
   m.tool = r.u8();
+  if (!r.overrun() && !(m.tool <= 1)) return Error::kOutOfRange;  // 0..1
   m.flags = r.u8();
   if ((m.flags & static_cast<std::uint8_t>(~tool_flags::kAll)) != 0) return Error::kBadFlags;
   m.tick = r.u32();
@@ -681,12 +711,15 @@ constexpr EncodeResult encode(const PatchState& m, std::span<std::uint8_t> out) 
   w.u8(m.seq);
   w.u16(m.tick);
   w.u8(m.first_node);
+  if (!((static_cast<unsigned>(m.scale) & 0x70u) == 0u && ((static_cast<unsigned>(m.scale) >> 0) & 0xFu) <= 12u)) return {Error::kOutOfRange, 0, false};  // bits 0-3 shift 0..12, bit 7 saturated, other bits 0
   w.u8(m.scale);
   if (m.count > 19) return {Error::kBadCount, 0, false};
   w.u8(m.count);
   for (std::size_t i = 0; i < m.count; ++i) {
-    detail::put(w, m.nodes[i], sat);
+    if (!detail::put(w, m.nodes[i], sat)) return {Error::kOutOfRange, 0, false};
   }
+  // nodes addresses indices first_node .. first_node + count - 1 of patch_nodes (32)
+  if (static_cast<std::size_t>(m.first_node) + m.count > 32u) return {Error::kOutOfRange, 0, false};
   if (w.non_finite()) return {Error::kNonFinite, 0, sat};
   if (w.overflow()) return {Error::kBufferTooSmall, 0, sat};
   return {Error::kOk, static_cast<std::uint16_t>(w.size()), sat};
@@ -700,6 +733,7 @@ constexpr Error decode(std::span<const std::uint8_t> in, PatchState& m) noexcept
   m.tick = r.u16();
   m.first_node = r.u8();
   m.scale = r.u8();
+  if (!r.overrun() && !((static_cast<unsigned>(m.scale) & 0x70u) == 0u && ((static_cast<unsigned>(m.scale) >> 0) & 0xFu) <= 12u)) return Error::kOutOfRange;  // bits 0-3 shift 0..12, bit 7 saturated, other bits 0
   m.count = r.u8();
   if (m.count > 19) return Error::kBadCount;
   if (r.overrun()) return Error::kTooShort;
@@ -711,6 +745,7 @@ constexpr Error decode(std::span<const std::uint8_t> in, PatchState& m) noexcept
   if (r.overrun()) return Error::kTooShort;
   if (r.non_finite()) return Error::kNonFinite;
   if (!padding_ok(r, in.size())) return Error::kBadLength;
+  if (static_cast<std::size_t>(m.first_node) + m.count > 32u) return Error::kOutOfRange;  // patch_nodes
   return Error::kOk;
 }
 
@@ -749,12 +784,15 @@ constexpr EncodeResult encode(const RingUpdate& m, std::span<std::uint8_t> out) 
   w.u8(m.patch_id);
   w.u8(m.seq);
   w.u8(m.first_node);
+  if (!((static_cast<unsigned>(m.scale) & 0x70u) == 0u && ((static_cast<unsigned>(m.scale) >> 0) & 0xFu) <= 12u)) return {Error::kOutOfRange, 0, false};  // bits 0-3 shift 0..12, bit 7 saturated, other bits 0
   w.u8(m.scale);
   if (m.count > 19) return {Error::kBadCount, 0, false};
   w.u8(m.count);
   for (std::size_t i = 0; i < m.count; ++i) {
-    detail::put(w, m.nodes[i], sat);
+    if (!detail::put(w, m.nodes[i], sat)) return {Error::kOutOfRange, 0, false};
   }
+  // nodes addresses indices first_node .. first_node + count - 1 of patch_ring (32)
+  if (static_cast<std::size_t>(m.first_node) + m.count > 32u) return {Error::kOutOfRange, 0, false};
   if (w.non_finite()) return {Error::kNonFinite, 0, sat};
   if (w.overflow()) return {Error::kBufferTooSmall, 0, sat};
   return {Error::kOk, static_cast<std::uint16_t>(w.size()), sat};
@@ -767,6 +805,7 @@ constexpr Error decode(std::span<const std::uint8_t> in, RingUpdate& m) noexcept
   m.seq = r.u8();
   m.first_node = r.u8();
   m.scale = r.u8();
+  if (!r.overrun() && !((static_cast<unsigned>(m.scale) & 0x70u) == 0u && ((static_cast<unsigned>(m.scale) >> 0) & 0xFu) <= 12u)) return Error::kOutOfRange;  // bits 0-3 shift 0..12, bit 7 saturated, other bits 0
   m.count = r.u8();
   if (m.count > 19) return Error::kBadCount;
   if (r.overrun()) return Error::kTooShort;
@@ -778,6 +817,7 @@ constexpr Error decode(std::span<const std::uint8_t> in, RingUpdate& m) noexcept
   if (r.overrun()) return Error::kTooShort;
   if (r.non_finite()) return Error::kNonFinite;
   if (!padding_ok(r, in.size())) return Error::kBadLength;
+  if (static_cast<std::size_t>(m.first_node) + m.count > 32u) return Error::kOutOfRange;  // patch_ring
   return Error::kOk;
 }
 
@@ -812,8 +852,10 @@ constexpr EncodeResult encode(const ContactEvent& m, std::span<std::uint8_t> out
   Writer w(out);
   bool sat = false;
   w.u8(static_cast<std::uint8_t>(m.kind));
+  if (!(m.tool <= 1)) return {Error::kOutOfRange, 0, false};  // 0..1
   w.u8(m.tool);
   w.u8(m.patch_id);
+  if (!(m.face == 255 || m.face <= 63)) return {Error::kOutOfRange, 0, false};  // < patch_faces (64), or 255
   w.u8(m.face);
   w.u32(m.tick);
   if (w.non_finite()) return {Error::kNonFinite, 0, sat};
@@ -830,8 +872,10 @@ constexpr Error decode(std::span<const std::uint8_t> in, ContactEvent& m) noexce
     m.kind = static_cast<ContactKind>(v);
   }
   m.tool = r.u8();
+  if (!r.overrun() && !(m.tool <= 1)) return Error::kOutOfRange;  // 0..1
   m.patch_id = r.u8();
   m.face = r.u8();
+  if (!r.overrun() && !(m.face == 255 || m.face <= 63)) return Error::kOutOfRange;  // < patch_faces (64), or 255
   m.tick = r.u32();
   if (r.overrun()) return Error::kTooShort;
   if (r.non_finite()) return Error::kNonFinite;
@@ -871,8 +915,10 @@ constexpr EncodeResult encode(const CutEvent& m, std::span<std::uint8_t> out) no
   Writer w(out);
   bool sat = false;
   w.u8(static_cast<std::uint8_t>(m.kind));
+  if (!(m.tool <= 1)) return {Error::kOutOfRange, 0, false};  // 0..1
   w.u8(m.tool);
   w.u8(m.patch_id);
+  if (!(m.face == 255 || m.face <= 63)) return {Error::kOutOfRange, 0, false};  // < patch_faces (64), or 255
   w.u8(m.face);
   if ((m.flags & static_cast<std::uint8_t>(~tool_flags::kAll)) != 0) return {Error::kBadFlags, 0, false};
   w.u8(m.flags);
@@ -897,8 +943,10 @@ constexpr Error decode(std::span<const std::uint8_t> in, CutEvent& m) noexcept {
     m.kind = static_cast<CutKind>(v);
   }
   m.tool = r.u8();
+  if (!r.overrun() && !(m.tool <= 1)) return Error::kOutOfRange;  // 0..1
   m.patch_id = r.u8();
   m.face = r.u8();
+  if (!r.overrun() && !(m.face == 255 || m.face <= 63)) return Error::kOutOfRange;  // < patch_faces (64), or 255
   m.flags = r.u8();
   if ((m.flags & static_cast<std::uint8_t>(~tool_flags::kAll)) != 0) return Error::kBadFlags;
   m.tick = r.u16();
@@ -1039,6 +1087,7 @@ constexpr EncodeResult encode(const PatchDownload& m, std::span<std::uint8_t> ou
   w.f32(m.origin[0]);
   w.f32(m.origin[1]);
   w.f32(m.origin[2]);
+  if (!(m.contact_face <= 63)) return {Error::kOutOfRange, 0, false};  // < patch_faces (64)
   w.u8(m.contact_face);
   if (m.node_count > 32) return {Error::kBadCount, 0, false};
   w.u8(m.node_count);
@@ -1055,16 +1104,16 @@ constexpr EncodeResult encode(const PatchDownload& m, std::span<std::uint8_t> ou
     w.fixed<std::uint16_t>(m.friction, 0.0001f, sat);
   }
   for (std::size_t i = 0; i < m.node_count; ++i) {
-    detail::put(w, m.nodes[i], sat);
+    if (!detail::put(w, m.nodes[i], sat)) return {Error::kOutOfRange, 0, false};
   }
   for (std::size_t i = 0; i < m.spring_count; ++i) {
-    detail::put(w, m.springs[i], sat);
+    if (!detail::put(w, m.springs[i], sat)) return {Error::kOutOfRange, 0, false};
   }
   for (std::size_t i = 0; i < m.face_count; ++i) {
-    detail::put(w, m.faces[i], sat);
+    if (!detail::put(w, m.faces[i], sat)) return {Error::kOutOfRange, 0, false};
   }
   for (std::size_t i = 0; i < m.ring_count; ++i) {
-    detail::put(w, m.ring[i], sat);
+    if (!detail::put(w, m.ring[i], sat)) return {Error::kOutOfRange, 0, false};
   }
   if (w.non_finite()) return {Error::kNonFinite, 0, sat};
   if (w.overflow()) return {Error::kBufferTooSmall, 0, sat};
@@ -1083,6 +1132,7 @@ constexpr Error decode(std::span<const std::uint8_t> in, PatchDownload& m) noexc
   m.origin[1] = r.f32();
   m.origin[2] = r.f32();
   m.contact_face = r.u8();
+  if (!r.overrun() && !(m.contact_face <= 63)) return Error::kOutOfRange;  // < patch_faces (64)
   m.node_count = r.u8();
   if (m.node_count > 32) return Error::kBadCount;
   if (r.overrun()) return Error::kTooShort;

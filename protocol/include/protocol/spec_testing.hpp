@@ -27,9 +27,15 @@ float random_finite_float(Rng& rng) {
 
 template <typename Rng>
 void randomize(NodeDelta& m, Rng& rng) {
-  m.d[0] = static_cast<std::int8_t>(next(rng));
-  m.d[1] = static_cast<std::int8_t>(next(rng));
-  m.d[2] = static_cast<std::int8_t>(next(rng));
+  do {
+    m.d[0] = static_cast<std::int8_t>(-128 + static_cast<long long>(next(rng) % 256u));
+  } while (!(m.d[0] != -128));
+  do {
+    m.d[1] = static_cast<std::int8_t>(-128 + static_cast<long long>(next(rng) % 256u));
+  } while (!(m.d[1] != -128));
+  do {
+    m.d[2] = static_cast<std::int8_t>(-128 + static_cast<long long>(next(rng) % 256u));
+  } while (!(m.d[2] != -128));
 }
 
 template <typename Rng>
@@ -47,8 +53,12 @@ void randomize(PatchNode& m, Rng& rng) {
 
 template <typename Rng>
 void randomize(PatchSpring& m, Rng& rng) {
-  m.a = static_cast<std::uint8_t>(next(rng));
-  m.b = static_cast<std::uint8_t>(next(rng));
+  do {
+    m.a = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 64u));
+  } while (!(m.a <= 63));
+  do {
+    m.b = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 64u));
+  } while (!(m.b <= 63));
   m.k_s = random_finite_float(rng);
   m.k_d = random_finite_float(rng);
   m.rest = static_cast<float>(static_cast<std::uint16_t>(next(rng))) * 1e-05f;
@@ -56,9 +66,15 @@ void randomize(PatchSpring& m, Rng& rng) {
 
 template <typename Rng>
 void randomize(PatchFace& m, Rng& rng) {
-  m.n[0] = static_cast<std::uint8_t>(next(rng));
-  m.n[1] = static_cast<std::uint8_t>(next(rng));
-  m.n[2] = static_cast<std::uint8_t>(next(rng));
+  do {
+    m.n[0] = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 64u));
+  } while (!(m.n[0] <= 63));
+  do {
+    m.n[1] = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 64u));
+  } while (!(m.n[1] <= 63));
+  do {
+    m.n[2] = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 64u));
+  } while (!(m.n[2] <= 63));
 }
 
 template <typename Rng>
@@ -148,7 +164,9 @@ void randomize(HeartbeatHost& m, Rng& rng) {
 template <typename Rng>
 void randomize(ForceReport& m, Rng& rng) {
   m = ForceReport{};
-  m.tool = static_cast<std::uint8_t>(next(rng));
+  do {
+    m.tool = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 2u));
+  } while (!(m.tool <= 1));
   m.flags = static_cast<std::uint8_t>(next(rng) & tool_flags::kAll);
   m.tick = static_cast<std::uint16_t>(next(rng));
   m.force[0] = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 0.001f;
@@ -161,7 +179,9 @@ void randomize(ForceReport& m, Rng& rng) {
 template <typename Rng>
 void randomize(ToolState& m, Rng& rng) {
   m = ToolState{};
-  m.tool = static_cast<std::uint8_t>(next(rng));
+  do {
+    m.tool = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 2u));
+  } while (!(m.tool <= 1));
   m.flags = static_cast<std::uint8_t>(next(rng) & tool_flags::kAll);
   m.tick = static_cast<std::uint32_t>(next(rng));
   m.point[0] = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 1e-05f;
@@ -181,9 +201,12 @@ void randomize(PatchState& m, Rng& rng) {
   m.seq = static_cast<std::uint8_t>(next(rng));
   m.tick = static_cast<std::uint16_t>(next(rng));
   m.first_node = static_cast<std::uint8_t>(next(rng));
-  m.scale = static_cast<std::uint8_t>(next(rng));
+  do {
+    m.scale = static_cast<std::uint8_t>(((next(rng) % 13u) << 0) | ((next(rng) % 2u) << 7));
+  } while (!((static_cast<unsigned>(m.scale) & 0x70u) == 0u && ((static_cast<unsigned>(m.scale) >> 0) & 0xFu) <= 12u));
   m.count = static_cast<std::uint8_t>(next(rng) % 20u);
   for (std::size_t i = 0; i < m.count; ++i) randomize(m.nodes[i], rng);
+  m.first_node = static_cast<std::uint8_t>(next(rng) % (32u - m.count + 1u));
 }
 
 // Every field random and valid; arrays random length; features random (optional fields follow).
@@ -193,9 +216,12 @@ void randomize(RingUpdate& m, Rng& rng) {
   m.patch_id = static_cast<std::uint8_t>(next(rng));
   m.seq = static_cast<std::uint8_t>(next(rng));
   m.first_node = static_cast<std::uint8_t>(next(rng));
-  m.scale = static_cast<std::uint8_t>(next(rng));
+  do {
+    m.scale = static_cast<std::uint8_t>(((next(rng) % 13u) << 0) | ((next(rng) % 2u) << 7));
+  } while (!((static_cast<unsigned>(m.scale) & 0x70u) == 0u && ((static_cast<unsigned>(m.scale) >> 0) & 0xFu) <= 12u));
   m.count = static_cast<std::uint8_t>(next(rng) % 20u);
   for (std::size_t i = 0; i < m.count; ++i) randomize(m.nodes[i], rng);
+  m.first_node = static_cast<std::uint8_t>(next(rng) % (32u - m.count + 1u));
 }
 
 // Every field random and valid; arrays random length; features random (optional fields follow).
@@ -206,9 +232,17 @@ void randomize(ContactEvent& m, Rng& rng) {
     constexpr std::uint8_t values[] = {0, 1, 2, 3};
     m.kind = static_cast<ContactKind>(values[next(rng) % 4u]);
   }
-  m.tool = static_cast<std::uint8_t>(next(rng));
+  do {
+    m.tool = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 2u));
+  } while (!(m.tool <= 1));
   m.patch_id = static_cast<std::uint8_t>(next(rng));
-  m.face = static_cast<std::uint8_t>(next(rng));
+  do {
+    m.face = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 64u));
+  } while (!(m.face == 255 || m.face <= 63));
+  if (next(rng) % 8u == 0u) {
+    constexpr std::uint8_t sentinels[] = {255};
+    m.face = sentinels[next(rng) % 1u];
+  }
   m.tick = static_cast<std::uint32_t>(next(rng));
 }
 
@@ -220,9 +254,17 @@ void randomize(CutEvent& m, Rng& rng) {
     constexpr std::uint8_t values[] = {0, 1, 2, 3};
     m.kind = static_cast<CutKind>(values[next(rng) % 4u]);
   }
-  m.tool = static_cast<std::uint8_t>(next(rng));
+  do {
+    m.tool = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 2u));
+  } while (!(m.tool <= 1));
   m.patch_id = static_cast<std::uint8_t>(next(rng));
-  m.face = static_cast<std::uint8_t>(next(rng));
+  do {
+    m.face = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 64u));
+  } while (!(m.face == 255 || m.face <= 63));
+  if (next(rng) % 8u == 0u) {
+    constexpr std::uint8_t sentinels[] = {255};
+    m.face = sentinels[next(rng) % 1u];
+  }
   m.flags = static_cast<std::uint8_t>(next(rng) & tool_flags::kAll);
   m.tick = static_cast<std::uint16_t>(next(rng));
   m.point[0] = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 1e-05f;
@@ -256,7 +298,9 @@ void randomize(PatchDownload& m, Rng& rng) {
   m.origin[0] = random_finite_float(rng);
   m.origin[1] = random_finite_float(rng);
   m.origin[2] = random_finite_float(rng);
-  m.contact_face = static_cast<std::uint8_t>(next(rng));
+  do {
+    m.contact_face = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 64u));
+  } while (!(m.contact_face <= 63));
   m.node_count = static_cast<std::uint8_t>(next(rng) % 33u);
   m.spring_count = static_cast<std::uint8_t>(next(rng) % 129u);
   m.face_count = static_cast<std::uint8_t>(next(rng) % 65u);

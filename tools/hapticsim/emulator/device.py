@@ -121,6 +121,7 @@ class Device:
         self.patch_id = 0
         self.outbox: list[object] = []
         self.rx_frames = self.tx_frames = self.rx_errors = self.tx_dropped = 0
+        self.rx_out_of_spec = 0  # of rx_errors: frames with a field outside its spec `valid` rule, never applied
         self.hb_seq = self.patch_seq = 0
         self.last_host_state: P.HostState | None = None
         self.last_force = np.zeros(3, dtype=np.float32)
@@ -164,9 +165,13 @@ class Device:
                            detail=detail & 0xFF, tick=self.tick_count & 0xFFFF))
 
     # ---- host messages ----------------------------------------------------------------------------
-    def rx_error(self, reason: str) -> None:
-        """A frame the decoder or reassembler rejected: counted, logged, never fatal."""
+    def rx_error(self, reason: str, kind: str = "") -> None:
+        """A frame the decoder or reassembler rejected (`kind`: the CodecError kind): counted, logged, never fatal,
+        never applied. An out-of-spec frame (out_of_range) is counted in rx_out_of_spec too; heartbeat_board
+        reports every rejection in rx_errors."""
         self.rx_errors += 1
+        if kind == "out_of_range":
+            self.rx_out_of_spec += 1
         self.last_reason = reason
         log.warning("rx error: %s", reason)
 

@@ -69,14 +69,14 @@ class BusLink:
         try:
             msg = self.reassembler.feed(can_id, data, timestamp)
         except P.CodecError as e:
-            self._reject(f"frame 0x{can_id:03X} {data.hex()}: {e}")
+            self._reject(f"frame 0x{can_id:03X} {data.hex()}: {e}", e.kind)
             return
         if msg is not None:
             self.device.receive(msg)
 
-    def _reject(self, reason: str) -> None:
+    def _reject(self, reason: str, kind: str = "") -> None:
         self.stats.rx_errors += 1
-        self.device.rx_error(reason)
+        self.device.rx_error(reason, kind)
 
     def flush(self) -> int:
         """Sends everything the device queued; returns the number of frames sent.

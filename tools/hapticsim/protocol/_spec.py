@@ -9,7 +9,7 @@ import enum
 from dataclasses import dataclass, field
 from typing import ClassVar, NamedTuple, Optional
 
-from hapticsim.protocol.wire import FieldSpec
+from hapticsim.protocol.wire import FieldSpec, Valid
 
 PROTOCOL_VERSION = (2, 1)
 CAPACITIES: dict[str, int] = {'patch_nodes': 32, 'patch_springs': 128, 'patch_faces': 64, 'patch_ring': 32, 'stream_nodes': 19}
@@ -286,7 +286,7 @@ class NodeDelta:
 
 
 NodeDelta.LAYOUT = (
-    FieldSpec('d', 'i8', 'i8', 3, 1.0, None, '', 0, '', False),
+    FieldSpec('d', 'i8', 'i8', 3, 1.0, None, '', 0, '', False, Valid(-128, 127, (-128,), (), (), 'never -128')),
 )
 
 
@@ -322,8 +322,8 @@ class PatchSpring:
 
 
 PatchSpring.LAYOUT = (
-    FieldSpec('a', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
-    FieldSpec('b', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('a', 'u8', 'u8', 1, 1.0, None, '', 0, '', False, Valid(0, 63, (), (), (), '< patch_nodes + patch_ring (64)')),
+    FieldSpec('b', 'u8', 'u8', 1, 1.0, None, '', 0, '', False, Valid(0, 63, (), (), (), '< patch_nodes + patch_ring (64)')),
     FieldSpec('k_s', 'f32', 'f32', 1, 1.0, None, '', 0, '', False),
     FieldSpec('k_d', 'f32', 'f32', 1, 1.0, None, '', 0, '', False),
     FieldSpec('rest', 'fixed', 'u16', 1, 1e-05, None, '', 0, '', False),
@@ -338,7 +338,7 @@ class PatchFace:
 
 
 PatchFace.LAYOUT = (
-    FieldSpec('n', 'u8', 'u8', 3, 1.0, None, '', 0, '', False),
+    FieldSpec('n', 'u8', 'u8', 3, 1.0, None, '', 0, '', False, Valid(0, 63, (), (), (), '< patch_nodes + patch_ring (64)')),
 )
 
 
@@ -368,6 +368,8 @@ class Fault:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     faults: FaultBits = FaultBits(0)
     raised: FaultBits = FaultBits(0)
@@ -397,6 +399,8 @@ class Command:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     op: int = 0
     seq: int = 0
@@ -422,6 +426,8 @@ class CommandReply:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     op: int = 0
     seq: int = 0
@@ -453,6 +459,8 @@ class HeartbeatBoard:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     state: BoardState = BoardState.BOOT
     seq: int = 0
@@ -488,6 +496,8 @@ class HeartbeatHost:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     state: HostState = HostState.STARTING
     seq: int = 0
@@ -523,6 +533,8 @@ class ForceReport:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = (1, 64)
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     tool: int = 0
     flags: ToolFlags = ToolFlags(0)
@@ -532,7 +544,7 @@ class ForceReport:
 
 
 ForceReport.LAYOUT = (
-    FieldSpec('tool', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('tool', 'u8', 'u8', 1, 1.0, None, '', 0, '', False, Valid(0, 1, (), (), (), '0..1')),
     FieldSpec('flags', 'flags', 'u8', 1, 1.0, ToolFlags, '', 0, '', False),
     FieldSpec('tick', 'u16', 'u16', 1, 1.0, None, '', 0, '', False),
     FieldSpec('force', 'fixed', 'i16', 3, 0.001, None, '', 0, '', False),
@@ -552,6 +564,8 @@ class ToolState:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = (1, 64)
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     tool: int = 0
     flags: ToolFlags = ToolFlags(0)
@@ -562,7 +576,7 @@ class ToolState:
 
 
 ToolState.LAYOUT = (
-    FieldSpec('tool', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('tool', 'u8', 'u8', 1, 1.0, None, '', 0, '', False, Valid(0, 1, (), (), (), '0..1')),
     FieldSpec('flags', 'flags', 'u8', 1, 1.0, ToolFlags, '', 0, '', False),
     FieldSpec('tick', 'u32', 'u32', 1, 1.0, None, '', 0, '', False),
     FieldSpec('point', 'fixed', 'i16', 3, 1e-05, None, '', 0, '', False),
@@ -583,6 +597,8 @@ class PatchState:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = (('first_node', 'nodes', 32),)
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     patch_id: int = 0
     seq: int = 0
@@ -597,7 +613,7 @@ PatchState.LAYOUT = (
     FieldSpec('seq', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
     FieldSpec('tick', 'u16', 'u16', 1, 1.0, None, '', 0, '', False),
     FieldSpec('first_node', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
-    FieldSpec('scale', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('scale', 'u8', 'u8', 1, 1.0, None, '', 0, '', False, Valid(0, 255, (), (), (('shift', 0, 4, 12), ('saturated', 7, 1, 1)), 'bits 0-3 shift 0..12, bit 7 saturated, other bits 0')),
     FieldSpec('count', 'u8', 'u8', 1, 1.0, None, '', 0, '', True),
     FieldSpec('nodes', 'array', 'u8', 1, 1.0, NodeDelta, 'count', 19, '', False),
 )
@@ -615,6 +631,8 @@ class RingUpdate:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = (('first_node', 'nodes', 32),)
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     patch_id: int = 0
     seq: int = 0
@@ -627,7 +645,7 @@ RingUpdate.LAYOUT = (
     FieldSpec('patch_id', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
     FieldSpec('seq', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
     FieldSpec('first_node', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
-    FieldSpec('scale', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('scale', 'u8', 'u8', 1, 1.0, None, '', 0, '', False, Valid(0, 255, (), (), (('shift', 0, 4, 12), ('saturated', 7, 1, 1)), 'bits 0-3 shift 0..12, bit 7 saturated, other bits 0')),
     FieldSpec('count', 'u8', 'u8', 1, 1.0, None, '', 0, '', True),
     FieldSpec('nodes', 'array', 'u8', 1, 1.0, NodeDelta, 'count', 19, '', False),
 )
@@ -645,6 +663,8 @@ class ContactEvent:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     kind: ContactKind = ContactKind.CONTACT_MADE
     tool: int = 0
@@ -655,9 +675,9 @@ class ContactEvent:
 
 ContactEvent.LAYOUT = (
     FieldSpec('kind', 'enum', 'u8', 1, 1.0, ContactKind, '', 0, '', False),
-    FieldSpec('tool', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('tool', 'u8', 'u8', 1, 1.0, None, '', 0, '', False, Valid(0, 1, (), (), (), '0..1')),
     FieldSpec('patch_id', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
-    FieldSpec('face', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('face', 'u8', 'u8', 1, 1.0, None, '', 0, '', False, Valid(0, 63, (), (255,), (), '< patch_faces (64), or 255')),
     FieldSpec('tick', 'u32', 'u32', 1, 1.0, None, '', 0, '', False),
 )
 
@@ -674,6 +694,8 @@ class CutEvent:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = (4, 64)
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     kind: CutKind = CutKind.THRESHOLD_CROSSED
     tool: int = 0
@@ -687,9 +709,9 @@ class CutEvent:
 
 CutEvent.LAYOUT = (
     FieldSpec('kind', 'enum', 'u8', 1, 1.0, CutKind, '', 0, '', False),
-    FieldSpec('tool', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('tool', 'u8', 'u8', 1, 1.0, None, '', 0, '', False, Valid(0, 1, (), (), (), '0..1')),
     FieldSpec('patch_id', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
-    FieldSpec('face', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('face', 'u8', 'u8', 1, 1.0, None, '', 0, '', False, Valid(0, 63, (), (255,), (), '< patch_faces (64), or 255')),
     FieldSpec('flags', 'flags', 'u8', 1, 1.0, ToolFlags, '', 0, '', False),
     FieldSpec('tick', 'u16', 'u16', 1, 1.0, None, '', 0, '', False),
     FieldSpec('point', 'fixed', 'i16', 3, 1e-05, None, '', 0, '', False),
@@ -709,6 +731,8 @@ class TimeSyncRequest:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     host_time: int = 0
 
@@ -730,6 +754,8 @@ class TimeSyncReply:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     host_time: int = 0
     board_tick: int = 0
@@ -753,6 +779,8 @@ class PatchDownload:
     MULTI_FRAME: ClassVar[bool] = True
     FEATURES_FIELD: ClassVar[str] = 'features'
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     patch_id: int = 0
     features: FeatureBits = FeatureBits(0)
@@ -772,7 +800,7 @@ PatchDownload.LAYOUT = (
     FieldSpec('features', 'flags', 'u16', 1, 1.0, FeatureBits, '', 0, '', False),
     FieldSpec('material', 'flags', 'u8', 1, 1.0, MaterialFlags, '', 0, '', False),
     FieldSpec('origin', 'f32', 'f32', 3, 1.0, None, '', 0, '', False),
-    FieldSpec('contact_face', 'u8', 'u8', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('contact_face', 'u8', 'u8', 1, 1.0, None, '', 0, '', False, Valid(0, 63, (), (), (), '< patch_faces (64)')),
     FieldSpec('node_count', 'u8', 'u8', 1, 1.0, None, '', 0, '', True),
     FieldSpec('spring_count', 'u8', 'u8', 1, 1.0, None, '', 0, '', True),
     FieldSpec('face_count', 'u8', 'u8', 1, 1.0, None, '', 0, '', True),
@@ -798,6 +826,8 @@ class RegisterWrite:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     reg: int = 0
     seq: int = 0
@@ -823,6 +853,8 @@ class RegisterRead:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     reg: int = 0
     seq: int = 0
@@ -846,6 +878,8 @@ class RegisterReply:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     reg: int = 0
     seq: int = 0
@@ -873,6 +907,8 @@ class IdentityRequest:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     version_major: int = 0
     version_minor: int = 0
@@ -896,6 +932,8 @@ class Identity:
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
+    # Index rules: (first field, array field, capacity): first + len(array) <= capacity.
+    SPANS: ClassVar[tuple[tuple[str, str, int], ...]] = ()
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     version_major: int = 0
     version_minor: int = 0

@@ -53,6 +53,13 @@ def _put_scalar(out: bytearray, f: FieldSpec, v: Any, where: str) -> bool:
         mask = getattr(_spec, _flag_mask_name(f.of))  # type: ignore[arg-type]
         if int(v) & ~mask:
             raise CodecError("bad_flags", f"0x{int(v):X} has bits outside 0x{mask:X}", where)
+    if f.valid is not None:
+        try:
+            iv = int(v)
+        except (TypeError, ValueError) as e:
+            raise CodecError("bad_value", f"expected an integer, got {v!r}", where) from e
+        if not f.valid.ok(iv):
+            raise CodecError("out_of_range", f"{iv} is out of spec (valid: {f.valid.text})", where)
     try:
         out += STRUCT[f.base].pack(int(v))
     except (struct.error, TypeError, ValueError) as e:
@@ -106,9 +113,12 @@ def encode_payload(msg: Any) -> tuple[bytes, bool]:
     if not hasattr(cls, "ID"):
         raise CodecError("unknown_id", f"{cls.__name__} is not a protocol message")
     try:
-        return fastpath.plan(cls).encode(msg), False
+        data = fastpath.plan(cls).encode(msg)
     except (fastpath.Slow, struct.error, TypeError, ValueError, AttributeError):
         pass  # the checked path below saturates, or names the offending field
+    else:
+        check_spans(msg)
+        return data, False
     return encode_payload_checked(msg)
 
 
@@ -117,6 +127,7 @@ def encode_payload_checked(msg: Any) -> tuple[bytes, bool]:
     cls = type(msg)
     out = bytearray()
     sat = _encode_fields(out, msg, cls.LAYOUT, cls, _features(msg), cls.NAME)
+    check_spans(msg)
     if sat and cls.SATURATION is not None:
         off, mask = cls.SATURATION
         out[off] |= mask
@@ -160,7 +171,19 @@ def _get_scalar(r: _Reader, f: FieldSpec, where: str) -> Any:
         if raw & ~mask:
             raise CodecError("bad_flags", f"0x{raw:X} has bits outside 0x{mask:X}", f"{r.where}.{where}")
         return f.of(raw)  # type: ignore[misc]
+    if f.valid is not None and not f.valid.ok(raw):
+        raise CodecError("out_of_range", f"{raw} is out of spec (valid: {f.valid.text})", f"{r.where}.{where}")
     return raw
+
+
+def check_spans(msg: Any) -> None:
+    """Raises out_of_range when an array addresses indices beyond the capacity its spec `spans` rule names."""
+    cls = type(msg)
+    for first, array, within in getattr(cls, "SPANS", ()):
+        f, n = int(getattr(msg, first)), len(getattr(msg, array))
+        if f + n > within:
+            raise CodecError("out_of_range", f"{first} {f} + {n} {array} exceeds the {within} indices it addresses",
+                             f"{cls.NAME}.{first}")
 
 
 def _decode_fields(r: _Reader, cls: type, prefix: str) -> Any:
@@ -201,6 +224,7 @@ def decode_payload(can_id: int, data: bytes) -> Any:
     try:
         msg, used = fastpath.plan(cls).decode(data)
         if used == len(data) or (len(data) <= 64 and len(data) == fd_round_up(used) and not any(data[used:])):
+            check_spans(msg)
             return msg
     except (fastpath.Slow, struct.error):
         pass  # the checked path below raises the CodecError that names the field
@@ -219,4 +243,5 @@ def decode_payload_checked(can_id: int, data: bytes) -> Any:
     if rest and (len(data) != fd_round_up(r.pos) or any(rest)):
         raise CodecError("bad_length", f"{len(rest)} bytes after the message that are not CAN FD zero padding "
                          f"(message {r.pos} B, frame {len(data)} B)", cls.NAME)
+    check_spans(msg)
     return msg

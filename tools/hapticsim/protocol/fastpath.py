@@ -68,6 +68,16 @@ def _encoder_for(f: FieldSpec) -> Callable[[Any], Any]:
             return v
 
         return en
+    if f.valid is not None:
+        ok = f.valid.ok
+
+        def vi(v: int) -> int:
+            v = int(v)
+            if not ok(v):
+                raise Slow
+            return v
+
+        return vi
     return int
 
 
@@ -103,6 +113,15 @@ def _decoder_for(f: FieldSpec) -> Optional[Callable[[Any], Any]]:
                 raise Slow from None
 
         return en
+    if f.valid is not None:
+        ok = f.valid.ok
+
+        def vd(v: int) -> int:
+            if not ok(v):
+                raise Slow
+            return v
+
+        return vd
     return None
 
 

@@ -28,8 +28,23 @@ def _scalar(f: FieldSpec) -> st.SearchStrategy[Any]:
     if f.kind == "flags":
         mask = sum(int(m) for m in f.of)  # type: ignore[union-attr]
         return st.integers(0, mask).map(lambda v: f.of(v & mask))  # type: ignore[misc]
+    if f.valid is not None:
+        return _valid(f)
     lo, hi = INT_RANGE[f.base]
     return st.integers(lo, hi)
+
+
+def _valid(f: FieldSpec) -> st.SearchStrategy[int]:
+    """Values the field's spec `valid` rule accepts: subfields within their max, or the range without the excluded
+    values, and the sentinels."""
+    v = f.valid
+    assert v is not None
+    if v.bits:
+        base = st.tuples(*[st.integers(0, mx).map(lambda x, lo=lo: x << lo) for _n, lo, _w, mx in v.bits]).map(sum)
+    else:
+        base = st.integers(v.lo, v.hi)
+    good = base.filter(v.ok)
+    return st.one_of(good, st.sampled_from(v.also)) if v.also else good
 
 
 def _field(f: FieldSpec) -> st.SearchStrategy[Any]:
@@ -46,7 +61,19 @@ def struct_of(cls: type) -> st.SearchStrategy[Any]:
 
 
 def message_of(cls: type) -> st.SearchStrategy[Any]:
-    return struct_of(cls)
+    """Valid messages: fields as struct_of, then each `spans` index rule met by redrawing its first index."""
+    spans = getattr(cls, "SPANS", ())
+    if not spans:
+        return struct_of(cls)
+
+    @st.composite
+    def build(draw: Any) -> Any:
+        msg = draw(struct_of(cls))
+        for first, array, within in spans:
+            setattr(msg, first, draw(st.integers(0, within - len(getattr(msg, array)))))
+        return msg
+
+    return build()
 
 
 ALL_MESSAGES = list(_spec.MESSAGES.values())

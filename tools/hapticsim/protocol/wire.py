@@ -35,6 +35,34 @@ class CodecError(ValueError):
         self.where = where
 
 
+class Valid(NamedTuple):
+    """The values an integer field may hold beyond its wire type (spec: `valid`; the C++ codec generates the same
+    rule). Valid: one of `also` (sentinels), or within [lo, hi], not in `excluded`, and, when `bits` splits the
+    field into subfields (name, lowest bit, width, max), no bit outside them and each subfield <= its max."""
+    lo: int
+    hi: int
+    excluded: tuple[int, ...] = ()
+    also: tuple[int, ...] = ()
+    bits: tuple[tuple[str, int, int, int], ...] = ()
+    text: str = ""
+
+    def ok(self, v: int) -> bool:
+        if v in self.also:
+            return True
+        if not self.lo <= v <= self.hi or v in self.excluded:
+            return False
+        if self.bits:
+            mask = 0
+            for _, lo, width, mx in self.bits:
+                sub = (1 << width) - 1
+                mask |= sub << lo
+                if (v >> lo) & sub > mx:
+                    return False
+            if v & ~mask:
+                return False
+        return True
+
+
 class FieldSpec(NamedTuple):
     name: str
     kind: str  # scalar name, fixed, enum, flags, array
@@ -46,6 +74,7 @@ class FieldSpec(NamedTuple):
     max: int
     if_feature: str
     is_count: bool
+    valid: Optional[Valid] = None
 
     @property
     def size(self) -> int:
