@@ -23,8 +23,15 @@ extern "C" void on_signal(int) { g_stop.store(true); }
 int main(int argc, char** argv) {
   using namespace hapticsim;
   app::Options opt;
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  for (const auto& a : args) {
+    if (a == "--help" || a == "-h") {
+      std::cout << app::usage() << app::help();
+      return 0;
+    }
+  }
   try {
-    opt = app::parse_options(std::vector<std::string>(argv + 1, argv + argc));
+    opt = app::parse_options(args);
   } catch (const app::UsageError& e) {
     std::cerr << "hapticsim: " << e.what() << "\n" << app::usage();
     return 2;
@@ -34,6 +41,12 @@ int main(int argc, char** argv) {
     scene = mesh::load_scene(opt.scene);
   } catch (const std::exception& e) {
     std::cerr << "hapticsim: scene: " << e.what() << "\n";
+    return 2;
+  }
+  try {
+    (void)app::requirements_of(scene, opt.tool);  // a --tool the scene lacks is a bad command line
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "hapticsim: " << e.what() << "\n";
     return 2;
   }
   if (opt.suggest_contact) {
@@ -89,6 +102,7 @@ int main(int argc, char** argv) {
     app::HostSession session(std::move(scene), opt, *bus, pub.get());
     std::cerr << "hapticsim: scene " << opt.scene << ": enabled: " << session.enabled() << "\n";
     const app::RunStats st = session.run(g_stop);
+    if (!st.error.empty()) std::cerr << "hapticsim: " << st.error << "\n";
     std::cout << app::summary_text(st) << std::flush;
     if (!opt.summary_json.empty()) {
       std::ofstream j(opt.summary_json);
@@ -98,6 +112,7 @@ int main(int argc, char** argv) {
         return 1;
       }
     }
+    if (!st.error.empty()) return 1;
   } catch (const std::exception& e) {
     std::cerr << "hapticsim: " << e.what() << "\n";
     return 1;

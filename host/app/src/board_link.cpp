@@ -188,10 +188,27 @@ void BoardLink::on_identity(const hp::Identity& id, BoardListener& listener) {
   st_.identity = buf;
   const std::string problem = capability_problem(req_, id);
   if (!problem.empty()) {
-    refusal_ = scene_file_ + ": refusing to run: " + problem;
+    if (st_.handshakes == 0) {
+      // The first board of the run cannot run the scene: say so and end the run (its summary is still written).
+      refusal_ = scene_file_ + ": refusing to run: " + problem;
+      return;
+    }
+    // A board that re-identified mid-run (a reboot, another node) without what the scene needs: it drives
+    // nothing (disarm), the simulation state is kept, and the handshake goes on until a board that can run
+    // the scene answers or the run ends.
+    if (identified_ || last_logged_ != problem) log("board re-identified without what the scene needs: " + problem + "; disarmed, waiting for a board that can run it");
+    last_logged_ = problem;
+    ++st_.reidentifications;
+    if (identified_) send_command(hp::CommandOp::kDisarm);
+    identified_ = false;
     return;
   }
-  if (!identified_) log("device: " + st_.identity);
+  if (identified_) {
+    // An identity while identified: the board rebooted or re-identified. It holds no patch and must be set up again.
+    ++st_.reidentifications;
+    log("board re-identified mid-run: handshake again");
+  }
+  if (!identified_ || st_.handshakes == 0) log("device: " + st_.identity);
   identified_ = true;
   ++st_.handshakes;
   // The board runs the driven tool's technique ([0087]-[0101]): its register, written before the host's
@@ -213,6 +230,12 @@ void BoardLink::on_identity(const hp::Identity& id, BoardListener& listener) {
 }
 
 void BoardLink::on_command_reply(const hp::CommandReply& r) {
+  // A reply to a command this host never sent (another host, a replayed frame): counted, not a refusal.
+  const auto age = static_cast<std::uint8_t>(cmd_seq_ - 1u - r.seq);
+  if (cmd_seq_ == 0 || age >= kCommandsInFlight) {
+    ++st_.unsolicited_replies;
+    return;
+  }
   if (r.status == hp::CommandStatus::kOk) return;
   ++st_.command_refusals;
   char buf[160];

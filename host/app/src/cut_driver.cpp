@@ -50,9 +50,9 @@ bool CutDriver::begin(std::size_t o, mesh::Index face, const mesh::Vec3d& tool_p
   return c;
 }
 
-bool CutDriver::advance(std::size_t o, bool board_cutting, const mesh::Vec3d& tool_point) {
+bool CutDriver::advance(std::size_t o, bool board_cutting, const mesh::Vec3d& tool_point, double t) {
   if (!active(o)) return false;
-  if (board_cutting) {
+  if (board_cutting || t - last_download_ < kRestartGrace) {
     samples_not_cutting_ = 0;
   } else if (++samples_not_cutting_ >= 50) {
     return end(o);
@@ -73,6 +73,14 @@ bool CutDriver::advance(std::size_t o, bool board_cutting, const mesh::Vec3d& to
   const bool c = changed(o, faces, nodes, n);
   changed_in_cut_ = changed_in_cut_ || c;
   return c;
+}
+
+bool CutDriver::stop(std::size_t o, double t) {
+  if (t - last_download_ < kRestartGrace) {
+    ++st_.cut_stops_ignored;
+    return false;
+  }
+  return end(o);
 }
 
 bool CutDriver::end(std::size_t o) {

@@ -65,7 +65,10 @@ struct HostSession::Impl final : BoardListener {
     std::vector<std::span<const mesh::Vec3d>> views;
     for (std::size_t i = 0; i < physics.object_count(); ++i) views.push_back(physics.positions(i));
     search.build(scene, views);
-    patches.on_download([this](DownloadKind k, std::uint8_t id) { meter.on_download(k, id); });
+    patches.on_download([this](DownloadKind k, std::uint8_t id) {
+      meter.on_download(k, id);
+      cuts.note_download(clock.now());
+    });
     if (opt.force_report_rate > 0) {
       link.write_at_handshake(hp::Register::kForceReportRate, static_cast<std::uint32_t>(opt.force_report_rate));
     }
@@ -105,7 +108,8 @@ struct HostSession::Impl final : BoardListener {
         last_refit = t;
         search.refit();
       }
-      if (patches.has_patch() && cuts.advance(patches.object(), (ts.flags & hp::tool_flags::kCutting) != 0, tool_point)) {
+      if (patches.has_patch() &&
+          cuts.advance(patches.object(), (ts.flags & hp::tool_flags::kCutting) != 0, tool_point, t)) {
         topology_changed(patches.object());
       }
       patches.on_tool_sample(t, tool_point, tool_axis, tool_in_contact);
@@ -147,7 +151,7 @@ struct HostSession::Impl final : BoardListener {
       patches.on_board_face(ce.patch_id, ce.face);  // block 540 on the board: the face it renders now
       if (ce.kind == hp::ContactKind::kFaceChanged) meter.on_face_changed();
     }
-    if (ce.kind == hp::ContactKind::kLeavingPatch) patches.on_leaving_patch(tool_point, tool_axis);
+    if (ce.kind == hp::ContactKind::kLeavingPatch) patches.on_leaving_patch(clock.now(), tool_point, tool_axis);
     if (ce.kind == hp::ContactKind::kContactLost && patches.has_patch()) {
       physics.release(o);
       if (cuts.end(o)) topology_changed(o);
@@ -174,7 +178,7 @@ struct HostSession::Impl final : BoardListener {
         if (h.hit && h.object == o) face = h.face;
         if (face != mesh::kNone && cuts.begin(o, face, tool_point)) topology_changed(o);
       }
-      if (ce.kind == hp::CutKind::kCutStop && cuts.end(o)) topology_changed(o);
+      if (ce.kind == hp::CutKind::kCutStop && cuts.stop(o, clock.now())) topology_changed(o);
     }
     feed.cut(ce, clock.now(), static_cast<std::uint32_t>(o),
              event_face == mesh::kNone ? -1 : static_cast<std::int32_t>(event_face),
@@ -234,13 +238,17 @@ struct HostSession::Impl final : BoardListener {
     clock.start();
     feed.topology();
     const double deadline = opt.seconds > 0 ? opt.seconds : 1e18;
-    while (!stop.load(std::memory_order_relaxed)) {
-      const double t = clock.now();
-      if (t >= deadline) break;
-      link.service(t);
-      link.receive(std::chrono::microseconds(500), *this);
-      feed.periodic(t, physics, device(t));
-      progress(t);
+    try {
+      while (!stop.load(std::memory_order_relaxed)) {
+        const double t = clock.now();
+        if (t >= deadline) break;
+        link.service(t);
+        link.receive(std::chrono::microseconds(500), *this);
+        feed.periodic(t, physics, device(t));
+        progress(t);
+      }
+    } catch (const SessionError& e) {
+      st.error = e.what();  // the run ends here; its measurements so far are still the summary's
     }
     link.stop();
     st.wall_s = clock.now();

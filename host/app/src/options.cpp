@@ -27,6 +27,29 @@ std::string usage() {
          "                 (prints x,y,z of a surface point to press: inside a face (default), on a node, mid-edge)\n";
 }
 
+std::string help() {
+  return "\n"
+         "The host simulator: loads a scene, connects to the actuator board over CAN and runs the session.\n"
+         "  --scene FILE              scene (TOML), default host/scenes/default.toml\n"
+         "  --bus URL                 socketcand://127.0.0.1:PORT/CHANNEL (loopback only) or socketcan://IFACE; required\n"
+         "  --profile fd|classic      CAN profile, default fd (CAN FD 1/5 Mbit/s)\n"
+         "  --tool NAME               scene tool the board drives; default the cutting tool if the scene cuts, else the first\n"
+         "  --seconds S               run time in s; 0 (default) until SIGINT or SIGTERM\n"
+         "  --ring-rate HZ            ring updates per second while in contact, 1..1000, default 50\n"
+         "  --approach M              a face this close ahead of a free tool point (m) gets its patch, 0..0.1, default 0.006\n"
+         "  --handshake-timeout S     s without an identity reply before giving up, 0.1..600, default 5\n"
+         "  --force-report-rate HZ    written to the board's force_report_rate register, 1..1000; default the board's\n"
+         "  --dds                     publish the state on Cyclone DDS (loopback configuration)\n"
+         "  --dds-config FILE         Cyclone DDS XML configuration (implies --dds), e.g. a lab network\n"
+         "  --dds-domain N            DDS domain id, 0..230, default 0\n"
+         "  --summary-json FILE       the run's summary as JSON, written on every exit after the session started\n"
+         "  --force-log FILE.csv      every aligned board force with the full-mesh reference, tick, tool point, events\n"
+         "  --progress                a status line on stderr once a second\n"
+         "  --suggest-contact         print x,y,z (m) of a surface point to press and exit; --contact-kind face|node|edge\n"
+         "Exit codes: 0 done (summary on stdout), 1 refused or failed at run time (the summary is still written),\n"
+         "2 bad command line or bad scene (one line on stderr).\n";
+}
+
 Options parse_options(const std::vector<std::string>& args) {
   Options o;
   for (std::size_t i = 0; i < args.size(); ++i) {

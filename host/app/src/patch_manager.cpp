@@ -30,29 +30,41 @@ std::size_t PatchManager::shared_with_contact_face(mesh::Index f) const {
   return shared;
 }
 
+void PatchManager::request(double t, std::size_t object, mesh::Index face, DownloadKind kind) {
+  if (t - last_download_ < cfg_.min_download_interval) {
+    if (!wanted_.on) ++st_.downloads_deferred;
+    wanted_ = {true, object, face, kind};
+    return;
+  }
+  wanted_.on = false;
+  if (download(object, face, kind)) last_download_ = t;
+}
+
 void PatchManager::on_tool_sample(double t, const mesh::Vec3d& point, const mesh::Vec3d& axis, bool in_contact) {
+  if (wanted_.on && t - last_download_ >= cfg_.min_download_interval) request(t, wanted_.object, wanted_.face, wanted_.kind);
   if (!have_) {
     const SceneHit h = search_.find(point, axis, cfg_.reach, cfg_.approach);
-    if (h.hit) (void)download(h.object, h.face, DownloadKind::kFirst);
+    if (h.hit) request(t, h.object, h.face, DownloadKind::kFirst);
   } else if (in_contact) {
     const SceneHit h = search_.find(point, axis, cfg_.handoff_window, cfg_.handoff_window);
     if (h.hit && h.object == object_ && h.face != patch_.faces[0] && shared_with_contact_face(h.face) == 0 &&
         t - last_handoff_ >= cfg_.min_handoff_interval) {
       last_handoff_ = t;
-      (void)download(h.object, h.face, DownloadKind::kHandoff);
+      request(t, h.object, h.face, DownloadKind::kHandoff);
     }
   } else {
     const SceneHit h = search_.find(point, axis, cfg_.reach, cfg_.approach);
     if (h.hit && (h.object != object_ || (h.face != patch_.faces[0] && shared_with_contact_face(h.face) == 0))) {
-      (void)download(h.object, h.face, DownloadKind::kFirst);
+      request(t, h.object, h.face, DownloadKind::kFirst);
     }
   }
 }
 
-void PatchManager::on_leaving_patch(const mesh::Vec3d& point, const mesh::Vec3d& axis) {
+void PatchManager::on_leaving_patch(double t, const mesh::Vec3d& point, const mesh::Vec3d& axis) {
   if (!have_) return;
   const SceneHit h = search_.find(point, axis, cfg_.handoff_window, cfg_.handoff_window);
-  if (h.hit) (void)download(h.object, h.face, DownloadKind::kHandoff);
+  if (!h.hit || (h.object == object_ && h.face == patch_.faces[0])) return;  // the patch is already around it
+  request(t, h.object, h.face, DownloadKind::kHandoff);
 }
 
 void PatchManager::on_board_face(std::uint8_t patch_id, std::size_t face) {
@@ -109,7 +121,10 @@ bool PatchManager::download(std::size_t object, mesh::Index face, DownloadKind k
   return true;
 }
 
-void PatchManager::forget() { have_ = false; }
+void PatchManager::forget() {
+  have_ = false;
+  wanted_.on = false;  // a wish about the old topology
+}
 
 void PatchManager::resend() {
   if (!have_) return;

@@ -5,6 +5,24 @@
 #include "hapticsim/app/host_session.hpp"
 
 namespace hapticsim::app {
+namespace {
+
+std::string json_escape(const std::string& in) {
+  std::string out;
+  for (const char c : in) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 std::string summary_text(const RunStats& s) {
   std::ostringstream o;
@@ -24,10 +42,11 @@ std::string summary_text(const RunStats& s) {
                 "  nodes, weights and tool point, same board tick, workspace frame, elastic spring force, no safety stage)\n"
                 "patches: %llu downloads, %llu hand-offs (force step p50 %.4f N, max %.4f N), contact events %llu\n"
                 "cuts: %llu cut events, %llu cuts, %llu face transitions applied, faces %zu -> %zu, nodes %zu -> %zu, "
-                "%llu patch re-downloads after cuts (%.1f ms rebuilding)\n"
+                "%llu patch re-downloads after cuts (%.1f ms rebuilding), %llu board cut stops right after a download ignored\n"
                 "faults %llu, handshakes %llu, arm commands %llu (%llu refused), reconnects %llu, decode errors %llu, "
                 "handler errors %llu, "
-                "second-tool samples %llu (not driven)\n",
+                "second-tool samples %llu (not driven)\n"
+                "link: %llu re-identifications, %llu unsolicited replies, %llu downloads deferred by the rate limit%s%s\n",
                 s.wall_s, s.identity.c_str(), s.enabled.c_str(), loop, stream, static_cast<double>(s.propagation_steps) / w,
                 s.propagation_steps ? s.prop_time_s / static_cast<double>(s.propagation_steps) * 1e6 : 0.0,
                 s.latency_ms.percentile(50), s.latency_ms.percentile(99), s.latency_ms.size(), 100.0 * s.bus_time_s / w, "FD/classic",
@@ -40,11 +59,14 @@ std::string summary_text(const RunStats& s) {
                 static_cast<unsigned long long>(s.contact_events), static_cast<unsigned long long>(s.cut_events),
                 static_cast<unsigned long long>(s.cuts_started), static_cast<unsigned long long>(s.cut_transitions),
                 s.faces_start, s.faces_now, s.nodes_start, s.nodes_now, static_cast<unsigned long long>(s.cut_downloads),
-                s.cut_rebuild_s * 1e3, static_cast<unsigned long long>(s.faults),
+                s.cut_rebuild_s * 1e3, static_cast<unsigned long long>(s.cut_stops_ignored), static_cast<unsigned long long>(s.faults),
                 static_cast<unsigned long long>(s.handshakes), static_cast<unsigned long long>(s.arm_commands),
                 static_cast<unsigned long long>(s.command_refusals), static_cast<unsigned long long>(s.reconnects),
                 static_cast<unsigned long long>(s.decode_errors), static_cast<unsigned long long>(s.handler_errors),
-                static_cast<unsigned long long>(s.other_tool_states));
+                static_cast<unsigned long long>(s.other_tool_states),
+                static_cast<unsigned long long>(s.reidentifications), static_cast<unsigned long long>(s.unsolicited_replies),
+                static_cast<unsigned long long>(s.downloads_deferred), s.error.empty() ? "" : "; ended early: ",
+                s.error.c_str());
   o << b;
   return o.str();
 }
@@ -54,7 +76,7 @@ std::string summary_json(const RunStats& s) {
   const double loop = s.last_tick_wall > s.first_tick_wall ? static_cast<double>(s.last_tick - s.first_tick) / (s.last_tick_wall - s.first_tick_wall) : 0;
   const double stream = s.patch_last_wall > s.patch_first_wall ? static_cast<double>(s.patch_updates - 1) / (s.patch_last_wall - s.patch_first_wall) : 0;
   std::ostringstream o;
-  o << "{\"wall_s\": " << s.wall_s << ", \"technique\": \"" << s.technique << "\"" << ", \"board_loop_hz\": " << loop << ", \"state_stream_hz\": " << stream
+  o << "{\"wall_s\": " << s.wall_s << ", \"technique\": \"" << json_escape(s.technique) << "\"" << ", \"board_loop_hz\": " << loop << ", \"state_stream_hz\": " << stream
     << ", \"propagation_hz\": " << static_cast<double>(s.propagation_steps) / w
     << ", \"latency_p50_ms\": " << s.latency_ms.percentile(50) << ", \"latency_p99_ms\": " << s.latency_ms.percentile(99)
     << ", \"latency_samples\": " << s.latency_ms.size() << ", \"bus_load\": " << s.bus_time_s / w
@@ -74,7 +96,9 @@ std::string summary_json(const RunStats& s) {
     << ", \"propagation_steps\": " << s.propagation_steps << ", \"cut_events\": " << s.cut_events
     << ", \"contact_events\": " << s.contact_events << ", \"faults\": " << s.faults << ", \"handshakes\": " << s.handshakes
     << ", \"reconnects\": " << s.reconnects << ", \"decode_errors\": " << s.decode_errors
-    << ", \"frames_rx\": " << s.frames_rx << ", \"frames_tx\": " << s.frames_tx << "}";
+    << ", \"frames_rx\": " << s.frames_rx << ", \"frames_tx\": " << s.frames_tx
+    << ", \"reidentifications\": " << s.reidentifications << ", \"unsolicited_replies\": " << s.unsolicited_replies
+    << ", \"downloads_deferred\": " << s.downloads_deferred << ", \"error\": \"" << json_escape(s.error) << "\"}";
   return o.str();
 }
 

@@ -38,6 +38,17 @@ class FakeBoard {
     });
   }
 
+  // An identity the host did not ask for (a rebooting board or a stray node), with these features.
+  void identify(std::uint16_t features) {
+    hp::Identity id{};
+    id.version_major = hp::kProtocolVersionMajor;
+    id.features = features;
+    id.max_nodes = 32;
+    id.loop_rate = 1000;
+    send(id);
+  }
+  void set_features(std::uint16_t f) { features_ = f; }
+
   // Handles what the host sent; answers identity requests.
   void service() {
     ep_->poll(1ms);
@@ -92,6 +103,7 @@ class FakeBoard {
           }
           send(rep);
         } else if constexpr (std::is_same_v<M, hp::Command>) {
+          if (msg.op == hp::CommandOp::kDisarm) ++disarms;
           if (msg.op == hp::CommandOp::kArm) {
             ++arms;
             if (downloads > 0) ++arms_with_patch;
@@ -144,6 +156,7 @@ class FakeBoard {
 
   bool answer = true;
   bool refuse_writes = false;
+  int disarms = 0;
   int technique = -1;
   bool technique_before_arm = false;
   int identity_requests = 0, downloads = 0, rings = 0, heartbeats = 0, arms = 0, arms_with_patch = 0, flat_faces = 0;
@@ -288,18 +301,98 @@ TEST(HostSession, RefusesABoardWithoutTheNeededFeature) {
   app::HostSession session(mesh::load_scene(scene_path("default.toml")), options(20), *host_ep, nullptr);
   std::atomic<bool> stop{false};
   std::string error;
+  std::atomic<bool> done{false};
   std::thread host([&] {
-    try {
-      (void)session.run(stop);
-    } catch (const app::SessionError& e) {
-      error = e.what();
-    }
+    error = session.run(stop).error;
+    done = true;
   });
-  for (int i = 0; i < 3000 && error.empty(); ++i) board.service();
+  for (int i = 0; i < 3000 && !done; ++i) board.service();
   stop = true;
   host.join();
   EXPECT_NE(error.find("lacks feature(s) cutting"), std::string::npos) << error;
   EXPECT_NE(error.find("default.toml"), std::string::npos) << error;
+}
+
+// A board that re-identifies mid-run without what the scene needs (a reboot into another image, a stray node) does
+// not end the run: it is disarmed, the host keeps its state and hands the run back when a capable board answers.
+// Replies to commands the host never sent are counted as unsolicited, not as refusals.
+TEST(HostSession, AReidentifyingBoardNeverEndsTheRun) {
+  transport::LoopbackBus bus;
+  auto host_ep = bus.connect(8192);
+  FakeBoard board(bus, hp::feature_bits::kAll);
+  app::HostSession session(mesh::load_scene(scene_path("default.toml")), options(600), *host_ep, nullptr);
+  std::atomic<bool> stop{false};
+  app::RunStats st;
+  std::thread host([&] { st = session.run(stop); });
+  for (int i = 0; i < 2000 && board.heartbeats == 0; ++i) board.service();
+  ASSERT_GT(board.heartbeats, 0);
+  // An identity with no features in the middle of the run, then the board answers identity requests so too.
+  board.set_features(0);
+  board.identify(0);
+  for (int i = 0; i < 300; ++i) board.service();
+  EXPECT_GE(board.disarms, 1);
+  hp::CommandReply stray{};
+  stray.op = hp::CommandOp::kArm;
+  stray.seq = 200;  // no such command was sent
+  stray.status = hp::CommandStatus::kWrongState;
+  board.send(stray);
+  for (int i = 0; i < 100; ++i) board.service();
+  // The board comes back able to run the scene: a new handshake.
+  board.set_features(hp::feature_bits::kAll);
+  const int arms = board.arms;
+  for (int i = 0; i < 3000 && board.arms == arms; ++i) board.service();
+  stop = true;
+  host.join();
+  EXPECT_TRUE(st.error.empty()) << st.error;
+  EXPECT_GT(board.arms, arms);
+  EXPECT_GE(st.reidentifications, 1u);
+  EXPECT_GE(st.handshakes, 2u);
+  EXPECT_EQ(st.unsolicited_replies, 1u);
+  EXPECT_EQ(st.command_refusals, 0u);
+}
+
+// A storm of leaving-patch events (a faulty or hostile board) becomes at most one download per flow-control
+// interval, never a download per event, and the host's transfers stay whole.
+TEST(HostSession, AContactEventStormIsCoalescedIntoFewDownloads) {
+  transport::LoopbackBus bus;
+  auto host_ep = bus.connect(8192);
+  FakeBoard board(bus, hp::feature_bits::kAll);
+  app::HostSession session(mesh::load_scene(scene_path("default.toml")), options(600), *host_ep, nullptr);
+  std::atomic<bool> stop{false};
+  app::RunStats st;
+  std::thread host([&] { st = session.run(stop); });
+  for (int i = 0; i < 2000 && board.heartbeats == 0; ++i) board.service();
+  std::uint32_t tick = 0;
+  for (int i = 0; i < 2000 && board.downloads == 0; ++i) {
+    board.tool(++tick, std::max(0.0f, 0.010f - 0.00002f * static_cast<float>(i)), false);
+    board.service();
+  }
+  ASSERT_EQ(board.downloads, 1);
+  // The tool pressed in over another part of the disc, then 50 leaving-patch events in a burst.
+  for (int k = 0; k < 5; ++k) {
+    board.tool(++tick, -0.001f, true, 0.012f);
+    board.service();
+  }
+  const int before = board.downloads;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < 50; ++k) {
+    hp::ContactEvent ce{};
+    ce.kind = hp::ContactKind::kLeavingPatch;
+    ce.patch_id = board.patch.patch_id;
+    board.send(ce);
+    board.tool(++tick, -0.001f, true, 0.012f);
+    board.service();
+  }
+  const double burst_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (int i = 0; i < 200; ++i) board.service();
+  stop = true;
+  host.join();
+  const int storm = board.downloads - before;
+  EXPECT_GE(storm, 1);
+  // One download per 50 ms interval at most (plus the one the burst may find ready at its start).
+  EXPECT_LE(storm, 2 + static_cast<int>(burst_s / 0.05)) << burst_s << " s burst";
+  EXPECT_GT(st.downloads_deferred, 0u);
+  EXPECT_EQ(st.decode_errors, 0u);
 }
 
 // A board that will not run the scene's technique would render another technique's force: the run ends with a
@@ -312,14 +405,12 @@ TEST(HostSession, RefusedTechniqueEndsTheRunClearly) {
   app::HostSession session(mesh::load_scene(scene_path("grid.toml")), options(20), *host_ep, nullptr);
   std::atomic<bool> stop{false};
   std::string error;
+  std::atomic<bool> done{false};
   std::thread host([&] {
-    try {
-      (void)session.run(stop);
-    } catch (const app::SessionError& e) {
-      error = e.what();
-    }
+    error = session.run(stop).error;
+    done = true;
   });
-  for (int i = 0; i < 3000 && error.empty(); ++i) board.service();
+  for (int i = 0; i < 3000 && !done; ++i) board.service();
   stop = true;
   host.join();
   EXPECT_NE(error.find("refused technique 2"), std::string::npos) << error;
@@ -334,14 +425,12 @@ TEST(HostSession, NoBoardIsAClearTimeout) {
   app::HostSession session(mesh::load_scene(scene_path("grid.toml")), options(20), *host_ep, nullptr);
   std::atomic<bool> stop{false};
   std::string error;
+  std::atomic<bool> done{false};
   std::thread host([&] {
-    try {
-      (void)session.run(stop);
-    } catch (const app::SessionError& e) {
-      error = e.what();
-    }
+    error = session.run(stop).error;
+    done = true;
   });
-  for (int i = 0; i < 20000 && error.empty(); ++i) board.service();
+  for (int i = 0; i < 20000 && !done; ++i) board.service();
   stop = true;
   host.join();
   EXPECT_NE(error.find("no identity reply"), std::string::npos) << error;

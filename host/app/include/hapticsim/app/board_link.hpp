@@ -7,7 +7,10 @@
 //     run, as the board would render another technique's force);
 //   - host heartbeat `running` at 10 Hz; `command arm` after the handshake, after the first patch that follows
 //     it, and when a board heartbeat reports idle or timeout (watchdog) while the host runs it;
-//   - a board fault starts the handshake again after 0.5 s; so do a reconnect and a board silent for 1 s.
+//   - a board fault starts the handshake again after 0.5 s; so do a reconnect and a board silent for 1 s;
+//   - an identity mid-run (a reboot) is a new handshake; one that lacks what the scene needs disarms the board and
+//     the run goes on waiting for a board that can run it (only the run's first board ends the run);
+//   - a command reply whose sequence number is not among the last commands sent is counted as unsolicited.
 // Link messages are handled here; the application's (tool and patch state, force report, contact and cut
 // events) go to a BoardListener. A handler that throws is counted and its message dropped: the run goes on.
 // Transfers stop at the first frame the transport refuses, so no transfer goes out with a frame missing.
@@ -117,6 +120,7 @@ class BoardLink {
   double last_heartbeat_ = -1e9;
   double rehandshake_at_ = -1;
   std::uint8_t hb_seq_ = 0;
+  static constexpr std::uint8_t kCommandsInFlight = 16;  // replies to the last 16 commands are ours
   std::uint8_t cmd_seq_ = 0;
   std::uint8_t reg_seq_ = 0;
   int technique_retries_ = 0;

@@ -5,7 +5,10 @@
 //              with the next: the same cut path with fewer mesh syncs); 50 samples in a row without the
 //              board's cutting flag end the cut (a re-downloaded patch restarts the board's cut decision, so
 //              a few such samples are normal right after one);
-//   end():     the board's cut_stop, or contact lost.
+//   end():     contact lost, or the board's cut_stop (stop()).
+// A patch download restarts the board's cut decision ([0112]: its threshold crossing is per patch), so for a grace
+// time after each download the board's cut_stop and its missing cutting flag do not end the cut: one stroke stays
+// one cut across re-downloads and hand-offs.
 // Each returns whether the object's topology changed; the caller then rebuilds what depends on it.
 #pragma once
 #include <cstdint>
@@ -29,8 +32,14 @@ class CutDriver {
   [[nodiscard]] bool active(std::size_t o) const { return cuttable(o) && cut_[o]->active(); }
 
   bool begin(std::size_t o, mesh::Index face, const mesh::Vec3d& tool_point);
-  bool advance(std::size_t o, bool board_cutting, const mesh::Vec3d& tool_point);
+  bool advance(std::size_t o, bool board_cutting, const mesh::Vec3d& tool_point, double t);
+  // The board's cut_stop at time t: ends the cut unless a download restarted the board's decision just before.
+  bool stop(std::size_t o, double t);
   bool end(std::size_t o);
+  // A patch went to the board at time t.
+  void note_download(double t) { last_download_ = t; }
+
+  static constexpr double kRestartGrace = 0.15;  // s after a download in which the board's cut decision restarts
 
   // The nodes the last call created or moved: the originally displaced nodes of method 300 ([0115]).
   [[nodiscard]] std::span<const mesh::Index> displaced_nodes(std::size_t o) const;
@@ -48,6 +57,7 @@ class CutDriver {
   mesh::Vec3d last_point_{};
   int samples_not_cutting_ = 0;
   bool changed_in_cut_ = false;  // the running cut changed the topology: its end is published again
+  double last_download_ = -1e9;
 };
 
 }  // namespace hapticsim::app

@@ -35,8 +35,9 @@ class HostSession {
   HostSession(const HostSession&) = delete;
   HostSession& operator=(const HostSession&) = delete;
 
-  // Runs until `stop` is set or options.seconds pass. Throws SessionError when the handshake times out
-  // or the board lacks a feature the scene needs. Returns the measurements.
+  // Runs until `stop` is set or options.seconds pass, or until the run cannot go on (the handshake timed out,
+  // the run's first board lacks a feature the scene needs): then RunStats::error says why. Returns the
+  // measurements in every case.
   RunStats run(const std::atomic<bool>& stop);
 
   // What the scene makes the host build ("contact search, propagation, ..."); logged at start.

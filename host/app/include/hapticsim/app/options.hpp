@@ -36,6 +36,8 @@ class UsageError : public std::runtime_error {
 // Throws UsageError naming the option, the value and what was expected.
 [[nodiscard]] Options parse_options(const std::vector<std::string>& args);
 [[nodiscard]] std::string usage();
+// --help: every option with its default and unit, and the exit codes.
+[[nodiscard]] std::string help();
 
 // Parsed socketcand URL.
 struct BusAddress {

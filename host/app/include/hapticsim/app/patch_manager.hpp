@@ -8,7 +8,11 @@
 //     alternates between them;
 //   - free again over a patch: a new patch when the tool is over another face far from it;
 //   - the board's patch state (the board nodes' displacements) becomes the originally displaced nodes of
-//     method 300 (block 310); ring positions go back as ring updates at the ring rate.
+//     method 300 (block 310); ring positions go back as ring updates at the ring rate;
+//   - flow control: downloads chosen by the tool's motion or the board's events (first, hand-off, leaving the
+//     patch) are at least min_download_interval apart; one wanted sooner waits and the newest such wish is sent
+//     when the interval has passed, so an event storm costs at most one download per interval; a leaving-patch
+//     event whose face is the patch's own contact face sends nothing.
 #pragma once
 #include <cstdint>
 #include <functional>
@@ -32,6 +36,7 @@ struct PatchManagerConfig {
   double ring_rate = 50.0;   // Hz of ring updates
   double handoff_window = 0.03;  // m either side of the tool point searched for the face under it in contact
   double min_handoff_interval = 0.1;  // s
+  double min_download_interval = 0.05;  // s between downloads the motion or the board's events ask for
 };
 
 class PatchManager {
@@ -45,7 +50,7 @@ class PatchManager {
   // Method 500 and the hand-off rules for one tool sample of the driven tool.
   void on_tool_sample(double t, const mesh::Vec3d& point, const mesh::Vec3d& axis, bool in_contact);
   // The board reports the tool under the surface beyond its patch: the patch around the face under it.
-  void on_leaving_patch(const mesh::Vec3d& point, const mesh::Vec3d& axis);
+  void on_leaving_patch(double t, const mesh::Vec3d& point, const mesh::Vec3d& axis);
   // The board renders on patch face `face` now (contact made or face changed).
   void on_board_face(std::uint8_t patch_id, std::size_t face);
   // Sends the patch around mesh face `face` of `object`; false when it does not fit or the link refused it.
@@ -72,6 +77,8 @@ class PatchManager {
 
  private:
   [[nodiscard]] std::size_t shared_with_contact_face(mesh::Index f) const;
+  // A download the motion or an event asked for, within the flow-control interval (see the file comment).
+  void request(double t, std::size_t object, mesh::Index face, DownloadKind kind);
 
   mesh::Scene& scene_;
   MeshPhysics& physics_;
@@ -96,6 +103,13 @@ class PatchManager {
   std::uint8_t ring_seq_ = 0;
   double last_ring_sent_ = -1e9;
   double last_handoff_ = -1e9;
+  double last_download_ = -1e9;
+  struct Wanted {
+    bool on = false;
+    std::size_t object = 0;
+    mesh::Index face = mesh::kNone;
+    DownloadKind kind = DownloadKind::kFirst;
+  } wanted_;
 };
 
 }  // namespace hapticsim::app

@@ -37,8 +37,13 @@ struct RunStats {
   std::uint64_t faults = 0, handshakes = 0, reconnects = 0, decode_errors = 0;
   std::uint64_t arm_commands = 0, command_refusals = 0, other_tool_states = 0, handler_errors = 0;
   std::uint64_t register_writes_ok = 0;  // technique register writes the board confirmed
+  std::uint64_t reidentifications = 0;   // identities from a board already identified (reboots)
+  std::uint64_t unsolicited_replies = 0;  // command replies to no command of this host
+  std::uint64_t downloads_deferred = 0;   // patch downloads held back by the download rate limit
+  std::string error;                      // why the run ended early (empty: it ran to its end or was stopped)
   // cutting: cuts started, face transitions applied, patch re-downloads after a topology change
   std::uint64_t cuts_started = 0, cut_transitions = 0, cut_downloads = 0;
+  std::uint64_t cut_stops_ignored = 0;  // board cut_stops right after a download (its decision restarted)
   std::size_t faces_start = 0, faces_now = 0, nodes_start = 0, nodes_now = 0;
   double cut_rebuild_s = 0;             // time spent rebuilding physics, broad phase and patch after cuts
   std::uint32_t first_tick = 0, last_tick = 0;
