@@ -1,6 +1,9 @@
 """Writes protocol/generated/hapticsim.dbc: every single-frame message of the CAN FD profile with its signals
-(arrays expanded to their capacity), so cantools and bus analysers decode the streams without our code.
-Multi-frame messages (patch_download) are listed without signals: their bytes span frames."""
+(arrays expanded to their capacity; a frame that carries fewer elements decodes with cantools'
+allow_truncated=True), register values multiplexed by their register id (f32 registers as float signals), so
+cantools and bus analysers decode the streams without our code. Multi-frame transfers (patch_download, and every
+message longer than 8 bytes on the classic profile) are listed without signals: their bytes span frames, and
+hapticsim.protocol.Reassembler joins them (protocol/README.md, "Third-party tools")."""
 
 from __future__ import annotations
 
@@ -17,7 +20,9 @@ def fd_round_up(n: int) -> int:
 
 
 def _num(x: float) -> str:
-    if float(x).is_integer():
+    if isinstance(x, int):
+        return str(x)
+    if float(x).is_integer() and abs(x) < 2**53:
         return str(int(x))
     return repr(float(x))
 
@@ -60,18 +65,37 @@ def emit(spec: Spec) -> str:
         for f in m.fields:
             off = _signals(spec, f, "", off, sigs)
         rx = "host" if tx == "board" else "board"
+        # A register message's `value` means what its `reg` names: `reg` is the multiplexer and each register
+        # has its own value signal, a float for an f32 register, with the register's range.
+        mux = any(f.names == "register" for f in m.fields) and any(f.name == "value" for f in m.fields)
         for name, byte, f in sigs:
+            if mux and f.name == "value":
+                for r in spec.registers:
+                    rname = f"value_{r.name}"
+                    if r.type == "f32":
+                        valtypes.append(f"SIG_VALTYPE_ {m.id} {rname} : 1;")
+                    sign = "-" if r.type == "f32" else "+"
+                    o.append(f' SG_ {rname} m{r.id} : {byte * 8}|32@1{sign} (1,0) [{_num(r.min)}|{_num(r.max)}] '
+                             f'"{r.unit}" {rx}')
+                continue
             bits = SCALAR_SIZE[f.base] * 8
             signed = f.base.startswith("i")
             if f.base == "f32":
-                lo, hi, factor = -3.4e38, 3.4e38, 1.0
+                lo, hi, factor = -3.4028234663852886e38, 3.4028234663852886e38, 1.0
                 valtypes.append(f"SIG_VALTYPE_ {m.id} {name} : 1;")
                 signed = True
-            else:
+            elif f.type == "fixed":
                 lo_i, hi_i = INT_RANGE[f.base]
-                factor = f.scale if f.type == "fixed" else 1.0
+                factor = f.scale
                 lo, hi = lo_i * factor, hi_i * factor
-            o.append(f' SG_ {name} : {byte * 8}|{bits}@1{"-" if signed else "+"} ({_num(factor)},0) '
+            else:
+                # Integers exactly (a float 2^64 - 1 would print as 2^64); a `valid` range narrows them.
+                factor = 1.0
+                lo, hi = INT_RANGE[f.base]
+                if f.valid is not None and not f.valid.bits:
+                    lo, hi = f.valid.lo, max([f.valid.hi] + f.valid.also)
+            marker = " M" if mux and f.names == "register" else ""
+            o.append(f' SG_ {name}{marker} : {byte * 8}|{bits}@1{"-" if signed else "+"} ({_num(factor)},0) '
                      f'[{_num(lo)}|{_num(hi)}] "{f.unit if f.type != "array" else ""}" {rx}')
             if f.type == "enum" or f.names:
                 e = spec.enums[f.of or f.names]

@@ -8,6 +8,7 @@ import cantools
 import pytest
 
 from hapticsim import protocol as p
+from hapticsim.emulator.registers import f32_bits
 from hapticsim.protocol import node_stream
 
 DBC = Path(__file__).resolve().parents[2] / "protocol" / "generated" / "hapticsim.dbc"
@@ -57,9 +58,15 @@ def test_patch_state_stream(db: cantools.database.can.Database) -> None:
 
 
 def test_register_reply_and_time_sync(db: cantools.database.can.Database) -> None:
-    (can_id, data), = p.encode(p.RegisterReply(reg=p.Register.FORCE_LIMIT, seq=2, status=p.RegisterStatus.OUT_OF_RANGE, value=7))
+    # f32 registers are float signals, multiplexed by the register id: 8.0 N reads as 8.0, not its bit pattern.
+    (can_id, data), = p.encode(p.RegisterReply(reg=p.Register.FORCE_LIMIT, seq=2, status=p.RegisterStatus.OUT_OF_RANGE,
+                                               value=f32_bits(8.0)))
     sig = db.get_message_by_frame_id(can_id).decode(data)
-    assert str(sig["reg"]) == "force_limit" and str(sig["status"]) == "out_of_range" and sig["value"] == 7
+    assert str(sig["reg"]) == "force_limit" and str(sig["status"]) == "out_of_range"
+    assert sig["value_force_limit"] == 8.0
+    (can_id, data), = p.encode(p.RegisterWrite(reg=p.Register.WATCHDOG_TIMEOUT, seq=3, value=250))
+    assert db.get_message_by_frame_id(can_id).decode(data)["value_watchdog_timeout"] == 250
     (can_id, data), = p.encode(p.TimeSyncReply(host_time=1_700_000_000_123_456, board_tick=42))
     sig = db.get_message_by_frame_id(can_id).decode(data)
     assert sig["host_time"] == 1_700_000_000_123_456 and sig["board_tick"] == 42
+    assert db.get_message_by_name("time_sync_request").get_signal_by_name("host_time").maximum == 2**64 - 1
