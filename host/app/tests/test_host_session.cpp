@@ -170,6 +170,10 @@ class FakeBoard {
   hp::Reassembler<2, hp::PatchDownload::kMaxSize> rx_{hp::Profile::kFd, 50000};
 };
 
+// Runs a session on `scene` against `board` until it ends by itself (at most `services` board services) and
+// returns why it ended (RunStats::error).
+std::string run_until_it_ends(transport::LoopbackBus& bus, FakeBoard& board, const char* scene, int services);
+
 app::Options options(double seconds) {
   app::Options o;
   o.bus = "socketcand://127.0.0.1:1/can0";  // only printed: the loopback transport is passed in
@@ -177,6 +181,22 @@ app::Options options(double seconds) {
   o.handshake_timeout = 1.0;
   o.ring_rate = 1000;
   return o;
+}
+
+std::string run_until_it_ends(transport::LoopbackBus& bus, FakeBoard& board, const char* scene, int services) {
+  auto host_ep = bus.connect(8192);
+  app::HostSession session(mesh::load_scene(scene_path(scene)), options(20), *host_ep, nullptr);
+  std::atomic<bool> stop{false};
+  std::string error;
+  std::atomic<bool> done{false};
+  std::thread host([&] {
+    error = session.run(stop).error;
+    done = true;
+  });
+  for (int i = 0; i < services && !done; ++i) board.service();
+  stop = true;
+  host.join();
+  return error;
 }
 
 }  // namespace
@@ -399,40 +419,18 @@ TEST(HostSession, AContactEventStormIsCoalescedIntoFewDownloads) {
 // message naming the scene and the technique.
 TEST(HostSession, RefusedTechniqueEndsTheRunClearly) {
   transport::LoopbackBus bus;
-  auto host_ep = bus.connect(8192);
   FakeBoard board(bus, hp::feature_bits::kAll);
   board.refuse_writes = true;
-  app::HostSession session(mesh::load_scene(scene_path("grid.toml")), options(20), *host_ep, nullptr);
-  std::atomic<bool> stop{false};
-  std::string error;
-  std::atomic<bool> done{false};
-  std::thread host([&] {
-    error = session.run(stop).error;
-    done = true;
-  });
-  for (int i = 0; i < 3000 && !done; ++i) board.service();
-  stop = true;
-  host.join();
+  const std::string error = run_until_it_ends(bus, board, "grid.toml", 3000);
   EXPECT_NE(error.find("refused technique 2"), std::string::npos) << error;
   EXPECT_NE(error.find("grid.toml"), std::string::npos) << error;
 }
 
 TEST(HostSession, NoBoardIsAClearTimeout) {
   transport::LoopbackBus bus;
-  auto host_ep = bus.connect(8192);
   FakeBoard board(bus, hp::feature_bits::kAll);
   board.answer = false;
-  app::HostSession session(mesh::load_scene(scene_path("grid.toml")), options(20), *host_ep, nullptr);
-  std::atomic<bool> stop{false};
-  std::string error;
-  std::atomic<bool> done{false};
-  std::thread host([&] {
-    error = session.run(stop).error;
-    done = true;
-  });
-  for (int i = 0; i < 20000 && !done; ++i) board.service();
-  stop = true;
-  host.join();
+  const std::string error = run_until_it_ends(bus, board, "grid.toml", 20000);
   EXPECT_NE(error.find("no identity reply"), std::string::npos) << error;
   EXPECT_GE(board.identity_requests, 2);  // it asked again while waiting
 }
