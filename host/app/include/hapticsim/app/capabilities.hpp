@@ -1,5 +1,5 @@
-// Which board features a scene needs, and the check against the board's identity (issue 10 item 1):
-// the host refuses to run with a clear message rather than download patches the board cannot run.
+// Which board features a scene needs, and the check against the board's identity: the host refuses to run
+// with a clear message rather than download patches the board cannot run.
 #pragma once
 #include <cstdint>
 #include <string>

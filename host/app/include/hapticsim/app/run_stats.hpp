@@ -1,4 +1,4 @@
-// What a run measured, for the progress line and the final summary (issue 10 item 5).
+// What a run measured, for the progress line and the final summary.
 #pragma once
 #include <algorithm>
 #include <cstdint>
