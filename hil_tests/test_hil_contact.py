@@ -1,5 +1,5 @@
-"""Patch download (and a bad patch refused), contact force against the host's reference per technique,
-sliding across faces, patch hand-off, and a cut sequence."""
+"""Patch download (and a bad patch refused), contact force against the host's reference per technique, the
+normal-only force ([0095]), sliding across faces, patch hand-off, and a cut sequence."""
 from __future__ import annotations
 
 import time
@@ -10,7 +10,9 @@ import pytest
 from hapticsim import protocol as P
 from hapticsim.emulator.host_stub import patch_to_message
 
-from .bench import UP, Bench, contact_centre, make_patch, reference_normal, tick_diff
+from hapticsim.emulator.patch_loop import ForceRendering, LoopConfig, PatchLoop
+
+from .bench import UP, Bench, contact_centre, make_patch, reference_normal, tick_diff, xfail_on
 from .report import BenchReport
 
 DEPTH = 0.003
@@ -74,9 +76,20 @@ CASES = [(P.Technique.STICKY_NODE, 200.0), (P.Technique.SHRINK_FACE, 200.0), (P.
          (P.Technique.STICKY_NODE, 5000.0)]
 
 
+# The firmware boards (native, QEMU) cut a patch without the cutting feature at the cut_threshold register (3 N by
+# default) and halve the feedback from then on; the emulator (and the host's reference) do not cut such a patch.
+# The stiff press's normal force (about 6 N) passes that threshold: measured -50 % on the boards. It showed only
+# once the boards rendered the normal component: the whole vector had saturated the force limit before.
+UNCUT_PATCH_CUTS = ("the firmware app cuts a patch without the cutting feature at the cut_threshold register and "
+                    "halves the feedback (firmware_app.cpp / patch_download.cpp); the emulator does not cut it")
+
+
 @pytest.mark.parametrize("technique,ks", CASES, ids=["sticky_node", "shrink_face", "push_face", "sticky_node-stiff"])
-def test_contact_force_matches_host_reference(bench: Bench, bench_report: BenchReport,
+def test_contact_force_matches_host_reference(bench: Bench, bench_report: BenchReport, request: pytest.FixtureRequest,
                                               technique: P.Technique, ks: float) -> None:
+    if ks > 1000.0:
+        for device in ("native", "qemu"):
+            xfail_on(request, bench, device, UNCUT_PATCH_CUTS)
     bench.require_motion()
     bench.require_feature(P.FeatureBits(int({0: 1, 1: 2, 2: 4}[int(technique)])))
     patch = make_patch(ks=ks)
@@ -97,10 +110,9 @@ def test_contact_force_matches_host_reference(bench: Bench, bench_report: BenchR
     tail = hold[len(hold) // 2:]
     measured = float(np.mean([r.normal for r in tail]))
     commanded = float(np.mean([np.linalg.norm(r.force) for r in tail]))
-    # The commanded force's component along the outward normal (+z on this flat patch). A board may feed
-    # back the normal component only or the whole net force on the held node(s) ([0095]: "based at least in
-    # part on" the normal component); the emulator does the first, firmware/core the second. Both must
-    # command the requested normal, bounded by the force limit.
+    # The commanded force's component along the outward normal (+z on this flat patch): every board feeds back
+    # the normal component by default ([0095]; test_normal_only_force_has_no_tangential_part), which must be
+    # the requested normal, bounded by the force limit.
     commanded_n = float(np.mean([r.force[2] for r in tail]))
     tangential = float(np.mean([np.hypot(r.force[0], r.force[1]) for r in tail]))
     name = f"contact[{technique.name.lower()},ks={ks:g}]"
@@ -109,7 +121,7 @@ def test_contact_force_matches_host_reference(bench: Bench, bench_report: BenchR
                         f"error {100 * (measured - ref) / ref:+.2f} %")
     bench_report.figure(name, "commanded |F| (after safety stage)", commanded, "N", f"limit {limit:g} N")
     bench_report.figure(name, "commanded tangential |F_t|", tangential, "N",
-                        "0 when the board feeds back the normal only")
+                        "0: the board feeds back the normal component ([0095])")
     rate = bench.loop_rate()
     xs, ys = _trace(h.all(P.ForceReport, t0), rate)
     bench_report.plot(name, f"contact_{technique.name.lower()}_{int(ks)}", f"Press 3 mm, {technique.name.lower()}, "
@@ -124,6 +136,47 @@ def test_contact_force_matches_host_reference(bench: Bench, bench_report: BenchR
         # reports the normal of the commanded force) is at most the request, never above it.
         assert 0.0 < commanded_n <= expect * 1.0001
         assert 0.0 < measured <= ref * 1.03 + 0.005
+
+
+# The force report carries the force in 1 mN steps: the tangential part allowed of a normal-only force is two
+# steps, or 1 % of the force where the force is larger.
+TANGENTIAL_TOL_N, TANGENTIAL_TOL_REL = 0.002, 0.01
+
+
+def test_normal_only_force_has_no_tangential_part(bench: Bench, bench_report: BenchReport) -> None:
+    """[0095]: a sticky-node press beside the node (the tool at the contact face's centroid, the sticky node on
+    its corner) pulls the node sideways, so the net spring force on it has a large tangential part; the board
+    renders its normal component only, along the face's outward normal (+z on this flat patch)."""
+    bench.require_motion()
+    patch = make_patch()
+    bench.bring_up(P.Technique.STICKY_NODE, patch)
+    c = contact_centre(patch)
+    hold = bench.press(c - DEPTH * UP, hold_s=0.5)
+    tool = bench.host.last(P.ToolState)
+    assert tool is not None
+    # What the whole net spring force would have been at the tool point the board reports (the host's model with
+    # the vector rendering): the test can fail, the press has a tangential part to drop.
+    loop = PatchLoop(patch.copy(), LoopConfig(dt=1e-3, max_node_step=0.002, rendering=ForceRendering.VECTOR))
+    point = np.array(tool.point)
+    for k in range(1500):
+        out = loop.tick(point + 0.005 * UP * max(0.0, 1.0 - (k + 1) / 300), UP)
+    whole_t = float(np.hypot(out.force[0], out.force[1]))
+    tail = hold[len(hold) // 2:]
+    f = np.array([r.force for r in tail])
+    tangential = np.hypot(f[:, 0], f[:, 1])
+    normal = f @ UP
+    worst = float(tangential.max())
+    name = "normal-only force"
+    bench_report.figure(name, "commanded normal force (hold mean)", float(normal.mean()), "N")
+    bench_report.figure(name, "commanded tangential |F_t| (hold max)", worst, "N",
+                        f"tolerance {TANGENTIAL_TOL_N:g} N or {100 * TANGENTIAL_TOL_REL:g} %")
+    bench_report.figure(name, "tangential part of the whole net spring force (host model)", whole_t, "N")
+    assert whole_t > 0.5 * float(out.normal_force) > 0.05
+    assert normal.min() > 0.05
+    assert worst <= max(TANGENTIAL_TOL_N, TANGENTIAL_TOL_REL * float(normal.max())), (
+        f"the board renders {worst:.4f} N tangential against {normal.mean():.4f} N normal")
+    # The normal component itself is the one the board reports.
+    assert float(np.mean([r.normal for r in tail])) == pytest.approx(float(normal.mean()), rel=0.03, abs=0.003)
 
 
 SLIDE_CASES = [

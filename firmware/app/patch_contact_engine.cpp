@@ -71,6 +71,14 @@ void PatchContactEngine::set_technique(core::Technique t) {
   params_changed();
 }
 
+bool PatchContactEngine::set_force_rendering(core::ForceRendering r) {
+  if (static_cast<unsigned>(r) > static_cast<unsigned>(core::ForceRendering::kVector)) return false;
+  core::TechniqueParams<float> prm = tick_.params();
+  prm.rendering = r;
+  (void)tick_.set_params(prm, kReachM);  // refused parameters render no force (BoardTick)
+  return true;
+}
+
 void PatchContactEngine::params_changed() {
   // The velocity filter's per-tick weights for this tick period (exp once here, not per tick).
   const float dt = tick_.params().dt;

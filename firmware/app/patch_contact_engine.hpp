@@ -90,6 +90,11 @@ class PatchContactEngine final : public ContactEngine {
   bool set_ring(int first, int count, const float (*delta)[3]);
 
   void set_technique(core::Technique t);
+  // Block 655 ([0095]): the hand feels the normal component of the spring force along the contact face's outward
+  // home normal (kNormal, the default) or the whole net spring force (kVector); friction is added to either.
+  // Between ticks; the contact continues. False (nothing changed) for a value outside the enumeration.
+  bool set_force_rendering(core::ForceRendering r);
+  core::ForceRendering force_rendering() const { return tick_.params().rendering; }
   void set_stiffness_gain(float g) { stiffness_gain_ = g; }
 
   // noipa (GCC): not split into a header (pending / active tests) and a .part clone with a second prologue and

@@ -99,7 +99,7 @@ CoreContactEngine::Store& CoreContactEngine::storage() {
   return store;
 }
 
-void CoreContactEngine::configure(int nodes, LoopVariant variant, bool stiff) {
+void CoreContactEngine::configure(int nodes, LoopVariant variant, bool stiff, core::ForceRendering rendering) {
   stiff_ = stiff;
   const Material m = stiff ? kStiff : kNormal;
   if (!store_.begin(++generation_).ok()) return;
@@ -108,6 +108,7 @@ void CoreContactEngine::configure(int nodes, LoopVariant variant, bool stiff) {
 
   core::TechniqueParams<float> prm{};
   prm.technique = core::Technique::kStickyNode;
+  prm.rendering = rendering;
   switch (variant) {
     case LoopVariant::kFullLoop50:
       break;

@@ -37,8 +37,10 @@ class CoreContactEngine final : public fw::ContactEngine {
   using Store = core::PatchStore<P>;
   using Tick = core::BoardTick<P, kBoardFeatures>;
 
-  // Builds the patch for `nodes` (7, 16, 32 or 64; anything else gives the 64-node grid) and publishes it.
-  void configure(int nodes, LoopVariant variant, bool stiff = false);
+  // Builds the patch for `nodes` (7, 16, 32 or 64; anything else gives the 64-node grid) and publishes it; the
+  // force rendered as `rendering` says (block 655: the normal component by default, [0095]).
+  void configure(int nodes, LoopVariant variant, bool stiff = false,
+                 core::ForceRendering rendering = core::ForceRendering::kNormal);
   fw::ContactResult step(const fw::ToolState& tool, float dt) override;
   // The tool tip of tick k: pressing into a face near the middle, depth a triangle wave (0.5..1.5 mm, stiff:
   // 1..5 mm) with a period of 400 ticks.

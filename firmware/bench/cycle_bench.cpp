@@ -416,52 +416,59 @@ int run_cycle_bench(fw::PatchContactEngine& board_engine) {
     for (int nodes : {7, 16, 32, 64}) run_phases(core_engine, pv, nodes, empty, milli_ipc);
   }
   // Error of each per-tick configuration against a converged solve on the same patch and trajectory
-  // (untimed): the force on the hand of every tick from the first touch, RMS and max over kErrTicks.
-  for (int stiff = 0; stiff < 2; ++stiff) {
-    // (64 nodes left out: its converged reference costs minutes of QEMU time per run.)
-    for (int nodes : {7, 16, 32}) {
-      if (stiff == 1 && nodes != 32) continue;
-      core_engine.configure(nodes, LoopVariant::kReference, stiff == 1);
-      float peak = 0.0f;
-      for (unsigned k = 0; k < kErrTicks; ++k) {
-        g_ref[k] = core_engine.step(fw::ToolState{core_engine.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force;
-        peak = peak > core::norm(g_ref[k]) ? peak : core::norm(g_ref[k]);
-      }
-      for (int vi = 0; vi <= static_cast<int>(sizeof(kTimed) / sizeof(kTimed[0])); ++vi) {
-        const bool on_board = vi == static_cast<int>(sizeof(kTimed) / sizeof(kTimed[0]));
-        const LoopVariant variant = on_board ? LoopVariant::kReference : kTimed[vi];
-        if (on_board) {
-          if (!board.configure(nodes, stiff == 1)) continue;
-        } else {
-          core_engine.configure(nodes, variant, stiff == 1);
-        }
-        float sum2 = 0.0f, worst = 0.0f;
-        bool finite = true;
+  // (untimed): the force on the hand of every tick from the first touch, RMS and max over kErrTicks. The force as
+  // the boards render it (the normal component, [0095]), and at 32 nodes also the whole vector (scenes *-vector).
+  for (const core::ForceRendering rendering : {core::ForceRendering::kNormal, core::ForceRendering::kVector}) {
+    const bool vector = rendering == core::ForceRendering::kVector;
+    (void)board_engine.set_force_rendering(rendering);
+    for (int stiff = 0; stiff < 2; ++stiff) {
+      // (64 nodes left out: its converged reference costs minutes of QEMU time per run.)
+      for (int nodes : {7, 16, 32}) {
+        if ((stiff == 1 || vector) && nodes != 32) continue;
+        core_engine.configure(nodes, LoopVariant::kReference, stiff == 1, rendering);
+        float peak = 0.0f;
         for (unsigned k = 0; k < kErrTicks; ++k) {
-          const core::Vec3<float> f =
-              on_board ? board.engine().step(fw::ToolState{board.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force
-                       : core_engine.step(fw::ToolState{core_engine.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force;
-          finite = finite && core::is_finite(f);
-          const float e = core::norm(f - g_ref[k]);
-          sum2 += e * e;
-          worst = worst > e ? worst : e;
+          g_ref[k] = core_engine.step(fw::ToolState{core_engine.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force;
+          peak = peak > core::norm(g_ref[k]) ? peak : core::norm(g_ref[k]);
         }
-        const float rms = __builtin_sqrtf(sum2 / static_cast<float>(kErrTicks));
-        semihost::write("FORCEERR case=");
-        semihost::write(on_board ? "board_engine" : variant_name(variant));
-        semihost::write(stiff == 1 ? " scene=stiff" : " scene=normal");
-        semihost::write(" nodes=");
-        semihost::write_u32(static_cast<std::uint32_t>(nodes));
-        semihost::write(" rms_uN=");
-        semihost::write_u32(static_cast<std::uint32_t>(rms * 1e6f));
-        semihost::write(" max_uN=");
-        semihost::write_u32(static_cast<std::uint32_t>(worst * 1e6f));
-        semihost::write(" ref_peak_uN=");
-        semihost::write_u32(static_cast<std::uint32_t>(peak * 1e6f));
-        semihost::write(finite ? " finite=1\n" : " finite=0\n");
+        for (int vi = 0; vi <= static_cast<int>(sizeof(kTimed) / sizeof(kTimed[0])); ++vi) {
+          const bool on_board = vi == static_cast<int>(sizeof(kTimed) / sizeof(kTimed[0]));
+          const LoopVariant variant = on_board ? LoopVariant::kReference : kTimed[vi];
+          if (on_board) {
+            if (!board.configure(nodes, stiff == 1)) continue;
+          } else {
+            core_engine.configure(nodes, variant, stiff == 1, rendering);
+          }
+          float sum2 = 0.0f, worst = 0.0f;
+          bool finite = true;
+          for (unsigned k = 0; k < kErrTicks; ++k) {
+            const core::Vec3<float> f =
+                on_board ? board.engine().step(fw::ToolState{board.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force
+                         : core_engine.step(fw::ToolState{core_engine.tip(k), {0.0f, 0.0f, 1.0f}}, 1e-4f).force;
+            finite = finite && core::is_finite(f);
+            const float e = core::norm(f - g_ref[k]);
+            sum2 += e * e;
+            worst = worst > e ? worst : e;
+          }
+          const float rms = __builtin_sqrtf(sum2 / static_cast<float>(kErrTicks));
+          semihost::write("FORCEERR case=");
+          semihost::write(on_board ? "board_engine" : variant_name(variant));
+          semihost::write(stiff == 1 ? " scene=stiff" : " scene=normal");
+          if (vector) semihost::write("-vector");
+          semihost::write(" nodes=");
+          semihost::write_u32(static_cast<std::uint32_t>(nodes));
+          semihost::write(" rms_uN=");
+          semihost::write_u32(static_cast<std::uint32_t>(rms * 1e6f));
+          semihost::write(" max_uN=");
+          semihost::write_u32(static_cast<std::uint32_t>(worst * 1e6f));
+          semihost::write(" ref_peak_uN=");
+          semihost::write_u32(static_cast<std::uint32_t>(peak * 1e6f));
+          semihost::write(finite ? " finite=1\n" : " finite=0\n");
+        }
       }
     }
   }
+  (void)board_engine.set_force_rendering(core::ForceRendering::kNormal);
   systick::ctrl() = 0;
   return 0;
 }

@@ -13,7 +13,9 @@
 //      parameters are that configuration (lean_sticky_applies, a Hooke patch, no cutting tool), the general
 //      validated policy otherwise: two instantiations of the one body, chosen per tick by flags derived when the
 //      parameters change;
-//   4. the force on the hand and, for a cutting tool in a cutting build, the rising edge of the [0112] threshold.
+//   4. the force on the hand (block 655, TechniqueParams::rendering: by default the normal component of the spring
+//      force along the contact face's outward home normal, [0095], or the whole vector; plus friction) and, for a
+//      cutting tool in a cutting build, the rising edge of the [0112] threshold.
 // The caller turns the force into the actuator command (gain, safety stages). No allocation; the cost is method
 // 600's plus O(1) for block 540 on the fast path (O(patch faces) near edges).
 #pragma once

@@ -93,11 +93,16 @@ struct TechniqueParams {
   T friction_v_eps = T(1e-3);             // m/s, friction regularisation
   T select_hysteresis = T(0);             // sticky node re-selection: switch only when clearly nearer
   T cut_feedback_scale = T(0.5);          // [0112]: feedback scale once cutting starts
+  // Block 655 ([0095]): the normal component of the spring force along the contact face's outward home normal
+  // (the default), or the whole net spring force (ForceRendering::kVector); friction and the cut's scale apply to
+  // either. Both policies of method 600 render it the same way.
+  ForceRendering rendering = ForceRendering::kNormal;
 };
 
 template <typename T>
 constexpr Status validate(const TechniqueParams<T>& p) {
   const bool ok = static_cast<unsigned>(p.propagation) <= static_cast<unsigned>(Propagation::kInnerFirst) &&
+                  static_cast<unsigned>(p.rendering) <= static_cast<unsigned>(ForceRendering::kVector) &&
                   p.max_iterations >= 1 && p.node_budget >= 0 && p.tolerance >= T(0) && p.omega > T(0) && p.omega <= T(1) &&
                   p.dt > T(0) && p.relax.omega > T(0) && p.relax.omega <= T(1) && p.relax.max_passes >= 1 &&
                   p.relax.stop_displacement >= T(0) && p.friction_v_eps > T(0) && p.select_hysteresis >= T(0) &&
@@ -108,7 +113,7 @@ constexpr Status validate(const TechniqueParams<T>& p) {
 // The sticky node's lean configuration: one method-600 iteration per tick, block 635 by snap_held, block 640 one
 // Propagation::kInnerFirst pass spread over ticks under a node budget with the lean Hooke node step, block 650 the
 // net spring force of the forward springs and the home spring ([0095], claims 45-46) without equation (1)
-// damping. The boards run it (fw::PatchContactEngine); lean_sticky_applies() says whether a parameter set is it.
+// damping, rendered as TechniqueParams::rendering says (either rendering is lean). The boards run it (fw::PatchContactEngine); lean_sticky_applies() says whether a parameter set is it.
 template <typename T>
 constexpr bool lean_sticky_applies(const TechniqueParams<T>& p) {
   return p.technique == Technique::kStickyNode && p.propagation == Propagation::kInnerFirst &&
@@ -143,7 +148,7 @@ inline constexpr TickPolicy kLeanStickyTick{false, true};
 
 template <typename T>
 struct LeanStickyForce {
-  Vec3<T> force{};  // block 650: the net spring force on the sticky node plus the face's friction (N)
+  Vec3<T> force{};  // blocks 650/655: the rendered spring force on the sticky node plus the face's friction (N)
   T normal{};       // the spring force's signed component along the contact face's outward home normal (N)
 };
 
@@ -161,7 +166,7 @@ struct ContactInput {
 template <typename T>
 struct ContactOutput {
   Status status{};
-  Vec3<T> force{};            // on the tool: spring force + friction, scaled while cutting (N)
+  Vec3<T> force{};            // on the tool: rendered spring force + friction, scaled while cutting (N)
   Vec3<T> spring_force{};     // block 650 combined spring force (N)
   Vec3<T> friction{};
   Vec3<T> unit_normal{};      // outward normal of the contact face at home positions
@@ -390,7 +395,8 @@ template <class P>
 
 }  // namespace detail
 
-// Block 650: the combined force on the constrained node(s), its normal component, friction, cut.
+// Blocks 650/655: the combined force on the constrained node(s), its normal component, the rendered force
+// (prm.rendering: that component along the outward home normal, or the whole vector), friction, cut.
 // Friction and cutting exist only when the FeatureSet has them (`if constexpr`: no code otherwise).
 // `unit_normal`, when given, is the contact face's outward home normal (method600 caches it per face).
 // kLean (TickPolicy::lean, Out = LeanStickyForce): one held node on a Hooke patch, no damping, no return
@@ -447,7 +453,7 @@ inline void contact_force(const P& p, const ContactState<typename P::Scalar, Max
     n = unit_face_normal(p.home[fn[0]], p.home[fn[1]], p.home[fn[2]]);
   }
   const T normal = normal_component(spring, n);
-  Vec3<T> force = spring;
+  Vec3<T> force = rendered_force(spring, n, normal, prm.rendering);  // block 655 ([0095])
   Vec3<T> friction{};
   if constexpr (F.friction) {
     // A face without a coefficient has no friction (friction_force would give a zero vector).

@@ -1,6 +1,6 @@
 // Blocks 650/655: from the spring forces on the contacted node(s) to the force the hand feels.
 //  - combination over several contacted nodes ([0099], [0101]);
-//  - the component normal to the surface ([0095]);
+//  - the component normal to the surface ([0095]) and the force rendered from it (ForceRendering);
 //  - Coulomb friction from the face's coefficient while sliding ([0130], fifth bullet);
 //  - the cutting decision and the feedback drop while cutting ([0112]);
 //  - the value a force bar chart shows ([0027]).
@@ -49,6 +49,22 @@ inline Vec3<T> combine_forces(const Vec3<T>* f, const T* bary, int n, ForceCombi
 template <typename T>
 constexpr T normal_component(const Vec3<T>& f, const Vec3<T>& unit_normal) {
   return dot(f, unit_normal);
+}
+
+// What the hand feels of the spring force (block 655). [0095] feeds back the normal component of the net
+// spring force: kNormal renders that component along the contact face's outward unit normal, so the spring
+// force's tangential part (a sticky node beside the tool point, a sheared patch) reaches no motor. kVector
+// renders the whole net spring force, tangential part included. Friction ([0130]) is added to either: it is
+// tangential by nature.
+enum class ForceRendering : unsigned char {
+  kNormal = 0,
+  kVector = 1,
+};
+
+// The rendered spring force: `normal` (= normal_component(spring, unit_normal)) along unit_normal, or `spring`.
+template <typename T>
+constexpr Vec3<T> rendered_force(const Vec3<T>& spring, const Vec3<T>& unit_normal, T normal, ForceRendering how) {
+  return how == ForceRendering::kVector ? spring : unit_normal * normal;
 }
 
 // Regularised Coulomb friction on a tool sliding with velocity v over a face with outward normal n,

@@ -1,4 +1,5 @@
-// Blocks 650/655: combination, normal component, friction while sliding, cutting, force bar.
+// Blocks 650/655: combination, normal component, the rendered force ([0095]), friction while sliding, cutting,
+// force bar.
 #include "core/haptic_force.hpp"
 
 #include <gtest/gtest.h>
@@ -56,7 +57,71 @@ TYPED_TEST(HapticForceTest, SlidingToolFeelsFaceFrictionInMethod600) {
   const auto moving = r.tick(tip);
   EXPECT_LT(moving.friction.x, T(0));
   EXPECT_NEAR(-moving.friction.x, T(0.4) * moving.normal, T(0.4) * moving.normal * T(0.05));
-  EXPECT_NEAR(moving.force.x, moving.spring_force.x + moving.friction.x, T(1e-6));
+  // The normal component along the outward normal, plus friction (tangential by nature).
+  EXPECT_NEAR(moving.force.x, moving.unit_normal.x * moving.normal + moving.friction.x, T(1e-6));
+  EXPECT_NEAR(moving.force.y, moving.unit_normal.y * moving.normal + moving.friction.y, T(1e-6));
+  EXPECT_NEAR(moving.force.z, moving.unit_normal.z * moving.normal + moving.friction.z, T(1e-6));
+  // The whole vector rendered: the spring force plus the same friction.
+  r.prm.rendering = hc::ForceRendering::kVector;
+  const auto vector = r.tick(tip);
+  EXPECT_NEAR(vector.force.x, vector.spring_force.x + vector.friction.x, T(1e-6));
+  EXPECT_NEAR(vector.force.z, vector.spring_force.z + vector.friction.z, T(1e-6));
+  EXPECT_LT(vector.friction.x, T(0));
+}
+
+TYPED_TEST(HapticForceTest, RenderedForceIsTheNormalComponentOrTheVector) {
+  using T = TypeParam;
+  const hc::Vec3<T> n{T(0), T(0.6), T(0.8)};
+  const hc::Vec3<T> spring{T(1.5), T(-0.5), T(2)};
+  const T fn = hc::normal_component(spring, n);
+  const hc::Vec3<T> normal = hc::rendered_force(spring, n, fn, hc::ForceRendering::kNormal);
+  EXPECT_NEAR(normal.x, T(0), T(1e-6));
+  EXPECT_NEAR(normal.y, T(0.6) * T(1.3), T(1e-6));
+  EXPECT_NEAR(normal.z, T(0.8) * T(1.3), T(1e-6));
+  const hc::Vec3<T> vector = hc::rendered_force(spring, n, fn, hc::ForceRendering::kVector);
+  EXPECT_EQ(vector.x, spring.x);
+  EXPECT_EQ(vector.y, spring.y);
+  EXPECT_EQ(vector.z, spring.z);
+  EXPECT_EQ(hc::TechniqueParams<T>{}.rendering, hc::ForceRendering::kNormal);  // [0095] by default
+  hc::TechniqueParams<T> bad;
+  bad.rendering = static_cast<hc::ForceRendering>(2);
+  EXPECT_FALSE(hc::validate(bad).ok());
+}
+
+// [0095]: a sticky-node press beside the node (the node sits on a face corner, the tool point inside the face)
+// gives a net spring force with a large tangential part; the normal rendering leaves none of it, the vector
+// rendering keeps it, and both have the same normal component. Under the default parameters and the boards' lean
+// configuration alike (whose lean policy renders bit for bit the same: test_method600_lean.cpp).
+TYPED_TEST(HapticForceTest, NormalOnlyForceHasNoTangentialPart) {
+  using T = TypeParam;
+  const T tol = std::is_same_v<T, float> ? T(1e-6) : T(1e-12);
+  ht::GridSpec<T> g;
+  g.home_ks = T(100);  // a press that the tissue pushes back on (home springs as stiff as the edges)
+  for (const bool lean : {false, true}) {
+    T normal_fn = T(0);
+    for (const hc::ForceRendering how : {hc::ForceRendering::kNormal, hc::ForceRendering::kVector}) {
+      ht::Rig<T> r(g);
+      if (lean) r.prm = hc::lean_sticky_params<T>(2);
+      r.prm.rendering = how;
+      const auto tip = r.at(T(3.3), T(2.6), T(0.002));
+      hc::ContactOutput<T> o;
+      for (int k = 0; k < (lean ? 400 : 2); ++k) o = r.tick(tip);
+      ASSERT_TRUE(o.status.ok());
+      ASSERT_GT(o.normal, T(0.05)) << "lean " << lean;
+      const hc::Vec3<T> t = o.force - o.unit_normal * hc::dot(o.force, o.unit_normal);
+      const hc::Vec3<T> ts = o.spring_force - o.unit_normal * o.normal;
+      EXPECT_GT(hc::norm(ts), T(0.5) * o.normal) << "the press must have a tangential spring force";
+      EXPECT_NEAR(o.unit_normal.z, T(1), tol);  // the sheet's outward normal
+      if (how == hc::ForceRendering::kNormal) {
+        EXPECT_LE(hc::norm(t), tol * o.normal) << "lean " << lean;
+        EXPECT_NEAR(hc::dot(o.force, o.unit_normal), o.normal, tol * o.normal);
+        normal_fn = o.normal;
+      } else {
+        EXPECT_NEAR(hc::norm(t), hc::norm(ts), tol * hc::norm(ts)) << "lean " << lean;
+        EXPECT_NEAR(o.normal, normal_fn, tol * o.normal);  // the same press, the same normal component
+      }
+    }
+  }
 }
 
 TYPED_TEST(HapticForceTest, CuttingToolCutsAboveThresholdAndFeedbackDrops) {

@@ -1,6 +1,6 @@
 // Method 600's body under the lean policy (core::method600_lean) against the same body under the general policy
 // (method600_validated) on the lean configuration: the same positions, contact state and force (friction
-// included) bit for bit, tick after tick, over moving presses, sticky-node re-selections, face changes, contact
+// included, under either force rendering) bit for bit, tick after tick, over moving presses, sticky-node re-selections, face changes, contact
 // lost and regained, a stiff patch and a crushed one (where the lean node step hands over to the general one);
 // and the lean instantiation refuses what the general one refuses without touching the patch.
 #include "core/contact_technique.hpp"
@@ -143,14 +143,17 @@ TEST(Method600LeanParams, AppliesToTheBoardConfigurationOnly) {
   EXPECT_FALSE(hc::lean_sticky_applies(p));
 }
 
+namespace {
+
 // A press that slides over several faces (block 610 re-selects the sticky node on the way), lifts off, comes back
 // elsewhere and holds still until the deepest passes settle.
-TYPED_TEST(Method600LeanTest, SameAsMethod600OverASlidingPress) {
-  using T = TypeParam;
+template <typename T>
+void sliding_press(hc::ForceRendering how) {
   ht::GridSpec<T> g;
   g.n = 9;
   g.friction = T(0.4);  // block 650's friction from the sliding velocity, on both sides
   Pair<T> r(g);
+  r.prm.rendering = how;
   const T s = g.spacing;
   int faces_seen = 0, last_face = -1, reselections = 0, last_held = -1;
   for (int k = 0; k < 6000; ++k) {
@@ -172,6 +175,17 @@ TYPED_TEST(Method600LeanTest, SameAsMethod600OverASlidingPress) {
   EXPECT_GT(r.ticks_in_contact, 5900);
   EXPECT_GT(r.ticks_with_friction, 500);
   EXPECT_TRUE(r.sg.deep_settled);  // the still press reached the settled state on both
+}
+
+}  // namespace
+
+TYPED_TEST(Method600LeanTest, SameAsMethod600OverASlidingPress) {
+  using T = TypeParam;
+  for (const hc::ForceRendering how : {hc::ForceRendering::kNormal, hc::ForceRendering::kVector}) {
+    SCOPED_TRACE(how == hc::ForceRendering::kNormal ? "normal rendering" : "vector rendering");
+    sliding_press<T>(how);
+    if (::testing::Test::HasFailure()) return;
+  }
 }
 
 // Stiff springs on light nodes, slow and deep, then a fast sweep: the sticky node runs ahead of its neighbours

@@ -1,5 +1,6 @@
 """Cross-check: the emulator's numpy patch loop (written from the patent) and the C++ firmware core,
-fed the same patch and tool trajectory, agree on the haptic force and the contact face.
+fed the same patch and tool trajectory, agree on the rendered haptic force vector (the normal component
+along the outward normal by default, the whole net spring force as the option, [0095]) and the contact face.
 
 The C++ side is hapticsim/emulator/replay/core_replay.cpp, compiled here against firmware/core (or
 $HAPTICSIM_CORE_REPLAY). Both are compared where both have converged: in the holds after a press and
@@ -16,7 +17,7 @@ import pytest
 
 from hapticsim.emulator.crosscheck import build_replay, parse_output, run_numpy, write_replay
 from hapticsim.emulator.patch import grid_patch
-from hapticsim.emulator.patch_loop import Combine, LoopConfig, Technique
+from hapticsim.emulator.patch_loop import Combine, ForceRendering, LoopConfig, Technique
 
 UP = np.array([0.0, 0.0, 1.0])
 # Stated tolerance in the holds: 0.1 % of the force + 10 uN.
@@ -41,12 +42,13 @@ def press_hold_slide_hold(c: np.ndarray) -> np.ndarray:
     return np.array(pts)
 
 
-def both(replay: Path, technique: Technique, combine: Combine,
-         push_on_current: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def both(replay: Path, technique: Technique, combine: Combine, push_on_current: bool = True,
+         rendering: ForceRendering = ForceRendering.NORMAL) -> tuple[np.ndarray, np.ndarray]:
     patch = grid_patch(rows=6, cols=6)
     pts = press_hold_slide_hold(patch.homes[patch.faces[patch.contact_face]].mean(axis=0))
     axes = np.tile(UP, (len(pts), 1))
-    cfg = LoopConfig(technique=technique, combine=combine, iterations=8, push_on_current=push_on_current)
+    cfg = LoopConfig(technique=technique, combine=combine, iterations=8, push_on_current=push_on_current,
+                     rendering=rendering)
     ours = run_numpy(patch, cfg, pts, axes)
     r = subprocess.run([str(replay)], input=write_replay(patch, cfg, pts, axes), capture_output=True, text=True,
                        timeout=300)
@@ -60,22 +62,44 @@ def test_replay_writer_covers_the_patch() -> None:
     patch = grid_patch(rows=6, cols=6)
     pts = press_hold_slide_hold(patch.homes[patch.faces[patch.contact_face]].mean(axis=0))
     text = write_replay(patch, LoopConfig(), pts, np.tile(UP, (len(pts), 1)))
-    assert text.count("\n") == 1 + 36 + 1 + len(patch.springs) + 1 + len(patch.faces) + 7 + len(pts)
+    assert text.count("\n") == 1 + 36 + 1 + len(patch.springs) + 1 + len(patch.faces) + 8 + len(pts)
     assert "np." not in text  # plain numbers a C++ stream can read
 
 
+def tangential(rows: np.ndarray) -> np.ndarray:
+    """|F - (F . n) n| of output rows on this flat patch (outward normal +z)."""
+    return np.hypot(rows[:, 0], rows[:, 1])
+
+
+@pytest.mark.parametrize("rendering", list(ForceRendering), ids=lambda r: r.name.lower())
 @pytest.mark.parametrize("technique,combine", [(Technique.STICKY_NODE, Combine.MEAN),
                                                (Technique.SHRINK_FACE, Combine.MEAN),
                                                (Technique.SHRINK_FACE, Combine.WEIGHTED)])
-def test_emulator_and_firmware_core_agree(replay: Path, technique: Technique, combine: Combine) -> None:
-    ours, theirs = both(replay, technique, combine)
+def test_emulator_and_firmware_core_agree(replay: Path, technique: Technique, combine: Combine,
+                                          rendering: ForceRendering) -> None:
+    ours, theirs = both(replay, technique, combine, rendering=rendering)
     assert np.array_equal(ours[:, 4], theirs[:, 4])  # in contact on the same ticks
     assert np.array_equal(ours[:, 5], theirs[:, 5])  # on the same face, through the slide
     for a, b in HOLDS:
-        f = np.abs(theirs[a:b, 3]).max()
-        diff = np.abs(ours[a:b, :4] - theirs[a:b, :4]).max()
+        f = np.linalg.norm(theirs[a:b, :3], axis=1).max()  # the rendered force's magnitude
+        diff = np.abs(ours[a:b, :4] - theirs[a:b, :4]).max()  # the rendered vector and the normal component
         assert diff <= REL * f + ABS, f"ticks {a}-{b}: force differs by {diff:.3g} N of {f:.3g} N"
-        assert f > 0.1
+        assert np.abs(theirs[a:b, 3]).max() > 0.1
+    if rendering == ForceRendering.NORMAL:
+        assert tangential(theirs).max() <= 1e-9 and tangential(ours).max() <= 1e-9
+
+
+def test_the_vector_comparison_sees_the_tangential_part(replay: Path) -> None:
+    """The sticky node sits on a face corner beside the tool point: its net spring force has a tangential part
+    that the vector rendering keeps and the normal rendering drops, on both sides, with the same normal."""
+    normal, normal_core = both(replay, Technique.STICKY_NODE, Combine.MEAN, rendering=ForceRendering.NORMAL)
+    vector, vector_core = both(replay, Technique.STICKY_NODE, Combine.MEAN, rendering=ForceRendering.VECTOR)
+    for a, b in HOLDS:
+        f = np.abs(vector_core[a:b, 3]).max()
+        assert tangential(vector_core[a:b]).min() > 0.1 * f and tangential(vector[a:b]).min() > 0.1 * f
+        assert np.abs(normal_core[a:b, :3] - vector_core[a:b, :3]).max() > 0.1 * f  # a comparison that can fail
+        assert np.abs(normal_core[a:b, 3] - vector_core[a:b, 3]).max() <= REL * f + ABS
+        assert np.abs(normal[a:b, 3] - vector[a:b, 3]).max() <= REL * f + ABS
 
 
 # Push face, one reading of [0100] on both sides (the core's statement of it, implemented here
@@ -143,14 +167,14 @@ def test_through_the_protocol_the_device_matches_the_core(replay: Path) -> None:
         host.heartbeat()
         host.download(patch, origin)
         pts = press_hold_slide_hold(origin + patch.homes[patch.faces[patch.contact_face]].mean(axis=0))
-        normals = []
+        rendered = []
         for k, p in enumerate(pts):
             if k % 50 == 0:
                 host.heartbeat()
             link.poll()
             dev.tick(p)
             link.flush()
-            normals.append(dev.last_normal)
+            rendered.append([*dev.last_force, dev.last_normal])
             if k == 0:
                 decoded = dev.loop.patch.copy()  # what the board made of the download
                 decoded.positions = decoded.homes.copy()
@@ -164,11 +188,12 @@ def test_through_the_protocol_the_device_matches_the_core(replay: Path) -> None:
                            text=True, timeout=300)
         assert r.returncode == 0, r.stderr
         theirs = parse_output(r.stdout)
-        ours = np.array(normals)
+        ours = np.array(rendered)
         for a, b in HOLDS:
             f = np.abs(theirs[a:b, 3]).max()
-            diff = np.abs(ours[a:b] - theirs[a:b, 3]).max()
-            assert diff <= REL * f + ABS, f"ticks {a}-{b}: board {ours[b - 1]:.5g} N, core {theirs[b - 1, 3]:.5g} N"
+            # The force after the board's output stage (settled in the holds) and the normal component.
+            diff = np.abs(ours[a:b] - theirs[a:b, :4]).max()
+            assert diff <= REL * f + ABS, f"ticks {a}-{b}: board {ours[b - 1]} N, core {theirs[b - 1, :4]} N"
     finally:
         hb.shutdown()
         eb.shutdown()

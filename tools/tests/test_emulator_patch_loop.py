@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hapticsim.emulator.patch import Patch, PatchError, grid_patch
-from hapticsim.emulator.patch_loop import Combine, LoopConfig, LoopEvent, PatchLoop, Technique
+from hapticsim.emulator.patch_loop import Combine, ForceRendering, LoopConfig, LoopEvent, PatchLoop, Technique
 from hapticsim.emulator.springs import spring_vectors
 
 UP = np.array([0.0, 0.0, 1.0])
@@ -76,12 +76,26 @@ def test_sticky_node_force_matches_closed_form(depth: float) -> None:
     assert out.normal_force > 0.0  # pressing in, the tissue pushes the tool out
 
 
-def test_full_vector_when_not_normal_only() -> None:
+def test_full_vector_when_rendering_the_vector() -> None:
     p = fan_patch()
-    loop = PatchLoop(p, LoopConfig(normal_only=False))
+    loop = PatchLoop(p, LoopConfig(rendering=ForceRendering.VECTOR))
     out = press(loop, np.array([0.002, 0.0, -0.003]), 50)
     assert abs(out.force[0]) > 0.0  # the tangential part is kept
     assert out.force[2] == pytest.approx(out.normal_force)
+
+
+def test_normal_rendering_has_no_tangential_part() -> None:
+    """[0095] by default: the same press beside the node renders its normal component along the outward normal,
+    the tangential part of the net spring force (which the vector rendering keeps) reaches no motor."""
+    point = np.array([0.002, 0.0, -0.003])
+    normal = press(PatchLoop(fan_patch()), point, 50)
+    vector = press(PatchLoop(fan_patch(), LoopConfig(rendering=ForceRendering.VECTOR)), point, 50)
+    assert LoopConfig().rendering == ForceRendering.NORMAL
+    n = normal.normal
+    assert np.linalg.norm(vector.force - (vector.force @ n) * n) > 0.1 * abs(vector.normal_force)
+    assert np.linalg.norm(normal.force - (normal.force @ n) * n) < 1e-12
+    assert normal.force @ n == pytest.approx(vector.normal_force, rel=1e-12)
+    assert normal.normal_force == pytest.approx(vector.normal_force, rel=1e-12)
 
 
 @pytest.mark.parametrize("technique", list(Technique))

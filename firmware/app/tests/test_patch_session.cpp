@@ -13,6 +13,7 @@
 #include "app/patch_download.hpp"
 #include "protocol/node_stream.hpp"
 
+namespace core = hapticsim::core;
 namespace fw = hapticsim::fw;
 namespace p = hapticsim::protocol;
 
@@ -131,6 +132,14 @@ struct Rig {
     send(p::RegisterWrite{p::Register::kForceReportRate, 1, 1000});
     ASSERT_TRUE(app.command(fw::Command::kArm));
   }
+  // Started, the grid sheet downloaded and taken, then the tool 2 mm into it for 200 ticks: the pressed tick.
+  fw::TickOutput press_grid() {
+    start();
+    send(grid_patch(3));
+    tick(5);
+    tool.point.z = -0.002f;
+    return tick(200);
+  }
 };
 
 // A ring_update of ring entries first.. moved by d (m) from their download positions.
@@ -172,8 +181,10 @@ TEST(PatchSession, PressingGivesAnOutwardForceAndEvents) {
   fw::TickOutput o = r.tick(200);
   EXPECT_EQ(o.state, fw::State::kInContact);
   EXPECT_GT(o.force.z, 0.05f);  // the tissue pushes the hand out along the outward normal
-  // Sticky node: the held node follows the tool point 0.3 mm to +x too, and its springs pull it back.
-  EXPECT_LT(o.force.x, 0.0f);
+  // [0095] by default: the normal component only, along the sheet's outward normal (+z), although the sticky
+  // node beside the tool point is pulled back in x by its springs (TheWholeVectorIsAnOption).
+  EXPECT_EQ(r.engine.force_rendering(), core::ForceRendering::kNormal);
+  EXPECT_LE(std::hypot(o.force.x, o.force.y), 1e-6f * o.force.z);
   const auto events = r.all<p::ContactEvent>();
   ASSERT_GE(events.size(), 1u);
   EXPECT_EQ(events.front().kind, p::ContactKind::kContactMade);
@@ -200,6 +211,26 @@ TEST(PatchSession, PressingGivesAnOutwardForceAndEvents) {
   ASSERT_EQ(lost.size(), 1u);
   EXPECT_EQ(lost[0].kind, p::ContactKind::kContactLost);
   EXPECT_EQ(lost[0].face, 255u);
+}
+
+// The whole net spring force as the engine's option: the same press beside the node then renders the tangential
+// pull of the sticky node's springs (-x: the node follows the tool point 0.3 mm to +x) with the same normal
+// component; back to the normal rendering, it is gone again. A value outside the enumeration changes nothing.
+TEST(PatchSession, TheWholeVectorIsAnOption) {
+  Rig r;
+  const fw::TickOutput normal = r.press_grid();
+  ASSERT_EQ(normal.state, fw::State::kInContact);
+  ASSERT_TRUE(r.engine.set_force_rendering(core::ForceRendering::kVector));
+  const fw::TickOutput vector = r.tick(200);
+  EXPECT_EQ(vector.state, fw::State::kInContact);
+  EXPECT_LT(vector.force.x, -0.1f * vector.force.z);
+  EXPECT_NEAR(vector.force.z, normal.force.z, 1e-4f);
+  EXPECT_FALSE(r.engine.set_force_rendering(static_cast<core::ForceRendering>(2)));
+  EXPECT_EQ(r.engine.force_rendering(), core::ForceRendering::kVector);
+  ASSERT_TRUE(r.engine.set_force_rendering(core::ForceRendering::kNormal));
+  const fw::TickOutput again = r.tick(200);
+  EXPECT_LE(std::hypot(again.force.x, again.force.y), 1e-6f * again.force.z);
+  EXPECT_NEAR(again.force.z, normal.force.z, 1e-4f);
 }
 
 namespace {
@@ -656,11 +687,7 @@ TEST(PatchSession, PushFaceSlideAcrossFacesKeepsTheNormalForceContinuous) {
 // core refuses (zero, NaN) must still give no force, and a valid one afterwards the same force as before.
 TEST(PatchSession, InvalidTickPeriodGivesNoForceUntilAValidOne) {
   Rig r;
-  r.start();
-  r.send(grid_patch(3));
-  r.tick(5);
-  r.tool.point.z = -0.002f;
-  const fw::TickOutput pressed = r.tick(200);
+  const fw::TickOutput pressed = r.press_grid();
   ASSERT_GT(pressed.force.z, 0.0f);
   const hapticsim::core::Vec3<float> before = r.engine.step(r.tool, 1.0e-4f).force;
   ASSERT_GT(before.z, 0.0f);

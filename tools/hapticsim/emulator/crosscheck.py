@@ -1,7 +1,8 @@
 """Replay files for cross-checking the emulator's numpy patch loop against the C++ firmware core.
 
-Both implementations get the same patch and tool trajectory and must agree on the haptic force within
-the tolerance the test states. The C++ side is a small replay program: $HAPTICSIM_CORE_REPLAY if set,
+Both implementations get the same patch and tool trajectory and must agree on the rendered haptic force
+vector (block 655: the normal component along the outward normal, or the whole net spring force, [0095])
+within the tolerance the test states. The C++ side is a small replay program: $HAPTICSIM_CORE_REPLAY if set,
 else replay/core_replay.cpp compiled on the fly against firmware/core (`build_replay`). It reads this
 text format on stdin and prints one line per tick:
 
@@ -13,9 +14,10 @@ text format on stdin and prints one line per tick:
     combine C                       0 mean (1/3), 2 barycentric b_i / sum b_j^2
     iterations I                    propagation passes per tick ([0130] first bullet)
     push_on_current P               1: push face chooses its face on the current positions, 0: on home
+    rendering R                     0 the normal component along the outward normal, 1 the whole vector
     dt S                            tick period (s)
     ticks T                         then T lines: px py pz ax ay az
-  output, per tick:                 fx fy fz fn in_contact face
+  output, per tick:                 fx fy fz fn in_contact face    (f: the rendered force on the tool)
 
 SI units, whitespace separated, '#' starts a comment line. Positions are in the patch frame.
 """
@@ -72,7 +74,8 @@ def write_replay(patch: Patch, cfg: LoopConfig, points: npt.NDArray[np.float64],
     out.append(f"faces {len(patch.faces)}")
     out += [f"{int(a)} {int(b)} {int(c)}" for a, b, c in patch.faces]
     out += [f"contact_face {patch.contact_face}", f"technique {int(cfg.technique)}", f"combine {int(cfg.combine)}",
-            f"iterations {cfg.iterations}", f"push_on_current {int(cfg.push_on_current)}", f"dt {float(cfg.dt)!r}",
+            f"iterations {cfg.iterations}", f"push_on_current {int(cfg.push_on_current)}",
+            f"rendering {int(cfg.rendering)}", f"dt {float(cfg.dt)!r}",
             f"ticks {len(points)}"]
     out += [num(*p, *a) for p, a in zip(points, axes)]
     return "\n".join(out) + "\n"

@@ -28,8 +28,10 @@ Per tick (DESIGN.md, patent [0087]-[0112]):
      or dip while the one-pass dynamics would catch up over tens of ticks.
   5. Blocks 650/655: the haptic force is the net spring force (edge springs and home spring, eqs. (1)-(2))
      on the constrained node(s), evaluated in the last pass; for three nodes the mean (the patent's 1/3
-     weighting, [0099] and [0101]), the sum, or the barycentric weighting. Its component along the outward
-     normal of the contact face (home positions: the shrunk face has no normal of its own) is the feedback.
+     weighting, [0099] and [0101]), the sum, or the barycentric weighting. [0095]: its component along the
+     outward normal of the contact face (home positions: the shrunk face has no normal of its own), rendered
+     along that normal, is the feedback (`ForceRendering.NORMAL`, the default); `ForceRendering.VECTOR`
+     renders the whole net spring force, tangential part included. Friction is added to either.
   6. [0112]: a cutting tool whose normal force passes the material's cutting threshold starts a cut; the
      feedback is then scaled by `cut_scale` to model the give of the tissue.
 
@@ -65,6 +67,12 @@ class Combine(IntEnum):
     WEIGHTED = 2   # b_i / sum b_j^2 of the intersection point ([0101] distance-weighted variant)
 
 
+class ForceRendering(IntEnum):
+    """Block 655: what the hand feels of the net spring force (the firmware core's ForceRendering, same values)."""
+    NORMAL = 0   # [0095]: the normal component, along the contact face's outward normal
+    VECTOR = 1   # the whole net spring force, tangential part included
+
+
 class LoopEvent(IntEnum):
     CONTACT_BEGIN = 0
     FACE_CHANGED = 1
@@ -80,7 +88,7 @@ class LoopConfig:
     dt: float = 1e-3                     # tick period (s)
     technique: Technique = Technique.STICKY_NODE
     combine: Combine = Combine.MEAN
-    normal_only: bool = True             # block 655: feed back the normal component
+    rendering: ForceRendering = ForceRendering.NORMAL  # block 655 ([0095]): the normal component, or the vector
     iterations: int = 1                  # propagation passes per tick ([0130], first bullet)
     max_node_step: float = float("inf")  # m per tick a constrained node may move
     converge_tol: float = 1e-6           # block 645 vicinity (m)
@@ -290,7 +298,7 @@ class PatchLoop:
             normal = self._outward_normal(self.face, a)
             total = weights @ f[nodes]
             fn = float(total @ normal)
-            force = fn * normal if cfg.normal_only else total
+            force = total if cfg.rendering == ForceRendering.VECTOR else fn * normal
             force = force + self._friction(p, normal, fn)
             force = self._cut(fn, force, hit.point if hit is not None else p, events)
         else:

@@ -1,7 +1,8 @@
 // Replay program for the emulator cross-check: runs the board's tick of the C++ firmware core
 // (firmware/core/board_tick.hpp: the patch store, block 540 face tracking, the contact events, method 600) on a
 // patch and tool trajectory read from stdin, in the text format documented in
-// hapticsim/emulator/crosscheck.py, and prints one line per tick: fx fy fz fn in_contact face.
+// hapticsim/emulator/crosscheck.py, and prints one line per tick: fx fy fz fn in_contact face, f the force the
+// tick renders on the tool (block 655 under the input's rendering, [0095]).
 // Built on the fly by tools/tests/test_emulator_crosscheck.py (g++ -std=c++20 -I firmware); it is a test
 // harness on the host, not firmware, so it may use iostreams.
 #include <cstdio>
@@ -64,12 +65,13 @@ int main() {
       return 2;
     }
   }
-  long contact_face = 0, technique = 0, combine = 0, iterations = 1, push_on_current = 1, ticks = 0;
+  long contact_face = 0, technique = 0, combine = 0, iterations = 1, push_on_current = 1, rendering = 0, ticks = 0;
   T dt = T(1e-3);
   std::string key;
   if (!expect(std::cin, "contact_face", contact_face) || !expect(std::cin, "technique", technique) ||
       !expect(std::cin, "combine", combine) || !expect(std::cin, "iterations", iterations) ||
-      !expect(std::cin, "push_on_current", push_on_current)) {
+      !expect(std::cin, "push_on_current", push_on_current) || !expect(std::cin, "rendering", rendering) ||
+      rendering < 0 || rendering > static_cast<long>(core::ForceRendering::kVector)) {
     return 2;
   }
   std::cin >> key >> dt;
@@ -79,6 +81,7 @@ int main() {
   prm.technique = static_cast<core::Technique>(technique);
   prm.combine = combine == 0 ? core::ForceCombine::kAverage : core::ForceCombine::kBarycentric;
   prm.dt = dt;
+  prm.rendering = static_cast<core::ForceRendering>(rendering);
   prm.propagation = core::Propagation::kFullLoop;  // converged every tick: compared in holds
   static core::BoardTick<PatchT> tick;
   const core::Status ps = tick.set_params(prm, T(1));
@@ -114,8 +117,7 @@ int main() {
       std::fprintf(stderr, "tick %ld: method600 %s\n", t, core::to_string(r.status.code));
       return 3;
     }
-    const core::Vec3<T> f = tick.contact().unit_normal * r.normal;
-    std::printf("%.12g %.12g %.12g %.12g 1 %d\n", f.x, f.y, f.z, r.normal, r.face);
+    std::printf("%.12g %.12g %.12g %.12g 1 %d\n", r.force.x, r.force.y, r.force.z, r.normal, r.face);
   }
   return 0;
 }
