@@ -12,7 +12,7 @@ from hapticsim.emulator.host_stub import patch_to_message
 
 from hapticsim.emulator.patch_loop import ForceRendering, LoopConfig, PatchLoop
 
-from .bench import UP, Bench, contact_centre, make_patch, reference_normal, tick_diff, xfail_on
+from .bench import UP, Bench, contact_centre, make_patch, reference_normal, tick_diff
 from .report import BenchReport
 
 DEPTH = 0.003
@@ -76,20 +76,9 @@ CASES = [(P.Technique.STICKY_NODE, 200.0), (P.Technique.SHRINK_FACE, 200.0), (P.
          (P.Technique.STICKY_NODE, 5000.0)]
 
 
-# The firmware boards (native, QEMU) cut a patch without the cutting feature at the cut_threshold register (3 N by
-# default) and halve the feedback from then on; the emulator (and the host's reference) do not cut such a patch.
-# The stiff press's normal force (about 6 N) passes that threshold: measured -50 % on the boards. It showed only
-# once the boards rendered the normal component: the whole vector had saturated the force limit before.
-UNCUT_PATCH_CUTS = ("the firmware app cuts a patch without the cutting feature at the cut_threshold register and "
-                    "halves the feedback (firmware_app.cpp / patch_download.cpp); the emulator does not cut it")
-
-
 @pytest.mark.parametrize("technique,ks", CASES, ids=["sticky_node", "shrink_face", "push_face", "sticky_node-stiff"])
-def test_contact_force_matches_host_reference(bench: Bench, bench_report: BenchReport, request: pytest.FixtureRequest,
-                                              technique: P.Technique, ks: float) -> None:
-    if ks > 1000.0:
-        for device in ("native", "qemu"):
-            xfail_on(request, bench, device, UNCUT_PATCH_CUTS)
+def test_contact_force_matches_host_reference(bench: Bench, bench_report: BenchReport, technique: P.Technique,
+                                              ks: float) -> None:
     bench.require_motion()
     bench.require_feature(P.FeatureBits(int({0: 1, 1: 2, 2: 4}[int(technique)])))
     patch = make_patch(ks=ks)

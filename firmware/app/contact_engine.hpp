@@ -23,6 +23,9 @@ enum ContactEventBit : std::uint8_t {
   kEventContactLost = 1u << 3,
 };
 
+// A patch's cutting threshold that says the patch does not cut (its material has none, or the tool does not cut).
+inline constexpr float kPatchDoesNotCut = -1.0f;
+
 struct ContactResult {
   core::Vec3<float> force{};  // haptic force requested on the hand (N), before any safety stage
   bool in_contact = false;
@@ -31,7 +34,8 @@ struct ContactResult {
   float cut_force_n = 0.0f;
   std::uint8_t events = 0;     // ContactEventBit
   int face = -1;               // patch face in contact (-1 when none)
-  // The patch's own cutting threshold (N); 0: use the board's cut_threshold register.
+  // The patch's own cutting threshold (N); 0: use the board's cut_threshold register; kPatchDoesNotCut (< 0):
+  // the patch does not cut.
   float patch_cut_threshold_n = 0.0f;
   core::Vec3<float> point{};   // tool point relative to the patch origin (cut events)
 };

@@ -120,8 +120,9 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
     // [0112]: the cut starts when the normal force passes the threshold (the patch's own, else the register's)
     // and stops below kCutReleaseFraction of it or when contact ends: one cut per excursion. While cutting, the
     // feedback gives (kCutFeedbackScale).
-    const float thr =
-        contact.patch_cut_threshold_n > 0.0f ? contact.patch_cut_threshold_n : cut_threshold_n_;
+    const float thr = contact.patch_cut_threshold_n > 0.0f   ? contact.patch_cut_threshold_n
+                      : contact.patch_cut_threshold_n < 0.0f ? 0.0f  // a patch without cutting
+                                                             : cut_threshold_n_;
     const bool touching = s == State::kInContact;
     if (!cutting_ && touching && thr > 0.0f && contact.cut_force_n > thr) {
       cutting_ = true;

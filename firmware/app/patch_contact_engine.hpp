@@ -45,7 +45,7 @@ struct PatchMeta {
   int contact_face = 0;
   int board_nodes = 0;         // nodes 0..board_nodes-1 are simulated; the ring follows them
   int ring_nodes = 0;
-  float cut_threshold_n = 0.0f;  // 0: the board's register
+  float cut_threshold_n = 0.0f;  // N; 0: the board's register; kPatchDoesNotCut: no cutting on this patch
 };
 
 using BoardPatch = core::Patch<float, kPatchMaxNodes, kPatchMaxSprings, kPatchMaxFaces>;

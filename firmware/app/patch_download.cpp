@@ -116,7 +116,9 @@ PatchLoadResult load_patch_download(const p::PatchDownload& m, PatchContactEngin
   meta.contact_face = m.contact_face;
   meta.board_nodes = n;
   meta.ring_nodes = r;
-  meta.cut_threshold_n = (m.features & p::feature_bits::kCutting) != 0 ? m.cut_threshold : 0.0f;
+  // A patch without the cutting feature never cuts ([0112]: only a cuttable material under a cutting tool);
+  // one with it uses its own threshold, or the register's when it gives none.
+  meta.cut_threshold_n = (m.features & p::feature_bits::kCutting) != 0 ? m.cut_threshold : kPatchDoesNotCut;
   const core::Status st = engine.commit(meta);
   if (!st.ok()) return from_core(st, n);
   return {};

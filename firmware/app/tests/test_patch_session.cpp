@@ -513,6 +513,23 @@ TEST(PatchSession, CutStartsAboveTheThresholdAndStopsBelowTheRelease) {
   EXPECT_EQ(cuts[0].kind, p::CutKind::kCutStop);
 }
 
+// [0112]: a patch without the cutting feature never cuts, even pressed far past the board's cut_threshold register
+// (a patch with the feature and no threshold of its own would use the register).
+TEST(PatchSession, APatchWithoutCuttingNeverCuts) {
+  if (!fw::kFeatureCutting) GTEST_SKIP() << "cutting is switched off in this build";
+  Rig r;
+  r.start();
+  p::PatchDownload m = grid_patch(9);
+  m.features = static_cast<std::uint16_t>(m.features & ~p::feature_bits::kCutting);
+  m.cut_threshold = 0.0f;
+  r.send(m);
+  r.tool.point.z = -0.02f;  // deep: the force passes the register's default threshold
+  r.tick(300);
+  EXPECT_TRUE(r.all<p::CutEvent>().empty());
+  EXPECT_EQ(r.app.cut_count(), 0u);
+  EXPECT_GT(r.app.output_stage().last_output().z, 3.0f);  // the whole force, no cut feedback drop
+}
+
 TEST(PatchSession, StiffLightPatchStaysFiniteAndLimited) {
   Rig r;
   r.start();
