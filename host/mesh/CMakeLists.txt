@@ -17,7 +17,6 @@ add_library(hapticsim_mesh STATIC
   src/generators.cpp
   src/obj_io.cpp
   src/scene.cpp
-  src/stability.cpp
 )
 target_include_directories(hapticsim_mesh PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hapticsim_mesh
@@ -28,9 +27,8 @@ get_target_property(_toml_inc tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIREC
 get_target_property(_tobj_inc tinyobjloader::tinyobjloader_double INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(hapticsim_mesh SYSTEM PRIVATE ${_toml_inc} ${_tobj_inc})
 
-# The interim main program: load, validate and describe a scene (tools/run-demo runs it).
-add_executable(hapticsim-scene-info apps/scene_info.cpp)
-target_link_libraries(hapticsim-scene-info PRIVATE hapticsim_mesh hapticsim_warnings)
+# hapticsim-scene-info (apps/scene_info.cpp) prints the engine's stability decision, so host/physics
+# builds it (into this directory) when both are in the build.
 
 hapticsim_add_component(tests)
 if(HAPTICSIM_BENCHMARKS)

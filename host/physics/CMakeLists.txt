@@ -29,6 +29,13 @@ set_source_files_properties(src/implicit_euler.cpp src/reference_solver.cpp PROP
 if(TARGET hapticsim_mesh)
   target_sources(hapticsim_physics PRIVATE src/mesh_adapter.cpp)
   target_link_libraries(hapticsim_physics PUBLIC hapticsim_mesh)
+  # The scene checker of host/mesh: load, validate and describe a scene, and the stability decision
+  # the host applies (tools/run-demo runs it). Its binary stays where host/mesh's targets are.
+  get_target_property(_mesh_src hapticsim_mesh SOURCE_DIR)
+  get_target_property(_mesh_bin hapticsim_mesh BINARY_DIR)
+  add_executable(hapticsim-scene-info ${_mesh_src}/apps/scene_info.cpp)
+  target_link_libraries(hapticsim-scene-info PRIVATE hapticsim_physics hapticsim_mesh hapticsim_warnings)
+  set_target_properties(hapticsim-scene-info PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${_mesh_bin})
 endif()
 
 add_executable(hapticsim-physics-report apps/physics_report.cpp)

@@ -1,15 +1,19 @@
 // hapticsim-scene-info: load a scene, validate it, print per-object mesh statistics, the
-// mesh-connecting springs and the explicit-integration stability check (DESIGN.md "Numerics").
-// Exit 0: valid scene (and its dt passes, or its policy copes). 1: usage. 2: invalid scene.
-// 3: dt fails the bound under policy "refuse".
+// mesh-connecting springs and the stability decision (DESIGN.md "Numerics"): the engine's one explicit
+// step bound (host/physics stability.hpp) on the whole scene and what the scene's solver.policy does
+// with it, the same decision the host applies at start-up. Built with host/physics.
+// Exit 0: valid scene (its step is within the bound, or its policy copes). 1: usage. 2: invalid scene.
+// 3: the step exceeds the bound under policy "refuse".
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <string>
 
 #include "hapticsim/mesh/scene.hpp"
-#include "hapticsim/mesh/stability.hpp"
 #include "hapticsim/mesh/stats.hpp"
+#include "hapticsim/physics/mesh_adapter.hpp"
+#include "hapticsim/physics/stability.hpp"
 
 using namespace hapticsim::mesh;
 
@@ -78,32 +82,27 @@ int main(int argc, char** argv) {
   for (const ToolSpec& t : sc.tools)
     std::printf("tool '%s': %s, technique %s, device %u\n", t.name.c_str(), t.kind.c_str(), t.technique.c_str(), t.device);
 
-  const StabilityReport r = check_stability(sc);
-  std::printf("stability (explicit bound dt < 2 sqrt(m / sum k)): scene dt_crit %.6g s, step dt/substeps %.6g s\n", r.dt_crit, r.step);
-  std::printf("  worst nodes:\n");
-  for (const NodeStability& n : r.worst)
-    std::printf("    object '%s' node %u: m %.6g kg, sum k %.6g N/m, dt_crit %.6g s\n", sc.objects[n.object].name.c_str(), n.node,
-                n.mass, n.stiffness, n.dt_crit);
-  if (!r.bound_applies) {
-    std::printf("  integrator implicit_euler: unconditionally stable, the bound does not apply: PASS\n");
-    return 0;
+  namespace hp = hapticsim::physics;
+  hp::StabilityDecision d;
+  try {
+    d = hp::scene_stability(sc, hp::scene_propagation_config(sc));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
   }
-  if (r.passes) {
-    std::printf("  PASS: step %.6g s < dt_crit %.6g s (margin x%.3g)\n", r.step, r.dt_crit, r.dt_crit / r.step);
-    return 0;
-  }
-  std::printf("  FAIL: step %.6g s >= dt_crit %.6g s; needs substeps >= %u\n", r.step, r.dt_crit, r.substeps_needed);
-  switch (sc.solver.policy) {
-    case StabilityPolicy::kSubstep:
-      std::printf("  policy substep: the engine will run %u substeps per step\n", r.substeps_needed);
-      return 0;
-    case StabilityPolicy::kSwitchIntegrator:
-      std::printf("  policy switch_integrator: the engine will use implicit_euler\n");
-      return 0;
-    case StabilityPolicy::kRefuse:
-      std::fprintf(stderr, "error: %s: solver.dt: step %.6g s fails the explicit stability bound dt_crit %.6g s under policy refuse; "
-                           "expected dt / substeps < dt_crit (use substeps >= %u)\n", sc.file.c_str(), r.step, r.dt_crit, r.substeps_needed);
-      return 3;
+  std::printf("stability: %s\n", d.message.c_str());
+  const char* verdict = d.action == hp::StabilityAction::kKept ? "PASS" : d.action == hp::StabilityAction::kRefused ? "FAIL" : "FIXED";
+  std::printf("  %s: %s, run as %s x %d substeps of %.6g s\n", verdict, std::string(to_string(d.action)).c_str(),
+              std::string(to_string(d.config.integrator)).c_str(), d.config.substeps, d.config.dt / d.config.substeps);
+  if (d.action == hp::StabilityAction::kRefused) {
+    const double need = d.bound.dt_max > 0.0 ? std::floor(sc.solver.dt / d.bound.dt_max) + 1.0 : 0.0;
+    std::fprintf(stderr,
+                 "error: %s: solver.dt: step %.6g s exceeds the explicit stability bound dt_max %.6g s under policy refuse; "
+                 "expected dt / substeps < dt_max (%s)\n",
+                 sc.file.c_str(), sc.solver.dt / sc.solver.substeps, d.bound.dt_max,
+                 need > 0.0 && need <= 1e9 ? ("use substeps >= " + std::to_string(static_cast<long long>(need))).c_str()
+                                           : "no explicit step is stable: use implicit_euler");
+    return 3;
   }
   return 0;
 }

@@ -13,7 +13,6 @@
 
 #include "hapticsim/mesh/invariants.hpp"
 #include "hapticsim/mesh/scene.hpp"
-#include "hapticsim/mesh/stability.hpp"
 
 namespace fs = std::filesystem;
 namespace hm = hapticsim::mesh;
@@ -64,7 +63,6 @@ TEST(Scenes, EveryShippedSceneLoadsValidatesAndPassesStability) {
       EXPECT_LT(c.node_b, sc.objects[c.object_b].mesh.node_count());
       EXPECT_GT(c.rest_length, 0.0);
     }
-    EXPECT_TRUE(hm::check_stability(sc).passes) << "shipped scenes must run without substepping surprises";
   }
 }
 
@@ -129,65 +127,7 @@ TEST_P(BadScene, FailsNamingFileLineAndKey) {
 INSTANTIATE_TEST_SUITE_P(Crafted, BadScene, ::testing::ValuesIn(toml_files(HAPTICSIM_BAD_SCENES_DIR)),
                          [](const auto& param_info) { return param_info.param.stem().string(); });
 
-constexpr const char* kStiff = R"(
-[scene]
-name = "stiff"
-features = ["deformation"]
-[solver]
-dt = 1e-3
-substeps = 1
-policy = "substep"
-[[object]]
-name = "grid"
-mesh = { generator = "grid", nx = 3, ny = 3, width = 0.01, height = 0.01 }
-[object.material]
-node_mass = 1e-6
-ks = 1e6
-kd = 0.0
-kr = 1.0
-home_ks = 1e5
-home_kd = 0.0
-)";
 
-// A very stiff, very light object: the explicit bound fails and the substep count that is reported is
-// the smallest that passes.
-TEST(Stability, StiffSceneFailsAndReportsTheSmallestPassingSubsteps) {
-  const hm::Scene sc = hm::parse_scene(kStiff, "stiff.toml", ".");
-  const hm::StabilityReport r = hm::check_stability(sc, 3);
-  EXPECT_FALSE(r.passes);
-  ASSERT_EQ(r.worst.size(), 3u);
-  EXPECT_LE(r.worst[0].dt_crit, r.worst[1].dt_crit);
-  EXPECT_DOUBLE_EQ(r.worst[0].dt_crit, r.dt_crit);
-  // dt_crit = 2 sqrt(m / K) with K the largest node stiffness of the grid.
-  const std::vector<double> k = hm::node_stiffness(sc.objects[0].mesh);
-  const double kmax = *std::max_element(k.begin(), k.end());
-  EXPECT_DOUBLE_EQ(r.dt_crit, 2.0 * std::sqrt(1e-6 / kmax));
-  EXPECT_LT(sc.solver.dt / r.substeps_needed, r.dt_crit);
-  EXPECT_GE(sc.solver.dt / (r.substeps_needed - 1), r.dt_crit);
-  // With that many substeps it passes.
-  hm::Scene fixed = sc;
-  fixed.solver.substeps = r.substeps_needed;
-  EXPECT_TRUE(hm::check_stability(fixed).passes);
-  // An implicit integrator is not bound by it.
-  fixed = sc;
-  fixed.solver.integrator = hm::Integrator::kImplicitEuler;
-  EXPECT_TRUE(hm::check_stability(fixed).passes);
-}
-
-TEST(Stability, ConnectorSpringsAddToTheNodeStiffness) {
-  const hm::Scene sc = hm::load_scene(fs::path(HAPTICSIM_SCENES_DIR) / "tetrahedron.toml");
-  hm::Scene without = sc;
-  without.connector_springs.clear();
-  const hm::StabilityReport a = hm::check_stability(sc, 1000), b = hm::check_stability(without, 1000);
-  // Tetrahedron node 0 is connected: its stiffness grows by the connector ks.
-  const auto find = [](const hm::StabilityReport& r, hm::Index obj, hm::Index node) {
-    for (const hm::NodeStability& n : r.worst)
-      if (n.object == obj && n.node == node) return n.stiffness;
-    return -1.0;
-  };
-  const hm::ConnectorSpring& c = sc.connector_springs[0];
-  EXPECT_DOUBLE_EQ(find(a, c.object_a, c.node_a), find(b, c.object_a, c.node_a) + c.ks);
-}
 
 TEST(SceneText, ParseErrorNamesLine) {
   try {

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "hapticsim/physics/energy.hpp"
+#include "hapticsim/physics/stability.hpp"
 
 namespace hapticsim::physics {
 namespace {
@@ -52,7 +53,23 @@ Propagator::Propagator(SpringSystem& sys, PropagationConfig config)
   }
   if (config_.energy_check_interval < 0) bad_config("energy_check_interval must be >= 0");
   if (!(config_.energy_tolerance >= 0.0)) bad_config("energy_tolerance = " + num(config_.energy_tolerance) + ": expected >= 0");
+  if (!(config_.bound_omega >= 0.0) || !std::isfinite(config_.bound_omega) || !(config_.bound_damping_rate >= 0.0) ||
+      !std::isfinite(config_.bound_damping_rate)) {
+    bad_config("bound_omega = " + num(config_.bound_omega) + ", bound_damping_rate = " + num(config_.bound_damping_rate) +
+               ": expected finite values >= 0 (0: computed here)");
+  }
   for (std::size_t i = 0; i < n; ++i) sys_.inv_mass[i] = 1.0 / sys_.mass[i];
+  if (is_explicit(integrator_) && config_.energy_check_interval > 0) {
+    if (config_.bound_omega > 0.0) {
+      bound_omega_ = config_.bound_omega;
+      bound_c_ = config_.bound_damping_rate;
+    } else {
+      const StepBound b = explicit_step_bound(sys_, integrator_);
+      bound_omega_ = b.omega;
+      bound_c_ = b.damping_rate;
+    }
+    bound_dt_ = step_bound_at(integrator_, bound_omega_, bound_c_);
+  }
 
   level_.assign(n, kNoLevelCap);
   held_flag_.assign(n, 0);
@@ -99,6 +116,7 @@ void Propagator::touch(std::uint32_t n) {
   energy_ref_ += e;
   touched_flag_[n] = 1;
   touched_.push_back(n);
+  save_good_node(n);  // untouched nodes do not move: its state now is its state at the last good check
 }
 
 void Propagator::add_next(std::uint32_t n, std::uint32_t lvl) {
@@ -114,7 +132,52 @@ void Propagator::add_next(std::uint32_t n, std::uint32_t lvl) {
 
 void Propagator::restart_energy_reference() {
   energy_ref_ = region_energy(sys_, touched_, mark_);
+  ref_needs_correction_ = integrator_ == Integrator::kSymplecticEuler || integrator_ == Integrator::kVelocityVerlet;
   since_check_ = 0;
+  save_good_state();
+}
+
+void Propagator::save_good_state() {
+  good_nodes_.clear();
+  good_x_.clear();
+  good_p_.clear();
+  good_v_.clear();
+  for (const std::uint32_t n : touched_) save_good_node(n);
+  good_active_.assign(active_.begin(), active_.end());
+}
+
+void Propagator::save_good_node(std::uint32_t n) {
+  good_nodes_.push_back(n);
+  good_x_.push_back(sys_.position[n]);
+  good_p_.push_back(sys_.prev_position[n]);
+  good_v_.push_back(sys_.velocity[n]);
+}
+
+// L - H over the touched free nodes (stability.hpp): symplectic Euler (h/2) v.F_el - (h/4) v'C v (the
+// damping force is F - F_el); velocity Verlet -(h^2/8) |F_el|^2 / m; zero for the others.
+double Propagator::discrete_correction(double h) const {
+  double c = 0.0;
+  if (integrator_ == Integrator::kSymplecticEuler) {
+    for (const std::uint32_t n : touched_) {
+      const Vec3d v = sys_.velocity[n];
+      if (held_flag_[n] != 0 || v == Vec3d{}) continue;
+      const Vec3d fe = elastic_node_force(sys_, n);
+      const Vec3d fd = node_force(sys_, n, h, damping_) - fe;
+      c += core::dot(v, fe * (0.5 * h) + fd * (0.25 * h));
+    }
+  } else if (integrator_ == Integrator::kVelocityVerlet) {
+    for (const std::uint32_t n : touched_) {
+      if (held_flag_[n] != 0) continue;
+      c -= 0.125 * h * h * core::norm_squared(elastic_node_force(sys_, n)) * sys_.inv_mass[n];
+    }
+  }
+  return c;
+}
+
+double Propagator::energy_ratio(double h) const {
+  if (!is_explicit(integrator_)) return 1.0;
+  if (!(h < bound_dt_)) return 0.0;
+  return energy_ratio_floor(integrator_, bound_omega_, bound_c_, h);
 }
 
 void Propagator::displace(std::span<const std::uint32_t> nodes, std::span<const Vec3d> positions) {
@@ -284,19 +347,23 @@ bool Propagator::compute_candidates(std::span<const std::uint32_t> nodes, double
   return true;
 }
 
-void Propagator::rollback(std::span<const std::uint32_t> moved, std::string why) {
-  for (const std::uint32_t n : moved) {
-    sys_.position[n] = sys_.prev_position[n];
-    sys_.velocity[n] = Vec3d{};
+void Propagator::rollback(std::string why) {
+  for (std::size_t k = 0; k < good_nodes_.size(); ++k) {
+    const std::uint32_t n = good_nodes_[k];
+    sys_.position[n] = good_x_[k];
+    sys_.prev_position[n] = good_p_[k];
+    sys_.velocity[n] = good_v_[k];
   }
-  for (const std::uint32_t n : active_) sys_.velocity[n] = Vec3d{};
-  stats_.last_event = std::move(why);
+  active_.assign(good_active_.begin(), good_active_.end());
+  stats_.last_event = std::move(why) + "; rolled back to the last good state";
   if (config_.guard == GuardAction::kSwitchToImplicit && integrator_ != Integrator::kImplicitEuler) {
     integrator_ = Integrator::kImplicitEuler;
     damping_ = default_damping(integrator_);
     stats_.switched_to_implicit = true;
     stats_.last_event += "; switched to implicit_euler";
   }
+  restart_energy_reference();
+  stats_.active_nodes = active_.size();
 }
 
 bool Propagator::iterate_active(double h) {
@@ -309,7 +376,8 @@ bool Propagator::iterate_active(double h) {
 
   if (!compute_candidates(free_, h, integrator_)) {
     ++stats_.non_finite_events;
-    rollback({}, "implicit solve failed or was not finite; velocities zeroed, propagation stopped");
+    rollback("implicit solve failed or was not finite; propagation stopped");
+    for (const std::uint32_t n : active_) sys_.velocity[n] = Vec3d{};
     active_.clear();
     stats_.complete = true;
     stats_.active_nodes = 0;
@@ -336,11 +404,9 @@ bool Propagator::iterate_active(double h) {
   }
   if (!finite) {
     ++stats_.non_finite_events;
-    rollback(moved_, "non-finite position or velocity; step rolled back, velocities zeroed");
+    rollback("non-finite position or velocity");
     moved_.clear();
-    restart_energy_reference();
-    // The active set is kept so the next iteration continues from the restored state.
-    return true;
+    return true;  // continues from the restored state
   }
 
   // The next wavefront: the nodes that moved and their level-one neighbours.
@@ -384,7 +450,7 @@ bool Propagator::iterate_active(double h) {
   stats_.active_nodes = active_.size();
   stats_.peak_active_nodes = std::max(stats_.peak_active_nodes, active_.size());
 
-  check_energy_growth(touched_);
+  if (check_energy_growth(h)) return true;  // continues from the restored state
   // Block 380: complete when the decision was NO for every node.
   stats_.complete = moved_.empty();
   if (stats_.complete) {
@@ -394,23 +460,49 @@ bool Propagator::iterate_active(double h) {
   return !stats_.complete;
 }
 
-// Energy growth without input is the signature of an unstable step: every `energy_check_interval` iterations
-// compare the region's energy with the reference; on growth, count it and (by the guard policy) roll back
-// and stop the nodes in `stop`.
-void Propagator::check_energy_growth(std::span<const std::uint32_t> stop) {
-  if (config_.energy_check_interval <= 0 || ++since_check_ < static_cast<std::uint64_t>(config_.energy_check_interval)) {
-    return;
-  }
+// Energy growth without input is the signature of an unstable step (propagation.hpp, "Run-time
+// guards"): the discrete energy against its reference, the plain energy against the envelope a stable
+// run stays in. A passing check records the good state; a failing one counts and (by the guard
+// policy) rolls back to the last good state.
+bool Propagator::check_energy_growth(double h) {
+  if (config_.energy_check_interval <= 0) return false;
+  const double ratio = energy_ratio(h);
+  const bool beyond = !(ratio > 0.0);
+  if (!beyond && ++since_check_ < static_cast<std::uint64_t>(config_.energy_check_interval)) return false;
   since_check_ = 0;
-  const double e = region_energy(sys_, touched_, mark_);
-  if (!(e > energy_ref_ * (1.0 + config_.energy_tolerance) && e - energy_ref_ > 1e-18)) return;
-  ++stats_.energy_growth_events;
-  stats_.last_event = "energy grew without input from " + num(energy_ref_) + " J to " + num(e) + " J";
-  if (config_.guard == GuardAction::kSwitchToImplicit) {
-    rollback({}, stats_.last_event);
-    for (const std::uint32_t t : stop) sys_.velocity[t] = Vec3d{};
-    restart_energy_reference();
+  if (ref_needs_correction_) {
+    // The reference state is the saved one: evaluate L - H there.
+    for (std::size_t k = 0; k < good_nodes_.size(); ++k) {
+      const std::uint32_t n = good_nodes_[k];
+      std::swap(sys_.position[n], good_x_[k]);
+      std::swap(sys_.velocity[n], good_v_[k]);
+    }
+    energy_ref_ += discrete_correction(h);
+    for (std::size_t k = 0; k < good_nodes_.size(); ++k) {
+      const std::uint32_t n = good_nodes_[k];
+      std::swap(sys_.position[n], good_x_[k]);
+      std::swap(sys_.velocity[n], good_v_[k]);
+    }
+    ref_needs_correction_ = false;
   }
+  const double plain = region_energy(sys_, touched_, mark_);
+  const double discrete = plain + discrete_correction(h);
+  const double allowed = energy_ref_ + config_.energy_tolerance * std::fabs(energy_ref_);
+  const double envelope = beyond ? energy_ref_ : allowed / ratio;
+  constexpr double kFloor = 1e-18;  // J: below this nothing is measured
+  const bool grew = discrete > allowed + kFloor;
+  const bool outside = plain > envelope + kFloor;
+  if (!grew && !outside) {
+    save_good_state();
+    return false;
+  }
+  ++stats_.energy_growth_events;
+  stats_.last_event = grew ? "energy grew without input: discrete energy " + num(discrete) + " J over the reference " + num(energy_ref_) + " J"
+                           : "energy " + num(plain) + " J above what a stable step reaches from " + num(energy_ref_) + " J (" + num(envelope) +
+                                 " J" + (beyond ? ", the step is beyond the explicit bound" : "") + ")";
+  if (config_.guard != GuardAction::kSwitchToImplicit) return false;
+  rollback(stats_.last_event);
+  return true;
 }
 
 bool Propagator::iterate_full(double h) {
@@ -421,7 +513,8 @@ bool Propagator::iterate_full(double h) {
   stats_.spring_evaluations += integrator_ == Integrator::kVelocityVerlet ? 2 * springs : springs;
   if (!compute_candidates(free_, h, integrator_)) {
     ++stats_.non_finite_events;
-    rollback({}, "implicit solve failed or was not finite; velocities zeroed, propagation stopped");
+    rollback("implicit solve failed or was not finite; propagation stopped");
+    for (const std::uint32_t n : free_) sys_.velocity[n] = Vec3d{};
     stats_.complete = true;
     return false;
   }
@@ -441,14 +534,13 @@ bool Propagator::iterate_full(double h) {
   for (const std::uint32_t n : free_) finite = finite && core::is_finite(sys_.position[n]) && core::is_finite(sys_.velocity[n]);
   if (!finite) {
     ++stats_.non_finite_events;
-    rollback(free_, "non-finite position or velocity; step rolled back, velocities zeroed");
-    restart_energy_reference();
+    rollback("non-finite position or velocity");
     return true;
   }
   stats_.moved_last = any ? free_.size() : 0;
   stats_.active_nodes = free_.size();
   stats_.peak_active_nodes = std::max(stats_.peak_active_nodes, free_.size());
-  check_energy_growth(free_);
+  if (check_energy_growth(h)) return true;
   stats_.complete = !any;
   return any;
 }

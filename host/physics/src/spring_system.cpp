@@ -119,6 +119,12 @@ SpringSystem build_spring_system(std::span<const Vec3d> positions, std::span<con
     sys.rest.push_back(material.rest_ratio * core::norm(positions[b] - positions[a]));
   }
   sys.edge_spring_count = edges.size();
+  append_springs(sys, extra);
+  build_adjacency(sys);
+  return sys;
+}
+
+void append_springs(SpringSystem& sys, std::span<const ExtraSpring> extra) {
   for (const ExtraSpring& s : extra) {
     sys.spring_i.push_back(s.i);
     sys.spring_j.push_back(s.j);
@@ -126,9 +132,6 @@ SpringSystem build_spring_system(std::span<const Vec3d> positions, std::span<con
     sys.kd.push_back(s.kd);
     sys.rest.push_back(s.rest);
   }
-
-  build_adjacency(sys);
-  return sys;
 }
 
 void build_adjacency(SpringSystem& sys) {

@@ -2,70 +2,230 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <limits>
+#include <random>
 #include <sstream>
-#include <utility>
+#include <vector>
 
 namespace hapticsim::physics {
 namespace {
 
-double tangent(const SpringSystem& s, double ks, double ref_ext) {
-  if (s.law == ForceLaw::kPower) return ks * s.power * std::pow(ref_ext, s.power - 1.0);
-  return ks;
+// One spring linearised at the current positions: stiffness ka along u, kt across it, damping kd along u.
+struct SpringLin {
+  Vec3d u;
+  double ka = 0.0, kt = 0.0, kd = 0.0;
+};
+
+struct Linearised {
+  std::vector<SpringLin> spring;
+  std::vector<double> home_k, home_c;  // isotropic per node
+  std::vector<double> inv_sqrt_m;
+};
+
+Linearised linearise(const SpringSystem& s, double ref_ext) {
+  Linearised l;
+  const std::size_t n = s.node_count();
+  const bool power = s.law == ForceLaw::kPower;
+  const auto tangent = [&](double ks, double e) { return power ? ks * s.power * std::pow(std::max(std::fabs(e), ref_ext), s.power - 1.0) : ks; };
+  l.home_k.assign(n, 0.0);
+  l.home_c.assign(n, 0.0);
+  l.inv_sqrt_m.assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    // A zero-rest Hooke spring is k_s in every direction; the power law's tangent bounds its transverse part.
+    l.home_k[i] = tangent(s.home_ks[i], core::norm(s.position[i] - s.home[i]));
+    l.home_c[i] = s.home_kd[i];
+    l.inv_sqrt_m[i] = 1.0 / std::sqrt(s.mass[i]);
+  }
+  l.spring.assign(s.spring_count(), SpringLin{});
+  for (std::size_t k = 0; k < s.spring_count(); ++k) {
+    const Vec3d d = s.position[s.spring_j[k]] - s.position[s.spring_i[k]];
+    const double len = core::norm(d);
+    SpringLin& sl = l.spring[k];
+    sl.kd = s.kd[k];
+    if (!(len > 1e-12 * std::max(1.0, s.rest[k]))) {
+      // No direction: bound it by the axial stiffness in every direction.
+      sl.u = Vec3d{1.0, 0.0, 0.0};
+      sl.ka = sl.kt = tangent(s.ks[k], s.rest[k]);
+      continue;
+    }
+    sl.u = d * (1.0 / len);
+    const double e = len - s.rest[k];
+    sl.ka = tangent(s.ks[k], e);
+    const double f = power ? s.ks[k] * e * std::pow(std::fabs(e), s.power - 1.0) : s.ks[k] * e;
+    sl.kt = std::max(0.0, f / len);  // geometric stiffness, clamped as the implicit solver does
+  }
+  return l;
+}
+
+// y = M^-1/2 K M^-1/2 z (or the same with C). w is scratch.
+void apply(const SpringSystem& s, const Linearised& l, bool damping, const std::vector<Vec3d>& z, std::vector<Vec3d>& w,
+           std::vector<Vec3d>& y) {
+  const std::size_t n = s.node_count();
+  for (std::size_t i = 0; i < n; ++i) {
+    w[i] = z[i] * l.inv_sqrt_m[i];
+    y[i] = w[i] * (damping ? l.home_c[i] : l.home_k[i]);
+  }
+  for (std::size_t k = 0; k < s.spring_count(); ++k) {
+    const std::uint32_t i = s.spring_i[k], j = s.spring_j[k];
+    const SpringLin& sl = l.spring[k];
+    const Vec3d d = w[j] - w[i];
+    const double along = core::dot(sl.u, d);
+    const Vec3d f = damping ? sl.u * (sl.kd * along) : sl.u * (sl.ka * along) + (d - sl.u * along) * sl.kt;
+    y[i] -= f;
+    y[j] += f;
+  }
+  for (std::size_t i = 0; i < n; ++i) y[i] *= l.inv_sqrt_m[i];
+}
+
+double dot(const std::vector<Vec3d>& a, const std::vector<Vec3d>& b) {
+  double r = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) r += core::dot(a[i], b[i]);
+  return r;
+}
+
+struct PowerResult {
+  double theta = 0.0;            // Rayleigh quotient of the last iterate
+  std::uint32_t peak_node = 0;   // where the last iterate is largest
+};
+
+PowerResult power_iteration(const SpringSystem& s, const Linearised& l, bool damping, int iterations, std::uint64_t seed) {
+  const std::size_t n = s.node_count();
+  std::vector<Vec3d> z(n), w(n), y(n);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (Vec3d& v : z) v = Vec3d{g(rng), g(rng), g(rng)};
+  double nz = std::sqrt(dot(z, z));
+  for (Vec3d& v : z) v *= 1.0 / nz;
+  PowerResult r;
+  for (int it = 0; it < iterations; ++it) {
+    apply(s, l, damping, z, w, y);
+    r.theta = std::max(r.theta, dot(z, y));  // every iterate's quotient is a lower bound
+    const double ny = std::sqrt(dot(y, y));
+    if (!std::isfinite(ny)) {
+      r.theta = std::numeric_limits<double>::infinity();  // overflowed: only Gershgorin is left
+      break;
+    }
+    if (!(ny > 0.0)) break;
+    for (std::size_t i = 0; i < n; ++i) z[i] = y[i] * (1.0 / ny);
+  }
+  double peak = -1.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = core::norm_squared(z[i]);
+    if (a > peak) {
+      peak = a;
+      r.peak_node = static_cast<std::uint32_t>(i);
+    }
+  }
+  return r;
+}
+
+// Block Gershgorin: lambda_max <= max_i [lambda_max(A_ii) + sum_j ||A_ij||].
+double gershgorin(const SpringSystem& s, const Linearised& l, bool damping) {
+  const std::size_t n = s.node_count();
+  std::vector<double> diag(n), off(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) diag[i] = damping ? l.home_c[i] : l.home_k[i];
+  for (std::size_t k = 0; k < s.spring_count(); ++k) {
+    const std::uint32_t i = s.spring_i[k], j = s.spring_j[k];
+    const double b = damping ? l.spring[k].kd : std::max(l.spring[k].ka, l.spring[k].kt);
+    diag[i] += b;
+    diag[j] += b;
+    const double o = b * l.inv_sqrt_m[i] * l.inv_sqrt_m[j];
+    off[i] += o;
+    off[j] += o;
+  }
+  double g = 0.0;
+  for (std::size_t i = 0; i < n; ++i) g = std::max(g, diag[i] * l.inv_sqrt_m[i] * l.inv_sqrt_m[i] + off[i]);
+  return g;
+}
+
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(4);
+  os << v;
+  return os.str();
 }
 
 }  // namespace
 
-std::string StabilityReport::describe() const {
-  std::ostringstream os;
-  os.precision(4);
-  os << to_string(integrator) << " at dt = " << dt << " s: " << unstable_nodes << " node(s) above the explicit bound";
-  if (!worst.empty()) os << "; smallest safe bound " << min_bound << " s";
-  for (const NodeStability& w : worst) {
-    os << "\n  node " << w.node << ": m = " << w.mass << " kg, sum k = " << w.k_sum << " N/m, sum c = " << w.c_sum
-       << " N s/m, w = " << w.omega << " rad/s, zeta = " << w.zeta << ", bound = " << w.dt_bound
-       << " s (safe " << w.dt_bound * kStabilitySafety << " s)";
+double step_bound_at(Integrator integrator, double omega, double damping_rate) {
+  if (!is_explicit(integrator)) return std::numeric_limits<double>::infinity();
+  if (!(omega > 0.0)) {
+    // No stiffness: only the damping limits symplectic Euler (det = 1 - h c).
+    return damping_rate > 0.0 ? 2.0 / damping_rate : std::numeric_limits<double>::infinity();
   }
-  return os.str();
+  if (integrator == Integrator::kSymplecticEuler) return symplectic_dt_bound(omega, damping_rate / (2.0 * omega));
+  if (integrator == Integrator::kVelocityVerlet) {
+    // Its per-mode bound can grow with damping, and a mode of the top frequency may have any damping
+    // up to c: take the smallest over [0, c].
+    double b = std::numeric_limits<double>::infinity();
+    for (int k = 0; k <= 8; ++k) b = std::min(b, stable_dt_bound(integrator, omega, damping_rate * k / 8.0 / (2.0 * omega)));
+    return b;
+  }
+  // Equation (3) is unstable undamped at every step; the top mode's own damping is taken as c.
+  return stable_dt_bound(integrator, omega, damping_rate / (2.0 * omega));
 }
 
-StabilityReport analyze_stability(const SpringSystem& sys, Integrator integrator, double step_dt,
-                                  std::size_t worst_count, double reference_extension) {
-  StabilityReport rep;
-  rep.integrator = integrator;
-  rep.dt = step_dt;
-  const std::size_t n = sys.node_count();
-  std::vector<NodeStability> all(n);
-  // Meshes have few distinct (w, z) pairs: cache the bound search (which costs ~1e3 eigen solves).
-  std::map<std::pair<double, double>, double> cache;
-  for (std::uint32_t i = 0; i < n; ++i) {
-    NodeStability& ns = all[i];
-    ns.node = i;
-    ns.mass = sys.mass[i];
-    ns.k_sum = tangent(sys, sys.home_ks[i], reference_extension);
-    ns.c_sum = sys.home_kd[i];
-    for (std::uint32_t k = sys.adj_offset[i]; k < sys.adj_offset[i + 1]; ++k) {
-      ns.k_sum += tangent(sys, sys.ks[sys.adj_spring[k]], reference_extension);
-      ns.c_sum += sys.kd[sys.adj_spring[k]];
+double energy_ratio_floor(Integrator integrator, double omega, double damping_rate, double h) {
+  switch (integrator) {
+    case Integrator::kSymplecticEuler: {
+      const double hc = h * damping_rate, hw = h * omega;
+      return 1.0 - 0.25 * hc - 0.5 * std::sqrt(0.25 * hc * hc + hw * hw);
     }
-    ns.omega = std::sqrt(ns.k_sum / ns.mass);
-    ns.zeta = ns.k_sum > 0.0 ? ns.c_sum / (2.0 * std::sqrt(ns.mass * ns.k_sum)) : 0.0;
-    if (!is_explicit(integrator) || !(ns.omega > 0.0)) {
-      ns.dt_bound = std::numeric_limits<double>::infinity();
-    } else {
-      const auto key = std::make_pair(ns.omega, ns.zeta);
-      auto it = cache.find(key);
-      if (it == cache.end()) it = cache.emplace(key, stable_dt_bound(integrator, ns.omega, ns.zeta)).first;
-      ns.dt_bound = it->second;
-    }
-    if (!(step_dt < ns.dt_bound * kStabilitySafety)) ++rep.unstable_nodes;
+    case Integrator::kVelocityVerlet: return 1.0 - 0.25 * h * h * omega * omega;
+    case Integrator::kPatentEq3:
+    case Integrator::kImplicitEuler: return 1.0;
   }
-  const std::size_t w = std::min(worst_count, n);
-  std::partial_sort(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(w), all.end(),
-                    [](const NodeStability& a, const NodeStability& b) { return a.dt_bound < b.dt_bound; });
-  rep.worst.assign(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(w));
-  rep.min_bound = w > 0 ? rep.worst.front().dt_bound * kStabilitySafety : std::numeric_limits<double>::infinity();
-  return rep;
+  return 1.0;
+}
+
+StepBound explicit_step_bound(const SpringSystem& sys, Integrator integrator, const StepBoundOptions& opt) {
+  StepBound b;
+  b.integrator = integrator;
+  b.unknowns = 3 * sys.node_count();
+  if (!is_explicit(integrator) || sys.node_count() == 0) {
+    b.dt_max = std::numeric_limits<double>::infinity();
+    return b;
+  }
+  if (opt.iterations < 2) throw PhysicsError("explicit_step_bound: iterations = " + std::to_string(opt.iterations) + ": expected >= 2");
+  if (!(opt.failure_probability > 0.0 && opt.failure_probability < 1.0)) {
+    throw PhysicsError("explicit_step_bound: failure_probability = " + num(opt.failure_probability) + ": expected 0 < p < 1");
+  }
+  b.iterations = opt.iterations;
+  const double root_n = std::sqrt(static_cast<double>(b.unknowns));
+  b.eps = opt.failure_probability >= root_n
+              ? 0.0
+              : 1.0 - std::pow(opt.failure_probability / root_n, 1.0 / static_cast<double>(opt.iterations - 1));
+  const Linearised l = linearise(sys, opt.reference_extension);
+
+  const PowerResult pk = power_iteration(sys, l, false, opt.iterations, opt.seed);
+  const double gk = gershgorin(sys, l, false);
+  b.omega_estimate = std::sqrt(std::max(0.0, pk.theta));
+  b.omega_gershgorin = std::sqrt(gk);
+  b.omega = std::sqrt(std::min(pk.theta / (1.0 - b.eps), gk));
+  b.stiffest_node = pk.peak_node;
+  b.stiffest_mass = sys.mass[pk.peak_node];
+
+  bool damped = false;
+  for (const double c : sys.kd) damped = damped || c > 0.0;
+  for (const double c : sys.home_kd) damped = damped || c > 0.0;
+  if (damped) {
+    const PowerResult pc = power_iteration(sys, l, true, opt.iterations, opt.seed + 1);
+    b.damping_rate = std::min(pc.theta / (1.0 - b.eps), gershgorin(sys, l, true));
+  }
+  b.zeta = b.omega > 0.0 ? b.damping_rate / (2.0 * b.omega) : 0.0;
+  b.dt_max = step_bound_at(integrator, b.omega, b.damping_rate);
+  return b;
+}
+
+std::string StepBound::describe() const {
+  if (!is_explicit(integrator)) return std::string(to_string(integrator)) + ": unconditionally stable, no explicit bound";
+  std::string s = std::string(to_string(integrator)) + " explicit bound dt_max " + num(dt_max) + " s";
+  s += integrator == Integrator::kSymplecticEuler ? " = (2/w)(sqrt(1+z^2)-z)" : " (its per-mode bound at w, z)";
+  s += " with w " + num(omega) + " rad/s (power iteration " + num(omega_estimate) + " rad/s over " + std::to_string(iterations) +
+       " steps, +" + num(100.0 * (omega / std::max(omega_estimate, 1e-300) - 1.0)) + " % safety; Gershgorin " + num(omega_gershgorin) +
+       " rad/s), z " + num(zeta) + " (c " + num(damping_rate) + " 1/s); stiffest mode at node " + std::to_string(stiffest_node) +
+       " (m " + num(stiffest_mass) + " kg)";
+  return s;
 }
 
 StabilityPolicy parse_stability_policy(std::string_view text, std::string_view where) {
@@ -85,35 +245,70 @@ std::string_view to_string(StabilityPolicy p) {
   return "unknown";
 }
 
-StabilityDecision enforce_stability(const SpringSystem& sys, const PropagationConfig& config, StabilityPolicy policy,
-                                    int max_substeps, std::string_view source) {
+std::string_view to_string(StabilityAction a) {
+  switch (a) {
+    case StabilityAction::kKept: return "kept";
+    case StabilityAction::kSubstepped: return "substepped";
+    case StabilityAction::kSwitchedToImplicit: return "switched to implicit_euler";
+    case StabilityAction::kRefused: return "refused";
+  }
+  return "unknown";
+}
+
+StabilityDecision apply_stability_policy(const SpringSystem& sys, const PropagationConfig& config, StabilityPolicy policy,
+                                         int max_substeps, std::string_view source, const StepBoundOptions& options) {
+  if (!(config.dt > 0.0) || config.substeps < 1) {
+    throw PhysicsError(std::string(source) + ": dt = " + num(config.dt) + " s, substeps = " + std::to_string(config.substeps) +
+                       ": expected dt > 0 and substeps >= 1");
+  }
   StabilityDecision d;
   d.config = config;
-  d.report = analyze_stability(sys, config.integrator, config.dt / config.substeps);
-  if (d.report.stable()) {
-    d.message = std::string(source) + ": stable, " + d.report.describe();
+  d.bound = explicit_step_bound(sys, config.integrator, options);
+  d.config.bound_omega = d.bound.omega;
+  d.config.bound_damping_rate = d.bound.damping_rate;
+  const double h = config.dt / config.substeps;
+  const std::string step = "step " + num(h) + " s (dt " + num(config.dt) + " s / " + std::to_string(config.substeps) + ")";
+  if (!is_explicit(config.integrator)) {
+    d.message = std::string(source) + ": " + step + ", " + d.bound.describe() + ": kept";
     return d;
   }
-  const std::string found = std::string(source) + ": unstable, " + d.report.describe();
-  if (policy == StabilityPolicy::kRefuse) {
-    throw PhysicsError(found + "\n  policy refuse: lower dt, raise the masses, soften the springs or choose another policy");
+  const bool within = d.bound.admits(h);
+  std::string msg = std::string(source) + ": " + step + (within ? " within the " : " exceeds the ") + d.bound.describe();
+  if (within) {
+    d.message = msg + ": kept (margin x" + num(d.bound.dt_max / h) + ")";
+    return d;
   }
-  if (policy == StabilityPolicy::kSubstep && d.report.min_bound > 0.0) {
-    const double need = std::ceil(config.dt / d.report.min_bound * (1.0 + 1e-12));
+  msg += "; policy " + std::string(to_string(policy)) + ": ";
+  if (policy == StabilityPolicy::kRefuse) {
+    d.action = StabilityAction::kRefused;
+    d.message = msg + "refused (lower dt, raise substeps to " +
+                (d.bound.dt_max > 0.0 ? std::to_string(static_cast<long long>(std::floor(config.dt / d.bound.dt_max)) + 1) : std::string("?")) +
+                ", raise the masses, soften the springs or choose another policy)";
+    return d;
+  }
+  if (policy == StabilityPolicy::kSubstep && d.bound.dt_max > 0.0) {
+    const double need = std::floor(config.dt / d.bound.dt_max) + 1.0;  // smallest s with dt / s < dt_max
     if (need <= static_cast<double>(max_substeps)) {
       d.config.substeps = std::max(config.substeps, static_cast<int>(need));
-      // The bound is strict; one more substep if dt / substeps lands exactly on it.
-      if (!(config.dt / d.config.substeps < d.report.min_bound)) ++d.config.substeps;
+      if (!d.bound.admits(config.dt / d.config.substeps)) ++d.config.substeps;  // rounding at the boundary
+      d.action = StabilityAction::kSubstepped;
       d.changed = true;
-      d.message = found + "\n  policy substep: " + std::to_string(d.config.substeps) + " substeps of " +
-                  std::to_string(config.dt / d.config.substeps) + " s";
+      d.message = msg + std::to_string(d.config.substeps) + " substeps of " + num(config.dt / d.config.substeps) + " s";
       return d;
     }
   }
   d.config.integrator = Integrator::kImplicitEuler;
+  d.action = StabilityAction::kSwitchedToImplicit;
   d.changed = true;
-  d.message = found + "\n  policy " + std::string(to_string(policy)) + ": switched to implicit_euler" +
+  d.message = msg + "switched to implicit_euler" +
               (policy == StabilityPolicy::kSubstep ? " (more than " + std::to_string(max_substeps) + " substeps needed)" : "");
+  return d;
+}
+
+StabilityDecision enforce_stability(const SpringSystem& sys, const PropagationConfig& config, StabilityPolicy policy,
+                                    int max_substeps, std::string_view source, const StepBoundOptions& options) {
+  StabilityDecision d = apply_stability_policy(sys, config, policy, max_substeps, source, options);
+  if (d.action == StabilityAction::kRefused) throw PhysicsError(d.message);
   return d;
 }
 

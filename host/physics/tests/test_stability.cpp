@@ -1,9 +1,15 @@
-// Load-time stability bound and policies, and the run-time guards.
+// The one explicit step bound against the step at which the engine actually diverges, the load-time
+// policy, and the run-time energy guard on both sides of the bound.
 #include "hapticsim/physics/stability.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <functional>
+#include <random>
+#include <vector>
 
 #include "hapticsim/physics/energy.hpp"
 #include "test_util.hpp"
@@ -22,115 +28,400 @@ std::string message_of(const auto& fn) {
   return "no error";
 }
 
+double total_energy(const hp::SpringSystem& s) { return hp::potential_energy(s) + hp::kinetic_energy(s); }
+
+bool all_finite(const hp::SpringSystem& s) {
+  for (std::size_t i = 0; i < s.node_count(); ++i) {
+    if (!hapticsim::core::is_finite(s.position[i]) || !hapticsim::core::is_finite(s.velocity[i])) return false;
+  }
+  return true;
+}
+
+// Every node moved by a Gaussian of `amp` m from home, at rest: every mode is excited (a relative
+// amplitude small enough that the springs act linearly).
+void perturb(hp::SpringSystem& s, double amp, unsigned seed = 7) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, amp);
+  for (std::size_t i = 0; i < s.node_count(); ++i) {
+    s.position[i] = s.home[i] + Vec3d{g(rng), g(rng), g(rng)};
+    s.prev_position[i] = s.position[i];
+    s.velocity[i] = Vec3d{};
+  }
+}
+
+// Whole-mesh free motion with every node moving every step (no thresholds).
+hp::PropagationConfig free_motion(hp::Integrator integ, double h) {
+  hp::PropagationConfig cfg;
+  cfg.integrator = integ;
+  cfg.dt = h;
+  cfg.mode = hp::PropagationMode::kFullMesh;
+  cfg.groups[0].min_displacement = -1.0;
+  cfg.groups[0].min_force = -1.0;
+  return cfg;
+}
+
+std::vector<std::uint32_t> all_nodes(const hp::SpringSystem& s) {
+  std::vector<std::uint32_t> n(s.node_count());
+  for (std::uint32_t i = 0; i < n.size(); ++i) n[i] = i;
+  return n;
+}
+
+struct PokeRun {
+  double e0 = 0.0;    // energy right after the press
+  double emax = 0.0;  // the largest energy after any step (NaN once it is not finite)
+  hp::PropagationStats stats;
+};
+
+// Holds node c `depth` m below home and runs `steps` host steps.
+PokeRun poke(hp::SpringSystem& s, const hp::PropagationConfig& cfg, std::uint32_t c, double depth, int steps) {
+  hp::Propagator prop(s, cfg);
+  const std::uint32_t x[] = {c};
+  const Vec3d p[] = {s.home[c] + Vec3d{0, 0, -depth}};
+  prop.displace(x, p);
+  PokeRun r;
+  r.e0 = total_energy(s);
+  r.emax = r.e0;
+  for (int i = 0; i < steps; ++i) {
+    prop.step();
+    const double e = total_energy(s);
+    r.emax = std::isfinite(e) ? std::max(r.emax, e) : e;
+  }
+  r.stats = prop.stats();
+  EXPECT_TRUE(hapticsim::core::is_finite(prop.held_force()) || cfg.energy_check_interval == 0);
+  return r;
+}
+
+// Whether `steps` unguarded steps of h from the perturbed state blow the energy up by 1e6.
+bool diverges(const hp::SpringSystem& s0, hp::Integrator integ, double h, int steps) {
+  hp::SpringSystem s = s0;
+  perturb(s, 1e-9);
+  const double e0 = total_energy(s);
+  hp::PropagationConfig cfg = free_motion(integ, h);
+  cfg.energy_check_interval = 0;
+  cfg.guard = hp::GuardAction::kRecordOnly;
+  hp::Propagator prop(s, cfg);
+  prop.activate(all_nodes(s));
+  for (int i = 0; i < steps; ++i) {
+    prop.step();
+    const double e = total_energy(s);
+    if (!(e < 1e6 * e0) || prop.stats().non_finite_events > 0) return true;
+  }
+  return false;
+}
+
+// The measured divergence threshold as a multiple of the bound (bisection to 0.2 %).
+double measured_threshold(const hp::SpringSystem& s, hp::Integrator integ, double dt_max, int steps = 4000) {
+  double lo = 0.5, hi = 2.0;
+  EXPECT_FALSE(diverges(s, integ, lo * dt_max, steps));
+  EXPECT_TRUE(diverges(s, integ, hi * dt_max, steps));
+  while (hi - lo > 2e-3) {
+    const double mid = 0.5 * (lo + hi);
+    (diverges(s, integ, mid * dt_max, steps) ? hi : lo) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 }  // namespace
 
-TEST(Stability, UndampedNodeBoundIsTwoSqrtMassOverSpringSum) {
+struct MeshCase {
+  const char* name;
+  std::function<hp::SpringSystem()> build;
+  hp::Integrator integrator;
+  double tight;  // the measured threshold is at most this multiple of the bound
+};
+
+hp::Material material(double m, double ks, double home_ks, double beta) {
   hp::Material mat;
-  mat.edge_kd = 0.0;
-  mat.home_kd = 0.0;
-  hp::SpringSystem s = hp::testing::grid_system(6, 6, mat);
-  s.mass[14] = 1e-7;  // one light node becomes the worst
-  const hp::StabilityReport r = hp::analyze_stability(s, hp::Integrator::kSymplecticEuler, 1e-3, 3);
-  ASSERT_EQ(r.worst.size(), 3u);
-  EXPECT_EQ(r.worst[0].node, 14u);
-  const double ksum = mat.home_ks + mat.edge_ks * s.degree(14);
-  EXPECT_NEAR(r.worst[0].k_sum, ksum, 1e-12);
-  EXPECT_NEAR(r.worst[0].dt_bound, 2.0 * std::sqrt(1e-7 / ksum), 1e-9 * r.worst[0].dt_bound);
-  EXPECT_GT(r.unstable_nodes, 0u);
-  const std::string d = r.describe();
-  EXPECT_NE(d.find("node 14: m = 1e-07 kg"), std::string::npos) << d;
+  mat.node_mass = m;
+  mat.edge_ks = ks;
+  mat.home_ks = home_ks;
+  mat.edge_kd = beta * ks;  // stiffness-proportional damping: the modes decouple
+  mat.home_kd = beta * home_ks;
+  return mat;
 }
 
-TEST(Stability, DampingLowersTheBound) {
-  hp::SpringSystem a = hp::testing::grid_system(4, 4);
-  hp::Material heavy;
-  heavy.edge_kd = 1.0;
-  hp::SpringSystem b = hp::testing::grid_system(4, 4, heavy);
-  const auto ra = hp::analyze_stability(a, hp::Integrator::kSymplecticEuler, 1e-6);
-  const auto rb = hp::analyze_stability(b, hp::Integrator::kSymplecticEuler, 1e-6);
-  EXPECT_GT(rb.worst[0].zeta, ra.worst[0].zeta);
-  EXPECT_LT(rb.min_bound, ra.min_bound);
-  EXPECT_TRUE(std::isinf(hp::analyze_stability(a, hp::Integrator::kImplicitEuler, 1.0).min_bound));
+namespace {
+
+std::vector<MeshCase> mesh_cases() {
+  return {
+      {"stiff_undamped", [] { return hp::testing::grid_system(10, 10, material(1e-4, 1e5, 1e3, 0.0)); },
+       hp::Integrator::kSymplecticEuler, 1.06},
+      // Light nodes, top-mode damping ratio about 0.3.
+      {"light_nodes_damped", [] { return hp::testing::grid_system(9, 9, material(2e-6, 100.0, 20.0, 3e-5)); },
+       hp::Integrator::kSymplecticEuler, 1.06},
+      // Damping ratio about 1 at the top mode: the bound is a third of 2/w.
+      {"heavily_damped", [] { return hp::testing::grid_system(8, 8, material(1e-4, 100.0, 20.0, 1e-3)); },
+       hp::Integrator::kSymplecticEuler, 1.06},
+      // One node 100 times lighter than the rest: its local mode is the top one.
+      {"disc_one_light_node", [] {
+         const hp::TriangleMesh m = hp::make_disc(0.01, 1e-3);
+         hp::SpringSystem s = hp::build_spring_system(m.positions, m.triangles, material(1e-4, 100.0, 20.0, 0.0));
+         s.mass[s.node_count() / 2] = 1e-6;
+         return s;
+       }, hp::Integrator::kSymplecticEuler, 1.06},
+      {"verlet_undamped", [] { return hp::testing::grid_system(9, 9, material(1e-4, 1e3, 20.0, 0.0)); },
+       hp::Integrator::kVelocityVerlet, 1.06},
+  };
 }
 
-TEST(Stability, PoliciesSubstepSwitchOrRefuse) {
-  hp::Material stiff;
-  stiff.edge_ks = 1e5;
-  stiff.edge_kd = 1.0;
-  hp::SpringSystem s = hp::testing::grid_system(9, 9, stiff);
+}  // namespace
+
+class BoundAgainstDivergence : public ::testing::TestWithParam<MeshCase> {};
+
+// The bound is safe (the engine does not diverge below it) and tight (it diverges a few percent above).
+TEST_P(BoundAgainstDivergence, BoundIsBelowTheMeasuredThresholdAndWithinAFewPercent) {
+  const MeshCase& mc = GetParam();
+  const hp::SpringSystem s = mc.build();
+  const hp::StepBound b = hp::explicit_step_bound(s, mc.integrator);
+  EXPECT_LE(b.omega_estimate, b.omega);
+  EXPECT_LE(b.omega, b.omega_gershgorin * (1 + 1e-12));
+  const double f = measured_threshold(s, mc.integrator, b.dt_max);
+  std::printf("[bound] %-20s dt_max %.4g s, w %.4g rad/s (estimate %.4g, Gershgorin %.4g), z %.3g; diverges from %.4f x dt_max\n",
+              mc.name, b.dt_max, b.omega, b.omega_estimate, b.omega_gershgorin, b.zeta, f);
+  EXPECT_GE(f, 1.0) << b.describe();
+  EXPECT_LE(f, mc.tight) << b.describe();
+}
+
+// Just inside: a poke at 0.99 of the bound runs 20,000 steps with the guard on, no guard event, the
+// energy inside the stable envelope. Just outside (1 % above the measured threshold): the policy
+// refuses or substeps it, and run as given the guard catches it before the energy is 1 % above the
+// start, and rolls back.
+TEST_P(BoundAgainstDivergence, JustInsideStaysStableJustOutsideIsCaughtBeforeOnePercent) {
+  const MeshCase& mc = GetParam();
+  const hp::SpringSystem s0 = mc.build();
+  const hp::StepBound b = hp::explicit_step_bound(s0, mc.integrator);
+  {
+    hp::SpringSystem s = s0;
+    const hp::PropagationConfig cfg = free_motion(mc.integrator, 0.99 * b.dt_max);
+    const PokeRun r = poke(s, cfg, static_cast<std::uint32_t>(s.node_count() / 2), 1e-4, 20000);
+    const double envelope = (1 + cfg.energy_tolerance) / hp::energy_ratio_floor(mc.integrator, b.omega, b.damping_rate, cfg.dt);
+    EXPECT_EQ(r.stats.energy_growth_events + r.stats.non_finite_events, 0) << r.stats.last_event;
+    EXPECT_FALSE(r.stats.switched_to_implicit);
+    EXPECT_TRUE(all_finite(s));
+    EXPECT_LE(r.emax, envelope * r.e0);
+    std::printf("[inside] %-20s 0.99 x dt_max: 20000 steps, peak energy %.3g x the start (envelope %.3g x)\n", mc.name, r.emax / r.e0,
+                envelope);
+  }
+  const double h_out = 1.01 * measured_threshold(s0, mc.integrator, b.dt_max) * b.dt_max;
+  hp::PropagationConfig out = free_motion(mc.integrator, h_out);
+  EXPECT_EQ(hp::apply_stability_policy(s0, out, hp::StabilityPolicy::kRefuse).action, hp::StabilityAction::kRefused);
+  const hp::StabilityDecision fixed = hp::apply_stability_policy(s0, out, hp::StabilityPolicy::kSubstep);
+  EXPECT_EQ(fixed.action, hp::StabilityAction::kSubstepped);
+  EXPECT_EQ(fixed.config.substeps, 2);
+  for (const hp::PropagationConfig& cfg : {out, fixed.config}) {
+    hp::SpringSystem s = s0;
+    perturb(s, 1e-9);
+    hp::Propagator prop(s, cfg);
+    prop.activate(all_nodes(s));
+    const double e0 = total_energy(s);
+    double emax = e0;
+    int caught_at = -1;
+    for (int i = 0; i < 4000; ++i) {
+      prop.step();
+      emax = std::max(emax, total_energy(s));
+      if (caught_at < 0 && prop.stats().energy_growth_events > 0) caught_at = i;
+    }
+    EXPECT_TRUE(all_finite(s));
+    if (cfg.substeps == 1) {
+      // Run as given: caught and rolled back; the energy never left 1 % above the start.
+      EXPECT_GT(prop.stats().energy_growth_events, 0);
+      EXPECT_TRUE(prop.stats().switched_to_implicit);
+      EXPECT_LE(emax, 1.01 * e0) << prop.stats().last_event;
+      std::printf("[outside] %-20s %.4g s: caught at step %d, peak energy %.5f x the start\n", mc.name, h_out, caught_at, emax / e0);
+    } else {
+      EXPECT_EQ(prop.stats().energy_growth_events + prop.stats().non_finite_events, 0) << prop.stats().last_event;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, BoundAgainstDivergence, ::testing::ValuesIn(mesh_cases()),
+                         [](const auto& param_info) { return std::string(param_info.param.name); });
+
+TEST(StepBound, OneNodeOnAHomeSpringIsExactlyTwoSqrtMOverK) {
+  const Vec3d p[] = {{0, 0, 0}};
+  hp::Material mat = material(2e-4, 1.0, 50.0, 0.0);
+  const hp::SpringSystem s = hp::build_spring_system(p, {}, mat);
+  const hp::StepBound b = hp::explicit_step_bound(s, hp::Integrator::kSymplecticEuler);
+  EXPECT_NEAR(b.dt_max, 2.0 * std::sqrt(2e-4 / 50.0), 1e-12 * b.dt_max);  // Gershgorin is exact here
+  // With damping c = k_d / m: (2/w)(sqrt(1 + z^2) - z).
+  mat.home_kd = 0.05;
+  const hp::StepBound d = hp::explicit_step_bound(hp::build_spring_system(p, {}, mat), hp::Integrator::kSymplecticEuler);
+  const double w = std::sqrt(50.0 / 2e-4), z = 0.05 / 2e-4 / (2 * w);
+  EXPECT_NEAR(d.dt_max, 2.0 / w * (std::sqrt(1 + z * z) - z), 1e-9 * d.dt_max);
+  EXPECT_LT(d.dt_max, b.dt_max);
+  EXPECT_TRUE(std::isinf(hp::explicit_step_bound(s, hp::Integrator::kImplicitEuler).dt_max));
+  EXPECT_EQ(hp::explicit_step_bound(s, hp::Integrator::kPatentEq3).dt_max, 0.0);  // eq. (3) undamped: no step
+}
+
+// The estimate lies between the power iteration's own Rayleigh quotient and the Gershgorin bound,
+// and the safety it adds is a few percent.
+TEST(StepBound, LiesBetweenThePowerIterationAndGershgorin) {
+  const hp::SpringSystem s = hp::testing::grid_system(12, 12, material(1e-4, 100.0, 20.0, 0.0));
+  const hp::StepBound b = hp::explicit_step_bound(s, hp::Integrator::kSymplecticEuler);
+  EXPECT_LE(b.dt_max, 2.0 / b.omega_estimate);
+  EXPECT_GE(b.dt_max, 2.0 / b.omega_gershgorin);
+  EXPECT_GT(b.eps, 0.0);
+  EXPECT_LT(b.eps, 0.06);
+  // More iterations: a smaller eps, a bound at least as large (closer to the truth).
+  hp::StepBoundOptions more;
+  more.iterations = 1200;
+  const hp::StepBound c = hp::explicit_step_bound(s, hp::Integrator::kSymplecticEuler, more);
+  EXPECT_LT(c.eps, b.eps);
+  EXPECT_GE(c.dt_max, b.dt_max);
+  EXPECT_NE(b.describe().find("power iteration"), std::string::npos);
+  EXPECT_NE(b.describe().find("Gershgorin"), std::string::npos);
+}
+
+TEST(StabilityPolicy, KeepsSubstepsSwitchesOrRefusesAtTheBound) {
+  const hp::SpringSystem s = hp::testing::grid_system(9, 9, material(1e-4, 1e4, 20.0, 1e-5));
+  const hp::StepBound b = hp::explicit_step_bound(s, hp::Integrator::kSymplecticEuler);
   hp::PropagationConfig cfg;
   cfg.integrator = hp::Integrator::kSymplecticEuler;
-  cfg.dt = 1e-3;
 
-  const hp::StabilityDecision sub = hp::enforce_stability(s, cfg, hp::StabilityPolicy::kSubstep, 1000, "poke.toml");
-  EXPECT_TRUE(sub.changed);
-  EXPECT_EQ(sub.config.integrator, hp::Integrator::kSymplecticEuler);
-  EXPECT_GT(sub.config.substeps, 1);
-  EXPECT_TRUE(hp::analyze_stability(s, sub.config.integrator, cfg.dt / sub.config.substeps).stable());
-  EXPECT_NE(sub.message.find("policy substep"), std::string::npos);
-
-  const hp::StabilityDecision few = hp::enforce_stability(s, cfg, hp::StabilityPolicy::kSubstep, 2);
-  EXPECT_EQ(few.config.integrator, hp::Integrator::kImplicitEuler);
-  const hp::StabilityDecision sw = hp::enforce_stability(s, cfg, hp::StabilityPolicy::kSwitchIntegrator);
-  EXPECT_EQ(sw.config.integrator, hp::Integrator::kImplicitEuler);
-
-  const std::string refused = message_of([&] { (void)hp::enforce_stability(s, cfg, hp::StabilityPolicy::kRefuse, 64, "poke.toml"); });
-  EXPECT_NE(refused.find("poke.toml: unstable"), std::string::npos) << refused;
-  EXPECT_NE(refused.find("node "), std::string::npos);
-  EXPECT_NE(refused.find("bound = "), std::string::npos);
-
-  // Both fixed configurations actually run without blowing up.
-  for (const hp::PropagationConfig& c : {sub.config, sw.config}) {
-    hp::SpringSystem t = s;
-    hp::Propagator prop(t, c);
-    const std::uint32_t x[] = {40};
-    const Vec3d p[] = {t.home[40] + Vec3d{0, 0, -1e-3}};
-    prop.displace(x, p);
-    for (int i = 0; i < 40; ++i) prop.step();
-    EXPECT_EQ(prop.stats().non_finite_events, 0);
-    EXPECT_EQ(prop.stats().energy_growth_events, 0);
-    for (const Vec3d& q : t.position) EXPECT_TRUE(hapticsim::core::is_finite(q));
+  // Within the bound: kept as given (never halved), and the guard gets the bound's w and c.
+  cfg.dt = 0.8 * b.dt_max;
+  for (const hp::StabilityPolicy p : {hp::StabilityPolicy::kSubstep, hp::StabilityPolicy::kSwitchIntegrator, hp::StabilityPolicy::kRefuse}) {
+    const hp::StabilityDecision d = hp::apply_stability_policy(s, cfg, p, hp::kMaxPolicySubsteps, "grid.toml");
+    EXPECT_EQ(d.action, hp::StabilityAction::kKept);
+    EXPECT_FALSE(d.changed);
+    EXPECT_EQ(d.config.substeps, 1);
+    EXPECT_EQ(d.config.bound_omega, b.omega);
+    EXPECT_NE(d.message.find("grid.toml: step"), std::string::npos) << d.message;
+    EXPECT_NE(d.message.find("kept"), std::string::npos) << d.message;
+    EXPECT_EQ(d.message.find('\n'), std::string::npos);
   }
+  // Exactly on the bound is outside (the bound is strict): two substeps.
+  cfg.dt = b.dt_max;
+  EXPECT_EQ(hp::apply_stability_policy(s, cfg, hp::StabilityPolicy::kSubstep).config.substeps, 2);
+  // 7.5 x the bound: 8 substeps, the smallest count within it.
+  cfg.dt = 7.5 * b.dt_max;
+  const hp::StabilityDecision sub = hp::apply_stability_policy(s, cfg, hp::StabilityPolicy::kSubstep);
+  EXPECT_EQ(sub.action, hp::StabilityAction::kSubstepped);
+  EXPECT_EQ(sub.config.substeps, 8);
+  EXPECT_NE(sub.message.find("policy substep: 8 substeps"), std::string::npos) << sub.message;
+  // More than max_substeps needed: implicit Euler.
+  EXPECT_EQ(hp::apply_stability_policy(s, cfg, hp::StabilityPolicy::kSubstep, 7).action, hp::StabilityAction::kSwitchedToImplicit);
+  const hp::StabilityDecision sw = hp::apply_stability_policy(s, cfg, hp::StabilityPolicy::kSwitchIntegrator);
+  EXPECT_EQ(sw.action, hp::StabilityAction::kSwitchedToImplicit);
+  EXPECT_EQ(sw.config.integrator, hp::Integrator::kImplicitEuler);
+  const hp::StabilityDecision no = hp::apply_stability_policy(s, cfg, hp::StabilityPolicy::kRefuse, 1000, "grid.toml");
+  EXPECT_EQ(no.action, hp::StabilityAction::kRefused);
+  EXPECT_EQ(no.config.substeps, 1);
+  const std::string refused = message_of([&] { (void)hp::enforce_stability(s, cfg, hp::StabilityPolicy::kRefuse, 1000, "grid.toml"); });
+  EXPECT_NE(refused.find("grid.toml: step"), std::string::npos) << refused;
+  EXPECT_NE(refused.find("exceeds the symplectic_euler explicit bound"), std::string::npos) << refused;
+  EXPECT_NE(refused.find("refused (lower dt, raise substeps to 8"), std::string::npos) << refused;
+  // An implicit configuration is never bound.
+  cfg.integrator = hp::Integrator::kImplicitEuler;
+  EXPECT_EQ(hp::apply_stability_policy(s, cfg, hp::StabilityPolicy::kRefuse).action, hp::StabilityAction::kKept);
+
   EXPECT_EQ(hp::parse_stability_policy("refuse", "x"), hp::StabilityPolicy::kRefuse);
-  EXPECT_NE(message_of([] { (void)hp::parse_stability_policy("explode", "scene.toml: physics.stability"); })
-                .find("scene.toml: physics.stability = \"explode\": expected one of substep, switch_integrator, refuse"),
+  EXPECT_NE(message_of([] { (void)hp::parse_stability_policy("explode", "scene.toml: solver.policy"); })
+                .find("scene.toml: solver.policy = \"explode\": expected one of substep, switch_integrator, refuse"),
             std::string::npos);
 }
 
-TEST(Stability, RunTimeGuardCatchesAnUnstableStepAndNeverReturnsNaN) {
-  // Far above the explicit bound, undamped: symplectic Euler diverges; the guard rolls back and
-  // switches to implicit Euler, so the state stays finite and the energy bounded.
-  hp::Material mat;
-  mat.edge_ks = 1e6;
-  mat.edge_kd = 0.0;
-  mat.home_kd = 0.0;
-  mat.node_mass = 1e-6;
-  hp::SpringSystem s = hp::testing::grid_system(7, 7, mat);
+// A configuration that claims a bound it does not have (the guard's w is half the truth): the guard
+// still catches the blow-up from the envelope and restores the last good state, not the blown-up one.
+TEST(EnergyGuard, RollsBackToTheLastGoodStateWhenTheClaimedBoundIsWrong) {
+  const hp::SpringSystem s0 = hp::testing::grid_system(10, 10, material(1e-4, 1e5, 1e3, 0.0));
+  const hp::StepBound b = hp::explicit_step_bound(s0, hp::Integrator::kSymplecticEuler);
+  hp::SpringSystem s = s0;
+  perturb(s, 1e-9);
+  hp::PropagationConfig cfg = free_motion(hp::Integrator::kSymplecticEuler, 1.3 * b.dt_max);
+  cfg.bound_omega = 0.5 * b.omega;
+  hp::Propagator prop(s, cfg);
+  prop.activate(all_nodes(s));
+  const double e0 = total_energy(s);
+  const double envelope = e0 * (1 + cfg.energy_tolerance) / hp::energy_ratio_floor(cfg.integrator, cfg.bound_omega, 0.0, cfg.dt);
+  // Between two checks the energy leaves the envelope; the check that sees it restores the state of
+  // the check before.
+  bool left = false;
+  for (int i = 0; i < 2000 && prop.stats().energy_growth_events == 0; ++i) {
+    prop.step();
+    left = left || total_energy(s) > envelope;
+  }
+  EXPECT_TRUE(left);
+  EXPECT_LE(total_energy(s), envelope);
+  for (int i = 0; i < 2000; ++i) prop.step();
+  EXPECT_GT(prop.stats().energy_growth_events, 0);
+  EXPECT_TRUE(prop.stats().switched_to_implicit);
+  EXPECT_NE(prop.stats().last_event.find("rolled back to the last good state"), std::string::npos) << prop.stats().last_event;
+  double dmax = 0.0;
+  for (std::size_t i = 0; i < s.node_count(); ++i) dmax = std::max(dmax, hapticsim::core::norm(s.position[i] - s.home[i]));
+  EXPECT_LT(dmax, 1e-7);  // the perturbation was 1e-9 m per coordinate: nothing kept from the blow-up
+}
+
+// Undamped and within the bound, the energy wobbles by up to 1 / energy_ratio_floor; the guard checks
+// the discrete energy, which a stable run does not raise, so it never fires, in either propagation
+// mode: a press of one edge length up to 0.9 of the bound, a press of a tenth of it at 0.99.
+TEST(EnergyGuard, DoesNotFireOnAStableUndampedRunsWobble) {
+  const hp::Material mat = material(1e-4, 100.0, 20.0, 0.0);
+  struct Case {
+    double frac, depth;
+  };
+  for (const Case k : {Case{0.3, 1e-3}, Case{0.7, 1e-3}, Case{0.9, 1e-3}, Case{0.99, 1e-4}}) {
+    for (const hp::PropagationMode mode : {hp::PropagationMode::kActiveSet, hp::PropagationMode::kFullMesh}) {
+      hp::SpringSystem s = hp::testing::grid_system(11, 11, mat);
+      const hp::StepBound b = hp::explicit_step_bound(s, hp::Integrator::kSymplecticEuler);
+      hp::PropagationConfig cfg;
+      cfg.integrator = hp::Integrator::kSymplecticEuler;
+      cfg.dt = k.frac * b.dt_max;
+      cfg.mode = mode;
+      cfg.energy_check_interval = 1;
+      cfg.groups[0].min_displacement = 1e-12;
+      const PokeRun r = poke(s, cfg, hp::testing::centre(11, 11), k.depth, 5000);
+      EXPECT_EQ(r.stats.energy_growth_events, 0) << k.frac << " x dt_max, mode " << static_cast<int>(mode) << ": " << r.stats.last_event;
+      EXPECT_FALSE(r.stats.switched_to_implicit);
+      if (mode == hp::PropagationMode::kFullMesh && k.frac >= 0.9) {
+        EXPECT_GT(r.emax, 1.02 * r.e0);  // the wobble is there, above the tolerance
+      }
+    }
+  }
+}
+
+// A press of two edge lengths stiffens the mesh beyond its bound at rest: at 0.99 of that bound the
+// unguarded run diverges; the guard catches it, rolls back and switches, and the energy stays bounded.
+TEST(EnergyGuard, CatchesTheInstabilityADeepPressBrings) {
+  const hp::SpringSystem s0 = hp::testing::grid_system(11, 11, material(1e-4, 100.0, 20.0, 0.0));
+  const hp::StepBound b = hp::explicit_step_bound(s0, hp::Integrator::kSymplecticEuler);
+  for (const bool guarded : {false, true}) {
+    hp::SpringSystem s = s0;
+    hp::PropagationConfig cfg;
+    cfg.dt = 0.99 * b.dt_max;
+    cfg.groups[0].min_displacement = 1e-12;
+    cfg.energy_check_interval = guarded ? 16 : 0;
+    const PokeRun r = poke(s, cfg, hp::testing::centre(11, 11), 2e-3, 20000);
+    if (!guarded) {
+      EXPECT_FALSE(r.emax < 1e3 * r.e0) << "unguarded, the press diverges";
+      continue;
+    }
+    EXPECT_GT(r.stats.energy_growth_events, 0);
+    EXPECT_TRUE(r.stats.switched_to_implicit);
+    EXPECT_TRUE(all_finite(s));
+    EXPECT_LT(r.emax, 100.0 * r.e0) << r.stats.last_event;
+    std::printf("[deep press] 0.99 x dt_max, 2 edge lengths: %s; peak energy %.3g x the start\n", r.stats.last_event.c_str(),
+                r.emax / r.e0);
+  }
+}
+
+// Far above the bound, undamped: caught at once, never NaN, the energy bounded.
+TEST(EnergyGuard, FarAboveTheBoundIsCaughtAndNeverReturnsNaN) {
+  hp::SpringSystem s = hp::testing::grid_system(7, 7, material(1e-6, 1e6, 1e6 * 0.2, 0.0));
   hp::PropagationConfig cfg;
   cfg.integrator = hp::Integrator::kSymplecticEuler;
   cfg.dt = 1e-3;
-  cfg.energy_check_interval = 1;
-  hp::Propagator prop(s, cfg);
-  const std::uint32_t x[] = {24};
-  const Vec3d p[] = {s.home[24] + Vec3d{0, 0, -1e-3}};
-  prop.displace(x, p);
-  const double e0 = hp::potential_energy(s);
-  for (int i = 0; i < 100; ++i) prop.step();
-  EXPECT_TRUE(prop.stats().switched_to_implicit);
-  EXPECT_GT(prop.stats().energy_growth_events + prop.stats().non_finite_events, 0);
-  EXPECT_FALSE(prop.stats().last_event.empty());
-  for (const Vec3d& q : s.position) EXPECT_TRUE(hapticsim::core::is_finite(q));
-  EXPECT_LE(hp::potential_energy(s) + hp::kinetic_energy(s), e0 * 1.05);
-  EXPECT_TRUE(hapticsim::core::is_finite(prop.held_force()));
+  const PokeRun r = poke(s, cfg, 24, 1e-3, 100);
+  EXPECT_TRUE(r.stats.switched_to_implicit);
+  EXPECT_GT(r.stats.energy_growth_events + r.stats.non_finite_events, 0);
+  EXPECT_NE(r.stats.last_event.find("beyond the explicit bound"), std::string::npos) << r.stats.last_event;
+  EXPECT_TRUE(all_finite(s));
+  EXPECT_LE(r.emax, r.e0 * 1.01);
 }
 
-TEST(Stability, NonFiniteStepIsRolledBack) {
+TEST(EnergyGuard, NonFiniteStepIsRolledBack) {
   // So stiff and light that one explicit step overflows to Inf: the step must be undone.
-  hp::Material mat;
-  mat.edge_ks = 1e300;
-  mat.node_mass = 1e-300;
-  mat.home_kd = 0.0;
-  mat.edge_kd = 0.0;
+  hp::Material mat = material(1e-300, 1e300, 20.0, 0.0);
   hp::SpringSystem s = hp::testing::grid_system(5, 5, mat);
   hp::PropagationConfig cfg;
   cfg.integrator = hp::Integrator::kPatentEq3;
@@ -142,6 +433,5 @@ TEST(Stability, NonFiniteStepIsRolledBack) {
   prop.displace(x, p);
   for (int i = 0; i < 10; ++i) prop.step();
   EXPECT_GT(prop.stats().non_finite_events, 0);
-  for (const Vec3d& q : s.position) EXPECT_TRUE(hapticsim::core::is_finite(q));
-  for (const Vec3d& v : s.velocity) EXPECT_TRUE(hapticsim::core::is_finite(v));
+  EXPECT_TRUE(all_finite(s));
 }

@@ -21,10 +21,17 @@
 // it. So one iteration costs O(active nodes + their springs), independent of the mesh size. Full-mesh
 // mode evaluates and moves every node every iteration (the decision then only drives block 380).
 //
-// Run-time guards: every iteration checks that positions and velocities stay finite and (every
-// energy_check_interval iterations) that the energy of the touched region does not grow without
-// input; on a violation the iteration is rolled back, velocities are zeroed and the engine switches
-// to implicit Euler (or only records it, by configuration). Nothing it returns is NaN or Inf.
+// Run-time guards: every iteration checks that positions and velocities stay finite, and every
+// energy_check_interval iterations the energy of the touched region without input is checked against
+// what a stable run can reach (stability.hpp): the integrator's discrete energy L (the one a stable
+// linear run never increases; the plain energy for equation (3) and implicit Euler) must not grow by
+// more than energy_tolerance over its reference, and the plain energy H must stay below
+// L_ref (1 + tolerance) / r, r = energy_ratio_floor at the step (the largest H a stable run with that
+// L can reach, so a stable run's wobble never trips it). A step beyond the explicit bound has no such
+// envelope: it is checked every iteration against H <= L_ref. Every passing check
+// (and every displace / release / activate) records the touched region's state; on a violation the
+// region is rolled back to that last good state, and the engine switches to implicit Euler (or only
+// records it, by configuration). Nothing it returns is NaN or Inf.
 #pragma once
 
 #include <cstdint>
@@ -63,11 +70,18 @@ struct PropagationConfig {
   std::vector<std::uint8_t> node_group;  // empty: every node in group 0
   LinearSolver linear_solver = LinearSolver::kAuto;
   int energy_check_interval = 16;   // iterations between energy checks; 0 disables the check
-  // Relative growth allowed: the energy sampled by explicit schemes oscillates by O(w dt) about the
-  // conserved shadow energy, so a few percent separates that from an instability (which grows
-  // geometrically and crosses any margin within a few periods).
+  // Relative growth of the discrete energy allowed. L is conserved exactly by linear springs, so the
+  // margin covers only the wobble the springs' nonlinearity adds (a press of one edge length near
+  // the bound). Deformation stiffens a mesh (a stretched spring gains transverse stiffness up to
+  // k_s (1 - L_R / L)), so a step within the bound at load can leave it under a deep press: that is
+  // what this check catches.
   double energy_tolerance = 0.02;
   GuardAction guard = GuardAction::kSwitchToImplicit;
+  // The explicit step bound's w (rad/s) and c (1/s) for the guard's envelope (stability.hpp;
+  // apply_stability_policy fills them). 0: the propagator runs explicit_step_bound itself at
+  // construction (O(N + E) times a few hundred) when an explicit integrator is checked.
+  double bound_omega = 0.0;
+  double bound_damping_rate = 0.0;
 };
 
 struct PropagationStats {
@@ -127,9 +141,13 @@ class Propagator {
   bool decide(std::uint32_t n, double disp, double force) const;
   void touch(std::uint32_t n);
   void add_next(std::uint32_t n, std::uint32_t from_level);
+  [[nodiscard]] double discrete_correction(double h) const;  // L - H of the touched region
+  [[nodiscard]] double energy_ratio(double h) const;
   void restart_energy_reference();
-  void check_energy_growth(std::span<const std::uint32_t> stop);
-  void rollback(std::span<const std::uint32_t> moved, std::string why);
+  void save_good_state();
+  void save_good_node(std::uint32_t n);
+  bool check_energy_growth(double h);  // true when it rolled back
+  void rollback(std::string why);
   bool iterate_full(double h);
   bool iterate_active(double h);
   bool compute_candidates(std::span<const std::uint32_t> nodes, double h, Integrator integ);
@@ -144,8 +162,13 @@ class Propagator {
   std::vector<std::uint8_t> held_flag_, in_next_, touched_flag_, mark_;
   std::vector<std::uint32_t> held_, active_, next_, touched_, free_, moved_;
   std::vector<Vec3d> force_, cand_x_, cand_v_, full_force_;  // local to free_ (full_force_ per node)
-  double energy_ref_ = 0.0;
+  double energy_ref_ = 0.0;  // L at the last reference (plus what newly touched nodes brought)
   std::uint64_t since_check_ = 0;
+  bool ref_needs_correction_ = false;  // energy_ref_ holds H; L - H of the saved state is added at the first check
+  double bound_omega_ = 0.0, bound_c_ = 0.0, bound_dt_ = std::numeric_limits<double>::infinity();
+  // The last good state of the touched region (positions, p(n-1), velocities) and the active set.
+  std::vector<std::uint32_t> good_nodes_, good_active_;
+  std::vector<Vec3d> good_x_, good_p_, good_v_;
   PropagationStats stats_;
 };
 

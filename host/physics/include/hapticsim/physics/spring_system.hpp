@@ -100,6 +100,10 @@ SpringSystem build_spring_system(std::span<const Vec3d> positions, std::span<con
                                  const Material& material, std::span<const ExtraSpring> extra = {},
                                  std::string_view source = "spring system");
 
+// Appends `extra` to the spring arrays (after the edge springs); the caller checks them (validate)
+// and rebuilds the adjacency. O(extra).
+void append_springs(SpringSystem& sys, std::span<const ExtraSpring> extra);
+
 // (Re)builds the CSR adjacency from spring_i / spring_j. O(N + E). For builders that fill the arrays
 // themselves (the hapticsim::mesh adapter).
 void build_adjacency(SpringSystem& sys);

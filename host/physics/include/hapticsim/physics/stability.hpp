@@ -1,70 +1,121 @@
-// Stability of the explicit integrators, checked when a scene is loaded (DESIGN.md "Numerics").
+// The one explicit-step stability bound of the engine (DESIGN.md "Numerics"), and the policy that
+// obeys it. scene-info, enforce_stability, the host application and the run-time energy guard all
+// read it from explicit_step_bound().
 //
-// Per node: w^2 = (sum of its spring constants) / m and damping ratio z = (sum of its damping
-// constants) / (2 sqrt(m * sum k)); the explicit step is stable for dt below the integrator's bound
-// for (w, z) (for symplectic Euler (2/w)(sqrt(1 + z^2) - z), i.e. dt < 2 sqrt(m / sum k) undamped).
-// The neighbours move too: the highest mode of a node and its neighbours in antiphase has up to
-// (k_home + 2 sum k_edge) / m, so the policy applies a safety factor of 1/sqrt(2) on top (the
-// Gershgorin bound; the "node bound" is reported as the formula says).
-// For the power law the constants are the tangent stiffness p k_s |e|^(p-1) at a reference extension.
+// The bound. Linearised at the given state, the free motion is M x'' + C x' + K x = 0 (K = -dF/dx,
+// C = -dF/dv, both symmetric positive semi-definite; held nodes only remove rows, which lowers the
+// spectrum by Cauchy interlacing, so the bound of the unconstrained system covers every held set).
+// Symplectic Euler (v += h M^-1 F(x, v); x += h v) is the central-difference scheme with the damping
+// force lagged half a step (Belytschko, Liu & Moran, "Nonlinear Finite Elements for Continua and
+// Structures", 2000, section 6.2.2): per mode (w, c = 2 z w) its amplification matrix has
+// det = 1 - h c and trace = 2 - h c - h^2 w^2, and the Jury conditions give the stable steps
+//     h^2 w^2 + 2 h c < 4,  i.e.  h < (2/w)(sqrt(1 + z^2) - z)          (2/w undamped).
+// For non-proportional damping the same inequality with w^2 = lambda_max(M^-1 K) and c =
+// lambda_max(M^-1 C) is sufficient: the discrete energy
+//     L = 1/2 v'(M - h C/2) v + U(x) + (h/2) v'F_el(x)
+// (F_el the elastic force, v the velocity after the step) obeys L(n+1) - L(n) = -(h/4) s'C s <= 0,
+// s the sum of the two velocities, and it is positive definite exactly when M - h^2 K/4 - h C/2 > 0,
+// which lambda_max(A + B) <= lambda_max(A) + lambda_max(B) reduces to the inequality above. Velocity
+// Verlet uses its per-mode bound (stable_dt_bound) at w minimised over dampings in [0, c] (it is not
+// monotone in the damping); equation (3), unstable undamped at every step, at the top mode's (w, c).
+//
+// The estimate. w^2 and c come from power iteration on M^-1/2 K M^-1/2 and M^-1/2 C M^-1/2 from a
+// Gaussian start (matrix-free, O(iterations (N + E))). Its Rayleigh quotient t never exceeds the
+// largest eigenvalue, and for a start uniform on the sphere the probability that after k steps
+// t < (1 - eps) lambda_max decays like sqrt(n) (1 - eps)^k for n unknowns, whatever the spectrum
+// (Kuczynski & Wozniakowski, SIAM J. Matrix Anal. Appl. 13(4), 1992). The bound divides t by
+// (1 - eps) with eps solving sqrt(n) (1 - eps)^(k - 1) = 1e-3 (a few percent at 300 steps), and caps
+// the result by the block Gershgorin bound, which always holds.
+//
+// The linearisation is at the system's current positions: Hooke springs contribute k_s along the
+// spring and the (clamped) geometric stiffness f/L across it, home springs k_s in every direction;
+// power-law springs their tangent at `reference_extension`; dampers k_d along the spring (home
+// dampers in every direction, an upper bound since their direction is the home offset's).
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <string_view>
-#include <vector>
 
 #include "hapticsim/physics/propagation.hpp"
 
 namespace hapticsim::physics {
 
-struct NodeStability {
-  std::uint32_t node = 0;
-  double mass = 0.0;
-  double k_sum = 0.0;   // N/m
-  double c_sum = 0.0;   // N s/m
-  double omega = 0.0;   // rad/s
-  double zeta = 0.0;
-  double dt_bound = 0.0;  // s, the integrator's explicit bound for this node
+struct StepBoundOptions {
+  int iterations = 300;                // power-iteration steps per operator
+  double failure_probability = 1e-3;   // of the estimate falling short by more than eps
+  double reference_extension = 1e-3;   // m, where the power law's tangent stiffness is taken
+  std::uint64_t seed = 0x5eedULL;      // of the Gaussian start vector (deterministic)
 };
 
-struct StabilityReport {
+struct StepBound {
   Integrator integrator = Integrator::kSymplecticEuler;
-  double dt = 0.0;                      // the step actually taken per iteration (dt / substeps)
-  double min_bound = 0.0;               // s, smallest node bound (times the safety factor)
-  std::size_t unstable_nodes = 0;       // nodes whose safe bound is below dt
-  std::vector<NodeStability> worst;     // the nodes with the smallest bounds, smallest first
-  [[nodiscard]] bool stable() const { return unstable_nodes == 0; }
-  [[nodiscard]] std::string describe() const;  // one line per worst node, with the numbers
+  std::size_t unknowns = 0;        // 3 N
+  int iterations = 0;
+  double eps = 0.0;                // relative safety on the eigenvalue estimates (see above)
+  double omega_estimate = 0.0;     // rad/s, sqrt of the Rayleigh quotient (never above the truth)
+  double omega_gershgorin = 0.0;   // rad/s, a rigorous upper bound
+  double omega = 0.0;              // rad/s, what the bound uses: min(estimate / sqrt(1 - eps), Gershgorin)
+  double damping_rate = 0.0;       // 1/s, c: lambda_max(M^-1 C) the same way
+  double zeta = 0.0;               // c / (2 omega)
+  double dt_max = 0.0;             // s; steps h < dt_max are stable; +inf for implicit Euler, 0 if none is
+  std::uint32_t stiffest_node = 0;  // the node whose Gershgorin row is largest (where w_max lives)
+  double stiffest_mass = 0.0;       // kg, its mass
+  [[nodiscard]] bool admits(double h) const { return h < dt_max; }
+  [[nodiscard]] std::string describe() const;  // one line with the numbers
 };
 
-inline constexpr double kStabilitySafety = 0.70710678118654752;  // 1/sqrt(2), see above
+// The bound of one integrator at (omega, c) as described above. O(1) (a few thousand 1-DOF
+// evaluations for Verlet and equation (3)).
+double step_bound_at(Integrator integrator, double omega, double damping_rate);
 
-// O(N + E) plus O(distinct (w, z) pairs) bound evaluations (cached per node values). For the power
-// law, `reference_extension` (m) sets the tangent stiffness.
-StabilityReport analyze_stability(const SpringSystem& sys, Integrator integrator, double step_dt,
-                                  std::size_t worst_count = 5, double reference_extension = 1e-3);
+// The explicit step bound of `sys` for `integrator`. O(iterations (N + E)), O(N + E) memory.
+// Implicit Euler is unconditionally stable: dt_max = +inf without iterating.
+StepBound explicit_step_bound(const SpringSystem& sys, Integrator integrator, const StepBoundOptions& options = {});
+
+// The smallest ratio L / H (discrete energy over energy) of any state of a stable linear run at step
+// h, for the run-time guard: H <= L / ratio. Symplectic Euler: 1 - h c/4 - sqrt((h c/2)^2 + (h w)^2)/2;
+// velocity Verlet: 1 - (h w / 2)^2; 1 for the others. <= 0 when h is beyond the bound. O(1).
+double energy_ratio_floor(Integrator integrator, double omega, double damping_rate, double h);
 
 enum class StabilityPolicy : std::uint8_t {
-  kSubstep = 0,           // raise substeps until dt/substeps is stable (up to max_substeps), else switch
+  kSubstep = 0,           // raise substeps until dt/substeps is within the bound (up to max_substeps), else switch
   kSwitchIntegrator = 1,  // use implicit Euler
-  kRefuse = 2,            // throw PhysicsError naming the nodes and the numbers
+  kRefuse = 2,            // do not run the scene
 };
 
 // "substep", "switch_integrator", "refuse"; throws PhysicsError naming `where` otherwise.
 StabilityPolicy parse_stability_policy(std::string_view text, std::string_view where);
 std::string_view to_string(StabilityPolicy p);
 
+enum class StabilityAction : std::uint8_t {
+  kKept = 0,              // within the bound (or implicit): the configuration as given
+  kSubstepped = 1,
+  kSwitchedToImplicit = 2,
+  kRefused = 3,
+};
+std::string_view to_string(StabilityAction a);
+
+inline constexpr int kMaxPolicySubsteps = 1000;  // the scene schema's substeps range
+
 struct StabilityDecision {
-  PropagationConfig config;  // possibly with more substeps or another integrator
-  StabilityReport report;    // for the configuration as given
-  bool changed = false;
-  std::string message;       // what was found and done
+  PropagationConfig config;  // what to run: more substeps or another integrator; carries the bound's w and c
+  StepBound bound;           // for the configuration's integrator as given
+  StabilityAction action = StabilityAction::kKept;
+  bool changed = false;      // config differs from the one given
+  std::string message;       // one line: the step, the bound, the numbers and what was decided
 };
 
-// The load-time check: applies `policy` when the configuration is unstable. Throws PhysicsError
-// (kRefuse) with the worst nodes and their bounds.
+// The load-time policy: keeps the configuration when dt / substeps is within the bound, otherwise
+// applies `policy` (kRefused: config unchanged, the caller must not run it). `source` starts the
+// message (e.g. the scene file). Does not throw for an unstable configuration.
+StabilityDecision apply_stability_policy(const SpringSystem& sys, const PropagationConfig& config, StabilityPolicy policy,
+                                         int max_substeps = kMaxPolicySubsteps, std::string_view source = "scene",
+                                         const StepBoundOptions& options = {});
+
+// apply_stability_policy, throwing PhysicsError with its message when the decision is kRefused.
 StabilityDecision enforce_stability(const SpringSystem& sys, const PropagationConfig& config, StabilityPolicy policy,
-                                    int max_substeps = 64, std::string_view source = "scene");
+                                    int max_substeps = kMaxPolicySubsteps, std::string_view source = "scene",
+                                    const StepBoundOptions& options = {});
 
 }  // namespace hapticsim::physics
