@@ -1,9 +1,11 @@
 #include "hapticsim/app/mesh_physics.hpp"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "hapticsim/app/session_error.hpp"
 #include "hapticsim/physics/mesh_adapter.hpp"
+#include "hapticsim/physics/stability.hpp"
 
 namespace hapticsim::app {
 
@@ -29,7 +31,20 @@ std::unique_ptr<ObjectPhysics> make_object_physics(const mesh::Scene& scene, std
   return op;
 }
 
-MeshPhysics::MeshPhysics(mesh::Scene& scene) : scene_(scene), config_(propagation_config(scene, kMinDisplacement)) {
+physics::StabilityDecision apply_scene_stability(const mesh::Scene& scene, const physics::PropagationConfig& config) {
+  physics::StabilityDecision d;
+  try {
+    d = physics::scene_stability(scene, config);
+  } catch (const std::exception& e) {
+    throw SessionError(scene.file + ": stability: " + e.what());
+  }
+  std::fprintf(stderr, "hapticsim: stability: %s\n", d.message.c_str());
+  if (d.action == physics::StabilityAction::kRefused) throw SessionError(d.message);
+  return d;
+}
+
+MeshPhysics::MeshPhysics(mesh::Scene& scene)
+    : scene_(scene), config_(apply_scene_stability(scene, propagation_config(scene, kMinDisplacement)).config) {
   for (std::size_t o = 0; o < scene_.objects.size(); ++o) objects_.push_back(make_object_physics(scene_, o, config_));
 }
 

@@ -13,6 +13,7 @@
 #include "hapticsim/mesh/scene.hpp"
 #include "hapticsim/physics/propagation.hpp"
 #include "hapticsim/physics/spring_system.hpp"
+#include "hapticsim/physics/stability.hpp"
 
 namespace hapticsim::app {
 
@@ -26,6 +27,12 @@ struct ObjectPhysics {
 // `min_displacement` (m) stop ([0060]).
 [[nodiscard]] physics::PropagationConfig propagation_config(const mesh::Scene& scene, double min_displacement);
 
+// The scene's solver.policy applied to `config` against the engine's explicit step bound on the whole
+// scene (the decision hapticsim-scene-info prints), logged as one line "hapticsim: stability: ..." on
+// stderr. Throws SessionError when the policy refuses the scene.
+[[nodiscard]] physics::StabilityDecision apply_scene_stability(const mesh::Scene& scene,
+                                                               const physics::PropagationConfig& config);
+
 // Throws SessionError naming the scene file, the object and the problem.
 [[nodiscard]] std::unique_ptr<ObjectPhysics> make_object_physics(const mesh::Scene& scene, std::size_t object,
                                                                  const physics::PropagationConfig& config);
@@ -35,7 +42,10 @@ class MeshPhysics {
   // The host's own propagation stops at 0.1 um per step ([0060]): the wavefront then stays near the tool.
   static constexpr double kMinDisplacement = 1e-7;
 
+  // Applies the scene's stability policy (apply_scene_stability) before building the objects' physics:
+  // every object runs the decided integrator and substeps. Throws SessionError when it refuses.
   explicit MeshPhysics(mesh::Scene& scene);
+  [[nodiscard]] const physics::PropagationConfig& config() const { return config_; }
 
   [[nodiscard]] std::size_t object_count() const { return objects_.size(); }
   [[nodiscard]] ObjectPhysics& object(std::size_t o) { return *objects_[o]; }
