@@ -6,6 +6,7 @@
 
 #include <cstdint>
 
+#include "core/features.hpp"
 #include "protocol/spec_enums.hpp"
 
 #ifndef HAPTICSIM_FEATURE_CUTTING
@@ -32,14 +33,22 @@ inline constexpr bool kFeatureShrinkFace = HAPTICSIM_FEATURE_SHRINK_FACE != 0;
 inline constexpr bool kFeatureFriction = HAPTICSIM_FEATURE_FRICTION != 0;
 inline constexpr bool kFeatureSecondTool = HAPTICSIM_FEATURE_SECOND_TOOL != 0;
 
-// The protocol's feature_bits this image has built in. Sticky node ([0087]) is the baseline technique, always
-// present.
-inline constexpr std::uint16_t kCapabilities = static_cast<std::uint16_t>(
-    protocol::feature_bits::kStickyNode | (kFeatureShrinkFace ? protocol::feature_bits::kShrinkFace : 0u) |
-    (kFeaturePushFace ? protocol::feature_bits::kPushFace : 0u) |
-    (kFeatureCutting ? protocol::feature_bits::kCutting : 0u) |
-    (kFeatureFriction ? protocol::feature_bits::kFriction : 0u) |
-    (kFeatureSecondTool ? protocol::feature_bits::kSecondTool : 0u));
+// The core compiled with exactly the image's feature switches: a switched-off technique costs no code.
+inline constexpr core::FeatureSet kBoardFeatures{kFeatureCutting, kFeaturePushFace, kFeatureShrinkFace,
+                                                 kFeatureFriction, kFeatureSecondTool};
+
+// The protocol's feature_bits of a core FeatureSet: the bus's bit layout is the spec's alone. Sticky node
+// ([0087]) is the baseline technique, always present.
+constexpr std::uint16_t capabilities_of(const core::FeatureSet& f) {
+  return static_cast<std::uint16_t>(
+      protocol::feature_bits::kStickyNode | (f.shrink_face ? protocol::feature_bits::kShrinkFace : 0u) |
+      (f.push_face ? protocol::feature_bits::kPushFace : 0u) | (f.cutting ? protocol::feature_bits::kCutting : 0u) |
+      (f.friction ? protocol::feature_bits::kFriction : 0u) |
+      (f.second_tool ? protocol::feature_bits::kSecondTool : 0u));
+}
+
+// What the image reports in identity.features: the features it was compiled with.
+inline constexpr std::uint16_t kCapabilities = capabilities_of(kBoardFeatures);
 
 // Number of tool channels (force outputs with their own limits) the image drives.
 inline constexpr unsigned kToolCount = kFeatureSecondTool ? 2u : 1u;

@@ -50,11 +50,6 @@ struct PatchMeta {
 
 using BoardPatch = core::Patch<float, kPatchMaxNodes, kPatchMaxSprings, kPatchMaxFaces>;
 
-// The core is compiled with exactly the image's feature switches (a switched-off technique costs no code), and
-// the capabilities the board reports are the same bits.
-inline constexpr core::FeatureSet kBoardFeatures{kFeatureCutting, kFeaturePushFace, kFeatureShrinkFace,
-                                                 kFeatureFriction, kFeatureSecondTool};
-static_assert(core::capability_bits(kBoardFeatures) == kCapabilities, "reported capabilities = compiled features");
 
 // The patch store, and the download positions of the ring nodes of the active [0] and the back [1] patch
 // (ring_update deltas are relative to them). All zero bytes by default: a static one sits in .bss.

@@ -1,9 +1,8 @@
 // Build-time feature set of the core ("leave out what a scene does not need").
 // A FeatureSet is a template argument of method600 and BoardTick; every use is `if constexpr`, so a feature
 // that is off leaves no code in the image (fw_report.py --feature-sizes measures each one). The board builds
-// its FeatureSet from the HAPTICSIM_FEATURE_* switches (firmware/app/features.hpp), and the capabilities it
-// reports come from the same switches; capability_bits() gives the bus's bit layout so the two can be
-// static_assert-ed equal where they meet.
+// its FeatureSet from the HAPTICSIM_FEATURE_* switches (firmware/app/features.hpp), where the capabilities it
+// reports are derived from that FeatureSet in the protocol's bit layout.
 #pragma once
 
 #include <cstdint>
@@ -25,12 +24,5 @@ struct FeatureSet {
 
 // Everything on: the host (region solves, tests) and any caller that does not say.
 inline constexpr FeatureSet kAllFeatures{};
-
-// The bus's capability bits (protocol identity.features / register 0x0002): bit 0 sticky node (always),
-// 1 shrink face, 2 push face, 3 cutting, 4 friction, 5 second tool.
-constexpr std::uint32_t capability_bits(const FeatureSet& f) {
-  return 1u | (f.shrink_face ? 1u << 1 : 0u) | (f.push_face ? 1u << 2 : 0u) | (f.cutting ? 1u << 3 : 0u) |
-         (f.friction ? 1u << 4 : 0u) | (f.second_tool ? 1u << 5 : 0u);
-}
 
 }  // namespace hapticsim::core

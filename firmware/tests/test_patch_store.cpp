@@ -298,8 +298,6 @@ TEST(BoardTick, TechniquesTheBuildLacksAreRefusedAndRenderNoForce) {
   EXPECT_GT(std::fabs(ok.normal), 0.0f);  // rendered now
   EXPECT_FALSE(tick.set_params(prm, 0.0f).ok());  // no reach
   EXPECT_FALSE(tick.set_dt(-1.0f).ok());
-  static_assert(hc::capability_bits(kSticky) == 1u);
-  static_assert(hc::capability_bits(hc::kAllFeatures) == 0x3fu);
   // The tool poses the tick accepts.
   EXPECT_TRUE(hc::usable_tool_pose(hc::Vec3<float>{0.0f, 0.0f, 0.0f}, hc::Vec3<float>{0.0f, 0.0f, 1.0f}));
   EXPECT_FALSE(hc::usable_tool_pose(hc::Vec3<float>{std::nanf(""), 0.0f, 0.0f}, hc::Vec3<float>{0.0f, 0.0f, 1.0f}));

@@ -173,6 +173,16 @@ TEST(Registers, TheImageReportsItsBuiltFeatures) {
   EXPECT_EQ(r.built_features(), fw::kCapabilities);
   EXPECT_NE(fw::kCapabilities & p::feature_bits::kStickyNode, 0u);
   EXPECT_EQ((fw::kCapabilities & p::feature_bits::kCutting) != 0, fw::kFeatureCutting);
+  // The reported bits are the compiled FeatureSet in the spec's layout: each feature its own bit, sticky node always.
+  static_assert(fw::capabilities_of(hapticsim::core::FeatureSet{false, false, false, false, false}) ==
+                p::feature_bits::kStickyNode);
+  static_assert(fw::capabilities_of(hapticsim::core::FeatureSet{true, false, false, false, false}) ==
+                (p::feature_bits::kStickyNode | p::feature_bits::kCutting));
+  static_assert(fw::capabilities_of(hapticsim::core::FeatureSet{false, true, true, false, false}) ==
+                (p::feature_bits::kStickyNode | p::feature_bits::kPushFace | p::feature_bits::kShrinkFace));
+  static_assert(fw::capabilities_of(hapticsim::core::kAllFeatures) ==
+                (p::feature_bits::kStickyNode | p::feature_bits::kShrinkFace | p::feature_bits::kPushFace |
+                 p::feature_bits::kCutting | p::feature_bits::kFriction | p::feature_bits::kSecondTool));
   std::uint32_t v = 0;
   EXPECT_EQ(r.read(p::Register::kCutThreshold, &v) == RegisterStatus::kOk, fw::kFeatureCutting);
 }
