@@ -32,9 +32,9 @@ bool BoardLink::send_frame(const hp::Frame& f) {
   return true;
 }
 
-void BoardLink::encode_failed(unsigned id) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "encode of message 0x%03X failed", id);
+void BoardLink::encode_failed(unsigned id, hp::Error e) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "encode of message 0x%03X failed: %s", id, hp::error_name(e));
   log(buf);
 }
 

@@ -61,7 +61,7 @@ class BoardLink {
     bool ok = true;
     const auto r = protocol::send(m, profile_, tid, [&](const protocol::Frame& f) { ok = ok && send_frame(f); });
     if (r.error != protocol::Error::kOk) {
-      encode_failed(Msg::kId);
+      encode_failed(Msg::kId, r.error);
       return false;
     }
     return ok;
@@ -85,7 +85,7 @@ class BoardLink {
 
  private:
   bool send_frame(const protocol::Frame& f);
-  void encode_failed(unsigned id);
+  void encode_failed(unsigned id, protocol::Error e);
   void dispatch(const transport::CanFrame& f, BoardListener& listener);
   template <typename M>
   void handle(const M& msg, const transport::CanFrame& f, BoardListener& listener);
