@@ -24,6 +24,7 @@ class Case:
     seconds: float
     contact_kind: str = "face"
     material: dict[str, float] = field(default_factory=dict)  # [object.material] keys to replace
+    policy: str = ""           # [solver] policy to set (a stiffer or lighter material needs substeps)
     quick: bool = False        # part of the CI run
     note: str = ""
 
@@ -35,8 +36,8 @@ CASES: tuple[Case, ...] = (
     Case("slow slide", "grid.toml", "press-slide", 2.9, quick=True),
     Case("fast slide", "grid.toml", "slide-fast", 1.9),
     Case("lift-off", "grid.toml", "lift-off", 1.6),
-    Case("stiff 5000 N/m", "grid.toml", "press-slide", 2.9, material={"ks": 5000.0}),
-    Case("light nodes", "grid.toml", "press-slide", 2.9, material={"node_mass": 5e-5}),
+    Case("stiff 5000 N/m", "grid.toml", "press-slide", 2.9, material={"ks": 5000.0}, policy="substep"),
+    Case("light nodes", "grid.toml", "press-slide", 2.9, material={"node_mass": 5e-5}, policy="substep"),
     Case("layered organ", "layered_organ.toml", "press-slide", 2.9,
          note="truth on the outer surface alone: the reference takes one object"),
     Case("disc", "default.toml", "press-slide", 2.9),
@@ -52,6 +53,10 @@ def scene_variant(case: Case, technique: str, out: Path) -> Path:
         text, n = re.subn(rf"(?m)^{key}\s*=\s*[-+0-9.eE]+", f"{key} = {value!r}", text)
         if n == 0:
             raise ValueError(f"{case.scene}: material key {key!r} not found")
+    if case.policy:
+        text, n = re.subn(r'(?m)^policy\s*=\s*"[a-z_]+"', f'policy = "{case.policy}"', text)
+        if n == 0:
+            raise ValueError(f"{case.scene}: no [solver] policy to set")
     out.mkdir(parents=True, exist_ok=True)
     p = out / case.scene
     p.write_text(text)
