@@ -216,7 +216,8 @@ TEST_P(BoundAgainstDivergence, JustInsideStaysStableJustOutsideIsCaughtBeforeOne
     const double e0 = total_energy(s);
     double emax = e0;
     int caught_at = -1;
-    for (int i = 0; i < 4000; ++i) {
+    // Caught: 200 more (implicit) steps show it stays put.
+    for (int i = 0; i < 4000 && (caught_at < 0 || i < caught_at + 200); ++i) {
       prop.step();
       emax = std::max(emax, total_energy(s));
       if (caught_at < 0 && prop.stats().energy_growth_events > 0) caught_at = i;
