@@ -154,7 +154,7 @@ std::vector<MeshCase> mesh_cases() {
        hp::Integrator::kSymplecticEuler, 1.06},
       // One node 100 times lighter than the rest: its local mode is the top one.
       {"disc_one_light_node", [] {
-         const hp::TriangleMesh m = hp::make_disc(0.01, 1e-3);
+         const hp::TriangleMesh m = hp::make_disc(0.006, 1e-3);
          hp::SpringSystem s = hp::build_spring_system(m.positions, m.triangles, material(1e-4, 100.0, 20.0, 0.0));
          s.mass[s.node_count() / 2] = 1e-6;
          return s;
