@@ -24,9 +24,10 @@ double magnitude(const std::array<double, 3>& f) { return std::sqrt(f[0] * f[0] 
 
 }  // namespace
 
-ForceErrorMeter::ForceErrorMeter(mesh::Scene& scene, const Requirements& req, const std::string& force_log,
-                                 RunStats& st)
-    : scene_(scene), req_(req), st_(st), config_(propagation_config(scene, kMinDisplacement)) {
+ForceErrorMeter::ForceErrorMeter(mesh::Scene& scene, const Requirements& req, const physics::PropagationConfig& physics,
+                                 const std::string& force_log, RunStats& st)
+    : scene_(scene), req_(req), st_(st), config_(physics) {
+  config_.groups[0].min_displacement = kMinDisplacement;
   if (req_.contact) {
     for (std::size_t o = 0; o < scene_.objects.size(); ++o) ref_.push_back(make_object_physics(scene_, o, config_));
   }

@@ -61,7 +61,7 @@ struct HostSession::Impl final : BoardListener {
         link(bus, opt.profile == "classic" ? hp::Profile::kClassic : hp::Profile::kFd, req, scene.file, opt.bus,
              opt.handshake_timeout, clock, st),
         patches(scene, physics, search, link, req, PatchManagerConfig{opt.approach, 0.02, opt.ring_rate, 0.03, 0.1}, st),
-        cuts(scene, physics, req, st), meter(scene, req, opt.force_log, st), feed(dds, scene) {
+        cuts(scene, physics, req, st), meter(scene, req, physics.config(), opt.force_log, st), feed(dds, scene) {
     std::vector<std::span<const mesh::Vec3d>> views;
     for (std::size_t i = 0; i < physics.object_count(); ++i) views.push_back(physics.positions(i));
     search.build(scene, views);

@@ -35,7 +35,10 @@ class ForceErrorMeter {
 
   // Builds the reference physics when the scene has contact. `force_log`: a CSV of every aligned sample
   // (empty: none; SessionError when it cannot be written).
-  ForceErrorMeter(mesh::Scene& scene, const Requirements& req, const std::string& force_log, RunStats& st);
+  // `physics`: the host's decided propagation (integrator and substeps after the scene's stability policy); the
+  // reference runs the same with its own displacement threshold.
+  ForceErrorMeter(mesh::Scene& scene, const Requirements& req, const physics::PropagationConfig& physics,
+                  const std::string& force_log, RunStats& st);
 
   void rebuild(std::size_t o);  // object o's topology changed
   void on_download(DownloadKind kind, std::uint8_t patch_id);
