@@ -11,8 +11,12 @@ from .metrics import fidelity
 from .truth import TruthError, truth_forces
 
 
+MAX_SAMPLES = 250  # the truth is a whole-mesh solve per sample: the summary compares every k-th report
+
+
 def truth_summary(scene: Path, force_log: Path, technique: str, work: Path) -> str:
-    """One line for the run's summary, or why there is none."""
+    """One line for the run's summary, or why there is none. At most MAX_SAMPLES reports, evenly spread, are compared
+    (the fidelity benchmark compares every one)."""
     if not technique:
         return "force against the truth: no tool, nothing to compare"
     if not force_log.is_file() or force_log.stat().st_size == 0:
@@ -25,16 +29,19 @@ def truth_summary(scene: Path, force_log: Path, technique: str, work: Path) -> s
     end = int(cut[0]) if cut.size else n
     if end < 3:
         return "force against the truth: the first cut came before any sample to compare"
-    t = fl["t_s"][:end].astype(np.float64)
-    p = np.column_stack([fl["tool_x"], fl["tool_y"], fl["tool_z"]])[:end].astype(np.float64)
-    board = np.column_stack([fl["board_fx"], fl["board_fy"], fl["board_fz"]])[:end].astype(np.float64)
+    step = max(1, -(-end // MAX_SAMPLES))
+    rows = np.arange(0, end, step)
+    t = fl["t_s"][rows].astype(np.float64)
+    p = np.column_stack([fl["tool_x"], fl["tool_y"], fl["tool_z"]])[rows].astype(np.float64)
+    board = np.column_stack([fl["board_fx"], fl["board_fy"], fl["board_fz"]])[rows].astype(np.float64)
     try:
         truth, contact = truth_forces(scene, technique, t, p, work=work)
     except TruthError as e:
         return f"force against the truth: not computed: {e}"
-    f = fidelity(board, truth, np.ones(end, dtype=bool), contact, p, fl["patch_id"][:end].astype(np.int64),
-                 fl["face"][:end].astype(np.int64))
-    where = f"{end} samples" + (f" before the first cut (of {n})" if cut.size else "")
+    f = fidelity(board, truth, np.ones(len(rows), dtype=bool), contact, p, fl["patch_id"][rows].astype(np.int64),
+                 fl["face"][rows].astype(np.int64))
+    where = f"{len(rows)} samples" + (f", every {step}th report" if step > 1 else "") + \
+        (f" before the first cut (of {n})" if cut.size else "")
     return (f"force against the truth (whole mesh converged, same technique and tool point, normal rendering [0095]; "
             f"{where}): rms {f.rms_pct:.1f} %, max {f.max_pct:.1f} % of the peak {f.peak_n:.4f} N; step at "
             f"{f.swaps} patch swaps max {f.swap_step_pct:.1f} %, at {f.face_changes} face changes max "
