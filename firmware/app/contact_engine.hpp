@@ -38,11 +38,15 @@ struct ContactResult {
   // the patch does not cut.
   float patch_cut_threshold_n = 0.0f;
   core::Vec3<float> point{};   // tool point relative to the patch origin (cut events)
+  // The patch material's cut rules: a cut stops when cut_force_n falls below cut_release x the threshold ([0117]:
+  // 1, the patent's rule; below 1 a hysteresis), and while cutting cut_keep of the force is rendered ([0112]).
+  float cut_release = 1.0f;
+  float cut_keep = 1.0f;
 };
 
 // The result of a tick without contact, every member given: `ContactResult{}` is zero-filled by a memset call
 // first on the Cortex-M4F build.
-inline ContactResult no_contact() { return ContactResult{{}, false, 0.0f, 0, -1, 0.0f, {}}; }
+inline ContactResult no_contact() { return ContactResult{{}, false, 0.0f, 0, -1, 0.0f, {}, 1.0f, 1.0f}; }
 
 class ContactEngine {
  public:

@@ -117,9 +117,9 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
   bool cut_event = false;
   bool cut_stop = false;
   if constexpr (kFeatureCutting) {
-    // [0112]: the cut starts when the normal force passes the threshold (the patch's own, else the register's)
-    // and stops below kCutReleaseFraction of it or when contact ends: one cut per excursion. While cutting, the
-    // feedback gives (kCutFeedbackScale).
+    // [0112]: the cut starts when the normal force passes the threshold (the patch's own, else the register's);
+    // [0117]: it stops when the force falls below cut_release of it (1: the threshold itself) or when contact
+    // ends. While cutting, the feedback gives ([0112]: cut_keep of it is rendered). Both are the patch material's.
     const float thr = contact.patch_cut_threshold_n > 0.0f   ? contact.patch_cut_threshold_n
                       : contact.patch_cut_threshold_n < 0.0f ? 0.0f  // a patch without cutting
                                                              : cut_threshold_n_;
@@ -128,13 +128,13 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
       cutting_ = true;
       cut_event = true;
       ++cuts_;
-    } else if (cutting_ && (!touching || contact.cut_force_n < kCutReleaseFraction * thr)) {
+    } else if (cutting_ && (!touching || contact.cut_force_n < contact.cut_release * thr)) {
       cutting_ = false;
       cut_stop = true;
     }
     if (cutting_) {
-      requested = requested * kCutFeedbackScale;
-      normal *= kCutFeedbackScale;
+      requested = requested * contact.cut_keep;
+      normal *= contact.cut_keep;
     }
   }
 

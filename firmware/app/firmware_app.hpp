@@ -44,10 +44,6 @@ struct TickOutput {
   State state = State::kBoot;
 };
 
-// [0112] the give of the tissue while it is being cut, and the hysteresis that makes one cut per excursion;
-// the same values as the Python emulator (tools/hapticsim/emulator/patch_loop.py).
-inline constexpr float kCutFeedbackScale = 0.5f;
-inline constexpr float kCutReleaseFraction = 0.8f;
 
 class FirmwareApp {
  public:

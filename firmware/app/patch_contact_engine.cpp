@@ -92,8 +92,8 @@ void PatchContactEngine::retime(float dt) {
 }
 
 void PatchContactEngine::swap_in() {
-  // Without host ids the store cannot map the contact state: the constrained nodes are chosen afresh, on the
-  // face the host built the new patch around, which a tool in contact continues on.
+  // The store maps the contact state by host ids; a tool in contact continues on the face the host built the new
+  // patch around.
   (void)tick_.take_pending(b_.store, meta_[1].contact_face);
   patch_ = &b_.store.active();
   meta_[0] = meta_[1];
@@ -150,7 +150,7 @@ ContactResult PatchContactEngine::step(const ToolState& tool, float dt) {
   // first.
   return tick_.tick(*patch_, tool.axis, [&](const core::TickResult<float>& r) {
     return ContactResult{r.force * stiffness_gain_, r.in_contact, r.normal * stiffness_gain_, r.events, r.face,
-                         m.cut_threshold_n, in.tool_point};
+                         m.cut_threshold_n, in.tool_point, m.cut_release, m.cut_keep};
   });
 }
 

@@ -7,9 +7,10 @@
 // the add_* calls, commit -> publish with the whole-patch validation) while the front one runs; step() takes the
 // pending patch at the start of the next tick, never mid-tick. If the tool was in contact, it stays in contact on
 // the new patch's contact face (the host built the patch around it), so a hand-off is not a
-// contact_lost/contact_made pair. Protocol 2.0's patch_node carries no host node id, so the store's id-based
-// carry-over of node positions cannot apply: the nodes get id -1, the constrained nodes are re-selected on the
-// new patch, and the output stage's slew limit bounds any force step at the swap.
+// contact_lost/contact_made pair. Each patch node and face carries its host mesh index, so the store carries the
+// board's state over by it (core/patch_store.hpp): the positions of the free nodes the two patches share, and
+// the constrained nodes, which stay constrained when the new patch has them; otherwise the technique re-selects
+// on the new patch, and the output stage's slew limit bounds any force step at the swap.
 //
 // Leaving the patch (core/board_tick.hpp): the tool under the last face's home plane beyond every face of the
 // patch keeps rendering on that face and reports kEventLeavingPatch once (the host answers with the next
@@ -46,6 +47,8 @@ struct PatchMeta {
   int board_nodes = 0;         // nodes 0..board_nodes-1 are simulated; the ring follows them
   int ring_nodes = 0;
   float cut_threshold_n = 0.0f;  // N; 0: the board's register; kPatchDoesNotCut: no cutting on this patch
+  float cut_release = 1.0f;      // ContactResult::cut_release: from the patch's cut_hysteresis
+  float cut_keep = 1.0f;         // ContactResult::cut_keep: from the patch's cut_give
 };
 
 using BoardPatch = core::Patch<float, kPatchMaxNodes, kPatchMaxSprings, kPatchMaxFaces>;

@@ -24,7 +24,8 @@ PatchLoadResult refuse(PatchContactEngine& engine, PatchField f, int index) {
 PatchLoadResult from_core(const core::Status& s, int board_nodes) {
   switch (s.field) {
     case core::Field::kFaceNodes:
-    case core::Field::kFaceFriction: return {false, PatchField::kFace, s.index};
+    case core::Field::kFaceFriction:
+    case core::Field::kFaceId: return {false, PatchField::kFace, s.index};
     case core::Field::kNodePosition:
     case core::Field::kNodeHome:
     case core::Field::kNodeMass:
@@ -79,7 +80,7 @@ PatchLoadResult load_patch_download(const p::PatchDownload& m, PatchContactEngin
     ni.mass = pn.mass;
     ni.home_spring = {pn.home_k_s, pn.home_k_d * damping_gain, 0.0f};
     ni.fixed = false;
-    ni.id = -1;  // protocol 2.0 carries no host node id (see patch_contact_engine.hpp)
+    ni.id = static_cast<int>(pn.id);  // the decoder keeps it <= INT32_MAX; the store refuses a repeated one
     if (!patch.add_node(ni).ok()) return refuse(engine, PatchField::kNode, i);
   }
   for (int k = 0; k < r; ++k) {
@@ -106,7 +107,9 @@ PatchLoadResult load_patch_download(const p::PatchDownload& m, PatchContactEngin
   const float mu = friction ? m.friction : 0.0f;
   for (int f = 0; f < m.face_count; ++f) {
     const p::PatchFace& pf = m.faces[static_cast<std::size_t>(f)];
-    if (!patch.add_face(pf.n[0], pf.n[1], pf.n[2], mu, -1).ok()) return refuse(engine, PatchField::kFace, f);
+    if (!patch.add_face(pf.n[0], pf.n[1], pf.n[2], mu, static_cast<int>(pf.id)).ok()) {
+      return refuse(engine, PatchField::kFace, f);
+    }
   }
   if (m.contact_face >= m.face_count) return refuse(engine, PatchField::kContactFace, m.contact_face);
 
@@ -118,7 +121,10 @@ PatchLoadResult load_patch_download(const p::PatchDownload& m, PatchContactEngin
   meta.ring_nodes = r;
   // A patch without the cutting feature never cuts ([0112]: only a cuttable material under a cutting tool);
   // one with it uses its own threshold, or the register's when it gives none.
-  meta.cut_threshold_n = (m.features & p::feature_bits::kCutting) != 0 ? m.cut_threshold : kPatchDoesNotCut;
+  const bool cuts = (m.features & p::feature_bits::kCutting) != 0;
+  meta.cut_threshold_n = cuts ? m.cut_threshold : kPatchDoesNotCut;
+  meta.cut_release = cuts ? 1.0f - 0.01f * static_cast<float>(m.cut_hysteresis) : 1.0f;
+  meta.cut_keep = cuts ? 1.0f - 0.01f * static_cast<float>(m.cut_give) : 1.0f;
   const core::Status st = engine.commit(meta);
   if (!st.ok()) return from_core(st, n);
   return {};

@@ -203,7 +203,7 @@ fw::ContactResult CoreContactEngine::step(const fw::ToolState& tool, float dt) {
   total_iterations_ += static_cast<unsigned>(o.iterations);
   total_passes_ += static_cast<unsigned>(o.passes);
   last_normal_ = o.normal;
-  return fw::ContactResult{o.force, o.in_contact, o.normal, o.events, o.face, 0.0f, tool.point};
+  return fw::ContactResult{o.force, o.in_contact, o.normal, o.events, o.face, 0.0f, tool.point, 1.0f, 1.0f};
 }
 
 }  // namespace hapticsim::bench

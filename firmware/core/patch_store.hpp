@@ -14,8 +14,8 @@
 // Memory: two patches and a few words; a default (zero) PatchStore is all zero bytes, so a static one is
 // placed in .bss. Concurrency: one producer (download: begin/back/publish/abandon, never the tick) and one
 // consumer (the tick: take_pending/active). `pending_` is the only shared word (release/acquire).
-// Costs: publish() is O(springs + faces + nodes^2) (the nodes^2 is the unique-id check: 32^2 / 2 compares on
-// the board); take_pending() is O(nodes^2) for the id matching, and runs only on the tick of a swap.
+// Costs: publish() is O(springs + nodes^2 + faces^2) (the squares are the unique-id checks: 64^2 / 2 compares
+// at most on the board); take_pending() is O(nodes^2) for the id matching, and runs only on the tick of a swap.
 #pragma once
 
 #include <atomic>
@@ -55,6 +55,10 @@ inline Status validate_patch(P& p) {
     const Vec3<T> n = cross(p.home[p.face_node[f][1]] - p.home[p.face_node[f][0]],
                             p.home[p.face_node[f][2]] - p.home[p.face_node[f][0]]);
     if (!(norm_squared(n) > T(0)) || !is_finite(n)) return {StatusCode::kDegenerate, Field::kFaceNodes, f};
+    if (p.face_id[f] < 0) continue;
+    for (int g = 0; g < f; ++g) {
+      if (p.face_id[g] == p.face_id[f]) return {StatusCode::kBadIndex, Field::kFaceId, f};
+    }
   }
   p.finalize();
   // A free node with neither an edge spring nor a stiff home spring has no equilibrium to relax to.

@@ -31,6 +31,7 @@ enum class Field : unsigned char {
   kTechniqueParams,
   kForceLaw,
   kNodeId,
+  kFaceId,
   kPatch,
 };
 
@@ -71,6 +72,7 @@ constexpr const char* to_string(Field f) {
     case Field::kTechniqueParams: return "technique params";
     case Field::kForceLaw: return "patch.law (expected Hooke, or the power law with a finite exponent >= 1)";
     case Field::kNodeId: return "node.id (expected unique host ids)";
+    case Field::kFaceId: return "face.id (expected unique host ids)";
     case Field::kPatch: return "patch (expected >= 3 nodes, >= 1 face, >= 1 free node, finalized)";
   }
   return "unknown";

@@ -69,7 +69,8 @@ def grid_patch(patch_id: int, bad_spring: int | None = None) -> Any:
                 index[i, j] = 9 + r
                 r += 1
     pos = {k: (SPACING * (i - 2), SPACING * (j - 2), 0.0) for (i, j), k in index.items()}
-    nodes = [p.PatchNode(pos=pos[k], home=pos[k], mass=0.002, home_k_s=20.0, home_k_d=0.01) for k in range(9)]
+    nodes = [p.PatchNode(pos=pos[k], home=pos[k], mass=0.002, home_k_s=20.0, home_k_d=0.01, id=k)
+             for k in range(9)]
     ring = [p.RingNode(node=k, pos=pos[k]) for k in range(9, 25)]
     springs = []
     for j in range(5):
@@ -92,8 +93,8 @@ def grid_patch(patch_id: int, bad_spring: int | None = None) -> Any:
         for i in range(4):
             if (i, j) == (2, 2):
                 contact = len(faces)
-            faces.append(p.PatchFace(n=(index[i, j], index[i + 1, j], index[i + 1, j + 1])))
-            faces.append(p.PatchFace(n=(index[i, j], index[i + 1, j + 1], index[i, j + 1])))
+            faces.append(p.PatchFace(n=(index[i, j], index[i + 1, j], index[i + 1, j + 1]), id=len(faces)))
+            faces.append(p.PatchFace(n=(index[i, j], index[i + 1, j + 1], index[i, j + 1]), id=len(faces)))
     return p.PatchDownload(patch_id=patch_id, features=p.FeatureBits.STICKY_NODE, origin=ORIGIN, contact_face=contact,
                            nodes=nodes, springs=springs, faces=faces, ring=ring)
 

@@ -18,7 +18,9 @@
 # 2.0: reg and op are plain u8 ids, command/command_reply added, patch_node carries its home spring.
 # 2.1: the board's contract (state machine, commands, fault classes, register access by state) is part of the spec;
 # fault bits stack_guard and self_test; registers watchdog_ramp and force_at_full_duty_x/y/z.
-protocol_version: {major: 2, minor: 1}
+# 2.2: patch_node and patch_face carry the host's mesh index (the board keeps its contact state across a patch
+# swap by it); a cutting patch carries its material's cut hysteresis and cut give.
+protocol_version: {major: 2, minor: 2}
 
 capacities:
   patch_nodes: 32      # board-simulated nodes of the local patch (contact face + level-one nodes)
@@ -166,6 +168,8 @@ structs:
       - {name: mass, type: f32, unit: kg, doc: "node mass, > 0"}
       - {name: home_k_s, type: f32, unit: N/m, doc: "spring constant of the node's home spring [0044], >= 0"}
       - {name: home_k_d, type: f32, unit: N*s/m, doc: "damping constant of the node's home spring [0044], >= 0"}
+      - {name: id, type: u32, valid: {max: 2147483647},
+         doc: "the node's index in the host's mesh, unique in the patch: a node in two patches keeps its board state across the swap"}
   patch_spring:
     fields:
       - {name: a, type: u8, valid: {below: [patch_nodes, patch_ring]}, doc: "node index"}
@@ -178,6 +182,7 @@ structs:
     fields:
       - {name: n, type: u8, count: 3, valid: {below: [patch_nodes, patch_ring]},
          doc: "node indices (as in patch_spring: >= node_count name ring nodes), counter-clockwise seen from outside"}
+      - {name: id, type: u32, valid: {max: 2147483647}, doc: "the face's index in the host's mesh, unique in the patch"}
   ring_node:
     fields:
       - {name: node, type: u8, doc: "global-to-patch link: index of the ring node in the host's ring ordering"}
@@ -343,6 +348,10 @@ messages:
       - {name: face_count, type: u8}
       - {name: ring_count, type: u8}
       - {name: cut_threshold, type: fixed, base: u16, scale: 1.0e-3, unit: N, if_feature: cutting, doc: "[0112]"}
+      - {name: cut_hysteresis, type: u8, unit: "%", if_feature: cutting, valid: {max: 99},
+         doc: "[0117] the cut stops when the block 650 normal force falls below (100 - this) % of cut_threshold; 0: the patent's rule"}
+      - {name: cut_give, type: u8, unit: "%", if_feature: cutting, valid: {max: 100},
+         doc: "[0112] while cutting, the rendered force is reduced by this share (the give of the tissue); 0: none"}
       - {name: friction, type: fixed, base: u16, scale: 1.0e-4, unit: "1", if_feature: friction, doc: "Coulomb coefficient"}
       - {name: nodes, type: array, of: patch_node, count_field: node_count, max: patch_nodes}
       - {name: springs, type: array, of: patch_spring, count_field: spring_count, max: patch_springs}

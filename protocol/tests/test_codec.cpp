@@ -204,15 +204,19 @@ TEST(Codec, PatchWithoutCuttingCarriesNoCutFields) {
   hp::PatchDownload pd{};
   pd.cut_threshold = 2.5f;
   pd.friction = 0.3f;
+  pd.cut_hysteresis = 20;
+  pd.cut_give = 50;
   const std::size_t plain = encode_vec(pd).size();
   pd.features = hp::feature_bits::kCutting;
   const std::vector<std::uint8_t> cut = encode_vec(pd);
-  EXPECT_EQ(cut.size(), plain + 2);
+  EXPECT_EQ(cut.size(), plain + 4);  // threshold u16, hysteresis and give u8
   pd.features = static_cast<std::uint16_t>(hp::feature_bits::kCutting | hp::feature_bits::kFriction);
-  EXPECT_EQ(encode_vec(pd).size(), plain + 4);
+  EXPECT_EQ(encode_vec(pd).size(), plain + 6);
   hp::PatchDownload back{};
   ASSERT_EQ(hp::decode(cut, back), hp::Error::kOk);
   EXPECT_NEAR(back.cut_threshold, 2.5f, 1e-3f);
+  EXPECT_EQ(back.cut_hysteresis, 20u);
+  EXPECT_EQ(back.cut_give, 50u);
   EXPECT_EQ(back.friction, 0.0f);  // not on the wire without the friction feature
 }
 

@@ -31,14 +31,14 @@ def _f32_bits(x: float) -> int:
 
 def _patch(cutting: bool) -> p.PatchDownload:
     nodes = [p.PatchNode(pos=(0.001 * i, -0.0005 * i, 0.0002), home=(0.001 * i, -0.0005 * i, 0.0), mass=0.002 + 0.0001 * i,
-                         home_k_s=40.0 + 2.5 * i, home_k_d=0.01 * i)
+                         home_k_s=40.0 + 2.5 * i, home_k_d=0.01 * i, id=70000 + 3 * i)
              for i in range(4)]
     springs = [p.PatchSpring(a=a, b=b, k_s=150.0 + 10 * a, k_d=0.05, rest=0.00125) for a, b in ((0, 1), (1, 2), (2, 0), (2, 3), (3, 4))]
-    faces = [p.PatchFace(n=(0, 1, 2)), p.PatchFace(n=(2, 1, 3))]
+    faces = [p.PatchFace(n=(0, 1, 2), id=123456), p.PatchFace(n=(2, 1, 3), id=5)]
     ring = [p.RingNode(node=17, pos=(0.004, 0.0, 0.0)), p.RingNode(node=18, pos=(0.0, 0.004, -0.0001))]
     feats = p.FeatureBits.PUSH_FACE | (p.FeatureBits.CUTTING | p.FeatureBits.FRICTION if cutting else 0)
     return p.PatchDownload(patch_id=42, features=p.FeatureBits(feats), material=p.MaterialFlags.CUTTABLE if cutting else p.MaterialFlags(0),
-                           origin=(0.05, -0.02, 0.11), contact_face=1, cut_threshold=2.75, friction=0.35,
+                           origin=(0.05, -0.02, 0.11), contact_face=1, cut_threshold=2.75, cut_hysteresis=20, cut_give=50, friction=0.35,
                            nodes=nodes, springs=springs, faces=faces, ring=ring)
 
 

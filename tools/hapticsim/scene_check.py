@@ -374,7 +374,8 @@ def _obj_vertex_count(p: Path) -> int:
         return sum(1 for line in f if line.lstrip().startswith(b"v "))
 
 
-MATERIAL_KEYS = ("node_mass", "ks", "kd", "kr", "home_ks", "home_kd", "cut_force_threshold", "friction")
+MATERIAL_KEYS = ("node_mass", "ks", "kd", "kr", "home_ks", "home_kd", "cut_force_threshold", "cut_hysteresis",
+                 "cut_give", "friction")
 
 
 def _material(obj: _Table) -> dict[str, float]:
@@ -390,6 +391,12 @@ def _material(obj: _Table) -> dict[str, float]:
     if "cut_force_threshold" in r.data:
         r.require_feature("cut_force_threshold", "cutting")
         m["cut_force_threshold"] = r.number("cut_force_threshold", 0, True, DBL_MAX, False, "a cutting force threshold > 0 N")
+    if "cut_hysteresis" in r.data:
+        r.require_feature("cut_hysteresis", "cutting")
+        m["cut_hysteresis"] = r.number("cut_hysteresis", 0, False, 0.99, False, "a share 0 <= h <= 0.99 ([0117])")
+    if "cut_give" in r.data:
+        r.require_feature("cut_give", "cutting")
+        m["cut_give"] = r.number("cut_give", 0, False, 1, False, "a share 0 <= g <= 1 ([0112])")
     if "friction" in r.data:
         r.require_feature("friction", "friction")
         m["friction"] = r.number("friction", 0, False, DBL_MAX, False, "a friction coefficient >= 0")

@@ -262,7 +262,8 @@ def test_contact_begins_only_below_the_surface() -> None:
 
 def test_cutting_threshold_starts_and_stops_a_cut() -> None:
     p = grid_patch(cut_threshold=0.3)
-    loop = PatchLoop(p, LoopConfig(tool_cuts=True, cut_scale=0.5))
+    p.cut_keep = 0.5
+    loop = PatchLoop(p, LoopConfig(tool_cuts=True))
     events = []
     normals, forces = [], []
     for k in range(600):
@@ -276,6 +277,26 @@ def test_cutting_threshold_starts_and_stops_a_cut() -> None:
     assert forces[k] == pytest.approx(0.5 * normals[k])  # [0112] feedback reduced once cutting
     out = loop.tick(centre(p) + 0.01 * UP, UP)
     assert LoopEvent.CUT_STOP in [e for e, _ in out.events]
+
+
+@pytest.mark.parametrize("release,stops", [(1.0, True), (0.8, False)])
+def test_cut_stops_below_the_threshold_unless_a_hysteresis_is_asked(release: float, stops: bool) -> None:
+    # [0117]: cutting is discontinued when the force falls below the cutting force threshold; a hysteresis
+    # (release < 1) is the option that keeps it going down to release x threshold.
+    p = grid_patch(cut_threshold=0.3)
+    p.cut_release = release
+    loop = PatchLoop(p, LoopConfig(tool_cuts=True))
+    depth = 0.0
+    out = loop.tick(centre(p), UP)
+    while out.normal_force <= 0.3:  # press until the cut starts
+        depth += 2e-5
+        out = press(loop, centre(p) - depth * UP, 20)
+    assert loop.cutting
+    while out.normal_force > 0.9 * 0.3:  # ease off to just below the threshold, never below 0.8 of it
+        depth -= 2e-6
+        out = press(loop, centre(p) - depth * UP, 20)
+    assert out.normal_force > 0.8 * 0.3
+    assert loop.cutting != stops
 
 
 def test_blunt_tool_never_cuts() -> None:

@@ -92,7 +92,7 @@ def test_patch_without_cutting_carries_no_cut_fields() -> None:
     plain, _ = p.encode_payload(p.PatchDownload(cut_threshold=2.5, friction=0.3))
     cut, _ = p.encode_payload(p.PatchDownload(features=p.FeatureBits.CUTTING, cut_threshold=2.5))
     both, _ = p.encode_payload(p.PatchDownload(features=p.FeatureBits.CUTTING | p.FeatureBits.FRICTION))
-    assert len(cut) == len(plain) + 2 and len(both) == len(plain) + 4
+    assert len(cut) == len(plain) + 4 and len(both) == len(plain) + 6  # threshold, hysteresis, give; friction
     back = p.decode_payload(p.PatchDownload.ID, cut)
     assert back.cut_threshold == pytest.approx(2.5)
     assert back.friction == 0.0

@@ -68,13 +68,14 @@ def test_full_patch_with_home_springs_fits_the_capacity() -> None:
     msg = p.PatchDownload(features=p.FeatureBits.CUTTING | p.FeatureBits.FRICTION, cut_threshold=1.5, friction=0.25,
                           nodes=nodes, springs=springs, faces=faces, ring=ring)
     payload, _ = p.encode_payload(msg)
-    # 24-byte nodes (pos, home, mass, home k_s, home k_d), 21 fixed bytes + both optional u16 fields.
-    assert p.PatchNode.SIZE == 24
-    assert len(payload) == p.PatchDownload.MAX_SIZE == 24 * 32 + 12 * 128 + 3 * 64 + 7 * 32 + 21 + 4
+    # 28-byte nodes (pos, home, mass, home k_s, home k_d, host id), 7-byte faces (nodes, host id), 21 fixed bytes
+    # + the optional fields (cut threshold u16, cut hysteresis and give u8, friction u16).
+    assert p.PatchNode.SIZE == 28 and p.PatchFace.SIZE == 7
+    assert len(payload) == p.PatchDownload.MAX_SIZE == 28 * 32 + 12 * 128 + 7 * 64 + 7 * 32 + 21 + 6
     r = p.Reassembler("fd")
     frames = p.encode(msg, "fd")
     out = [r.feed(i, d, 0.0) for i, d in frames]
-    assert out[-1] == msg and len(frames) == 46
+    assert out[-1] == msg and len(frames) == -(-(len(payload) + 4) // 61)  # 61 bytes a frame: length, crc16
     assert out[-1].nodes[31].home_k_s == 1e5 + 31
 
 

@@ -21,6 +21,9 @@ namespace {
 
 constexpr float kSpacing = 0.005f;
 
+// The host id of grid node (i, j): as a host mesh would number it, not the patch's order.
+std::uint32_t grid_node_id(int i, int j) { return 500u + static_cast<std::uint32_t>(7 * j + i); }
+
 // A 5 x 5 grid sheet in z = 0 (outward normal +z): the inner 3 x 3 nodes are board nodes, the 16 around them
 // the held ring. Every cell is two counter-clockwise faces; the contact face is the centre node's cell.
 p::PatchDownload grid_patch(std::uint8_t id, float ks = 200.0f, float home_ks = 20.0f, float mass = 0.002f,
@@ -43,7 +46,7 @@ p::PatchDownload grid_patch(std::uint8_t id, float ks = 200.0f, float home_ks = 
       const std::array<float, 3> x{spacing * static_cast<float>(i - 2), spacing * static_cast<float>(j - 2), 0.0f};
       const int k = index[j][i];
       if (k < 9) {
-        m.nodes[static_cast<std::size_t>(k)] = p::PatchNode{x, x, mass, home_ks, home_kd};
+        m.nodes[static_cast<std::size_t>(k)] = p::PatchNode{x, x, mass, home_ks, home_kd, grid_node_id(i, j)};
       } else {
         m.ring[static_cast<std::size_t>(k - 9)] = p::RingNode{static_cast<std::uint8_t>(k), x};
       }
@@ -79,10 +82,12 @@ p::PatchDownload grid_patch(std::uint8_t id, float ks = 200.0f, float home_ks = 
   for (int j = 0; j < 4; ++j) {
     for (int i = 0; i < 4; ++i) {
       if (i == 2 && j == 2) m.contact_face = m.face_count;  // the cell up-right of the centre node
-      m.faces[m.face_count++] = p::PatchFace{{static_cast<std::uint8_t>(index[j][i]), static_cast<std::uint8_t>(index[j][i + 1]),
-                                             static_cast<std::uint8_t>(index[j + 1][i + 1])}};
-      m.faces[m.face_count++] = p::PatchFace{{static_cast<std::uint8_t>(index[j][i]), static_cast<std::uint8_t>(index[j + 1][i + 1]),
-                                             static_cast<std::uint8_t>(index[j + 1][i])}};
+      m.faces[m.face_count] = p::PatchFace{{static_cast<std::uint8_t>(index[j][i]), static_cast<std::uint8_t>(index[j][i + 1]),
+                                             static_cast<std::uint8_t>(index[j + 1][i + 1])}, 1000u + m.face_count};
+      ++m.face_count;
+      m.faces[m.face_count] = p::PatchFace{{static_cast<std::uint8_t>(index[j][i]), static_cast<std::uint8_t>(index[j + 1][i + 1]),
+                                             static_cast<std::uint8_t>(index[j + 1][i])}, 1000u + m.face_count};
+      ++m.face_count;
     }
   }
   m.features = p::feature_bits::kStickyNode;
@@ -463,6 +468,58 @@ TEST(PatchSession, HandOffWhileInContactKeepsTheContact) {
   EXPECT_LE(std::fabs(after.force.z - before.force.z), 500.0f * 1e-4f + 1e-5f);
 }
 
+// The same patch again with its nodes in another order (as a host's next patch numbers them): nodes and faces are
+// permuted, the springs and faces renumbered; the host ids stay with their nodes.
+p::PatchDownload reordered(const p::PatchDownload& m, std::uint8_t id) {
+  p::PatchDownload out = m;
+  out.patch_id = id;
+  const int n = m.node_count;
+  std::array<std::uint8_t, 64> to{};  // old index -> new index (board nodes reversed, ring kept)
+  for (int k = 0; k < n + m.ring_count; ++k) to[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(k < n ? n - 1 - k : k);
+  for (int k = 0; k < n; ++k) out.nodes[to[static_cast<std::size_t>(k)]] = m.nodes[static_cast<std::size_t>(k)];
+  for (std::size_t s = 0; s < m.spring_count; ++s) {
+    out.springs[s].a = to[m.springs[s].a];
+    out.springs[s].b = to[m.springs[s].b];
+  }
+  for (std::size_t f = 0; f < m.face_count; ++f) {
+    const std::size_t g = m.face_count - 1 - f;  // faces reversed too
+    for (int c = 0; c < 3; ++c) out.faces[g].n[static_cast<std::size_t>(c)] = to[m.faces[f].n[static_cast<std::size_t>(c)]];
+    out.faces[g].id = m.faces[f].id;
+  }
+  out.contact_face = static_cast<std::uint8_t>(m.face_count - 1 - m.contact_face);
+  return out;
+}
+
+// A hand-off in contact keeps the board's state by host id (protocol 2.2, core/patch_store.hpp): the free nodes
+// keep the positions the board gave them, not the host's older copy (here: the undeformed download), and the
+// sticky node stays the same mesh node, so the force does not step at the swap. The new patch numbers its nodes
+// differently: an index-based carry-over would scramble the sheet.
+TEST(PatchSession, HandOffInContactCarriesTheBoardsStateByHostId) {
+  Rig r;
+  r.start();
+  const p::PatchDownload first = grid_patch(1);
+  r.send(first);
+  r.tool.point.z = -0.0015f;
+  const fw::TickOutput before = r.tick(300);
+  ASSERT_EQ(before.state, fw::State::kInContact);
+  std::array<core::Vec3<float>, 9> shape{};
+  for (int k = 0; k < 9; ++k) shape[static_cast<std::size_t>(k)] = r.engine.displacement(k);
+  ASSERT_LT(shape[4].z, -1e-3f);  // the centre node (the sticky node) is pressed in
+  r.send(reordered(first, 2));    // the host's copy: flat, as downloaded
+  const fw::TickOutput after = r.tick(1);
+  ASSERT_EQ(r.engine.meta().patch_id, 2u);
+  EXPECT_EQ(after.state, fw::State::kInContact);
+  for (int k = 0; k < 9; ++k) {
+    const core::Vec3<float> d = r.engine.displacement(8 - k);
+    const core::Vec3<float> want = shape[static_cast<std::size_t>(k)];
+    EXPECT_NEAR(d.x, want.x, 2e-5f) << "node id " << first.nodes[static_cast<std::size_t>(k)].id;
+    EXPECT_NEAR(d.y, want.y, 2e-5f) << "node id " << first.nodes[static_cast<std::size_t>(k)].id;
+    EXPECT_NEAR(d.z, want.z, 2e-5f) << "node id " << first.nodes[static_cast<std::size_t>(k)].id;
+  }
+  // Well inside the slew limit's per-tick bound (0.05 N): no step to hide.
+  EXPECT_NEAR(after.force.z, before.force.z, 2e-3f);
+}
+
 // The block 540 fast path caches the contact face's home plane (core/face_tracking.hpp, HomeFaceCache); a new
 // patch has new home positions under the same face index, so the swap must drop the cache: a sheet handed over
 // 3 mm lower leaves the tool 1.5 mm above it, and contact ends instead of being found on the old plane.
@@ -495,6 +552,7 @@ TEST(PatchSession, CutStartsAboveTheThresholdAndStopsBelowTheRelease) {
   p::PatchDownload m = grid_patch(7);
   m.features |= p::feature_bits::kCutting;
   m.cut_threshold = 0.05f;
+  m.cut_give = 50;
   r.send(m);
   r.tool.point.z = -0.003f;
   r.tick(300);
@@ -503,7 +561,7 @@ TEST(PatchSession, CutStartsAboveTheThresholdAndStopsBelowTheRelease) {
   EXPECT_EQ(cuts[0].kind, p::CutKind::kThresholdCrossed);
   EXPECT_EQ(cuts[1].kind, p::CutKind::kCutStart);
   EXPECT_EQ(cuts[1].patch_id, 7u);
-  EXPECT_GT(cuts[1].force, 0.05f * fw::kCutFeedbackScale - 1e-3f);
+  EXPECT_GT(cuts[1].force, 0.05f * 0.5f - 1e-3f);  // m.cut_give = 50: half the force while cutting
   EXPECT_EQ(r.app.cut_count(), 1u);
   r.out.clear();
   r.tool.point.z = 0.003f;  // lifted: contact ends, the cut stops
@@ -511,6 +569,40 @@ TEST(PatchSession, CutStartsAboveTheThresholdAndStopsBelowTheRelease) {
   cuts = r.all<p::CutEvent>();
   ASSERT_EQ(cuts.size(), 1u);
   EXPECT_EQ(cuts[0].kind, p::CutKind::kCutStop);
+}
+
+// [0117]: the cut stops when the force falls below the threshold (cut_hysteresis 0, the default); with a
+// hysteresis of 20 % it goes on down to 0.8 x the threshold. The press eases off to 0.9 x the threshold.
+TEST(PatchSession, CutStopsBelowTheThresholdUnlessTheMaterialAsksForAHysteresis) {
+  if (!fw::kFeatureCutting) GTEST_SKIP() << "cutting is switched off in this build";
+  for (const std::uint8_t hysteresis : {std::uint8_t{0}, std::uint8_t{20}}) {
+    Rig r;
+    r.start();
+    p::PatchDownload m = grid_patch(7);
+    m.features |= p::feature_bits::kCutting;
+    m.cut_hysteresis = hysteresis;
+    r.send(m);
+    r.tool.point.z = -0.001f;
+    float depth = 0.001f;
+    fw::TickOutput o = r.tick(100);
+    ASSERT_EQ(o.state, fw::State::kInContact);
+    const float thr = 1.2f * o.cut_force_n;  // a threshold 20 % above the force at 1 mm
+    m.cut_threshold = thr;
+    r.send(m);
+    while (!o.cutting && depth < 0.004f) {
+      depth += 2e-5f;
+      r.tool.point.z = -depth;
+      o = r.tick(20);
+    }
+    ASSERT_TRUE(o.cutting) << "hysteresis " << int{hysteresis};
+    while (o.cut_force_n > 0.9f * thr && depth > 0.0f) {
+      depth -= 2e-6f;
+      r.tool.point.z = -depth;
+      o = r.tick(20);
+    }
+    ASSERT_GT(o.cut_force_n, 0.8f * thr);
+    EXPECT_EQ(o.cutting, hysteresis != 0) << "hysteresis " << int{hysteresis};
+  }
 }
 
 // [0112]: a patch without the cutting feature never cuts, even pressed far past the board's cut_threshold register

@@ -67,6 +67,7 @@ void ForceErrorMeter::on_patch_state_of(std::uint8_t patch_id) {
 void ForceErrorMeter::on_force(const hp::ForceReport& fr, bool have_patch, const mesh::Vec3d& tool_point) {
   ++st_.force_reports;
   for (std::size_t i = 0; i < 3; ++i) last_force_[i] = fr.force[i];
+  st_.peak_normal_n = std::max(st_.peak_normal_n, static_cast<double>(fr.normal));
   if (handoff_pending_ && handoff_running_) {
     st_.handoff_step_n.add(std::abs(magnitude(last_force_) - force_before_));
     handoff_pending_ = handoff_running_ = false;

@@ -271,6 +271,12 @@ HostSession::HostSession(mesh::Scene scene, Options options, transport::Transpor
   e += im.feed.on() ? ", DDS" : ", no DDS";
   im.enabled = e;
   im.st.enabled = e;
+  if (im.req.cutting) {
+    for (const auto& o : im.scene.objects) {
+      const double t = o.material.cut_force_threshold;
+      if (t > 0 && (im.st.cut_threshold_n == 0 || t < im.st.cut_threshold_n)) im.st.cut_threshold_n = t;
+    }
+  }
   if (!im.scene.tools.empty()) im.st.technique = im.scene.tools[im.req.tool].technique;
 }
 

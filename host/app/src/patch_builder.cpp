@@ -35,6 +35,15 @@ void capacity(const char* what, std::size_t n, std::size_t cap, mesh::Index face
   }
 }
 
+// A mesh index as the patch's host id (protocol patch_node.id / patch_face.id: at most INT32_MAX).
+std::uint32_t wire_id(mesh::Index i, const char* what) {
+  if (static_cast<std::uint64_t>(i) > 2147483647ULL) {
+    throw PatchError(std::string("patch: ") + what + " " + std::to_string(i) +
+                     ": the protocol carries host ids up to 2147483647");
+  }
+  return static_cast<std::uint32_t>(i);
+}
+
 }  // namespace
 
 BuiltPatch PatchBuilder::build(const mesh::Mesh& m, mesh::Index contact_face, const PatchSpec& spec) {
@@ -84,7 +93,7 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& 
     const mesh::Index v = out.board_nodes[k];
     // Per-node home spring constants ([0044]: each node may have its own), as the scene set them.
     msg.nodes[k] = {rel(m.position[v], out.origin), rel(m.home[v], out.origin), static_cast<float>(m.mass[v]),
-                    static_cast<float>(m.home_ks[v]), static_cast<float>(m.home_kd[v])};
+                    static_cast<float>(m.home_ks[v]), static_cast<float>(m.home_kd[v]), wire_id(v, "node")};
   }
   msg.node_count = static_cast<std::uint8_t>(n);
   std::size_t s = 0;
@@ -130,6 +139,7 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& 
     const auto& f = m.face_nodes[out.faces[k]];
     msg.faces[k].n = {static_cast<std::uint8_t>(local_[f[0]]), static_cast<std::uint8_t>(local_[f[1]]),
                       static_cast<std::uint8_t>(local_[f[2]])};
+    msg.faces[k].id = wire_id(out.faces[k], "face");
   }
   msg.face_count = static_cast<std::uint8_t>(out.faces.size());
   msg.contact_face = 0;
@@ -138,6 +148,11 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& 
   }
   msg.ring_count = static_cast<std::uint8_t>(out.ring_nodes.size());
   msg.cut_threshold = static_cast<float>(spec.cut_threshold);
+  auto percent = [](double share, double most) {
+    return static_cast<std::uint8_t>(std::lround(100.0 * std::clamp(share, 0.0, most)));
+  };
+  msg.cut_hysteresis = percent(spec.cut_hysteresis, 0.99);
+  msg.cut_give = percent(spec.cut_give, 1.0);
   msg.friction = static_cast<float>(spec.friction);
   // Leave the workspace clean for the next build (no O(N) clear).
   for (const mesh::Index v : out.board_nodes) local_[v] = -1;

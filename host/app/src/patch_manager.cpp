@@ -83,8 +83,11 @@ bool PatchManager::download(std::size_t object, mesh::Index face, DownloadKind k
   spec.patch_id = next_patch_id_;
   spec.features = req_.features;
   const auto& mat = scene_.objects[object].material;
-  if (req_.cutting && mat.cut_force_threshold > 0) spec.cut_threshold = mat.cut_force_threshold;
-  else spec.features = static_cast<std::uint16_t>(spec.features & ~hp::feature_bits::kCutting);
+  if (req_.cutting && mat.cut_force_threshold > 0) {
+    spec.cut_threshold = mat.cut_force_threshold;
+    spec.cut_hysteresis = mat.cut_hysteresis;
+    spec.cut_give = mat.cut_give;
+  } else spec.features = static_cast<std::uint16_t>(spec.features & ~hp::feature_bits::kCutting);
   if (req_.friction && mat.friction > 0) spec.friction = mat.friction;
   else spec.features = static_cast<std::uint16_t>(spec.features & ~hp::feature_bits::kFriction);
   BuiltPatch bp;

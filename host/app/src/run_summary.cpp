@@ -68,6 +68,13 @@ std::string summary_text(const RunStats& s) {
                 static_cast<unsigned long long>(s.downloads_deferred), s.error.empty() ? "" : "; ended early: ",
                 s.error.c_str());
   o << b;
+  if (s.cut_threshold_n > 0 && s.cuts_started == 0) {
+    std::snprintf(b, sizeof b,
+                  "warning: the run could cut but never did: peak normal force %.3f N against the cutting threshold "
+                  "%.3f N ([0112]; press deeper, or lower material.cut_force_threshold)\n",
+                  s.peak_normal_n, s.cut_threshold_n);
+    o << b;
+  }
   return o.str();
 }
 
@@ -86,6 +93,7 @@ std::string summary_json(const RunStats& s) {
     << ", \"force_normal_error_p50_n\": " << s.force_normal_err_n.percentile(50)
     << ", \"force_normal_error_p99_n\": " << s.force_normal_err_n.percentile(99)
     << ", \"force_skipped\": " << s.force_skipped << ", \"force_unaligned\": " << s.force_unaligned
+    << ", \"cut_threshold_n\": " << s.cut_threshold_n << ", \"peak_normal_n\": " << s.peak_normal_n
     << ", \"cuts_started\": " << s.cuts_started << ", \"cut_transitions\": " << s.cut_transitions
     << ", \"cut_downloads\": " << s.cut_downloads << ", \"faces_start\": " << s.faces_start
     << ", \"faces_end\": " << s.faces_now << ", \"nodes_start\": " << s.nodes_start << ", \"nodes_end\": " << s.nodes_now

@@ -53,9 +53,12 @@ TEST(PatchBuilder, InteriorFacePatchHasLevelOneNodesRingAndHomeSprings) {
     EXPECT_EQ(msg.nodes[k].home_k_s, static_cast<float>(m.home_ks[p.board_nodes[k]])) << "node " << k;
     EXPECT_EQ(msg.nodes[k].home_k_d, static_cast<float>(m.home_kd[p.board_nodes[k]])) << "node " << k;
     EXPECT_GT(msg.nodes[k].home_k_s, 0.0f);
+    // The host id is the mesh node, so the board can carry its state across a swap (protocol 2.2).
+    EXPECT_EQ(msg.nodes[k].id, static_cast<std::uint32_t>(p.board_nodes[k])) << "node " << k;
   }
   for (std::size_t f = 0; f < msg.face_count; ++f) {
     for (auto v : msg.faces[f].n) EXPECT_LT(v, msg.node_count + msg.ring_count);
+    EXPECT_EQ(msg.faces[f].id, static_cast<std::uint32_t>(p.faces[f])) << "face " << f;
   }
   // Positions are relative to the origin at the contact face (small numbers).
   for (std::size_t k = 0; k < msg.node_count; ++k) {

@@ -76,6 +76,9 @@ void validate_material(const Material& m, std::vector<Issue>& out) {
   check_param(out, "home_kd", m.home_kd, m.home_kd >= 0 && std::isfinite(m.home_kd), "a finite damping constant >= 0 N s/m");
   check_param(out, "cut_force_threshold", m.cut_force_threshold,
               m.cut_force_threshold >= 0 && std::isfinite(m.cut_force_threshold), "a finite force >= 0 N");
+  check_param(out, "cut_hysteresis", m.cut_hysteresis, m.cut_hysteresis >= 0 && m.cut_hysteresis <= 0.99,
+              "a share 0 <= h <= 0.99 ([0117])");
+  check_param(out, "cut_give", m.cut_give, m.cut_give >= 0 && m.cut_give <= 1, "a share 0 <= g <= 1 ([0112])");
   check_param(out, "friction", m.friction, m.friction >= 0 && std::isfinite(m.friction), "a finite coefficient >= 0");
 }
 

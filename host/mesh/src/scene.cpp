@@ -231,7 +231,8 @@ constexpr double kMax = std::numeric_limits<double>::max();
 Material read_material(const TableReader& obj) {
   const toml::node& n = obj.req("material", "an [object.material] table");
   const TableReader r(obj.c(), as_table(obj, "material", n), obj.key_path("material"), line_of(n),
-                      {"node_mass", "ks", "kd", "kr", "home_ks", "home_kd", "cut_force_threshold", "friction"});
+                      {"node_mass", "ks", "kd", "kr", "home_ks", "home_kd", "cut_force_threshold", "cut_hysteresis",
+                       "cut_give", "friction"});
   Material m;
   m.node_mass = r.number("node_mass", 0, true, kMax, false, "a node mass > 0 kg");
   m.ks = r.number("ks", 0, true, kMax, false, "an edge spring constant > 0 N/m");
@@ -242,6 +243,14 @@ Material read_material(const TableReader& obj) {
   if (const toml::node* c = r.opt("cut_force_threshold")) {
     r.require_feature("cut_force_threshold", *c, "cutting");
     m.cut_force_threshold = r.number_of(*c, "cut_force_threshold", 0, true, kMax, false, "a cutting force threshold > 0 N");
+  }
+  if (const toml::node* c = r.opt("cut_hysteresis")) {
+    r.require_feature("cut_hysteresis", *c, "cutting");
+    m.cut_hysteresis = r.number_of(*c, "cut_hysteresis", 0, false, 0.99, false, "a share 0 <= h <= 0.99 ([0117])");
+  }
+  if (const toml::node* c = r.opt("cut_give")) {
+    r.require_feature("cut_give", *c, "cutting");
+    m.cut_give = r.number_of(*c, "cut_give", 0, false, 1, false, "a share 0 <= g <= 1 ([0112])");
   }
   if (const toml::node* f = r.opt("friction")) {
     r.require_feature("friction", *f, "friction");

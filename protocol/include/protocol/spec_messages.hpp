@@ -70,12 +70,13 @@ constexpr void visit_struct(const NodeDelta& m, std::string_view array, int elem
 }  // namespace detail
 
 struct PatchNode {
-  static constexpr std::size_t kSize = 24;
+  static constexpr std::size_t kSize = 28;
   std::array<float, 3> pos{};  // m, 1e-05 m/LSB
   std::array<float, 3> home{};  // m, 1e-05 m/LSB
   float mass{};  // kg
   float home_k_s{};  // N/m
   float home_k_d{};  // N*s/m
+  std::uint32_t id{};
   friend constexpr bool operator==(const PatchNode&, const PatchNode&) = default;
 };
 
@@ -83,6 +84,7 @@ namespace detail {
 // False when a field breaks its `valid` rule (nothing written then); a short buffer is the writer's overflow.
 constexpr bool put(Writer& w, const PatchNode& m, bool& sat) noexcept {
   (void)sat;
+  if (!(m.id <= 2147483647)) return false;  // 0..2147483647
   if (!w.reserve(PatchNode::kSize)) return true;
   w.fixed<std::int16_t, false>(m.pos[0], 1e-05f, sat);
   w.fixed<std::int16_t, false>(m.pos[1], 1e-05f, sat);
@@ -93,6 +95,7 @@ constexpr bool put(Writer& w, const PatchNode& m, bool& sat) noexcept {
   w.f32<false>(m.mass);
   w.f32<false>(m.home_k_s);
   w.f32<false>(m.home_k_d);
+  w.u32<false>(m.id);
   return true;
 }
 constexpr Error get(Reader& r, PatchNode& m) noexcept {
@@ -106,6 +109,8 @@ constexpr Error get(Reader& r, PatchNode& m) noexcept {
   m.mass = r.f32<false>();
   m.home_k_s = r.f32<false>();
   m.home_k_d = r.f32<false>();
+  m.id = r.u32<false>();
+  if (!(m.id <= 2147483647)) return Error::kOutOfRange;  // 0..2147483647
   return r.non_finite() ? Error::kNonFinite : Error::kOk;
 }
 template <typename F>
@@ -119,6 +124,7 @@ constexpr void visit_struct(const PatchNode& m, std::string_view array, int elem
   visit(FieldRef{array, element, "mass", -1}, static_cast<double>(m.mass));
   visit(FieldRef{array, element, "home_k_s", -1}, static_cast<double>(m.home_k_s));
   visit(FieldRef{array, element, "home_k_d", -1}, static_cast<double>(m.home_k_d));
+  visit(FieldRef{array, element, "id", -1}, static_cast<double>(m.id));
 }
 }  // namespace detail
 
@@ -168,8 +174,9 @@ constexpr void visit_struct(const PatchSpring& m, std::string_view array, int el
 }  // namespace detail
 
 struct PatchFace {
-  static constexpr std::size_t kSize = 3;
+  static constexpr std::size_t kSize = 7;
   std::array<std::uint8_t, 3> n{};
+  std::uint32_t id{};
   friend constexpr bool operator==(const PatchFace&, const PatchFace&) = default;
 };
 
@@ -180,10 +187,12 @@ constexpr bool put(Writer& w, const PatchFace& m, bool& sat) noexcept {
   if (!(m.n[0] <= 63)) return false;  // < patch_nodes + patch_ring (64)
   if (!(m.n[1] <= 63)) return false;  // < patch_nodes + patch_ring (64)
   if (!(m.n[2] <= 63)) return false;  // < patch_nodes + patch_ring (64)
+  if (!(m.id <= 2147483647)) return false;  // 0..2147483647
   if (!w.reserve(PatchFace::kSize)) return true;
   w.u8<false>(m.n[0]);
   w.u8<false>(m.n[1]);
   w.u8<false>(m.n[2]);
+  w.u32<false>(m.id);
   return true;
 }
 constexpr Error get(Reader& r, PatchFace& m) noexcept {
@@ -194,6 +203,8 @@ constexpr Error get(Reader& r, PatchFace& m) noexcept {
   if (!(m.n[1] <= 63)) return Error::kOutOfRange;  // < patch_nodes + patch_ring (64)
   m.n[2] = r.u8<false>();
   if (!(m.n[2] <= 63)) return Error::kOutOfRange;  // < patch_nodes + patch_ring (64)
+  m.id = r.u32<false>();
+  if (!(m.id <= 2147483647)) return Error::kOutOfRange;  // 0..2147483647
   return r.non_finite() ? Error::kNonFinite : Error::kOk;
 }
 template <typename F>
@@ -201,6 +212,7 @@ constexpr void visit_struct(const PatchFace& m, std::string_view array, int elem
   visit(FieldRef{array, element, "n", 0}, static_cast<double>(m.n[0]));
   visit(FieldRef{array, element, "n", 1}, static_cast<double>(m.n[1]));
   visit(FieldRef{array, element, "n", 2}, static_cast<double>(m.n[2]));
+  visit(FieldRef{array, element, "id", -1}, static_cast<double>(m.id));
 }
 }  // namespace detail
 
@@ -1055,7 +1067,7 @@ constexpr void for_each_field(const TimeSyncReply& m, F&& visit) {
 struct PatchDownload {
   static constexpr std::uint16_t kId = 0x100;
   static constexpr std::size_t kMinSize = 21;
-  static constexpr std::size_t kMaxSize = 2745;
+  static constexpr std::size_t kMaxSize = 3131;
   static constexpr bool kMultiFrame = true;
   static constexpr std::string_view kName = "patch_download";
   std::uint8_t patch_id{};
@@ -1068,6 +1080,8 @@ struct PatchDownload {
   std::uint8_t face_count{};
   std::uint8_t ring_count{};
   float cut_threshold{};  // N; 0.001/LSB, [0, 65.535]; only with feature_bits::kCutting
+  std::uint8_t cut_hysteresis{};  // %; only with feature_bits::kCutting
+  std::uint8_t cut_give{};  // %; only with feature_bits::kCutting
   float friction{};  // 1; 0.0001/LSB, [0, 6.5535]; only with feature_bits::kFriction
   std::array<PatchNode, 32> nodes{};
   std::array<PatchSpring, 128> springs{};
@@ -1099,6 +1113,14 @@ constexpr EncodeResult encode(const PatchDownload& m, std::span<std::uint8_t> ou
   w.u8(m.ring_count);
   if ((m.features & feature_bits::kCutting) != 0) {
     w.fixed<std::uint16_t>(m.cut_threshold, 0.001f, sat);
+  }
+  if ((m.features & feature_bits::kCutting) != 0) {
+    if (!(m.cut_hysteresis <= 99)) return {Error::kOutOfRange, 0, false};  // 0..99
+    w.u8(m.cut_hysteresis);
+  }
+  if ((m.features & feature_bits::kCutting) != 0) {
+    if (!(m.cut_give <= 100)) return {Error::kOutOfRange, 0, false};  // 0..100
+    w.u8(m.cut_give);
   }
   if ((m.features & feature_bits::kFriction) != 0) {
     w.fixed<std::uint16_t>(m.friction, 0.0001f, sat);
@@ -1150,6 +1172,18 @@ constexpr Error decode(std::span<const std::uint8_t> in, PatchDownload& m) noexc
   } else {
     m.cut_threshold = {};
   }
+  if ((m.features & feature_bits::kCutting) != 0) {
+    m.cut_hysteresis = r.u8();
+    if (!r.overrun() && !(m.cut_hysteresis <= 99)) return Error::kOutOfRange;  // 0..99
+  } else {
+    m.cut_hysteresis = {};
+  }
+  if ((m.features & feature_bits::kCutting) != 0) {
+    m.cut_give = r.u8();
+    if (!r.overrun() && !(m.cut_give <= 100)) return Error::kOutOfRange;  // 0..100
+  } else {
+    m.cut_give = {};
+  }
   if ((m.features & feature_bits::kFriction) != 0) {
     m.friction = r.fixed<std::uint16_t>(0.0001f);
   } else {
@@ -1193,6 +1227,12 @@ constexpr void for_each_field(const PatchDownload& m, F&& visit) {
   visit(FieldRef{{}, -1, "contact_face", -1}, static_cast<double>(m.contact_face));
   if ((m.features & feature_bits::kCutting) != 0) {
     visit(FieldRef{{}, -1, "cut_threshold", -1}, static_cast<double>(m.cut_threshold));
+  }
+  if ((m.features & feature_bits::kCutting) != 0) {
+    visit(FieldRef{{}, -1, "cut_hysteresis", -1}, static_cast<double>(m.cut_hysteresis));
+  }
+  if ((m.features & feature_bits::kCutting) != 0) {
+    visit(FieldRef{{}, -1, "cut_give", -1}, static_cast<double>(m.cut_give));
   }
   if ((m.features & feature_bits::kFriction) != 0) {
     visit(FieldRef{{}, -1, "friction", -1}, static_cast<double>(m.friction));

@@ -49,6 +49,9 @@ void randomize(PatchNode& m, Rng& rng) {
   m.mass = random_finite_float(rng);
   m.home_k_s = random_finite_float(rng);
   m.home_k_d = random_finite_float(rng);
+  do {
+    m.id = static_cast<std::uint32_t>(0 + static_cast<long long>(next(rng) % 2147483648u));
+  } while (!(m.id <= 2147483647));
 }
 
 template <typename Rng>
@@ -75,6 +78,9 @@ void randomize(PatchFace& m, Rng& rng) {
   do {
     m.n[2] = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 64u));
   } while (!(m.n[2] <= 63));
+  do {
+    m.id = static_cast<std::uint32_t>(0 + static_cast<long long>(next(rng) % 2147483648u));
+  } while (!(m.id <= 2147483647));
 }
 
 template <typename Rng>
@@ -307,6 +313,16 @@ void randomize(PatchDownload& m, Rng& rng) {
   m.ring_count = static_cast<std::uint8_t>(next(rng) % 33u);
   if ((m.features & feature_bits::kCutting) != 0) {
     m.cut_threshold = static_cast<float>(static_cast<std::uint16_t>(next(rng))) * 0.001f;
+  }
+  if ((m.features & feature_bits::kCutting) != 0) {
+    do {
+      m.cut_hysteresis = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 100u));
+    } while (!(m.cut_hysteresis <= 99));
+  }
+  if ((m.features & feature_bits::kCutting) != 0) {
+    do {
+      m.cut_give = static_cast<std::uint8_t>(0 + static_cast<long long>(next(rng) % 101u));
+    } while (!(m.cut_give <= 100));
   }
   if ((m.features & feature_bits::kFriction) != 0) {
     m.friction = static_cast<float>(static_cast<std::uint16_t>(next(rng))) * 0.0001f;

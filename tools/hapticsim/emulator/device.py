@@ -377,15 +377,19 @@ class Device:
         friction = np.full(friction_n, float(getattr(msg, "friction", 0.0) or 0.0)) \
             if features & P.FeatureBits.FRICTION else np.zeros(0)
         # A cutting patch carries its material's threshold; 0 there means "the board's register value".
-        cut = 0.0
+        cut, release, keep = 0.0, 1.0, 1.0
         if features & P.FeatureBits.CUTTING:
             cut = float(getattr(msg, "cut_threshold", 0.0) or 0.0) or float(self.regs["cut_threshold"])
+            release = 1.0 - 0.01 * int(msg.cut_hysteresis)
+            keep = 1.0 - 0.01 * int(msg.cut_give)
         ring = np.zeros(n + r, dtype=bool)
         ring[n:] = True
         patch = Patch(int(msg.patch_id), pos, home, masses, home_ks, home_kd,
                       np.array(edges, dtype=np.int64).reshape(-1, 2), np.array(ks, dtype=np.float64),
                       np.array(kd, dtype=np.float64), np.array(rest, dtype=np.float64), faces,
-                      int(msg.contact_face), ring, friction, cut, int(msg.material))
+                      int(msg.contact_face), ring, friction, cut, int(msg.material), release, keep,
+                      np.array([int(nd.id) for nd in msg.nodes] + [-1] * r, dtype=np.int64),
+                      np.array([int(f.id) for f in msg.faces], dtype=np.int64))
         patch.validate(max_nodes=P.CAPACITIES["patch_nodes"] + P.CAPACITIES["patch_ring"],
                        max_springs=P.CAPACITIES["patch_springs"], max_faces=P.CAPACITIES["patch_faces"])
         return patch, home[n:].copy(), np.arange(n, n + r, dtype=np.int64)
@@ -412,8 +416,8 @@ class Device:
         if self.pending is not None:
             was = self.loop
             loop, self.ring_home, self.ring_index = self.pending
-            if was is not None and was.in_contact:
-                loop.in_contact, loop.face = True, loop.patch.contact_face
+            if was is not None:
+                loop.take_over(was)
             self.loop, self.pending = loop, None
             self.origin, self.patch_id, self.board_nodes = self.origin_pending, self.pending_id, self.pending_nodes
         if self.watchdog.tick():

@@ -29,9 +29,11 @@ def patch_to_message(patch: Patch, origin: npt.ArrayLike = (0.0, 0.0, 0.0),
     index = np.full(patch.node_count, -1, dtype=np.int64)
     index[board] = np.arange(len(board))
     index[ring] = len(board) + np.arange(len(ring))
+    ids = patch.node_id_array()
+    face_ids = patch.face_ids if patch.face_ids.size else np.arange(len(patch.faces), dtype=np.int64)
     nodes = [P.PatchNode(pos=tuple(map(float, patch.positions[i])), home=tuple(map(float, patch.homes[i])),
                          mass=float(patch.masses[i]), home_k_s=float(patch.home_ks[i]),
-                         home_k_d=float(patch.home_kd[i])) for i in board]
+                         home_k_d=float(patch.home_kd[i]), id=int(ids[i])) for i in board]
     springs = []
     for k, (a, b) in enumerate(patch.springs):
         ia, ib = int(index[a]), int(index[b])
@@ -41,7 +43,7 @@ def patch_to_message(patch: Patch, origin: npt.ArrayLike = (0.0, 0.0, 0.0),
             ia, ib = ib, ia
         springs.append(P.PatchSpring(a=ia, b=ib, k_s=float(patch.spring_ks[k]), k_d=float(patch.spring_kd[k]),
                                      rest=float(patch.spring_rest[k])))
-    faces = [P.PatchFace(n=tuple(int(index[v]) for v in f)) for f in patch.faces]
+    faces = [P.PatchFace(n=tuple(int(index[v]) for v in f), id=int(face_ids[k])) for k, f in enumerate(patch.faces)]
     ring_nodes = [P.RingNode(node=int(i) & 0xFF, pos=tuple(map(float, patch.positions[i]))) for i in ring]
     feats = P.FeatureBits(features)
     if patch.cut_threshold > 0:
@@ -49,6 +51,8 @@ def patch_to_message(patch: Patch, origin: npt.ArrayLike = (0.0, 0.0, 0.0),
     kw: dict[str, Any] = {}
     if feats & P.FeatureBits.CUTTING:
         kw["cut_threshold"] = float(patch.cut_threshold)
+        kw["cut_hysteresis"] = int(round(100.0 * (1.0 - patch.cut_release)))
+        kw["cut_give"] = int(round(100.0 * (1.0 - patch.cut_keep)))
     if feats & P.FeatureBits.FRICTION:
         kw["friction"] = float(patch.friction[0]) if patch.friction.size else 0.0
     return P.PatchDownload(patch_id=patch.patch_id & 0xFF, features=feats, material=P.MaterialFlags(0),

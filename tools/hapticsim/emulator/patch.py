@@ -47,6 +47,12 @@ class Patch:
     friction: npt.NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))  # (f,) or empty
     cut_threshold: float = 0.0              # N, 0 = this material is never cut ([0112])
     material_flags: int = 0
+    cut_release: float = 1.0                # [0117] a cut stops below cut_release x cut_threshold (1: the patent)
+    cut_keep: float = 1.0                   # [0112] share of the force rendered while cutting
+    node_ids: npt.NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # (n,) host
+    face_ids: npt.NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # (f,) host
+    # node_ids / face_ids: the host mesh's indices (empty: the patch's own indices); a node in two patches keeps
+    # the board's state across the swap by its id (ring nodes have none: -1).
 
     @property
     def node_count(self) -> int:
@@ -56,7 +62,12 @@ class Patch:
         return Patch(self.patch_id, self.positions.copy(), self.homes.copy(), self.masses.copy(),
                      self.home_ks.copy(), self.home_kd.copy(), self.springs.copy(), self.spring_ks.copy(),
                      self.spring_kd.copy(), self.spring_rest.copy(), self.faces.copy(), self.contact_face,
-                     self.ring.copy(), self.friction.copy(), self.cut_threshold, self.material_flags)
+                     self.ring.copy(), self.friction.copy(), self.cut_threshold, self.material_flags,
+                     self.cut_release, self.cut_keep, self.node_ids.copy(), self.face_ids.copy())
+
+    def node_id_array(self) -> npt.NDArray[np.int64]:
+        """The host id of every node (the patch index where none was given; -1 for a ring node without one)."""
+        return self.node_ids if self.node_ids.size else np.arange(self.node_count, dtype=np.int64)
 
     def validate(self, max_nodes: int = 64, max_springs: int = 256, max_faces: int = 128) -> None:
         n = self.node_count
@@ -98,6 +109,17 @@ class Patch:
         _check_per("friction", self.friction, int(self.friction.size), lambda v: v >= 0.0, "finite >= 0")
         if not (np.isfinite(self.cut_threshold) and self.cut_threshold >= 0.0):
             raise PatchError("cut_threshold", -1, self.cut_threshold, "a finite threshold >= 0 N")
+        if not (np.isfinite(self.cut_release) and 0.0 < self.cut_release <= 1.0):
+            raise PatchError("cut_release", -1, self.cut_release, "a fraction in (0, 1]")
+        if not (np.isfinite(self.cut_keep) and 0.0 <= self.cut_keep <= 1.0):
+            raise PatchError("cut_keep", -1, self.cut_keep, "a fraction in [0, 1]")
+        for name, ids, count in (("node_ids", self.node_ids, n), ("face_ids", self.face_ids, nf)):
+            if ids.size not in (0, count):
+                raise PatchError(name, -1, ids.size, f"0 or {count} ids")
+            given = ids[ids >= 0]
+            if given.size != np.unique(given).size:
+                dup = int(next(i for i, v in enumerate(ids) if v >= 0 and np.count_nonzero(ids == v) > 1))
+                raise PatchError(name, dup, int(ids[dup]), "an id not repeated in the patch")
 
 
 def _check_vectors(name: str, a: npt.NDArray[Any], n: int) -> None:

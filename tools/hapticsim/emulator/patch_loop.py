@@ -33,7 +33,8 @@ Per tick (DESIGN.md, patent [0087]-[0112]):
      along that normal, is the feedback (`ForceRendering.NORMAL`, the default); `ForceRendering.VECTOR`
      renders the whole net spring force, tangential part included. Friction is added to either.
   6. [0112]: a cutting tool whose normal force passes the material's cutting threshold starts a cut; the
-     feedback is then scaled by `cut_scale` to model the give of the tissue.
+     feedback is then scaled by the patch's `cut_keep` to model the give of the tissue. [0117]: the cut stops
+     when the force falls below `cut_release` of the threshold (1: the threshold itself) or contact ends.
 
 Integration (block 330 / eq. (3) family): backward Euler with the Jacobian replaced by its diagonal,
     v' = (m v + h F) / (m + h sum(kd) + h^2 sum(ks)),   x' = x + h v'.
@@ -93,8 +94,6 @@ class LoopConfig:
     max_node_step: float = float("inf")  # m per tick a constrained node may move
     converge_tol: float = 1e-6           # block 645 vicinity (m)
     tool_cuts: bool = False              # the tool is a cutting tool ([0111])
-    cut_scale: float = 0.5               # [0112] feedback scaling once cutting
-    cut_release: float = 0.8             # the cut stops below this fraction of the threshold
     capacity: tuple[int, int, int] = (64, 256, 128)  # nodes, springs, faces accepted at load
     friction_v0: float = 2e-3            # m/s: below this sliding speed friction fades out (regularised stick)
     # Push face chooses its contact face on the current (deformed) positions, as the firmware board does;
@@ -190,12 +189,31 @@ class PatchLoop:
         self.tick_count = 0
         self.friction = patch.friction.astype(np.float64) if patch.friction.size else np.zeros(len(self.faces))
         self.prev_tool: npt.NDArray[np.float64] | None = None
-        if keep_state_from is not None and keep_state_from.in_contact:
-            # A new patch takes over at a tick boundary: carry the contact so there is no begin event
-            # (the host hands the patch off because the tool moved, not because contact started).
-            self.in_contact = True
-            self.face = patch.contact_face
-            self.cutting = keep_state_from.cutting
+        if keep_state_from is not None:
+            self.take_over(keep_state_from)
+
+    def take_over(self, old: "PatchLoop") -> None:
+        """A new patch takes over from `old` at a tick boundary (the firmware's PatchStore::take_pending): while
+        the tool is in contact the contact and the cut carry over (the host hands the patch off because the tool
+        moved, not because contact started), and the free nodes the two patches share (by host id) keep the
+        board's positions and velocities, which are newer than the host's copy. While free, the host's copy is
+        the newer one: nothing is carried."""
+        if not old.in_contact:
+            return
+        self.in_contact = True
+        self.face = self.patch.contact_face
+        self.cutting = old.cutting
+        if self.cutting:
+            self.cut_point = old.cut_point
+        new_ids, old_ids = self.patch.node_id_array(), old.patch.node_id_array()
+        where = {int(v): k for k, v in enumerate(old_ids) if v >= 0 and not old.ring[k]}
+        for j, v in enumerate(new_ids):
+            k = where.get(int(v), -1) if v >= 0 and not self.ring[j] else -1
+            if k >= 0:
+                self.x[j] = old.x[k]
+                self.v[j] = old.v[k]
+        d = self.xe[self.ej] - self.xe[self.ei]
+        self.prev_len = np.sqrt(np.einsum("ij,ij->i", d, d))
 
     def set_ring(self, nodes: npt.NDArray[np.int64], positions: npt.NDArray[np.float64]) -> None:
         """Ring update from the host: the far ends of the patch's outer springs move to where the host's
@@ -510,7 +528,7 @@ class PatchLoop:
             self.cutting = True
             self.cut_point = point.copy()
             events.append((LoopEvent.CUT_START, self.face))
-        elif self.cutting and fn < cfg.cut_release * thr:
+        elif self.cutting and fn < self.patch.cut_release * thr:
             self.cutting = False
             events.append((LoopEvent.CUT_STOP, self.face))
-        return force * cfg.cut_scale if self.cutting else force
+        return force * self.patch.cut_keep if self.cutting else force

@@ -11,7 +11,7 @@ from typing import ClassVar, NamedTuple, Optional
 
 from hapticsim.protocol.wire import FieldSpec, Valid
 
-PROTOCOL_VERSION = (2, 1)
+PROTOCOL_VERSION = (2, 2)
 CAPACITIES: dict[str, int] = {'patch_nodes': 32, 'patch_springs': 128, 'patch_faces': 64, 'patch_ring': 32, 'stream_nodes': 19}
 
 class BoardState(enum.IntEnum):
@@ -292,13 +292,14 @@ NodeDelta.LAYOUT = (
 
 @dataclass
 class PatchNode:
-    SIZE: ClassVar[int] = 24
+    SIZE: ClassVar[int] = 28
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
     home: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mass: float = 0.0
     home_k_s: float = 0.0
     home_k_d: float = 0.0
+    id: int = 0
 
 
 PatchNode.LAYOUT = (
@@ -307,6 +308,7 @@ PatchNode.LAYOUT = (
     FieldSpec('mass', 'f32', 'f32', 1, 1.0, None, '', 0, '', False),
     FieldSpec('home_k_s', 'f32', 'f32', 1, 1.0, None, '', 0, '', False),
     FieldSpec('home_k_d', 'f32', 'f32', 1, 1.0, None, '', 0, '', False),
+    FieldSpec('id', 'u32', 'u32', 1, 1.0, None, '', 0, '', False, Valid(0, 2147483647, (), (), (), '0..2147483647')),
 )
 
 
@@ -332,13 +334,15 @@ PatchSpring.LAYOUT = (
 
 @dataclass
 class PatchFace:
-    SIZE: ClassVar[int] = 3
+    SIZE: ClassVar[int] = 7
     LAYOUT: ClassVar[tuple[FieldSpec, ...]]
     n: tuple[int, int, int] = (0, 0, 0)
+    id: int = 0
 
 
 PatchFace.LAYOUT = (
     FieldSpec('n', 'u8', 'u8', 3, 1.0, None, '', 0, '', False, Valid(0, 63, (), (), (), '< patch_nodes + patch_ring (64)')),
+    FieldSpec('id', 'u32', 'u32', 1, 1.0, None, '', 0, '', False, Valid(0, 2147483647, (), (), (), '0..2147483647')),
 )
 
 
@@ -775,7 +779,7 @@ class PatchDownload:
     NAME: ClassVar[str] = 'patch_download'
     DIR: ClassVar[str] = 'h2b'
     MIN_SIZE: ClassVar[int] = 21
-    MAX_SIZE: ClassVar[int] = 2745
+    MAX_SIZE: ClassVar[int] = 3131
     MULTI_FRAME: ClassVar[bool] = True
     FEATURES_FIELD: ClassVar[str] = 'features'
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
@@ -788,6 +792,8 @@ class PatchDownload:
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
     contact_face: int = 0
     cut_threshold: float = 0.0
+    cut_hysteresis: int = 0
+    cut_give: int = 0
     friction: float = 0.0
     nodes: list[PatchNode] = field(default_factory=list)
     springs: list[PatchSpring] = field(default_factory=list)
@@ -806,6 +812,8 @@ PatchDownload.LAYOUT = (
     FieldSpec('face_count', 'u8', 'u8', 1, 1.0, None, '', 0, '', True),
     FieldSpec('ring_count', 'u8', 'u8', 1, 1.0, None, '', 0, '', True),
     FieldSpec('cut_threshold', 'fixed', 'u16', 1, 0.001, None, '', 0, 'cutting', False),
+    FieldSpec('cut_hysteresis', 'u8', 'u8', 1, 1.0, None, '', 0, 'cutting', False, Valid(0, 99, (), (), (), '0..99')),
+    FieldSpec('cut_give', 'u8', 'u8', 1, 1.0, None, '', 0, 'cutting', False, Valid(0, 100, (), (), (), '0..100')),
     FieldSpec('friction', 'fixed', 'u16', 1, 0.0001, None, '', 0, 'friction', False),
     FieldSpec('nodes', 'array', 'u8', 1, 1.0, PatchNode, 'node_count', 32, '', False),
     FieldSpec('springs', 'array', 'u8', 1, 1.0, PatchSpring, 'spring_count', 128, '', False),

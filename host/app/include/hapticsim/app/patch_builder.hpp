@@ -24,6 +24,8 @@ struct PatchSpec {
   std::uint16_t features = 0;      // feature_bits of the patch (technique, cutting, friction)
   double cut_threshold = 0;        // N, with cutting
   double friction = 0;             // with friction
+  double cut_hysteresis = 0;       // with cutting: [0117], 0..0.99 (sent in 1 % steps)
+  double cut_give = 0;             // with cutting: [0112], 0..1 (sent in 1 % steps)
 };
 
 // The patch and how its entries map back to the mesh.

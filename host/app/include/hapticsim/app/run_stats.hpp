@@ -46,6 +46,8 @@ struct RunStats {
   std::uint64_t cut_stops_ignored = 0;  // board cut_stops right after a download (its decision restarted)
   std::size_t faces_start = 0, faces_now = 0, nodes_start = 0, nodes_now = 0;
   double cut_rebuild_s = 0;             // time spent rebuilding physics, broad phase and patch after cuts
+  double cut_threshold_n = 0;           // the smallest cutting threshold of the cuttable objects (0: the run cannot cut)
+  double peak_normal_n = 0;             // the largest normal force the board reported (N)
   std::uint32_t first_tick = 0, last_tick = 0;
   double first_tick_wall = 0, last_tick_wall = 0;
   double patch_first_wall = 0, patch_last_wall = 0;

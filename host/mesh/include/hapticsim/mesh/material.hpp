@@ -16,6 +16,8 @@ struct Material {
   double home_ks = 5.0;               // home spring constant, N/m, >= 0 ([0037], [0044])
   double home_kd = 0.05;              // home spring damping, N s/m, >= 0
   double cut_force_threshold = 0.0;   // N, >= 0; 0 = this object cannot be cut ([0112])
+  double cut_hysteresis = 0.0;        // 0 <= h <= 0.99: a cut stops below (1 - h) x the threshold ([0117]: 0)
+  double cut_give = 0.5;              // 0 <= g <= 1: the rendered force drops by this share while cutting ([0112])
   double friction = 0.0;              // Coulomb coefficient, >= 0 ([0130], fifth bullet)
 };
 
