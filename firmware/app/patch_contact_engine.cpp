@@ -94,7 +94,8 @@ void PatchContactEngine::retime(float dt) {
 void PatchContactEngine::swap_in() {
   // The store maps the contact state by host ids; a tool in contact continues on the face the host built the new
   // patch around.
-  (void)tick_.take_pending(b_.store, meta_[1].contact_face);
+  // Positions are relative to each patch's origin: a carried node moves by the difference into the new frame.
+  (void)tick_.take_pending(b_.store, meta_[1].contact_face, meta_[0].origin - meta_[1].origin);
   patch_ = &b_.store.active();
   meta_[0] = meta_[1];
   bool friction = false;

@@ -117,10 +117,11 @@ class BoardTick {
   // At the tick boundary: a patch published to `store` takes over (PatchStore::take_pending carries the board's
   // positions and the contact state over by host id). `contact_face`: the face the host built the new patch
   // around (-1: none given); a tool in contact continues on it, else on the face remapped by host id, so a
-  // hand-off is not a contact lost / contact made pair. A first contact is searched from it.
-  SwapResult take_pending(PatchStore<P>& store, int contact_face = -1) {
+  // hand-off is not a contact lost / contact made pair. A first contact is searched from it. `shift`: the old
+  // patch's origin minus the new one's (positions are relative to each patch's origin).
+  SwapResult take_pending(PatchStore<P>& store, int contact_face = -1, const Vec3<T>& shift = {}) {
     int tracked = face_;
-    const SwapResult r = store.take_pending(st_, tracked);
+    const SwapResult r = store.take_pending(st_, tracked, shift);
     if (!r.swapped) return r;
     home_cache_.reset();  // new home positions
     leaving_ = false;

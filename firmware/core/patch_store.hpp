@@ -127,13 +127,15 @@ class PatchStore {
 
   // At the start of a tick: if a patch is pending, make it active, carrying the board's state over (see the
   // file comment). `tracked_face` is the contact face (index into the old active patch, or -1); it is
-  // rewritten to the new patch's index. One call per tick, for the contact state of every tool.
+  // rewritten to the new patch's index. `shift` takes a position of the old patch's frame into the new one's
+  // (old origin - new origin, for patches whose positions are relative to an origin of their own).
+  // One call per tick, for the contact state of every tool.
   template <int MaxNodes>
-  SwapResult take_pending(ContactState<T, MaxNodes>& st, int& tracked_face) {
-    return take_pending(&st, &tracked_face, 1);
+  SwapResult take_pending(ContactState<T, MaxNodes>& st, int& tracked_face, const Vec3<T>& shift = {}) {
+    return take_pending(&st, &tracked_face, 1, shift);
   }
   template <int MaxNodes>
-  SwapResult take_pending(ContactState<T, MaxNodes>* states, int* tracked_faces, int tools) {
+  SwapResult take_pending(ContactState<T, MaxNodes>* states, int* tracked_faces, int tools, const Vec3<T>& shift = {}) {
     SwapResult r;
     if (pending_.load(std::memory_order_acquire) == 0u) return r;
     P& old_p = buf_[front_];
@@ -152,7 +154,7 @@ class PatchStore {
           if (old_p.node_id[i] != new_p.node_id[j]) continue;
           map[i] = j;
           if (in_contact && !old_p.fixed[i] && !new_p.fixed[j]) {
-            new_p.pos[j] = old_p.pos[i];
+            new_p.pos[j] = old_p.pos[i] + shift;
             ++r.carried_nodes;
           }
           break;

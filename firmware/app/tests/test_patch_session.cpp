@@ -469,7 +469,7 @@ TEST(PatchSession, HandOffWhileInContactKeepsTheContact) {
 }
 
 // The same patch again with its nodes in another order (as a host's next patch numbers them): nodes and faces are
-// permuted, the springs and faces renumbered; the host ids stay with their nodes.
+// permuted, the springs and faces renumbered, the origin moved; the host ids stay with their nodes.
 p::PatchDownload reordered(const p::PatchDownload& m, std::uint8_t id) {
   p::PatchDownload out = m;
   out.patch_id = id;
@@ -487,6 +487,14 @@ p::PatchDownload reordered(const p::PatchDownload& m, std::uint8_t id) {
     out.faces[g].id = m.faces[f].id;
   }
   out.contact_face = static_cast<std::uint8_t>(m.face_count - 1 - m.contact_face);
+  // Around another origin (the host puts it at the contact face): the same workspace geometry, other numbers.
+  constexpr float kShift = 0.004f;
+  out.origin[0] += kShift;
+  for (std::size_t k = 0; k < out.node_count; ++k) {
+    out.nodes[k].pos[0] -= kShift;
+    out.nodes[k].home[0] -= kShift;
+  }
+  for (std::size_t k = 0; k < out.ring_count; ++k) out.ring[k].pos[0] -= kShift;
   return out;
 }
 

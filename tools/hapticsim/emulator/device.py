@@ -417,7 +417,7 @@ class Device:
             was = self.loop
             loop, self.ring_home, self.ring_index = self.pending
             if was is not None:
-                loop.take_over(was)
+                loop.take_over(was, shift=self.origin - self.origin_pending)
             self.loop, self.pending = loop, None
             self.origin, self.patch_id, self.board_nodes = self.origin_pending, self.pending_id, self.pending_nodes
         if self.watchdog.tick():

@@ -192,12 +192,13 @@ class PatchLoop:
         if keep_state_from is not None:
             self.take_over(keep_state_from)
 
-    def take_over(self, old: "PatchLoop") -> None:
+    def take_over(self, old: "PatchLoop", shift: npt.ArrayLike = (0.0, 0.0, 0.0)) -> None:
         """A new patch takes over from `old` at a tick boundary (the firmware's PatchStore::take_pending): while
         the tool is in contact the contact and the cut carry over (the host hands the patch off because the tool
         moved, not because contact started), and the free nodes the two patches share (by host id) keep the
         board's positions and velocities, which are newer than the host's copy. While free, the host's copy is
-        the newer one: nothing is carried."""
+        the newer one: nothing is carried. `shift` takes the old patch's frame into the new one's (old origin -
+        new origin: each patch's positions are relative to its own origin)."""
         if not old.in_contact:
             return
         self.in_contact = True
@@ -205,12 +206,13 @@ class PatchLoop:
         self.cutting = old.cutting
         if self.cutting:
             self.cut_point = old.cut_point
+        d_frame = np.asarray(shift, dtype=np.float64)
         new_ids, old_ids = self.patch.node_id_array(), old.patch.node_id_array()
         where = {int(v): k for k, v in enumerate(old_ids) if v >= 0 and not old.ring[k]}
         for j, v in enumerate(new_ids):
             k = where.get(int(v), -1) if v >= 0 and not self.ring[j] else -1
             if k >= 0:
-                self.x[j] = old.x[k]
+                self.x[j] = old.x[k] + d_frame
                 self.v[j] = old.v[k]
         d = self.xe[self.ej] - self.xe[self.ei]
         self.prev_len = np.sqrt(np.einsum("ij,ij->i", d, d))
