@@ -255,3 +255,35 @@ def test_dds_topics_read_by_the_python_binding(vbus: VbusServer, tmp_path: Path)
     topo = first["hapticsim_mesh_topology"]
     assert topo["node_count"] == 469 and len(topo["triangles"]) % 3 == 0
     assert len(first["hapticsim_mesh_positions"]["xyz"]) == 3 * 469
+
+
+
+@pytest.mark.parametrize("device", ["emulator", "native", "qemu"])
+def test_layered_organ_inner_layer_is_felt_through_the_outer_one(tmp_path: Path, device: str) -> None:
+    """[0130]: the layered organ's surfaces propagate as one body and the board's patch carries the connectors
+    (folded into its home springs), so a stiffer connection to the inner layer raises the force of the same
+    press on every device, and the board still agrees with the host's reference (which simulates them)."""
+    if device == "qemu":
+        from hil_tests.devices import find_qemu_image
+        if find_qemu_image() is None:
+            pytest.skip("no QEMU firmware image (cmake --preset fw-qemu && cmake --build --preset fw-qemu)")
+    text = (SCENES / "layered_organ.toml").read_text()
+    assert "connector_ks = 20.0" in text
+    board: dict[float, float] = {}
+    for ks in (0.01, 60.0):
+        scene = tmp_path / f"layered_{ks}.toml"
+        scene.write_text(text.replace("connector_ks = 20.0", f"connector_ks = {ks}"))
+        out = tmp_path / f"out_{ks}"
+        r = subprocess.run([sys.executable, "-m", "hapticsim.demo", "--device", device, "--scene", str(scene),
+                            "--seconds", "4", "--scenario", "press", "--no-record", "--quiet", "--out", str(out)],
+                           capture_output=True, text=True, timeout=240)
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert "objects propagating as 1 body" in r.stdout + r.stderr
+        s = json.loads((out / "summary.json").read_text())
+        assert s["force_samples"] >= 20, s
+        ref, b = s["force_reference_p50_n"], s["force_board_p50_n"]
+        assert ref > 0.01, s
+        assert 0.85 <= b / ref <= 1.15, (device, ks, b, ref)
+        board[ks] = b
+    print(f"{device}: board |F| p50 by connector_ks: {board}")
+    assert board[60.0] > 1.3 * board[0.01], board

@@ -83,7 +83,7 @@ Row run(unsigned side, dds::StatePublisher* pub) {
   search.build(scene, views);
   const auto hit = search.find(tool, up, 0.02, 0.006);
   app::PatchBuilder builder;
-  const auto patch = builder.build(m, hit.hit ? hit.face : 0, {1, protocol::feature_bits::kPushFace, 0, 0});
+  const auto patch = builder.build(m, hit.hit ? hit.face : 0, app::PatchSpec{.patch_id = 1, .features = protocol::feature_bits::kPushFace});
   std::vector<std::uint32_t> ids(patch.board_nodes.begin(), patch.board_nodes.end());
   std::vector<physics::Vec3d> pos(ids.size());
 

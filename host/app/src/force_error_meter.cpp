@@ -28,9 +28,7 @@ ForceErrorMeter::ForceErrorMeter(mesh::Scene& scene, const Requirements& req, co
                                  const std::string& force_log, RunStats& st)
     : scene_(scene), req_(req), st_(st), config_(physics) {
   config_.groups[0].min_displacement = kMinDisplacement;
-  if (req_.contact) {
-    for (std::size_t o = 0; o < scene_.objects.size(); ++o) ref_.push_back(make_object_physics(scene_, o, config_));
-  }
+  if (req_.contact) ref_ = std::make_unique<MeshPhysics>(scene_, config_);
   if (!force_log.empty()) {
     log_.open(force_log);
     if (!log_) throw SessionError("--force-log " + force_log + ": cannot write the file");
@@ -40,7 +38,7 @@ ForceErrorMeter::ForceErrorMeter(mesh::Scene& scene, const Requirements& req, co
 }
 
 void ForceErrorMeter::rebuild(std::size_t o) {
-  if (o < ref_.size()) ref_[o] = make_object_physics(scene_, o, config_);
+  if (ref_ && o < ref_->object_count()) ref_->rebuild(o, {});
   ref_held_ = {};
   event_ = "cut";
 }
@@ -117,8 +115,9 @@ void ForceErrorMeter::step(std::uint16_t tick, double t, const PatchManager& pat
                            std::span<const mesh::Vec3d> positions, const mesh::Vec3d& tool_point,
                            const mesh::Vec3d& tool_axis, bool tool_in_contact) {
   const std::size_t o = patches.object();
-  if (o >= ref_.size()) return;
-  auto& ref = *ref_[o];
+  if (!ref_ || o >= ref_->object_count()) return;
+  auto& ref = ref_->body(o);
+  const std::uint32_t base = ref_->offset(o);  // o's node i is node base + i of its body
   if (!tool_in_contact) {
     if (!ref.prop->held_nodes().empty()) ref.prop->release();
     (void)ref.prop->step();
@@ -138,8 +137,13 @@ void ForceErrorMeter::step(std::uint16_t tick, double t, const PatchManager& pat
     }
   }
   std::array<mesh::Vec3d, 3> at{};
-  for (int k = 0; k < h.count; ++k) at[static_cast<std::size_t>(k)] = positions[h.node[static_cast<std::size_t>(k)]];
-  ref.prop->displace(std::span<const std::uint32_t>(h.node.data(), static_cast<std::size_t>(h.count)),
+  std::array<std::uint32_t, 3> held{};
+  for (int k = 0; k < h.count; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    at[kk] = positions[h.node[kk]];
+    held[kk] = base + h.node[kk];
+  }
+  ref.prop->displace(std::span<const std::uint32_t>(held.data(), static_cast<std::size_t>(h.count)),
                      std::span<const mesh::Vec3d>(at.data(), static_cast<std::size_t>(h.count)));
   // When the held set changes (a face change or a re-selection) the board's patch has already settled around
   // the new nodes, while one reference step per tick would leave the reference in transient: settle it first,
@@ -168,7 +172,7 @@ void ForceErrorMeter::step(std::uint16_t tick, double t, const PatchManager& pat
   }
   // Block 650 on the reference: the held nodes' elastic forces combined as the board combines them.
   mesh::Vec3d f[3];
-  for (int k = 0; k < h.count; ++k) f[k] = physics::elastic_node_force(ref.sys, h.node[static_cast<std::size_t>(k)]);
+  for (int k = 0; k < h.count; ++k) f[k] = physics::elastic_node_force(ref.sys, held[static_cast<std::size_t>(k)]);
   const mesh::Vec3d net = core::combine_forces(f, h.bary.data(), h.count, core::default_combine(req_.technique));
   const auto& fn = m.face_nodes[patches.board_face()];
   mesh::Vec3d nrm = core::unit_face_normal(m.home[fn[0]], m.home[fn[1]], m.home[fn[2]]);

@@ -191,8 +191,11 @@ struct HostSession::Impl final : BoardListener {
     const auto p0 = SessionClock::Clock::now();
     const auto nodes = cuts.displaced_nodes(o);
     const std::vector<std::uint32_t> displaced(nodes.begin(), nodes.end());
+    for (const std::size_t q : physics.body_objects(o))
+      if (q != o) physics.sync_mesh(q);
     physics.rebuild(o, displaced);
-    search.rebuild(o, scene.objects[o].mesh, physics.positions(o));
+    // A rebuilt body moves the position views of all its objects.
+    for (const std::size_t q : physics.body_objects(o)) search.rebuild(q, scene.objects[q].mesh, physics.positions(q));
     meter.rebuild(o);
     st.faces_now = total_faces(scene);
     st.nodes_now = total_nodes(scene);
@@ -265,6 +268,11 @@ HostSession::HostSession(mesh::Scene scene, Options options, transport::Transpor
          im.scene.tools[im.req.tool].technique + ")";
   } else {
     e += ", no contact search (the scene has no tools)";
+  }
+  if (!im.scene.connector_springs.empty()) {
+    e += ", layers (" + std::to_string(im.scene.connector_springs.size()) + " mesh-connecting springs, " +
+         std::to_string(im.scene.objects.size()) + " objects propagating as " + std::to_string(im.physics.body_count()) +
+         (im.physics.body_count() == 1 ? " body" : " bodies") + ", folded into the patch's home springs)";
   }
   e += im.req.cutting ? ", cutting (face subdivision, Figs. 18A-19H)" : ", no cutting";
   e += im.req.friction ? ", friction" : ", no friction";

@@ -18,17 +18,26 @@ physics::PropagationConfig propagation_config(const mesh::Scene& scene, double m
   return pc;
 }
 
-std::unique_ptr<ObjectPhysics> make_object_physics(const mesh::Scene& scene, std::size_t object,
-                                                   const physics::PropagationConfig& config) {
-  const auto& ob = scene.objects[object];
-  auto op = std::make_unique<ObjectPhysics>();
-  try {
-    op->sys = physics::from_mesh(ob.mesh, physics::ForceLaw::kHooke, 2.0, {}, scene.file + ": object " + ob.name);
-    op->prop = std::make_unique<physics::Propagator>(op->sys, config);
-  } catch (const std::exception& e) {
-    throw SessionError(scene.file + ": object[" + std::to_string(object) + "] '" + ob.name + "': " + e.what());
+std::unique_ptr<BodyPhysics> make_body_physics(const mesh::Scene& scene, std::span<const std::size_t> objects,
+                                               const physics::PropagationConfig& config) {
+  auto bp = std::make_unique<BodyPhysics>();
+  bp->objects.assign(objects.begin(), objects.end());
+  std::size_t n = 0;
+  std::string names;
+  for (const std::size_t o : objects) {
+    bp->offset.push_back(n);
+    n += scene.objects[o].mesh.node_count();
+    names += (names.empty() ? "object[" : ", object[") + std::to_string(o) + "] '" + scene.objects[o].name + "'";
   }
-  return op;
+  try {
+    bp->sys = objects.size() == 1 ? physics::from_mesh(scene.objects[objects[0]].mesh, physics::ForceLaw::kHooke, 2.0, {},
+                                                       scene.file + ": object " + scene.objects[objects[0]].name)
+                                  : physics::body_spring_system(scene, objects);
+    bp->prop = std::make_unique<physics::Propagator>(bp->sys, config);
+  } catch (const std::exception& e) {
+    throw SessionError(scene.file + ": " + names + ": " + e.what());
+  }
+  return bp;
 }
 
 physics::StabilityDecision apply_scene_stability(const mesh::Scene& scene, const physics::PropagationConfig& config) {
@@ -44,33 +53,87 @@ physics::StabilityDecision apply_scene_stability(const mesh::Scene& scene, const
 }
 
 MeshPhysics::MeshPhysics(mesh::Scene& scene)
-    : scene_(scene), config_(apply_scene_stability(scene, propagation_config(scene, kMinDisplacement)).config) {
-  for (std::size_t o = 0; o < scene_.objects.size(); ++o) objects_.push_back(make_object_physics(scene_, o, config_));
+    : MeshPhysics(scene, apply_scene_stability(scene, propagation_config(scene, kMinDisplacement)).config) {}
+
+MeshPhysics::MeshPhysics(mesh::Scene& scene, const physics::PropagationConfig& config) : scene_(scene), config_(config) {
+  const std::size_t n = scene_.objects.size();
+  body_of_.assign(n, 0);
+  offset_.assign(n, 0);
+  count_.assign(n, 0);
+  load_.resize(n);
+  for (const auto& objects : physics::scene_bodies(scene_)) {
+    for (const std::size_t o : objects) body_of_[o] = bodies_.size();
+    bodies_.emplace_back();
+    build(bodies_.size() - 1, objects);
+  }
+}
+
+void MeshPhysics::build(std::size_t b, std::vector<std::size_t> objects) {
+  bodies_[b] = make_body_physics(scene_, objects, config_);
+  for (std::size_t k = 0; k < objects.size(); ++k) {
+    const std::size_t o = objects[k];
+    offset_[o] = static_cast<std::uint32_t>(bodies_[b]->offset[k]);
+    count_[o] = scene_.objects[o].mesh.node_count();
+    load_[o].ks.assign(count_[o], 0.0);
+    load_[o].kd.assign(count_[o], 0.0);
+  }
+  // Each connector seen from one end: in series with the home spring that holds its far end (the far
+  // layer moves with the pressed one, so its edge springs add little); a far end without one adds nothing.
+  auto add = [&](std::size_t obj, mesh::Index node, std::size_t far_obj, mesh::Index far_node, const mesh::ConnectorSpring& c) {
+    const auto& far = scene_.objects[far_obj].mesh;
+    if (body_of_[obj] != b || node >= load_[obj].ks.size() || far_node >= far.node_count()) return;
+    const double kh = far.home_ks[far_node];
+    const double share = kh > 0 ? kh / (c.ks + kh) : 0.0;
+    load_[obj].ks[node] += c.ks * share;
+    load_[obj].kd[node] += c.kd * share;
+  };
+  for (const mesh::ConnectorSpring& c : scene_.connector_springs) {
+    add(c.object_a, c.node_a, c.object_b, c.node_b, c);
+    add(c.object_b, c.node_b, c.object_a, c.node_a, c);
+  }
+}
+
+std::span<const mesh::Vec3d> MeshPhysics::positions(std::size_t o) const {
+  const BodyPhysics& bp = *bodies_[body_of_[o]];
+  return std::span<const mesh::Vec3d>(bp.sys.position).subspan(offset_[o], count_[o]);
+}
+
+void MeshPhysics::to_body(std::size_t o, std::span<const std::uint32_t> nodes) {
+  scratch_.resize(nodes.size());
+  for (std::size_t k = 0; k < nodes.size(); ++k) scratch_[k] = offset_[o] + nodes[k];
 }
 
 void MeshPhysics::propagate(std::size_t o, std::span<const std::uint32_t> nodes, std::span<const mesh::Vec3d> at) {
-  auto& op = *objects_[o];
-  op.prop->displace(nodes, at);
-  (void)op.prop->step();
+  auto& bp = body(o);
+  if (offset_[o] == 0) {
+    bp.prop->displace(nodes, at);
+  } else {
+    to_body(o, nodes);
+    bp.prop->displace(scratch_, at);
+  }
+  (void)bp.prop->step();
 }
 
-void MeshPhysics::release(std::size_t o) { objects_[o]->prop->release(); }
+void MeshPhysics::release(std::size_t o) { body(o).prop->release(); }
 
 void MeshPhysics::rebuild(std::size_t o, std::span<const std::uint32_t> displaced) {
-  objects_[o] = make_object_physics(scene_, o, config_);
-  if (!displaced.empty()) objects_[o]->prop->activate(displaced);
+  build(body_of_[o], body(o).objects);
+  if (displaced.empty()) return;
+  to_body(o, displaced);
+  body(o).prop->activate(scratch_);
 }
 
 void MeshPhysics::sync_mesh(std::size_t o) {
   auto& m = scene_.objects[o].mesh;
-  const auto& sys = objects_[o]->sys;
-  const std::size_t n = std::min(m.node_count(), sys.node_count());
-  for (std::size_t i = 0; i < n; ++i) m.position[i] = sys.position[i];
+  const auto& sys = body(o).sys;
+  const std::size_t n = std::min(m.node_count(), count_[o]);
+  const std::size_t base = offset_[o];
+  for (std::size_t i = 0; i < n; ++i) m.position[i] = sys.position[base + i];
   if (m.velocity.size() == m.node_count()) {
-    for (std::size_t i = 0; i < n; ++i) m.velocity[i] = sys.velocity[i];
+    for (std::size_t i = 0; i < n; ++i) m.velocity[i] = sys.velocity[base + i];
   }
 }
 
-bool MeshPhysics::stale(std::size_t o) const { return scene_.objects[o].mesh.node_count() != objects_[o]->sys.node_count(); }
+bool MeshPhysics::stale(std::size_t o) const { return scene_.objects[o].mesh.node_count() != count_[o]; }
 
 }  // namespace hapticsim::app

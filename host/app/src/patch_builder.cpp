@@ -92,8 +92,10 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& 
   for (std::size_t k = 0; k < n; ++k) {
     const mesh::Index v = out.board_nodes[k];
     // Per-node home spring constants ([0044]: each node may have its own), as the scene set them.
+    const double ks = m.home_ks[v] + (v < spec.connector_ks.size() ? spec.connector_ks[v] : 0.0);
+    const double kd = m.home_kd[v] + (v < spec.connector_kd.size() ? spec.connector_kd[v] : 0.0);
     msg.nodes[k] = {rel(m.position[v], out.origin), rel(m.home[v], out.origin), static_cast<float>(m.mass[v]),
-                    static_cast<float>(m.home_ks[v]), static_cast<float>(m.home_kd[v]), wire_id(v, "node")};
+                    static_cast<float>(ks), static_cast<float>(kd), wire_id(v, "node")};
   }
   msg.node_count = static_cast<std::uint8_t>(n);
   std::size_t s = 0;

@@ -90,6 +90,8 @@ bool PatchManager::download(std::size_t object, mesh::Index face, DownloadKind k
   } else spec.features = static_cast<std::uint16_t>(spec.features & ~hp::feature_bits::kCutting);
   if (req_.friction && mat.friction > 0) spec.friction = mat.friction;
   else spec.features = static_cast<std::uint16_t>(spec.features & ~hp::feature_bits::kFriction);
+  spec.connector_ks = physics_.connector_load(object).ks;
+  spec.connector_kd = physics_.connector_load(object).kd;
   BuiltPatch bp;
   try {
     search_.region(object, face, region_);

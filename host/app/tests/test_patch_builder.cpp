@@ -31,7 +31,7 @@ TEST(PatchBuilder, InteriorFacePatchHasLevelOneNodesRingAndHomeSprings) {
     if (interior) face = f;
   }
   ASSERT_NE(face, mesh::kNone);
-  const auto p = b.build(m, face, {7, protocol::feature_bits::kPushFace, 0, 0});
+  const auto p = b.build(m, face, PatchSpec{.patch_id = 7, .features = protocol::feature_bits::kPushFace});
   const auto& msg = p.msg;
   EXPECT_EQ(msg.patch_id, 7);
   ASSERT_GE(p.board_nodes.size(), 6u);
@@ -84,7 +84,7 @@ TEST(PatchBuilder, PerNodeHomeSpringsFollowTheMeshNotOneGlobalValue) {
   m.home_kd[fn[0]] = 3.5;
   m.home_ks[fn[1]] = 0.0;
   m.home_kd[fn[1]] = 0.0;
-  const auto p = b.build(m, face, {2, protocol::feature_bits::kPushFace, 0, 0});
+  const auto p = b.build(m, face, PatchSpec{.patch_id = 2, .features = protocol::feature_bits::kPushFace});
   bool seen_stiff = false, seen_zero = false;
   for (std::size_t k = 0; k < p.msg.node_count; ++k) {
     const mesh::Index v = p.board_nodes[k];
@@ -101,8 +101,8 @@ TEST(PatchBuilder, BoundaryFaceAndRepeatedBuildsAreConsistent) {
   const mesh::Mesh& m = disc();
   app::PatchBuilder b;
   const auto last = static_cast<mesh::Index>(m.face_count() - 1);
-  const auto a = b.build(m, last, {1, 0, 0, 0});
-  const auto a2 = b.build(m, last, {1, 0, 0, 0});
+  const auto a = b.build(m, last, PatchSpec{.patch_id = 1});
+  const auto a2 = b.build(m, last, PatchSpec{.patch_id = 1});
   EXPECT_EQ(a.board_nodes, a2.board_nodes);
   EXPECT_EQ(a.ring_nodes, a2.ring_nodes);
   EXPECT_TRUE(a.msg == a2.msg);

@@ -1,5 +1,6 @@
 #include "hapticsim/physics/mesh_adapter.hpp"
 
+#include <algorithm>
 #include <string>
 
 namespace hapticsim::physics {
@@ -42,18 +43,56 @@ SpringSystem from_mesh(const mesh::Mesh& m, ForceLaw law, double power, std::spa
   return s;
 }
 
-SpringSystem scene_spring_system(const mesh::Scene& scene) {
-  if (scene.objects.empty()) throw PhysicsError(scene.file + ": the scene has no objects");
-  std::vector<std::size_t> offset(scene.objects.size() + 1, 0);
-  for (std::size_t o = 0; o < scene.objects.size(); ++o) offset[o + 1] = offset[o] + scene.objects[o].mesh.node_count();
-  std::vector<ExtraSpring> links;
-  links.reserve(scene.connector_springs.size());
+std::vector<std::vector<std::size_t>> scene_bodies(const mesh::Scene& scene) {
+  const std::size_t n = scene.objects.size();
+  std::vector<std::size_t> root(n);
+  for (std::size_t o = 0; o < n; ++o) root[o] = o;
+  auto find = [&](std::size_t o) {
+    while (root[o] != o) o = root[o] = root[root[o]];
+    return o;
+  };
   for (const mesh::ConnectorSpring& c : scene.connector_springs) {
+    if (c.object_a >= n || c.object_b >= n) continue;  // body_spring_system reports it
+    const std::size_t a = find(c.object_a), b = find(c.object_b);
+    if (a != b) root[std::max(a, b)] = std::min(a, b);
+  }
+  std::vector<std::vector<std::size_t>> bodies;
+  std::vector<std::size_t> body_of_root(n, n);
+  for (std::size_t o = 0; o < n; ++o) {
+    const std::size_t r = find(o);
+    if (body_of_root[r] == n) {
+      body_of_root[r] = bodies.size();
+      bodies.emplace_back();
+    }
+    bodies[body_of_root[r]].push_back(o);
+  }
+  return bodies;
+}
+
+SpringSystem body_spring_system(const mesh::Scene& scene, std::span<const std::size_t> objects) {
+  if (objects.empty()) throw PhysicsError(scene.file + ": a body with no objects");
+  constexpr std::size_t kOut = static_cast<std::size_t>(-1);
+  std::vector<std::size_t> offset(scene.objects.size(), kOut);
+  std::size_t nodes = 0;
+  for (const std::size_t o : objects) {
+    if (o >= scene.objects.size()) throw PhysicsError(scene.file + ": object " + std::to_string(o) + " does not exist");
+    offset[o] = nodes;
+    nodes += scene.objects[o].mesh.node_count();
+  }
+  std::vector<ExtraSpring> links;
+  for (std::size_t k = 0; k < scene.connector_springs.size(); ++k) {
+    const mesh::ConnectorSpring& c = scene.connector_springs[k];
+    if (c.object_a >= offset.size() || c.object_b >= offset.size() || offset[c.object_a] == kOut || offset[c.object_b] == kOut) continue;
+    if (c.node_a >= scene.objects[c.object_a].mesh.node_count() || c.node_b >= scene.objects[c.object_b].mesh.node_count()) {
+      throw PhysicsError(scene.file + ": connector spring " + std::to_string(k) + " joins node " + std::to_string(c.node_a) +
+                         " of '" + scene.objects[c.object_a].name + "' and node " + std::to_string(c.node_b) + " of '" +
+                         scene.objects[c.object_b].name + "': expected nodes the meshes have");
+    }
     links.push_back({static_cast<std::uint32_t>(offset[c.object_a] + c.node_a), static_cast<std::uint32_t>(offset[c.object_b] + c.node_b),
                      c.ks, c.kd, c.rest_length});
   }
   SpringSystem all;
-  for (std::size_t o = 0; o < scene.objects.size(); ++o) {
+  for (const std::size_t o : objects) {
     const SpringSystem s = from_mesh(scene.objects[o].mesh, ForceLaw::kHooke, 2.0, {}, scene.file + ": object " + scene.objects[o].name);
     const auto base = static_cast<std::uint32_t>(offset[o]);
     all.position.insert(all.position.end(), s.position.begin(), s.position.end());
@@ -77,6 +116,13 @@ SpringSystem scene_spring_system(const mesh::Scene& scene) {
   validate(all, scene.file);
   build_adjacency(all);
   return all;
+}
+
+SpringSystem scene_spring_system(const mesh::Scene& scene) {
+  if (scene.objects.empty()) throw PhysicsError(scene.file + ": the scene has no objects");
+  std::vector<std::size_t> all(scene.objects.size());
+  for (std::size_t o = 0; o < all.size(); ++o) all[o] = o;
+  return body_spring_system(scene, all);
 }
 
 PropagationConfig scene_propagation_config(const mesh::Scene& scene) {

@@ -1,6 +1,6 @@
 // The force error of a run: every board force report against a full-mesh reference at the same board tick.
 //
-// The reference is a second copy of each object's physics in which only the nodes the board's technique holds
+// The reference is a second copy of the scene's physics (each body: the objects that connectors join) in which only the nodes the board's technique holds
 // are held, at their streamed positions; every other node (the board's level-one nodes and ring included) is
 // free and relaxes under method 300, converged further than the host's own propagation (0.1 nm per step). The
 // held nodes and the combination of their forces are the core's block 610 and 650 (core/contact_technique.hpp,
@@ -67,7 +67,7 @@ class ForceErrorMeter {
   Requirements req_;
   RunStats& st_;
   physics::PropagationConfig config_;
-  std::vector<std::unique_ptr<ObjectPhysics>> ref_;
+  std::unique_ptr<MeshPhysics> ref_;
   std::ofstream log_;
   const char* event_ = "";
 

@@ -1,8 +1,10 @@
 // The whole mesh's physics in the running host: one spring system and one method-300 propagator (Fig. 6,
-// [0050]-[0066]) per scene object, built from the object's mesh as it is (positions, velocities, homes, per-edge
-// and per-node constants) at start and again after every topology change, so a cut's new nodes and springs take
-// part. The physics positions are the state; the scene's meshes are synced from them only where a mesh is read
-// (patch building, cutting).
+// [0050]-[0066]) per body, a body being the scene objects that mesh-connecting springs join ([0130]: a
+// layered organ's outer and inner surface propagate as one system) or one object alone. Built from the meshes
+// as they are (positions, velocities, homes, per-edge and per-node constants) at start and again after every
+// topology change, so a cut's new nodes and springs take part. The physics positions are the state; the
+// scene's meshes are synced from them only where a mesh is read (patch building, cutting). Callers speak of
+// objects and object node indices; the body offset is applied here.
 #pragma once
 #include <cstdint>
 #include <memory>
@@ -17,8 +19,10 @@
 
 namespace hapticsim::app {
 
-// One object's spring system and its propagator (which keeps a reference to the system: never moved).
-struct ObjectPhysics {
+// One body's spring system and its propagator (which keeps a reference to the system: never moved).
+struct BodyPhysics {
+  std::vector<std::size_t> objects;  // scene objects in the body; objects[k]'s nodes start at offset[k]
+  std::vector<std::size_t> offset;
   physics::SpringSystem sys;
   std::unique_ptr<physics::Propagator> prop;
 };
@@ -33,30 +37,47 @@ struct ObjectPhysics {
 [[nodiscard]] physics::StabilityDecision apply_scene_stability(const mesh::Scene& scene,
                                                                const physics::PropagationConfig& config);
 
-// Throws SessionError naming the scene file, the object and the problem.
-[[nodiscard]] std::unique_ptr<ObjectPhysics> make_object_physics(const mesh::Scene& scene, std::size_t object,
-                                                                 const physics::PropagationConfig& config);
+// Throws SessionError naming the scene file, the objects and the problem.
+[[nodiscard]] std::unique_ptr<BodyPhysics> make_body_physics(const mesh::Scene& scene, std::span<const std::size_t> objects,
+                                                             const physics::PropagationConfig& config);
+
+// What a mesh node's connectors add where the board sees no far end, per node (N/m, N s/m), for the patch
+// to fold into the node's home spring: each connector k_c in series with the far node's home spring k_h,
+// k_c k_h / (k_c + k_h) (damping scaled alike).
+struct ConnectorLoad {
+  std::vector<double> ks;
+  std::vector<double> kd;
+};
 
 class MeshPhysics {
  public:
   // The host's own propagation stops at 0.1 um per step ([0060]): the wavefront then stays near the tool.
   static constexpr double kMinDisplacement = 1e-7;
 
-  // Applies the scene's stability policy (apply_scene_stability) before building the objects' physics:
-  // every object runs the decided integrator and substeps. Throws SessionError when it refuses.
+  // Applies the scene's stability policy (apply_scene_stability) before building the bodies' physics:
+  // every body runs the decided integrator and substeps. Throws SessionError when it refuses.
   explicit MeshPhysics(mesh::Scene& scene);
+  // The bodies under `config` as given (a second copy, such as the force reference).
+  MeshPhysics(mesh::Scene& scene, const physics::PropagationConfig& config);
   [[nodiscard]] const physics::PropagationConfig& config() const { return config_; }
 
-  [[nodiscard]] std::size_t object_count() const { return objects_.size(); }
-  [[nodiscard]] ObjectPhysics& object(std::size_t o) { return *objects_[o]; }
-  [[nodiscard]] std::span<const mesh::Vec3d> positions(std::size_t o) const { return objects_[o]->sys.position; }
+  [[nodiscard]] std::size_t object_count() const { return body_of_.size(); }
+  [[nodiscard]] std::size_t body_count() const { return bodies_.size(); }
+  // The body object o belongs to, and where o's nodes start in it.
+  [[nodiscard]] BodyPhysics& body(std::size_t o) { return *bodies_[body_of_[o]]; }
+  [[nodiscard]] std::uint32_t offset(std::size_t o) const { return offset_[o]; }
+  // The objects of o's body (o among them): a rebuild of o moves all their position views.
+  [[nodiscard]] std::span<const std::size_t> body_objects(std::size_t o) const { return bodies_[body_of_[o]]->objects; }
+  [[nodiscard]] std::span<const mesh::Vec3d> positions(std::size_t o) const;
+  [[nodiscard]] const ConnectorLoad& connector_load(std::size_t o) const { return load_[o]; }
 
-  // Block 310 then one host step of loop 301: `nodes` are the originally displaced nodes X at `at`.
+  // Block 310 then one host step of loop 301: `nodes` (of object o) are the originally displaced nodes X at `at`.
   void propagate(std::size_t o, std::span<const std::uint32_t> nodes, std::span<const mesh::Vec3d> at);
-  // Frees the held set of object o: it relaxes home on the following steps ([0106]).
+  // Frees the held set of o's body: it relaxes home on the following steps ([0106]).
   void release(std::size_t o);
-  // Object o's mesh changed topology: its physics again from the mesh, `displaced` activated (the cut's new
-  // nodes move first, [0115]).
+  // Object o's mesh changed topology: its body's physics again from the meshes as they are (sync_mesh the
+  // body's other objects first to keep their state), `displaced` (of o) activated (the cut's new nodes
+  // move first, [0115]).
   void rebuild(std::size_t o, std::span<const std::uint32_t> displaced);
   // The physics positions and velocities into object o's mesh.
   void sync_mesh(std::size_t o);
@@ -64,9 +85,17 @@ class MeshPhysics {
   [[nodiscard]] bool stale(std::size_t o) const;
 
  private:
+  void build(std::size_t body, std::vector<std::size_t> objects);
+  void to_body(std::size_t o, std::span<const std::uint32_t> nodes);
+
   mesh::Scene& scene_;
   physics::PropagationConfig config_;
-  std::vector<std::unique_ptr<ObjectPhysics>> objects_;
+  std::vector<std::unique_ptr<BodyPhysics>> bodies_;
+  std::vector<std::size_t> body_of_;
+  std::vector<std::uint32_t> offset_;
+  std::vector<std::size_t> count_;  // object o's node count when its body was built
+  std::vector<ConnectorLoad> load_;
+  std::vector<std::uint32_t> scratch_;
 };
 
 }  // namespace hapticsim::app

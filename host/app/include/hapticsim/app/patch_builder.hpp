@@ -5,6 +5,7 @@
 // the contact face so they fit the protocol's +-0.327 m fixed point.
 #pragma once
 #include <cstdint>
+#include <span>
 #include <stdexcept>
 #include <vector>
 
@@ -26,6 +27,12 @@ struct PatchSpec {
   double friction = 0;             // with friction
   double cut_hysteresis = 0;       // with cutting: [0117], 0..0.99 (sent in 1 % steps)
   double cut_give = 0;             // with cutting: [0112], 0..1 (sent in 1 % steps)
+  // Mesh-connecting springs ([0130]) as the node's extra home stiffness per mesh node (N/m, N s/m; empty:
+  // none; MeshPhysics::connector_load). The patch has no far end for them (it lies in another object), so
+  // they are folded into the node's home spring: isotropic where a connector resists along its line only.
+  // The force reference, which simulates the connectors, measures what that costs.
+  std::span<const double> connector_ks{};
+  std::span<const double> connector_kd{};
 };
 
 // The patch and how its entries map back to the mesh.

@@ -4,7 +4,9 @@
 // springs ([0130], e.g. the links of a layered organ). Built only when host/mesh is part of the build.
 #pragma once
 
+#include <cstddef>
 #include <span>
+#include <vector>
 #include <string_view>
 
 #include "hapticsim/mesh/mesh.hpp"
@@ -19,10 +21,19 @@ namespace hapticsim::physics {
 SpringSystem from_mesh(const mesh::Mesh& m, ForceLaw law = ForceLaw::kHooke, double power = 2.0,
                        std::span<const ExtraSpring> extra = {}, std::string_view source = "mesh");
 
-// The whole scene as one system, for its stability: every object's nodes in scene order (object o's
-// node i at the sum of the earlier objects' node counts plus i) and the mesh-connecting springs as
-// extra springs. Connectors only add stiffness, so its bound also holds for each object alone.
-// O(total nodes + edges + connectors).
+// The objects that mesh-connecting springs join into one body ([0130]: a layered organ's two surfaces),
+// each body's objects in ascending scene order; an object without connectors is a body of its own.
+// Every object is in exactly one body. O(objects + connectors).
+std::vector<std::vector<std::size_t>> scene_bodies(const mesh::Scene& scene);
+
+// The given objects as one system: objects[k]'s node i at the sum of the node counts of objects[0..k)
+// plus i, and every mesh-connecting spring whose two ends are among them as an extra spring. Throws
+// PhysicsError naming the scene file when a connector names a node the object's mesh no longer has.
+// O(the objects' nodes + edges + connectors).
+SpringSystem body_spring_system(const mesh::Scene& scene, std::span<const std::size_t> objects);
+
+// The whole scene as one system (body_spring_system of every object in scene order), for its stability.
+// Connectors only add stiffness, so its bound also holds for each body and object alone.
 SpringSystem scene_spring_system(const mesh::Scene& scene);
 
 // The scene's solver settings (dt, substeps, integrator) as a propagation configuration, and its policy.
