@@ -496,11 +496,15 @@ def check_text(text: str, file: str, base: Path) -> SceneSummary:
             sc.fail(key, f'value "{f}" is listed twice; expected each feature once')
         ctx.features.append(f)
 
-    so = root.sub("solver", ("dt", "integrator", "substeps", "policy"), "a [solver] table with dt")
+    so = root.sub("solver", ("dt", "integrator", "substeps", "policy", "min_displacement", "min_force", "max_level"),
+                  "a [solver] table with dt")
     so.number("dt", 0, True, 1.0, False, "a time step 0 < dt <= 1 s")
     so.string_or("integrator", "symplectic_euler", INTEGRATORS, "an integrator")
     so.integer_or("substeps", 1, 1, 1000, "substeps 1..1000")
     so.string_or("policy", "substep", POLICIES, "a stability policy")
+    so.number_or("min_displacement", 1e-7, 0, False, 1.0, False, "a displacement threshold 0 <= d <= 1 m")
+    so.number_or("min_force", -1.0, 0, False, 1e6, False, "a force threshold 0 <= F <= 1e6 N")
+    so.integer_or("max_level", 0, 1, 1000000, "a level cap 1..1000000")
 
     objects = _table_array(root, "object")
     if not objects:

@@ -287,3 +287,32 @@ def test_layered_organ_inner_layer_is_felt_through_the_outer_one(tmp_path: Path,
         board[ks] = b
     print(f"{device}: board |F| p50 by connector_ks: {board}")
     assert board[60.0] > 1.3 * board[0.01], board
+
+
+def test_solver_level_cap_and_thresholds_bound_the_propagation(vbus: VbusServer, tmp_path: Path) -> None:
+    """[0060]-[0061]: [solver] max_level keeps every moving node within that level of the board's nodes, and a
+    coarser min_displacement stops the wavefront sooner; the log says which rule runs."""
+    text = (SCENES / "grid.toml").read_text()
+    assert "[solver]\n" in text
+    point = contact_point(SCENES / "grid.toml")
+    runs: dict[str, dict[str, float]] = {}
+    for name, extra in (("default", ""), ("cap", "max_level = 2\n"), ("coarse", "min_displacement = 2e-6\n")):
+        scene = tmp_path / f"grid_{name}.toml"
+        scene.write_text(text.replace("[solver]\n", "[solver]\n" + extra))
+        summary = tmp_path / f"summary_{name}.json"
+        host = start_host(vbus, scene, 60, summary)
+        emu = start_emulator(vbus, "press", point, 2.0)
+        erc, _, eerr = finish(emu)
+        rc, _, err = interrupt(host)
+        assert rc == 0 and erc == 0, err + eerr
+        if name == "cap":
+            assert "up to level 2" in err, err
+        else:
+            assert "no level cap" in err, err
+        runs[name] = json.loads(summary.read_text())
+        assert runs[name]["propagation_steps"] > 50, runs[name]
+    print({k: (v["propagation_peak_nodes"], v["propagation_peak_level"]) for k, v in runs.items()})
+    assert runs["default"]["propagation_peak_level"] > 2
+    assert 1 <= runs["cap"]["propagation_peak_level"] <= 2
+    assert runs["cap"]["propagation_peak_nodes"] < runs["default"]["propagation_peak_nodes"]
+    assert 0 < runs["coarse"]["propagation_peak_nodes"] < runs["default"]["propagation_peak_nodes"]

@@ -27,7 +27,11 @@ double magnitude(const std::array<double, 3>& f) { return std::sqrt(f[0] * f[0] 
 ForceErrorMeter::ForceErrorMeter(mesh::Scene& scene, const Requirements& req, const physics::PropagationConfig& physics,
                                  const std::string& force_log, RunStats& st)
     : scene_(scene), req_(req), st_(st), config_(physics) {
+  // Converged further than the host's propagation, over the whole mesh: the scene's force threshold and
+  // level cap are choices of the host's propagation that the reference measures, not shares.
   config_.groups[0].min_displacement = kMinDisplacement;
+  config_.groups[0].min_force = -1.0;
+  config_.groups[0].max_level = physics::kNoLevelCap;
   if (req_.contact) ref_ = std::make_unique<MeshPhysics>(scene_, config_);
   if (!force_log.empty()) {
     log_.open(force_log);

@@ -132,6 +132,8 @@ struct HostSession::Impl final : BoardListener {
     physics.propagate(patches.object(), patches.displaced_ids(), patches.displaced());
     st.prop_time_s += SessionClock::seconds_since(p0);
     ++st.propagation_steps;
+    st.propagation_peak_nodes = physics.peak_active_nodes();
+    st.propagation_peak_level = physics.peak_level();
     if (patches.maybe_send_ring(t) && last_state_frame_ns > 0) {
       st.latency_ms.add(static_cast<double>(ht::wall_clock_ns() - last_state_frame_ns) * 1e-6);
     }
@@ -262,7 +264,16 @@ struct HostSession::Impl final : BoardListener {
 HostSession::HostSession(mesh::Scene scene, Options options, transport::Transport& bus, dds::StatePublisher* dds)
     : impl_(std::make_unique<Impl>(std::move(scene), std::move(options), bus, dds)) {
   auto& im = *impl_;
-  std::string e = "propagation (method 300, " + std::string(mesh::to_string(im.scene.solver.integrator)) + ")";
+  const auto& sv = im.scene.solver;
+  char num[32];
+  std::snprintf(num, sizeof num, "%g", sv.min_displacement);
+  std::string rule = std::string(", continue while a step moves > ") + num + " m";
+  if (sv.min_force >= 0) {
+    std::snprintf(num, sizeof num, "%g", sv.min_force);
+    rule += std::string(" or the net force > ") + num + " N";
+  }
+  rule += sv.max_level > 0 ? ", up to level " + std::to_string(sv.max_level) : std::string(", no level cap");
+  std::string e = "propagation (method 300, " + std::string(mesh::to_string(im.scene.solver.integrator)) + rule + ")";
   if (im.req.contact && !im.scene.tools.empty()) {
     e += ", contact search + patches for tool '" + im.scene.tools[im.req.tool].name + "' (" +
          im.scene.tools[im.req.tool].technique + ")";

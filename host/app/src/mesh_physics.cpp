@@ -9,15 +9,6 @@
 
 namespace hapticsim::app {
 
-physics::PropagationConfig propagation_config(const mesh::Scene& scene, double min_displacement) {
-  physics::PropagationConfig pc;
-  pc.integrator = static_cast<physics::Integrator>(static_cast<int>(scene.solver.integrator));
-  pc.dt = scene.solver.dt;
-  pc.substeps = static_cast<int>(scene.solver.substeps);
-  pc.groups[0].min_displacement = min_displacement;
-  return pc;
-}
-
 std::unique_ptr<BodyPhysics> make_body_physics(const mesh::Scene& scene, std::span<const std::size_t> objects,
                                                const physics::PropagationConfig& config) {
   auto bp = std::make_unique<BodyPhysics>();
@@ -53,7 +44,7 @@ physics::StabilityDecision apply_scene_stability(const mesh::Scene& scene, const
 }
 
 MeshPhysics::MeshPhysics(mesh::Scene& scene)
-    : MeshPhysics(scene, apply_scene_stability(scene, propagation_config(scene, kMinDisplacement)).config) {}
+    : MeshPhysics(scene, apply_scene_stability(scene, physics::scene_propagation_config(scene)).config) {}
 
 MeshPhysics::MeshPhysics(mesh::Scene& scene, const physics::PropagationConfig& config) : scene_(scene), config_(config) {
   const std::size_t n = scene_.objects.size();
@@ -112,6 +103,13 @@ void MeshPhysics::propagate(std::size_t o, std::span<const std::uint32_t> nodes,
     bp.prop->displace(scratch_, at);
   }
   (void)bp.prop->step();
+  const auto active = bp.prop->active_nodes();
+  if (active.size() < peak_active_) return;
+  peak_active_ = active.size();
+  for (const std::uint32_t n : active) {
+    const std::uint32_t l = bp.prop->level(n);
+    if (l != physics::kNoLevelCap) peak_level_ = std::max(peak_level_, l);  // a node relaxing with no level
+  }
 }
 
 void MeshPhysics::release(std::size_t o) { body(o).prop->release(); }

@@ -33,7 +33,8 @@ std::string summary_text(const RunStats& s) {
   std::snprintf(b, sizeof b,
                 "run: %.1f s, device: %s\n"
                 "enabled: %s\n"
-                "rates: board loop %.0f Hz (tool-sample ticks), state stream %.0f Hz, host propagation %.0f steps/s (%.1f us/step)\n"
+                "rates: board loop %.0f Hz (tool-sample ticks), state stream %.0f Hz, host propagation %.0f steps/s (%.1f us/step, "
+                "at most %zu nodes moving, to level %u)\n"
                 "latency tool sample -> ring update: p50 %.2f ms, p99 %.2f ms (%zu samples)\n"
                 "bus load: %.1f %% (modelled CAN %s frame time of %llu rx + %llu tx frames)\n"
                 "force error |F_board - F_ref|: p50 %.4f N, p99 %.4f N; normal component p50 %.4f N, p99 %.4f N "
@@ -49,7 +50,7 @@ std::string summary_text(const RunStats& s) {
                 "link: %llu re-identifications, %llu unsolicited replies, %llu downloads deferred by the rate limit%s%s\n",
                 s.wall_s, s.identity.c_str(), s.enabled.c_str(), loop, stream, static_cast<double>(s.propagation_steps) / w,
                 s.propagation_steps ? s.prop_time_s / static_cast<double>(s.propagation_steps) * 1e6 : 0.0,
-                s.latency_ms.percentile(50), s.latency_ms.percentile(99), s.latency_ms.size(), 100.0 * s.bus_time_s / w, "FD/classic",
+                s.propagation_peak_nodes, static_cast<unsigned>(s.propagation_peak_level), s.latency_ms.percentile(50), s.latency_ms.percentile(99), s.latency_ms.size(), 100.0 * s.bus_time_s / w, "FD/classic",
                 static_cast<unsigned long long>(s.frames_rx), static_cast<unsigned long long>(s.frames_tx),
                 s.force_err_n.percentile(50), s.force_err_n.percentile(99), s.force_normal_err_n.percentile(50),
                 s.force_normal_err_n.percentile(99), s.force_ref_n.percentile(50), s.force_board_n.percentile(50),
@@ -101,7 +102,8 @@ std::string summary_json(const RunStats& s) {
     << ", \"downloads\": " << s.downloads << ", \"handoffs\": " << s.handoffs
     << ", \"handoff_step_max_n\": " << s.handoff_step_n.max() << ", \"tool_states\": " << s.tool_states
     << ", \"patch_updates\": " << s.patch_updates << ", \"ring_updates\": " << s.ring_updates
-    << ", \"propagation_steps\": " << s.propagation_steps << ", \"cut_events\": " << s.cut_events
+    << ", \"propagation_steps\": " << s.propagation_steps << ", \"propagation_peak_nodes\": " << s.propagation_peak_nodes
+    << ", \"propagation_peak_level\": " << s.propagation_peak_level << ", \"cut_events\": " << s.cut_events
     << ", \"contact_events\": " << s.contact_events << ", \"faults\": " << s.faults << ", \"handshakes\": " << s.handshakes
     << ", \"reconnects\": " << s.reconnects << ", \"decode_errors\": " << s.decode_errors
     << ", \"frames_rx\": " << s.frames_rx << ", \"frames_tx\": " << s.frames_tx

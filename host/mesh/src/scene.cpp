@@ -432,7 +432,7 @@ Scene parse_table(const toml::table& root_table, const std::string& file, const 
   // [solver]
   {
     const toml::node& n = root.req("solver", "a [solver] table with dt");
-    const TableReader r(c, as_table(root, "solver", n), "solver", line_of(n), {"dt", "integrator", "substeps", "policy"});
+    const TableReader r(c, as_table(root, "solver", n), "solver", line_of(n), {"dt", "integrator", "substeps", "policy", "min_displacement", "min_force", "max_level"});
     sc.solver.dt = r.number("dt", 0, true, 1.0, false, "a time step 0 < dt <= 1 s");
     const std::string integ = r.string_or("integrator", "symplectic_euler", {"eq3", "symplectic_euler", "velocity_verlet", "implicit_euler"}, "an integrator");
     sc.solver.integrator = integ == "eq3"               ? Integrator::kPatentEq3
@@ -444,6 +444,9 @@ Scene parse_table(const toml::table& root_table, const std::string& file, const 
     sc.solver.policy = pol == "refuse" ? StabilityPolicy::kRefuse
                        : pol == "switch_integrator" ? StabilityPolicy::kSwitchIntegrator
                                                     : StabilityPolicy::kSubstep;
+    sc.solver.min_displacement = r.number_or("min_displacement", 1e-7, 0, false, 1.0, false, "a displacement threshold 0 <= d <= 1 m");
+    sc.solver.min_force = r.number_or("min_force", -1.0, 0, false, 1e6, false, "a force threshold 0 <= F <= 1e6 N");
+    sc.solver.max_level = static_cast<unsigned>(r.integer_or("max_level", 0, 1, 1000000, "a level cap 1..1000000"));
   }
 
   // [[object]]

@@ -130,6 +130,9 @@ PropagationConfig scene_propagation_config(const mesh::Scene& scene) {
   pc.integrator = static_cast<Integrator>(static_cast<int>(scene.solver.integrator));
   pc.dt = scene.solver.dt;
   pc.substeps = static_cast<int>(scene.solver.substeps);
+  pc.groups[0].min_displacement = scene.solver.min_displacement;
+  pc.groups[0].min_force = scene.solver.min_force;
+  pc.groups[0].max_level = scene.solver.max_level == 0 ? kNoLevelCap : scene.solver.max_level;
   return pc;
 }
 

@@ -27,10 +27,6 @@ struct BodyPhysics {
   std::unique_ptr<physics::Propagator> prop;
 };
 
-// The scene's solver settings as a propagation configuration; nodes whose step moves less than
-// `min_displacement` (m) stop ([0060]).
-[[nodiscard]] physics::PropagationConfig propagation_config(const mesh::Scene& scene, double min_displacement);
-
 // The scene's solver.policy applied to `config` against the engine's explicit step bound on the whole
 // scene (the decision hapticsim-scene-info prints), logged as one line "hapticsim: stability: ..." on
 // stderr. Throws SessionError when the policy refuses the scene.
@@ -51,11 +47,9 @@ struct ConnectorLoad {
 
 class MeshPhysics {
  public:
-  // The host's own propagation stops at 0.1 um per step ([0060]): the wavefront then stays near the tool.
-  static constexpr double kMinDisplacement = 1e-7;
-
-  // Applies the scene's stability policy (apply_scene_stability) before building the bodies' physics:
-  // every body runs the decided integrator and substeps. Throws SessionError when it refuses.
+  // The scene's solver settings (physics::scene_propagation_config: block 360's thresholds and level cap
+  // from [solver]) with the scene's stability policy applied (apply_scene_stability) before building the
+  // bodies' physics: every body runs the decided integrator and substeps. Throws SessionError when it refuses.
   explicit MeshPhysics(mesh::Scene& scene);
   // The bodies under `config` as given (a second copy, such as the force reference).
   MeshPhysics(mesh::Scene& scene, const physics::PropagationConfig& config);
@@ -70,6 +64,10 @@ class MeshPhysics {
   [[nodiscard]] std::span<const std::size_t> body_objects(std::size_t o) const { return bodies_[body_of_[o]]->objects; }
   [[nodiscard]] std::span<const mesh::Vec3d> positions(std::size_t o) const;
   [[nodiscard]] const ConnectorLoad& connector_load(std::size_t o) const { return load_[o]; }
+  // How far propagation reached ([0060]): the most nodes moving after one step, and the deepest
+  // level of connectedness to the displaced set among them, over the run.
+  [[nodiscard]] std::size_t peak_active_nodes() const { return peak_active_; }
+  [[nodiscard]] std::uint32_t peak_level() const { return peak_level_; }
 
   // Block 310 then one host step of loop 301: `nodes` (of object o) are the originally displaced nodes X at `at`.
   void propagate(std::size_t o, std::span<const std::uint32_t> nodes, std::span<const mesh::Vec3d> at);
@@ -96,6 +94,8 @@ class MeshPhysics {
   std::vector<std::size_t> count_;  // object o's node count when its body was built
   std::vector<ConnectorLoad> load_;
   std::vector<std::uint32_t> scratch_;
+  std::size_t peak_active_ = 0;
+  std::uint32_t peak_level_ = 0;
 };
 
 }  // namespace hapticsim::app

@@ -52,6 +52,8 @@ struct RunStats {
   double first_tick_wall = 0, last_tick_wall = 0;
   double patch_first_wall = 0, patch_last_wall = 0;
   double prop_time_s = 0;               // time spent in propagation
+  std::size_t propagation_peak_nodes = 0;   // the most nodes moving after one host step
+  std::uint32_t propagation_peak_level = 0;  // the deepest level of connectedness among them
   Samples latency_ms;                   // tool sample (bus time of the patch-state frame) -> ring update sent
   // Force error (host_session.cpp reference_step): the board's force report against the full-mesh
   // reference at the same board tick, same technique, held nodes and weights, workspace frame, N.

@@ -29,6 +29,12 @@ struct SolverSettings {
   Integrator integrator = Integrator::kSymplecticEuler;
   unsigned substeps = 1;
   StabilityPolicy policy = StabilityPolicy::kSubstep;
+  // Block 360's continue rule ([0060]-[0061]): a node keeps moving while its step exceeds min_displacement
+  // (m) or its net force exceeds min_force (N, negative: not used), and never beyond level max_level of
+  // connectedness to the displaced set (0: no cap).
+  double min_displacement = 1e-7;
+  double min_force = -1.0;
+  unsigned max_level = 0;
 };
 
 struct ToolSpec {

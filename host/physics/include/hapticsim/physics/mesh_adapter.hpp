@@ -36,7 +36,8 @@ SpringSystem body_spring_system(const mesh::Scene& scene, std::span<const std::s
 // Connectors only add stiffness, so its bound also holds for each body and object alone.
 SpringSystem scene_spring_system(const mesh::Scene& scene);
 
-// The scene's solver settings (dt, substeps, integrator) as a propagation configuration, and its policy.
+// The scene's solver settings (dt, substeps, integrator, block 360's thresholds and level cap) as a
+// propagation configuration, and its policy.
 PropagationConfig scene_propagation_config(const mesh::Scene& scene);
 StabilityPolicy scene_stability_policy(const mesh::Scene& scene);
 
