@@ -22,6 +22,7 @@
 
 #include <cstdint>
 
+#include "core/closest_point.hpp"
 #include "core/contact_technique.hpp"
 #include "core/face_tracking.hpp"
 #include "core/features.hpp"
@@ -173,9 +174,14 @@ class BoardTick {
       const Vec3<T> n = unit_face_normal(p.home[fn[0]], p.home[fn[1]], p.home[fn[2]]);
       if (dot(n, p.home[fn[0]] - in_.tool_point) > T(0)) {
         // Under the surface beyond every face the patch holds: keep rendering on the last face, tell the host once.
+        // The technique pulls its nodes to the tool point: beyond the face that would drag them sideways by
+        // the tool's distance from it (a fast slide saturates the actuators), so the point rendered is the
+        // tool's depth under the face's nearest point (home), where the tool crossed its border.
         if (!leaving_) events |= kTickLeavingPatch;
         leaving_ = true;
-        for (int k = 0; k < 3; ++k) in_.bary[k] = T(1) / T(3);
+        closest_point_weights(in_.tool_point, p.home[fn[0]], p.home[fn[1]], p.home[fn[2]], in_.bary);
+        const Vec3<T> q = p.home[fn[0]] * in_.bary[0] + p.home[fn[1]] * in_.bary[1] + p.home[fn[2]] * in_.bary[2];
+        in_.tool_point = q + n * dot(in_.tool_point - q, n);
       } else {
         end_contact();
         return emit(TickResult<T>{{}, T(0), kTickContactLost, false, false, -1, 0, 0, {}});

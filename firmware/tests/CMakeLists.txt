@@ -12,13 +12,14 @@ add_executable(firmware_core_tests
   test_lean_step.cpp
   test_method600_lean.cpp
   test_mat3.cpp
+  test_closest_point.cpp
 )
 target_link_libraries(firmware_core_tests PRIVATE hapticsim_core hapticsim_warnings GTest::gtest_main)
 # test_line_triangle.cpp and test_patch_store.cpp both have a file-local grid(): different groups.
 hapticsim_test_build(firmware_core_tests
   GROUP test_contact_technique.cpp test_patch.cpp test_spring_force.cpp test_motion_box.cpp
   GROUP test_lean_step.cpp test_patch_store.cpp test_relaxation.cpp test_method600_lean.cpp
-  GROUP test_face_tracking.cpp test_haptic_force.cpp test_line_triangle.cpp test_mat3.cpp)
+  GROUP test_face_tracking.cpp test_haptic_force.cpp test_line_triangle.cpp test_mat3.cpp test_closest_point.cpp)
 gtest_discover_tests(firmware_core_tests DISCOVERY_TIMEOUT 60)
 
 # Every core header must compile for the Cortex-M4F with the firmware flags (no exceptions, no RTTI,

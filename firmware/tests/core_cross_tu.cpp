@@ -1,6 +1,7 @@
 // Compiled for the Cortex-M4F by the firmware_core_cross_compile test: includes every core header
 // and instantiates the float code paths the board uses, with the board's default capacities.
 #include "core/board_tick.hpp"
+#include "core/closest_point.hpp"
 #include "core/contact_technique.hpp"
 #include "core/face_tracking.hpp"
 #include "core/features.hpp"

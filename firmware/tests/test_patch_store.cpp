@@ -251,6 +251,31 @@ TEST(BoardTick, LeavingThePatchKeepsRenderingAndIsReportedOnce) {
   EXPECT_EQ(again, 1);
 }
 
+// Beyond every face the technique renders at the tool's depth under the last face's nearest point: a slide
+// 15 mm past the patch edge keeps the force it had at the edge instead of dragging the face after the tool.
+TEST(BoardTick, LeavingThePatchDoesNotDragTheFaceAfterTheTool) {
+  for (const hc::Technique tech : {hc::Technique::kStickyNode, hc::Technique::kShrinkFace, hc::Technique::kPushFace}) {
+    auto store = std::make_unique<Store>();
+    Tick<> tick;
+    hc::TechniqueParams<float> prm = converging();
+    prm.technique = tech;
+    prm.combine = hc::default_combine(tech);
+    ASSERT_TRUE(tick.set_params(prm).ok());
+    ASSERT_TRUE(load_grid(*store, 1, grid()).ok());
+    float at_edge = 0.0f, beyond = 0.0f;
+    for (int k = 0; k <= 60; ++k) {
+      const float x = 0.0123f + 0.0005f * static_cast<float>(k);
+      const hc::TickResult<float> o = press(tick, *store, x, 0.0114f, 0.001f);
+      ASSERT_TRUE(o.status.ok());
+      ASSERT_TRUE(o.in_contact);
+      if (x < 0.0249f) at_edge = hc::norm(o.force);
+      if (x > 0.0255f) beyond = std::max(beyond, hc::norm(o.force));
+    }
+    EXPECT_GT(at_edge, 0.0f) << static_cast<int>(tech);
+    EXPECT_LT(beyond, 1.5f * at_edge) << "technique " << static_cast<int>(tech) << ": the face follows the tool";
+  }
+}
+
 TEST(BoardTick, CutIsARisingEdgeAndOnlyInCuttingBuilds) {
   auto store = std::make_unique<Store>();
   Tick<> tick;

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from hapticsim.emulator.geometry import closest_point_weights
 from hapticsim.emulator.patch import Patch, PatchError, grid_patch
 from hapticsim.emulator.patch_loop import Combine, ForceRendering, LoopConfig, LoopEvent, PatchLoop, Technique
 from hapticsim.emulator.springs import spring_vectors
@@ -249,6 +250,36 @@ def test_leaving_the_patch_is_reported_once_and_contact_kept() -> None:
     leaving = [e for o in outs for e, _ in o.events if e == LoopEvent.LEAVING_PATCH]
     assert len(leaving) == 1
     assert all(o.in_contact for o in outs)
+
+
+@pytest.mark.parametrize("technique", [Technique.STICKY_NODE, Technique.SHRINK_FACE, Technique.PUSH_FACE])
+def test_leaving_the_patch_renders_at_the_border_not_after_the_tool(technique: Technique) -> None:
+    """Beyond every face the loop renders at the tool's depth under the last face's nearest point (as the
+    board's core does): a slide far past the patch keeps the force it had where it crossed the border."""
+    p = grid_patch()
+    loop = PatchLoop(p, LoopConfig(technique=technique))
+    start = centre(p) - 0.002 * UP
+    last_inside = 0.0
+    beyond = 0.0
+    for k in range(400):
+        tool = start + np.array([0.0002 * k, 0.0, 0.0])
+        out = loop.tick(tool, UP)
+        assert out.in_contact
+        if not loop.leaving:
+            last_inside = float(np.linalg.norm(out.force))
+        else:
+            beyond = max(beyond, float(np.linalg.norm(out.force)))
+    assert loop.leaving, "the slide never left the patch"
+    assert last_inside > 0.0
+    assert beyond < 1.5 * last_inside, (technique, beyond, last_inside)
+
+
+def test_closest_point_weights_match_the_core_regions() -> None:
+    a, b, c = np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
+    assert closest_point_weights(np.array([-1.0, -1, 0.3]), a, b, c) == (1.0, 0.0, 0.0)
+    assert closest_point_weights(np.array([0.5, -2, -0.1]), a, b, c) == pytest.approx((0.5, 0.5, 0.0))
+    assert closest_point_weights(np.array([1.0, 1, 0]), a, b, c) == pytest.approx((0.0, 0.5, 0.5))
+    assert closest_point_weights(np.array([0.2, 0.3, 0.5]), a, b, c) == pytest.approx((0.5, 0.2, 0.3))
 
 
 def test_contact_begins_only_below_the_surface() -> None:

@@ -44,6 +44,40 @@ def ray_triangles(origin: FloatArray, direction: FloatArray, a: FloatArray, b: F
     return hit, t, u, v
 
 
+def closest_point_weights(p: FloatArray, a: FloatArray, b: FloatArray, c: FloatArray) -> tuple[float, float, float]:
+    """Barycentric weights of the point of triangle (a, b, c) nearest to p (Ericson's region test, as the
+    firmware core's closest_point.hpp): >= 0, summing to 1; a degenerate triangle gives its first vertex."""
+    ab, ac, ap = b - a, c - a, p - a
+    d1, d2 = float(ab @ ap), float(ac @ ap)
+    if d1 <= 0.0 and d2 <= 0.0:
+        return 1.0, 0.0, 0.0
+    bp = p - b
+    d3, d4 = float(ab @ bp), float(ac @ bp)
+    if d3 >= 0.0 and d4 <= d3:
+        return 0.0, 1.0, 0.0
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        v = d1 / (d1 - d3)
+        return 1.0 - v, v, 0.0
+    cp = p - c
+    d5, d6 = float(ab @ cp), float(ac @ cp)
+    if d6 >= 0.0 and d5 <= d6:
+        return 0.0, 0.0, 1.0
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        v = d2 / (d2 - d6)
+        return 1.0 - v, 0.0, v
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        v = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        return 0.0, 1.0 - v, v
+    s = va + vb + vc
+    if not s > 0.0:
+        return 1.0, 0.0, 0.0
+    v, u = vb / s, vc / s
+    return 1.0 - v - u, v, u
+
+
 def face_normals(x: FloatArray, faces: npt.NDArray[np.int64]) -> FloatArray:
     """Unit normals of the faces by their winding (counter-clockwise seen from outside)."""
     a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]

@@ -51,7 +51,7 @@ from enum import IntEnum
 import numpy as np
 import numpy.typing as npt
 
-from .geometry import FixedFaces, RayHit, face_normals, ray_triangles
+from .geometry import FixedFaces, RayHit, closest_point_weights, face_normals, ray_triangles
 from .patch import Patch
 from .springs import spring_vectors
 
@@ -254,6 +254,10 @@ class PatchLoop:
         self.tick_count += 1
 
         hit = self._track(p, a, events)
+        tool = p  # friction follows the tool itself
+        if hit is not None and self.leaving:
+            # The tool's depth under the last face's nearest point (rendering continues on it), as the board does.
+            p = hit.point - hit.t * self.home_normals[self.face]
         targets: npt.NDArray[np.float64] | None = None
         weights = np.zeros(0)
         nodes = np.zeros(0, dtype=np.int64)
@@ -319,7 +323,7 @@ class PatchLoop:
             total = weights @ f[nodes]
             fn = float(total @ normal)
             force = total if cfg.rendering == ForceRendering.VECTOR else fn * normal
-            force = force + self._friction(p, normal, fn)
+            force = force + self._friction(tool, normal, fn)
             force = self._cut(fn, force, hit.point if hit is not None else p, events)
         else:
             self.prev_tool = None
@@ -359,8 +363,12 @@ class PatchLoop:
                 if not self.leaving:
                     events.append((LoopEvent.LEAVING_PATCH, self.face))
                     self.leaving = True
-                q = p + depth * self.home_normals[self.face]
-                return RayHit(self.face, depth, (1 / 3, 1 / 3, 1 / 3), q)
+                # The tool's depth under the face's nearest point (home), where it crossed the border: the
+                # technique would otherwise drag the face sideways by the tool's distance from it.
+                tri = self.home[self.faces[self.face]]
+                w = closest_point_weights(p, tri[0], tri[1], tri[2])
+                q = w[0] * tri[0] + w[1] * tri[1] + w[2] * tri[2]
+                return RayHit(self.face, depth, w, q)
             events.append((LoopEvent.CONTACT_LOST, self.face))
             self.in_contact = False
             self.leaving = False
