@@ -183,10 +183,15 @@ void ForceErrorMeter::step(std::uint16_t tick, double t, const PatchManager& pat
   if (core::dot(nrm, tool_axis) < 0) nrm = nrm * -1.0;  // outward, towards the handle, as the board takes it
   const double ref_n = core::dot(net, nrm);
   // A board that renders the normal component along the face normal is compared with the reference's normal
-  // component; one that sends the whole net force, with the whole reference force.
+  // component; one that sends the whole net force, with the whole reference force. With friction on the patch
+  // the tangential part is the board's friction on its own tool velocity, which the reference has no way to
+  // know: the reference takes it from the board, and the comparison is of the normal parts (the fidelity
+  // truth, which integrates the tool's path, covers friction).
   const mesh::Vec3d board{pending_f_[0], pending_f_[1], pending_f_[2]};
-  const bool normal_only = core::norm(board - nrm * pending_fn_) < 2e-3;  // 2 LSB of the force fields
-  const mesh::Vec3d r = normal_only ? nrm * ref_n : net;
+  const bool friction = (patches.patch().msg.features & hp::feature_bits::kFriction) != 0 && patches.patch().msg.friction > 0;
+  const mesh::Vec3d tangential = board - nrm * pending_fn_;
+  const bool normal_only = core::norm(tangential) < 2e-3;  // 2 LSB of the force fields
+  const mesh::Vec3d r = friction ? nrm * ref_n + tangential : normal_only ? nrm * ref_n : net;
   st_.force_err_n.add(core::norm(r - board));
   st_.force_ref_n.add(core::norm(r));
   st_.force_board_n.add(core::norm(board));

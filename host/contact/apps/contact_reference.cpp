@@ -2,21 +2,25 @@
 //
 //   hapticsim-contact-reference (--scene SCENE.toml [--object NAME] | --patch PATCH.json)
 //                               --trajectory TRAJ.csv [--technique sticky_node|shrink_face|push_face]
-//                               [--reach M] [--out FORCES.csv]
+//                               [--reach M] [--rendering normal|vector] [--out FORCES.csv]
 //
 // Output CSV (stdout by default): t,fx,fy,fz,in_contact,face,fn,nx,ny,nz, one row per trajectory sample:
-// the force on the tool (N, the net spring force on the constrained node(s) of the technique, [0095],
-// plus friction) once the whole mesh is in static equilibrium with the constrained nodes held
+// the force on the tool as a board renders it (N: block 655 of the net spring force on the constrained
+// node(s) of the technique, [0095]: its normal component along the face normal by default, the whole vector
+// with --rendering vector; plus friction where the scene has it) once the whole mesh is in static equilibrium with the constrained nodes held
 // (FullMeshReference), whether the tool point is in contact, the contact face (the scene object's
-// face id / the patch's face index; -1 when free), and the spring force's component along the contact
+// face id / the patch's face index; -1 when free; an object that mesh-connecting springs join to others is
+// solved with them, the whole body, touched on its own surface only), and the spring force's component along the contact
 // face's outward home normal with that normal (block 655's feedback of [0095]). Exit 0 on success, 2 on bad input
 // (the message on stderr names the file, key or column, the index and the value).
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <exception>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "hapticsim/contact/contact_world.hpp"
 #include "hapticsim/contact/full_mesh_reference.hpp"
@@ -36,7 +40,7 @@ int usage(const char* why) {
   std::fprintf(stderr,
                "%s\nusage: hapticsim-contact-reference (--scene SCENE.toml [--object NAME] | --patch PATCH.json)\n"
                "         --trajectory TRAJ.csv [--technique sticky_node|shrink_face|push_face] [--reach M]"
-               " [--out FORCES.csv]\n",
+               " [--rendering normal|vector] [--out FORCES.csv]\n",
                why);
   return 2;
 }
@@ -51,7 +55,7 @@ std::optional<hc::Technique> technique_named(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string scene_path, patch_path, traj_path, out_path, object, technique;
+  std::string scene_path, patch_path, traj_path, out_path, object, technique, rendering = "normal";
   double reach = 0.05;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -62,6 +66,11 @@ int main(int argc, char** argv) {
     else if (a == "--out") out_path = next();
     else if (a == "--object") object = next();
     else if (a == "--technique") technique = next();
+    else if (a == "--rendering") {
+      rendering = next();
+      if (rendering != "normal" && rendering != "vector")
+        return usage(("--rendering '" + rendering + "': expected normal or vector").c_str());
+    }
     else if (a == "--reach") {
       const std::string v = next();
       char* end = nullptr;
@@ -92,9 +101,22 @@ int main(int argc, char** argv) {
       }
       const hapticsim::mesh::SceneObject& obj = scene.objects[k];
       if (technique.empty() && !scene.tools.empty()) technique = scene.tools[0].technique;
-      sm = hcn::spring_mesh_from(obj.mesh, obj.material.friction);
-      world = std::make_unique<hcn::ContactWorld>(sm, obj.mesh, scene_path + ": object '" + obj.name + "'");
-      sys = hapticsim::physics::from_mesh(obj.mesh, hc::ForceLaw::kHooke, 2.0, {}, scene_path);
+      // The object's body: the objects its mesh-connecting springs join ([0130]), the object first.
+      std::vector<std::size_t> body{k};
+      for (const auto& b : hapticsim::physics::scene_bodies(scene)) {
+        if (std::find(b.begin(), b.end(), k) == b.end()) continue;
+        for (const std::size_t o : b)
+          if (o != k) body.push_back(o);
+      }
+      if (body.size() == 1) {
+        sm = hcn::spring_mesh_from(obj.mesh, obj.material.friction);
+        world = std::make_unique<hcn::ContactWorld>(sm, obj.mesh, scene_path + ": object '" + obj.name + "'");
+        sys = hapticsim::physics::from_mesh(obj.mesh, hc::ForceLaw::kHooke, 2.0, {}, scene_path);
+      } else {
+        sm = hcn::spring_mesh_of_body(scene, body);
+        world = std::make_unique<hcn::ContactWorld>(sm, scene_path + ": object '" + obj.name + "' and its connected layers");
+        sys = hapticsim::physics::body_spring_system(scene, body);
+      }
     } else {
       sm = hcn::read_json_patch(patch_path);
       world = std::make_unique<hcn::ContactWorld>(sm, patch_path);
@@ -110,6 +132,7 @@ int main(int argc, char** argv) {
     // The technique's own combination of the held nodes' forces (shrink face: the average, as the board, the
     // emulator and the host's session render it), not TechniqueParams' general default.
     sp.technique.combine = hc::default_combine(*tech);
+    sp.technique.rendering = rendering == "vector" ? hc::ForceRendering::kVector : hc::ForceRendering::kNormal;
     sp.technique.max_iterations = 400;
     sp.technique.tolerance = 1e-12;
     sp.technique.relax.stop_displacement = 1e-13;

@@ -27,6 +27,33 @@ SpringMesh spring_mesh_from(const mesh::Mesh& m, double friction) {
   return s;
 }
 
+SpringMesh spring_mesh_of_body(const mesh::Scene& scene, std::span<const std::size_t> objects) {
+  const mesh::SceneObject& first = scene.objects.at(objects[0]);
+  SpringMesh s = spring_mesh_from(first.mesh, first.material.friction);
+  std::vector<std::size_t> offset(scene.objects.size(), static_cast<std::size_t>(-1));
+  offset[objects[0]] = 0;
+  for (std::size_t k = 1; k < objects.size(); ++k) {
+    const mesh::Mesh& m = scene.objects.at(objects[k]).mesh;
+    const std::size_t base = s.position.size();
+    offset[objects[k]] = base;
+    s.position.insert(s.position.end(), m.position.begin(), m.position.end());
+    s.home.insert(s.home.end(), m.home.begin(), m.home.end());
+    s.mass.insert(s.mass.end(), m.mass.begin(), m.mass.end());
+    for (std::size_t i = 0; i < m.node_count(); ++i) s.home_spring.push_back(Params{m.home_ks[i], m.home_kd[i], 0.0});
+    for (std::size_t e = 0; e < m.edge_count(); ++e) {
+      s.edges.push_back({static_cast<std::int32_t>(base + m.hs_origin[2 * e]), static_cast<std::int32_t>(base + m.hs_origin[2 * e + 1])});
+      s.edge_params.push_back(Params{m.ks[e], m.kd[e], m.rest_length[e]});
+    }
+  }
+  constexpr std::size_t kOut = static_cast<std::size_t>(-1);
+  for (const mesh::ConnectorSpring& c : scene.connector_springs) {
+    if (offset.at(c.object_a) == kOut || offset.at(c.object_b) == kOut) continue;
+    s.edges.push_back({static_cast<std::int32_t>(offset[c.object_a] + c.node_a), static_cast<std::int32_t>(offset[c.object_b] + c.node_b)});
+    s.edge_params.push_back(Params{c.ks, c.kd, c.rest_length});
+  }
+  return s;
+}
+
 void copy_positions(const SpringMesh& from, mesh::Mesh& to) { to.position = from.position; }
 
 // FaceAdjacency from the half-spring mesh: the node records' face lists ([0045]) and the faces across

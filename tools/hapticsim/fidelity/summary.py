@@ -3,7 +3,6 @@ with the converged whole-mesh truth at the same tool points, up to the first cut
 not follow)."""
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -13,18 +12,6 @@ from .truth import TruthError, truth_forces
 
 
 MAX_SAMPLES = 250  # the truth is a whole-mesh solve per sample: the summary compares every k-th report
-
-
-def has_connectors(scene: Path) -> bool:
-    """Whether the scene joins objects with mesh-connecting springs ([0130]), which the truth does not simulate."""
-    try:
-        doc = tomllib.loads(scene.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError):
-        return False
-    if doc.get("connector"):
-        return True
-    return any(isinstance(o, dict) and isinstance(o.get("mesh"), dict) and o["mesh"].get("generator") == "layered_organ"
-               for o in doc.get("object", []))
 
 
 def truth_summary(scene: Path, force_log: Path, technique: str, work: Path) -> str:
@@ -55,8 +42,6 @@ def truth_summary(scene: Path, force_log: Path, technique: str, work: Path) -> s
                  fl["face"][rows].astype(np.int64))
     where = f"{len(rows)} samples" + (f", every {step}th report" if step > 1 else "") + \
         (f" before the first cut (of {n})" if cut.size else "")
-    if has_connectors(scene):
-        where += "; the contact object alone: its mesh-connecting springs are not in the truth, the host's F_ref has them"
     return (f"force against the truth (whole mesh converged, same technique and tool point, normal rendering [0095]; "
             f"{where}): rms {f.rms_pct:.1f} %, max {f.max_pct:.1f} % of the peak {f.peak_n:.4f} N; step at "
             f"{f.swaps} patch swaps max {f.swap_step_pct:.1f} %, at {f.face_changes} face changes max "

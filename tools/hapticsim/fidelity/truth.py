@@ -37,7 +37,8 @@ def truth_forces(scene: Path, technique: str, t: FloatArray, points: FloatArray,
                  rendering: str = "normal") -> tuple[FloatArray, npt.NDArray[np.bool_]]:
     """Forces (N, one row per sample) and in-contact flags of the truth at the tool points (m, workspace frame),
     rendered as a board renders them: "normal", the component along the contact face's outward normal times
-    that normal ([0095], block 655), or "vector", the whole net spring force.
+    that normal ([0095], block 655), or "vector", the whole net spring force; plus the scene's friction on the
+    sliding tool in both.
 
     Raises TruthError naming the binary, the scene and the reference's message when it cannot run."""
     exe = find_reference_binary()
@@ -52,20 +53,17 @@ def truth_forces(scene: Path, technique: str, t: FloatArray, points: FloatArray,
     # Strictly increasing time, as the reference requires (ticks are).
     rows = np.column_stack([t, points, axes])
     np.savetxt(traj, rows, delimiter=",", header="t,x,y,z,ax,ay,az", comments="", fmt="%.9g")
-    cmd = [str(exe), "--scene", str(scene), "--trajectory", str(traj), "--technique", technique, "--out", str(out)]
+    if rendering not in ("normal", "vector"):
+        raise ValueError(f"rendering {rendering!r}: expected normal or vector")
+    cmd = [str(exe), "--scene", str(scene), "--trajectory", str(traj), "--technique", technique,
+           "--rendering", rendering, "--out", str(out)]
     if obj:
         cmd += ["--object", obj]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
     if r.returncode != 0:
         raise TruthError(f"{exe.name} on {scene}: {r.stderr.strip()[-400:]}")
     data = np.atleast_1d(np.genfromtxt(out, delimiter=",", names=True))
-    if rendering == "normal":
-        n = np.column_stack([data["nx"], data["ny"], data["nz"]]).astype(np.float64)
-        f = n * data["fn"].astype(np.float64)[:, None]
-    elif rendering == "vector":
-        f = np.column_stack([data["fx"], data["fy"], data["fz"]]).astype(np.float64)
-    else:
-        raise ValueError(f"rendering {rendering!r}: expected normal or vector")
+    f = np.column_stack([data["fx"], data["fy"], data["fz"]]).astype(np.float64)
     return f, data["in_contact"].astype(bool)
 
 

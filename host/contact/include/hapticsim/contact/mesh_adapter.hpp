@@ -5,8 +5,12 @@
 // physics engine's from_mesh() SpringSystem numbers nodes and springs the same way.
 #pragma once
 
+#include <cstddef>
+#include <span>
+
 #include "hapticsim/contact/spring_mesh.hpp"
 #include "hapticsim/mesh/mesh.hpp"
+#include "hapticsim/mesh/scene.hpp"
 
 namespace hapticsim::contact {
 
@@ -14,6 +18,13 @@ namespace hapticsim::contact {
 // ks, kd, rest length); `friction` is the Coulomb coefficient of every face ([0130], 0: none).
 // O(N + E + F). The result passes validate_spring_mesh for any Mesh that passed host/mesh validation.
 SpringMesh spring_mesh_from(const mesh::Mesh& m, double friction = 0);
+
+// A body of the scene ([0130]: objects joined by mesh-connecting springs) as one SpringMesh that only
+// objects[0]'s surface can be touched on: objects[k]'s node i at the sum of the node counts of
+// objects[0..k) plus i (physics::body_spring_system numbers them alike), every object's edge springs and the
+// connectors among them as springs, and objects[0]'s triangles and friction only (its face ids unchanged).
+// Its edges are no longer one Mesh's: build ContactWorld without the topology. O(the body's size).
+SpringMesh spring_mesh_of_body(const mesh::Scene& scene, std::span<const std::size_t> objects);
 
 // Copies the current positions of `from` into the Mesh (after contact and propagation moved them).
 void copy_positions(const SpringMesh& from, mesh::Mesh& to);
