@@ -341,7 +341,11 @@ template <class P>
     // stiffness within the patch has no home spring and almost nothing across the sheet (springs near their
     // rest length), so K^-1 F of it would be a step of tens of millimetres: on a slide onto such a face the
     // ring node would sink, the deformed face flip and the normal force turn negative (push face only: the
-    // other techniques move no ring node of a face with other nodes).
+    // other techniques move no ring node of a face with other nodes). It still takes its share of the
+    // constraint, with the compliance of the face's free nodes (in the whole mesh it is a node like them):
+    // with zero compliance a free node of small weight (the tool near the ring edge) would have to meet the
+    // constraint alone, a move of D / b_i and a force without bound. The share a ring node does not move is
+    // the host's to propagate.
     if (p.fixed[i]) {
       f[k] = u[k] = Vec3<T>{};
       kinv[k] = Sym3<T>{};
@@ -356,6 +360,20 @@ template <class P>
   }
   Vec3<T> lambda{};
   if (ok) {
+    Sym3<T> free_c;
+    int free_count = 0;
+    for (int k = 0; k < 3; ++k) {
+      if (p.fixed[fn[k]]) continue;
+      free_c.xx += kinv[k].xx; free_c.xy += kinv[k].xy; free_c.xz += kinv[k].xz;
+      free_c.yy += kinv[k].yy; free_c.yz += kinv[k].yz; free_c.zz += kinv[k].zz;
+      ++free_count;
+    }
+    if (free_count > 0) {
+      const T s = T(1) / static_cast<T>(free_count);
+      free_c = {free_c.xx * s, free_c.xy * s, free_c.xz * s, free_c.yy * s, free_c.yz * s, free_c.zz * s};
+      for (int k = 0; k < 3; ++k)
+        if (p.fixed[fn[k]]) kinv[k] = free_c;
+    }
     Sym3<T> m;
     Vec3<T> rhs = tool_point - (x[0] * b[0] + x[1] * b[1] + x[2] * b[2]);
     for (int k = 0; k < 3; ++k) {
@@ -373,7 +391,7 @@ template <class P>
       const Vec3<T> kl{q.xx * lambda.x + q.xy * lambda.y + q.xz * lambda.z,
                        q.xy * lambda.x + q.yy * lambda.y + q.yz * lambda.z,
                        q.xz * lambda.x + q.yz * lambda.y + q.zz * lambda.z};
-      const Vec3<T> d = u[k] + kl * b[k];
+      const Vec3<T> d = p.fixed[fn[k]] ? Vec3<T>{} : u[k] + kl * b[k];
       if (!is_finite(d)) ok = false;
       target[k] = x[k] + d;
     }

@@ -27,16 +27,21 @@ inline void push_face_targets(const Vec3<T> (&x)[3], const T (&bary)[3], const V
 }
 
 // The same with some of the three nodes held where they are (`fixed`: ring nodes, whose position the host
-// sets): the least-change move over the others, c_i = b_i / sum_{j free} b_j^2. With no weight on a free node
-// (the tool on the ring's own vertex or edge) nothing can move and the targets are the positions.
+// sets): the free nodes move by their own share, c_i = b_i / sum_j b_j^2 over all three, and the fixed
+// nodes' share is left to the host (meeting the constraint with the free nodes alone, b_i / sum_{j free}
+// b_j^2, would move a free node of small weight by D / b_i). Nothing moves with no weight on a free node.
 template <typename T>
 inline void push_face_targets(const Vec3<T> (&x)[3], const T (&bary)[3], const Vec3<T>& tool_point,
                               const bool (&fixed)[3], Vec3<T> (&target)[3]) {
   const Vec3<T> intersection = x[0] * bary[0] + x[1] * bary[1] + x[2] * bary[2];
   const Vec3<T> d = tool_point - intersection;
-  T s2 = T(0);
-  for (int i = 0; i < 3; ++i) s2 += fixed[i] ? T(0) : bary[i] * bary[i];
-  for (int i = 0; i < 3; ++i) target[i] = (fixed[i] || !(s2 > T(0))) ? x[i] : x[i] + d * (bary[i] / s2);
+  T s2 = T(0), free_weight = T(0);
+  for (int i = 0; i < 3; ++i) {
+    s2 += bary[i] * bary[i];
+    free_weight += fixed[i] ? T(0) : bary[i];
+  }
+  const bool none = !(s2 > T(0)) || !(free_weight > T(0));
+  for (int i = 0; i < 3; ++i) target[i] = (fixed[i] || none) ? x[i] : x[i] + d * (bary[i] / s2);
 }
 
 }  // namespace hapticsim::core

@@ -506,3 +506,24 @@ TYPED_TEST(TechniqueTest, BadInputGivesStatusNotCrash) {
   out = hc::method600(r.p, r.st, in, r.prm);
   EXPECT_EQ(out.status.field, hc::Field::kTechniqueParams);
 }
+
+// Push face on a border face whose two ring nodes the board does not move, the tool near their edge: the
+// free node carries only its own share, so the force stays of the order of a press inside the patch. (With
+// the ring nodes' share put on the free node, its move is the depth over its small weight, without bound.)
+TYPED_TEST(TechniqueTest, PushFaceNearTheRingEdgeStaysBounded) {
+  using T = TypeParam;
+  auto press = [](T i, T j) {
+    ht::GridSpec<T> g;
+    ht::Rig<T> r(g, hc::Technique::kPushFace);
+    hc::ContactOutput<T> out;
+    for (int k = 0; k < 60; ++k) out = r.tick(r.at(i, j, T(0.002)));
+    EXPECT_TRUE(r.in_contact);
+    EXPECT_TRUE(std::isfinite(out.normal));
+    return out.normal;
+  };
+  const T inside = press(T(3.4), T(3.1));
+  const T near_ring = press(T(1.5), T(0.05));
+  EXPECT_GT(inside, T(0));
+  EXPECT_GT(near_ring, T(0));
+  EXPECT_LT(near_ring, T(2) * inside);
+}
