@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -270,6 +271,7 @@ def test_layered_organ_inner_layer_is_felt_through_the_outer_one(tmp_path: Path,
     text = (SCENES / "layered_organ.toml").read_text()
     assert "connector_ks = 20.0" in text
     board: dict[float, float] = {}
+    truth_rms: dict[float, float] = {}
     for ks in (0.01, 60.0):
         scene = tmp_path / f"layered_{ks}.toml"
         scene.write_text(text.replace("connector_ks = 20.0", f"connector_ks = {ks}"))
@@ -285,7 +287,12 @@ def test_layered_organ_inner_layer_is_felt_through_the_outer_one(tmp_path: Path,
         assert ref > 0.01, s
         assert 0.85 <= b / ref <= 1.15, (device, ks, b, ref)
         board[ks] = b
-    print(f"{device}: board |F| p50 by connector_ks: {board}")
+        # Against the truth, which solves the whole body (both layers, the connectors) converged.
+        m = re.search(r"force against the truth [^\n]*?\): rms ([0-9.]+) %, max ([0-9.]+) %", r.stdout)
+        assert m, r.stdout
+        truth_rms[ks] = float(m.group(1))
+        assert truth_rms[ks] <= 10.0, (device, ks, m.group(0))
+    print(f"{device}: board |F| p50 by connector_ks: {board}, rms % against the truth: {truth_rms}")
     assert board[60.0] > 1.3 * board[0.01], board
 
 

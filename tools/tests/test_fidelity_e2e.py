@@ -38,3 +38,33 @@ def test_press_force_against_the_truth(tmp_path: Path, technique: str) -> None:
     # A press and release returns no more energy to the hand than the hand put in.
     assert f.energy_board_j <= 1e-6, f  # type: ignore[attr-defined]
     assert Path(str(r["png"])).is_file()
+
+
+# Slides on the firmware built for the host (the boards' code): bounds with margin over what the benchmark
+# prints, tight enough that a truth or a reference without the scene's friction (16-25 %), or a board dragging
+# the face after the tool or saturating on a ring edge (hundreds of %), fails.
+SLIDE_BOUNDS = {  # technique: (case, rms %, max %)
+    "sticky_node": ("slow slide", 12.0, 150.0),
+    "shrink_face": ("slow slide", 25.0, 150.0),
+    "push_face": ("slow slide", 10.0, 60.0),
+}
+
+
+@pytest.mark.parametrize("technique", sorted(SLIDE_BOUNDS))
+def test_slow_slide_on_the_native_board_against_the_truth(tmp_path: Path, technique: str) -> None:
+    name, rms, most = SLIDE_BOUNDS[technique]
+    case = next(c for c in CASES if c.name == name)
+    r = run_one(case, technique, "native", tmp_path)
+    f = r["fid"]
+    assert f.samples > 500, f  # type: ignore[attr-defined]
+    assert f.rms_pct <= rms, (technique, f)  # type: ignore[attr-defined]
+    assert f.max_pct <= most, (technique, f)  # type: ignore[attr-defined]
+
+
+def test_fast_slide_push_face_never_saturates(tmp_path: Path) -> None:
+    case = next(c for c in CASES if c.name == "fast slide")
+    r = run_one(case, "push_face", "native", tmp_path)
+    f = r["fid"]
+    assert f.rms_pct <= 45.0, f  # type: ignore[attr-defined]
+    assert f.max_pct <= 700.0, f  # type: ignore[attr-defined]
+    assert float(abs(r["rec"].force).max()) < 4.0  # type: ignore[attr-defined]
