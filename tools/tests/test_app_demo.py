@@ -35,6 +35,20 @@ def test_short_demo_prints_the_summary(tmp_path: Path) -> None:
     assert " % of the peak " in line and "samples" in line, line
 
 
+def test_demo_with_its_recording_writes_the_plots(tmp_path: Path) -> None:
+    """The main command as the README runs it: DDS recording on (loopback), the report from the recording and
+    the host's force log, and its plots."""
+    r = subprocess.run([sys.executable, "-m", "hapticsim.demo", "--seconds", "3", "--out", str(tmp_path), "--quiet"],
+                       capture_output=True, text=True, timeout=110)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "report failed" not in r.stdout, r.stdout
+    line = next(ln for ln in r.stdout.splitlines() if ln.startswith("plots: "))
+    assert line != "plots: none", r.stdout
+    for png in ("force_vs_reference.png", "force_deformation.png"):
+        assert png in line, line
+        assert next(tmp_path.rglob(png)).stat().st_size > 1000
+
+
 def test_ctrl_c_stops_every_part(tmp_path: Path) -> None:
     p = subprocess.Popen([sys.executable, "-m", "hapticsim.demo", "--seconds", "30", "--out", str(tmp_path),
                           "--no-record"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

@@ -94,3 +94,18 @@ def test_a_malformed_force_log_names_file_line_and_column(tmp_path: Path) -> Non
     bad.write_text("t,f\n", encoding="utf-8")
     with pytest.raises(RecordingError, match=r"force.csv:1: header"):
         report.read_force_log(bad)
+
+
+def test_the_hosts_force_log_with_the_tool_point_is_read(tmp_path: Path) -> None:
+    """The header the running host writes (the tool point after the event), as the main command's report reads it."""
+    log = tmp_path / "force.csv"
+    log.write_text(HEADER.rstrip("\n") + ",tool_x,tool_y,tool_z\n"
+                   "0.1,1,1,7,0,0,0.3,0.3,0,0,0.3,0.3,download,0.001,0.002,-0.003\n", encoding="utf-8")
+    out = report.read_force_log(log)
+    assert out["event"] == ["download"]
+    assert out["tool_z"][0] == pytest.approx(-0.003)
+    assert out["board_fz"][0] == pytest.approx(0.3)
+    log.write_text(HEADER.rstrip("\n") + ",tool_x,tool_y,tool_z\n0.1,1,1,7,0,0,0.3,0.3,0,0,0.3,0.3,,0.001,0.002\n",
+                   encoding="utf-8")
+    with pytest.raises(RecordingError, match=r"force.csv:2: 15 fields, expected 16"):
+        report.read_force_log(log)

@@ -31,26 +31,31 @@ __all__ = ["summarise", "read_records", "RecordingError", "main"]
 
 def read_force_log(path: Path) -> dict[str, Any]:
     """The host's --force-log CSV: columns t_s, tick, patch_id, face, board_f{x,y,z}, board_fn, ref_f{x,y,z},
-    ref_fn, event. Raises RecordingError naming the file, line and column on a malformed row."""
+    ref_fn, event, tool_{x,y,z} (the tool point; an older log without them is read too). Raises RecordingError
+    naming the file, line and column on a malformed row."""
     cols: dict[str, list[float]] = defaultdict(list)
     events: list[str] = []
     numeric = ("t_s", "tick", "patch_id", "face", "board_fx", "board_fy", "board_fz", "board_fn",
                "ref_fx", "ref_fy", "ref_fz", "ref_fn")
+    tool = ("tool_x", "tool_y", "tool_z")
     with path.open(encoding="utf-8") as f:
         header = f.readline().strip().split(",")
-        if header != [*numeric, "event"]:
-            raise RecordingError(f"{path}:1: header {header!r}: expected {[*numeric, 'event']!r}")
+        expected = [*numeric, "event", *tool]
+        if header not in (expected, expected[:len(numeric) + 1]):
+            raise RecordingError(f"{path}:1: header {header!r}: expected {expected!r}")
+        trailing = tool if len(header) == len(expected) else ()
         for lineno, line in enumerate(f, start=2):
             parts = line.rstrip("\n").split(",")
-            if len(parts) != len(numeric) + 1:
-                raise RecordingError(f"{path}:{lineno}: {len(parts)} fields, expected {len(numeric) + 1}")
-            for name, v in zip(numeric, parts):
+            if len(parts) != len(header):
+                raise RecordingError(f"{path}:{lineno}: {len(parts)} fields, expected {len(header)}")
+            values = list(zip(numeric, parts)) + list(zip(trailing, parts[len(numeric) + 1:]))
+            for name, v in values:
                 try:
                     cols[name].append(float(v))
                 except ValueError as exc:
                     raise RecordingError(f"{path}:{lineno}: column {name} = {v!r}: expected a number") from exc
-            events.append(parts[-1])
-    out: dict[str, Any] = {k: np.asarray(cols[k], dtype=float) for k in numeric}
+            events.append(parts[len(numeric)])
+    out: dict[str, Any] = {k: np.asarray(cols[k], dtype=float) for k in (*numeric, *trailing)}
     out["event"] = events
     return out
 
