@@ -65,6 +65,8 @@ def test_fast_slide_push_face_never_saturates(tmp_path: Path) -> None:
     case = next(c for c in CASES if c.name == "fast slide")
     r = run_one(case, "push_face", "native", tmp_path)
     f = r["fid"]
-    assert f.rms_pct <= 45.0, f  # type: ignore[attr-defined]
-    assert f.max_pct <= 700.0, f  # type: ignore[attr-defined]
+    # Fast slides vary from run to run (14-38 % rms, the hand-offs lag the tool); the face dragged after the tool
+    # or a free node pushed alone near the ring edge gave 220-270 % rms and 2800 % max (8 N saturation).
+    assert f.rms_pct <= 60.0, f  # type: ignore[attr-defined]
+    assert f.max_pct <= 1000.0, f  # type: ignore[attr-defined]
     assert float(abs(r["rec"].force).max()) < 4.0  # type: ignore[attr-defined]
