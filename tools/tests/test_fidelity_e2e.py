@@ -41,8 +41,8 @@ def test_press_force_against_the_truth(tmp_path: Path, technique: str) -> None:
 
 
 # Slides on the firmware built for the host (the boards' code): bounds with margin over what the benchmark
-# prints, tight enough that a truth or a reference without the scene's friction (16-25 %), or a board dragging
-# the face after the tool or saturating on a ring edge (hundreds of %), fails.
+# prints, tight enough that a truth or a reference without the scene's friction, or a board dragging the face
+# after the tool or saturating on a ring edge, fails.
 SLIDE_BOUNDS = {  # technique: (case, rms %, max %)
     "sticky_node": ("slow slide", 12.0, 150.0),
     "shrink_face": ("slow slide", 25.0, 150.0),
@@ -65,8 +65,8 @@ def test_fast_slide_push_face_never_saturates(tmp_path: Path) -> None:
     case = next(c for c in CASES if c.name == "fast slide")
     r = run_one(case, "push_face", "native", tmp_path)
     f = r["fid"]
-    # Fast slides vary from run to run (14-38 % rms, the hand-offs lag the tool); the face dragged after the tool
-    # or a free node pushed alone near the ring edge gave 220-270 % rms and 2800 % max (8 N saturation).
+    # Fast slides vary from run to run (the hand-offs lag the tool), so the bounds are loose; a face dragged after
+    # the tool or a free node pushed alone near the ring edge saturates the actuators, many times beyond them.
     assert f.rms_pct <= 60.0, f  # type: ignore[attr-defined]
     assert f.max_pct <= 1000.0, f  # type: ignore[attr-defined]
     assert float(abs(r["rec"].force).max()) < 4.0  # type: ignore[attr-defined]
