@@ -73,3 +73,24 @@ def test_full_mesh_hold_agrees_with_the_host_reference(exe: Path, depth: float) 
     assert f_ref.min() > 0.005
     diff = np.abs(ours[sample[hold]] - f_ref).max()
     assert diff <= REL * f_ref.max() + ABS, f"hold: emulator {ours[sample[hold]]} N, reference {f_ref} N"
+
+
+def test_the_optimised_build_is_preferred_to_a_newer_sanitizer_build(tmp_path: Path,
+                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+    import time
+
+    from hapticsim.emulator import reference
+    monkeypatch.delenv("HAPTICSIM_CONTACT_REFERENCE", raising=False)
+    monkeypatch.setattr(reference, "repo_root", lambda: tmp_path)
+    made = []
+    for d in ("host", "host-debug"):
+        p = tmp_path / "build" / d / "host" / "contact" / reference.NAME
+        p.parent.mkdir(parents=True)
+        p.write_text("")
+        made.append(p)
+    t = time.time()
+    os.utime(made[0], (t - 100, t - 100))  # the sanitizer build is the newer one
+    assert find_reference()[0] == made[0]
+    made[0].unlink()
+    assert find_reference()[0] == made[1]

@@ -40,8 +40,10 @@ def find_reference() -> tuple[Path | None, str]:
     if env:
         return (Path(env), "") if Path(env).is_file() else (None, f"$HAPTICSIM_CONTACT_REFERENCE={env} does not exist")
     build = repo_root() / "build"
-    found = sorted(build.glob(f"*/host/contact/{NAME}"), key=lambda p: p.stat().st_mtime, reverse=True) \
-        if build.is_dir() else []
+    # The optimised build first: the sanitizer build's whole-mesh solves are tens of times slower (a demo's truth
+    # line would outlast its caller's timeout); among the rest, the newest.
+    found = sorted(build.glob(f"*/host/contact/{NAME}"),
+                   key=lambda p: ("debug" in p.parts[-4], -p.stat().st_mtime)) if build.is_dir() else []
     if found:
         return found[0], ""
     return None, (f"{NAME} is not built (cmake --build <dir> --target {NAME} with HAPTICSIM_COMPONENTS "
