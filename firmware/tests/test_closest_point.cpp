@@ -70,4 +70,17 @@ TEST(ClosestPoint, DegenerateFaceGivesFiniteWeights) {
   hc::closest_point_weights(V{1, 2, 3}, a, a, a, w);
   EXPECT_NEAR(w[0] + w[1] + w[2], 1.0, 1e-12);
   for (const double x : w) EXPECT_TRUE(std::isfinite(x));
+  // Two equal vertices: the one edge left.
+  const V c{1, 0, 0};
+  for (const V& p : {V{0.5, 1, 0}, V{-1, 0.2, 0}, V{2, -1, 0.5}, V{0.3, 0, 0}}) {
+    for (int order = 0; order < 3; ++order) {
+      const V x[3] = {order == 0 ? c : a, order == 1 ? c : a, order == 2 ? c : a};
+      hc::closest_point_weights(p, x[0], x[1], x[2], w);
+      for (const double v : w) EXPECT_TRUE(std::isfinite(v)) << order;
+      EXPECT_NEAR(w[0] + w[1] + w[2], 1.0, 1e-12);
+      const V q = x[0] * w[0] + x[1] * w[1] + x[2] * w[2];
+      const double t = std::clamp(p.x, 0.0, 1.0);
+      EXPECT_NEAR(hc::norm(q - V{t, 0, 0}), 0.0, 1e-12) << order;
+    }
+  }
 }

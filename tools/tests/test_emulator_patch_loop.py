@@ -280,6 +280,11 @@ def test_closest_point_weights_match_the_core_regions() -> None:
     assert closest_point_weights(np.array([0.5, -2, -0.1]), a, b, c) == pytest.approx((0.5, 0.5, 0.0))
     assert closest_point_weights(np.array([1.0, 1, 0]), a, b, c) == pytest.approx((0.0, 0.5, 0.5))
     assert closest_point_weights(np.array([0.2, 0.3, 0.5]), a, b, c) == pytest.approx((0.5, 0.2, 0.3))
+    # Two equal vertices: finite weights, the point of the one edge left.
+    for x in ((a, a, b), (a, b, a), (b, a, a)):
+        w = closest_point_weights(np.array([0.4, 0.7, 0.0]), *x)
+        assert all(math.isfinite(v) for v in w)
+        assert np.asarray(w) @ np.stack(x) == pytest.approx([0.4, 0.0, 0.0])
 
 
 def test_contact_begins_only_below_the_surface() -> None:

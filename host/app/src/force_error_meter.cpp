@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/closest_point.hpp"
 #include "core/haptic_force.hpp"
 #include "core/line_triangle.hpp"
 #include "hapticsim/app/session_error.hpp"
@@ -92,12 +93,15 @@ ForceErrorMeter::Held ForceErrorMeter::held_set(const mesh::Mesh& m, mesh::Index
   const double len = core::norm(tool_axis);
   if (!(len > 0)) return h;
   const auto& f = m.face_nodes[face];
-  // The board tracks the tool line on home positions ([0108]); leaving the patch it renders the face centre.
+  // The board tracks the tool line on home positions ([0108]); leaving the patch it renders at the face's point
+  // nearest the tool (core BoardTick).
   const auto hit = core::intersect_line_triangle(tool_point, tool_axis * (-1.0 / len), m.home[f[0]], m.home[f[1]],
                                                  m.home[f[2]], -1.0, 1.0, core::FaceSide::kEither);
   double b[3] = {1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0};
   if (hit.hit) {
     for (int k = 0; k < 3; ++k) b[k] = std::max(hit.bary[k], 0.0);
+  } else {
+    core::closest_point_weights(tool_point, m.home[f[0]], m.home[f[1]], m.home[f[2]], b);
   }
   if (req_.technique == core::Technique::kStickyNode) {
     const int fn[3] = {static_cast<int>(f[0]), static_cast<int>(f[1]), static_cast<int>(f[2])};

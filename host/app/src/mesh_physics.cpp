@@ -115,10 +115,24 @@ void MeshPhysics::propagate(std::size_t o, std::span<const std::uint32_t> nodes,
 void MeshPhysics::release(std::size_t o) { body(o).prop->release(); }
 
 void MeshPhysics::rebuild(std::size_t o, std::span<const std::uint32_t> displaced) {
-  build(body_of_[o], body(o).objects);
-  if (displaced.empty()) return;
+  // The nodes still moving keep moving in the new system (an inner layer relaxing while the outer one is cut):
+  // each as (object, node of the object), renumbered by the new offsets after the build.
+  const BodyPhysics& old = body(o);
+  std::vector<std::pair<std::size_t, std::uint32_t>> moving;
+  for (const std::uint32_t n : old.prop->active_nodes()) {
+    for (std::size_t k = 0; k < old.objects.size(); ++k) {
+      const std::size_t q = old.objects[k];
+      if (n >= old.offset[k] && n < old.offset[k] + count_[q]) {
+        moving.emplace_back(q, static_cast<std::uint32_t>(n - old.offset[k]));
+        break;
+      }
+    }
+  }
+  build(body_of_[o], old.objects);
   to_body(o, displaced);
-  body(o).prop->activate(scratch_);
+  for (const auto& [q, local] : moving)
+    if (local < count_[q]) scratch_.push_back(offset_[q] + local);
+  if (!scratch_.empty()) body(o).prop->activate(scratch_);
 }
 
 void MeshPhysics::sync_mesh(std::size_t o) {

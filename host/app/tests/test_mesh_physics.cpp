@@ -1,6 +1,7 @@
 // MeshPhysics on the layered organ ([0130]): its two surfaces are one body, a press on the outer surface moves
 // the inner one through the connectors, each node's connector load is the connector in series with the far
-// node's home spring, and an object's views and rebuilds keep its own node numbering.
+// node's home spring, and an object's views and rebuilds keep its own node numbering; a rebuild of
+// one layer keeps the other layer's state and motion.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -72,18 +73,43 @@ TEST(MeshPhysics, SeparateObjectsStaySeparateBodies) {
   }
 }
 
-TEST(MeshPhysics, RebuildOfOneLayerKeepsTheOtherLayersState) {
+TEST(MeshPhysics, RebuildOfAGrownLayerKeepsTheOtherLayersStateAndMotion) {
   mesh::Scene scene = mesh::load_scene(scene_path("layered_organ.toml"));
   app::MeshPhysics ph(scene);
-  const auto& outer = scene.objects[0].mesh;
+  auto& outer = scene.objects[0].mesh;
   const std::vector<std::uint32_t> held{0};
   const std::vector<mesh::Vec3d> at{outer.home[0] * 0.95};
-  for (int k = 0; k < 100; ++k) ph.propagate(0, held, at);
-  const std::vector<mesh::Vec3d> inner_before(ph.positions(1).begin(), ph.positions(1).end());
+  for (int k = 0; k < 30; ++k) ph.propagate(0, held, at);
+  ph.release(0);
+  (void)ph.body(0).prop->step();  // released: the layers relax on the following steps
+  const std::uint32_t inner_base = ph.offset(1);
+  std::size_t inner_moving = 0;
+  for (const std::uint32_t n : ph.body(0).prop->active_nodes()) inner_moving += n >= inner_base ? 1 : 0;
+  ASSERT_GT(inner_moving, 0u) << "the inner layer should still be relaxing";
+  const std::vector<mesh::Vec3d> inner_pos(ph.positions(1).begin(), ph.positions(1).end());
+  std::vector<mesh::Vec3d> inner_vel(inner_pos.size());
+  for (std::size_t i = 0; i < inner_vel.size(); ++i) inner_vel[i] = ph.body(1).sys.velocity[inner_base + i];
+  // The outer layer grows by one node (as a cut adds them) and is rebuilt; the caller syncs the others first.
   ph.sync_mesh(0);
   ph.sync_mesh(1);
+  outer.position.push_back(outer.home[0]);
+  outer.home.push_back(outer.home[0]);
+  outer.velocity.push_back({});
+  outer.mass.push_back(outer.mass[0]);
+  outer.home_ks.push_back(outer.home_ks[0]);
+  outer.home_kd.push_back(outer.home_kd[0]);
+  outer.node_spring.push_back(mesh::kNone);
+  ASSERT_TRUE(ph.stale(0));
   ph.rebuild(0, {});
-  const auto inner_after = ph.positions(1);
-  ASSERT_EQ(inner_after.size(), inner_before.size());
-  for (std::size_t i = 0; i < inner_before.size(); ++i) EXPECT_EQ(inner_after[i], inner_before[i]) << i;
+  EXPECT_FALSE(ph.stale(0));
+  EXPECT_EQ(ph.offset(1), inner_base + 1);
+  const auto pos = ph.positions(1);
+  ASSERT_EQ(pos.size(), inner_pos.size());
+  for (std::size_t i = 0; i < pos.size(); ++i) {
+    EXPECT_EQ(pos[i], inner_pos[i]) << i;
+    EXPECT_EQ(ph.body(1).sys.velocity[ph.offset(1) + i], inner_vel[i]) << i;
+  }
+  std::size_t still = 0;
+  for (const std::uint32_t n : ph.body(0).prop->active_nodes()) still += n >= ph.offset(1) ? 1 : 0;
+  EXPECT_EQ(still, inner_moving) << "the inner layer's motion stopped at the rebuild";
 }

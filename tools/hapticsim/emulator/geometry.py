@@ -46,7 +46,7 @@ def ray_triangles(origin: FloatArray, direction: FloatArray, a: FloatArray, b: F
 
 def closest_point_weights(p: FloatArray, a: FloatArray, b: FloatArray, c: FloatArray) -> tuple[float, float, float]:
     """Barycentric weights of the point of triangle (a, b, c) nearest to p (Ericson's region test, as the
-    firmware core's closest_point.hpp): >= 0, summing to 1; a degenerate triangle gives its first vertex."""
+    firmware core's closest_point.hpp): >= 0, summing to 1, finite for a degenerate triangle too."""
     ab, ac, ap = b - a, c - a, p - a
     d1, d2 = float(ab @ ap), float(ac @ ap)
     if d1 <= 0.0 and d2 <= 0.0:
@@ -56,7 +56,7 @@ def closest_point_weights(p: FloatArray, a: FloatArray, b: FloatArray, c: FloatA
     if d3 >= 0.0 and d4 <= d3:
         return 0.0, 1.0, 0.0
     vc = d1 * d4 - d3 * d2
-    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0 and d1 - d3 > 0.0:
         v = d1 / (d1 - d3)
         return 1.0 - v, v, 0.0
     cp = p - c
@@ -64,11 +64,11 @@ def closest_point_weights(p: FloatArray, a: FloatArray, b: FloatArray, c: FloatA
     if d6 >= 0.0 and d5 <= d6:
         return 0.0, 0.0, 1.0
     vb = d5 * d2 - d1 * d6
-    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0 and d2 - d6 > 0.0:
         v = d2 / (d2 - d6)
         return 1.0 - v, 0.0, v
     va = d3 * d6 - d5 * d4
-    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0 and (d4 - d3) + (d5 - d6) > 0.0:
         v = (d4 - d3) / ((d4 - d3) + (d5 - d6))
         return 0.0, 1.0 - v, v
     s = va + vb + vc

@@ -264,9 +264,10 @@ class PatchLoop:
         if hit is not None:
             tri = self.faces[self.face]
             # A face that reaches the ring (the tool about to leave the patch, the host about to hand off
-            # the next one): its ring node is held like the others, as the firmware core does, so the
-            # force does not step when the face changes; the host's ring updates move it back where its
-            # whole-mesh propagation has it until the new patch arrives.
+            # the next one): its ring node is held like the others, so the force does not step when the face
+            # changes; the host's ring updates move it back where its whole-mesh propagation has it until the
+            # new patch arrives. (The firmware core moves no ring node under push face: it gives the ring
+            # node's share of the constraint its free neighbours' compliance instead.)
             if cfg.technique == Technique.STICKY_NODE:
                 dh = self.home[tri] - hit.point
                 # A ring node's force is not known on the board: it is chosen only if the face has no other.
