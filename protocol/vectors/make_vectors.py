@@ -5,6 +5,9 @@ The fields stored are the decoded (quantised) values, so encoding them gives the
 frames gives them back: the C++ test decodes the frames and compares the fields, and re-encodes and compares
 the bytes; the Python test does both directions. Any change of the bytes on the wire shows up as a diff here.
 
+The `[[reject]]` tables are well-framed messages (length, padding and CRC right) with one field outside its spec
+`valid` rule: both codecs must reassemble their frames and refuse the payload with the table's `error`.
+
     python protocol/vectors/make_vectors.py            # rewrite
     python protocol/vectors/make_vectors.py --check    # exit 1 if the committed file differs
 """
@@ -19,6 +22,7 @@ from typing import Any
 from hapticsim import protocol as p
 from hapticsim.protocol import node_stream
 from hapticsim.protocol.flat import flatten
+from hapticsim.protocol.wire import fd_round_up
 
 OUT = Path(__file__).resolve().parent / "vectors.toml"
 
@@ -100,6 +104,39 @@ def cases() -> list[tuple[str, str, int, Any]]:
     ]
 
 
+def _frames_of(cls: type, payload: bytes, profile: str, tid: int) -> list[tuple[int, bytes]]:
+    """The frames a payload travels in, framed exactly as the encoder frames a message of `cls`."""
+    if p.is_multi_frame(cls, profile):
+        return p.segment(cls.ID, payload, tid, profile)
+    size = fd_round_up(len(payload)) if profile == "fd" else len(payload)
+    return [(cls.ID, payload + bytes(size - len(payload)))]
+
+
+def reject_cases() -> list[tuple[str, str, int, Any, dict[int, int]]]:
+    """(name, profile, transfer id, a valid message, {payload offset: byte written over it})."""
+    s8, n8 = node_stream.pack([(0.0, 0.0, -0.0004 * i) for i in range(8)])
+    ring = p.RingUpdate(patch_id=42, seq=1, first_node=0, scale=s8, nodes=n8)
+    state = p.PatchState(patch_id=42, seq=9, tick=65000, first_node=0, scale=s8, nodes=n8)
+    # ring_update: patch_id, seq, first_node, scale, count, nodes; patch_state: patch_id, seq, tick u16, first_node,
+    # scale, count, nodes. Node k's delta c sits at 5 + 3k + c (ring_update) and 7 + 3k + c (patch_state).
+    return [
+        ("ring_update_shift_13", "fd", 0, ring, {3: 13}),
+        ("ring_update_shift_15_saturated", "fd", 0, ring, {3: 0x8F}),
+        ("ring_update_reserved_scale_bit", "fd", 0, ring, {3: 0x12}),
+        ("ring_update_delta_minus_128", "fd", 0, ring, {5 + 3 * 2 + 1: 0x80}),
+        ("ring_update_beyond_ring", "fd", 0, ring, {2: 25}),
+        ("ring_update_shift_14_classic", "classic", 3, ring, {3: 14}),
+        ("patch_state_shift_13", "fd", 0, state, {5: 13}),
+        ("patch_state_delta_minus_128", "fd", 0, state, {7 + 3 * 7 + 2: 0x80}),
+        ("patch_state_beyond_patch", "classic", 1, state, {4: 30}),
+        ("force_report_tool_2", "fd", 0, p.ForceReport(tool=0, tick=1, force=(0.0, 0.0, 1.0), normal=1.0), {0: 2}),
+        ("contact_event_face_64", "fd", 0, p.ContactEvent(kind=p.ContactKind.FACE_CHANGED, patch_id=42, face=3, tick=1),
+         {3: 64}),
+        # patch_id, features u16, material, origin 3 x f32, contact_face: its CRC matches, its content does not.
+        ("patch_download_contact_face_64", "fd", 14, _patch(False), {16: 64}),
+    ]
+
+
 def _toml_value(v: Any) -> str:
     if isinstance(v, float):
         r = repr(v)
@@ -130,6 +167,31 @@ def render() -> str:
         out.append("[vector.fields]")
         for k, v in fields.items():
             out.append(f'"{k}" = {_toml_value(v)}')
+        out.append("")
+    for name, profile, tid, msg, edits in reject_cases():
+        payload = bytearray(p.encode_payload(msg)[0])
+        for offset, byte in edits.items():
+            payload[offset] = byte
+        frames = _frames_of(type(msg), bytes(payload), profile, tid)
+        r = p.Reassembler(profile)
+        try:
+            for can_id, data in frames:
+                r.feed(can_id, data, 0.0)
+        except p.CodecError as e:
+            error, where = e.kind, e.where
+        else:
+            raise AssertionError(f"reject vector {name}: the codec accepted it")
+        out.append("[[reject]]")
+        out.append(f'name = "{name}"')
+        out.append(f'message = "{type(msg).NAME}"')
+        out.append(f'profile = "{profile}"')
+        out.append(f"transfer_id = {tid}")
+        out.append(f'error = "{error}"')
+        out.append(f'field = "{where}"')
+        out.append("frames = [")
+        for can_id, data in frames:
+            out.append(f'  "{can_id:03X}#{data.hex().upper()}",')
+        out.append("]")
         out.append("")
     return "\n".join(out)
 

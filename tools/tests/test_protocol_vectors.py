@@ -15,9 +15,9 @@ from hapticsim.protocol.flat import flatten, unflatten
 VECTORS = Path(__file__).resolve().parents[2] / "protocol" / "vectors" / "vectors.toml"
 
 
-def _load() -> list[dict[str, Any]]:
+def _load(table: str = "vector") -> list[dict[str, Any]]:
     with VECTORS.open("rb") as f:
-        return list(tomllib.load(f)["vector"])
+        return list(tomllib.load(f)[table])
 
 
 def _frames(v: dict[str, Any]) -> list[tuple[int, bytes]]:
@@ -38,6 +38,27 @@ def test_vector_encodes_and_decodes(v: dict[str, Any]) -> None:
     out = [r.feed(can_id, data, 0.0) for can_id, data in frames]
     assert all(o is None for o in out[:-1])
     assert flatten(out[-1]) == pytest.approx(v["fields"])
+
+
+@pytest.mark.parametrize("v", _load("reject"), ids=lambda v: v["name"])
+def test_reject_vector_is_refused_naming_its_field(v: dict[str, Any]) -> None:
+    frames = _frames(v)
+    r = p.Reassembler(v["profile"])
+    for can_id, data in frames[:-1]:
+        assert r.feed(can_id, data, 0.0) is None
+    with pytest.raises(p.CodecError) as e:
+        r.feed(*frames[-1], 0.0)
+    assert (e.value.kind, e.value.where) == (v["error"], v["field"])
+
+
+def test_reject_vectors_cover_the_node_streams_out_of_spec() -> None:
+    vs = _load("reject")
+    assert {v["error"] for v in vs} == {"out_of_range"}
+    for message in ("ring_update", "patch_state"):
+        fields = {v["field"] for v in vs if v["message"] == message}
+        assert f"{message}.scale" in fields  # a shift beyond 12 or a reserved bit
+        assert any(".d[" in f for f in fields)  # the reserved -128 delta
+        assert f"{message}.first_node" in fields  # beyond the capacity
 
 
 def test_vectors_cover_every_message_and_both_profiles() -> None:

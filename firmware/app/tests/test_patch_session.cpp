@@ -874,3 +874,48 @@ TEST(PatchSession, OutOfSpecRingUpdateIsCountedAndNeverApplied) {
   r.send(u);
   EXPECT_NEAR(r.engine.patch().pos[9].z, before[2] - 0.001f, 1e-5f);
 }
+
+// In contact, an out-of-spec ring_update (shift 13 and 15 on deltas that would move the ring by tens of metres,
+// the reserved -128 delta) changes nothing the hand feels: the board pressed the same way without it commands
+// the same force, tick for tick, and reports the same normal force; only the rejection counters move.
+TEST(PatchSession, OutOfSpecRingUpdateInContactLeavesTheForceUnchanged) {
+  Rig with, without;
+  const fw::TickOutput pressed = with.press_grid();
+  (void)without.press_grid();
+  ASSERT_EQ(pressed.state, fw::State::kInContact);
+  ASSERT_GT(pressed.force.z, 0.05f);
+  // Every ring entry of the grid pushed 1 mm down by the good update; the bad ones rewrite its scale or a delta.
+  std::array<std::array<float, 3>, 16> d{};
+  for (auto& v : d) v = {0.0f, 0.0f, -0.001f};
+  const p::RingUpdate u = ring_update(3, 0, d);
+  std::array<std::uint8_t, 64> buf{};
+  const p::EncodeResult er = p::encode(u, buf);
+  ASSERT_EQ(er.error, p::Error::kOk);
+  struct Case {
+    const char* what;
+    std::size_t at;
+    std::uint8_t value;
+  };
+  // ring_update bytes: patch_id, seq, first_node, scale, count, then 3 int8 per node.
+  const Case cases[] = {{"shift 13", 3, 13}, {"shift 15", 3, 15}, {"-128 delta", 5 + 3 * 4 + 2, 0x80}};
+  const std::uint32_t errors = with.ep.counters().rx_errors;
+  for (const Case& c : cases) {
+    p::Frame f{p::RingUpdate::kId, static_cast<std::uint8_t>(p::fd_round_up(er.size)), true, {}};
+    std::copy(buf.begin(), buf.begin() + er.size, f.data.begin());
+    f.data[c.at] = c.value;
+    with.ep.on_frame(f, Rig::sink, &with);
+    for (int k = 0; k < 50; ++k) {
+      const fw::TickOutput a = with.tick();
+      const fw::TickOutput b = without.tick();
+      ASSERT_EQ(a.force.x, b.force.x) << c.what << " tick " << k;
+      ASSERT_EQ(a.force.y, b.force.y) << c.what << " tick " << k;
+      ASSERT_EQ(a.force.z, b.force.z) << c.what << " tick " << k;
+      ASSERT_EQ(a.normal_n, b.normal_n) << c.what << " tick " << k;
+      ASSERT_EQ(a.state, fw::State::kInContact) << c.what;
+    }
+  }
+  EXPECT_EQ(with.ep.counters().rx_errors, errors + 3);
+  EXPECT_EQ(with.ep.counters().rx_out_of_spec, 3u);
+  EXPECT_EQ(without.ep.counters().rx_out_of_spec, 0u);
+  EXPECT_EQ(with.app.fault_flags(), 0u);
+}
