@@ -3,6 +3,7 @@ and (when the project's virtual bus server is built) a run over socketcand on a 
 from __future__ import annotations
 
 import csv
+import socket
 import subprocess
 import sys
 import time
@@ -47,6 +48,68 @@ def test_bad_arguments_are_named() -> None:
     assert main(["--bus", "virtual://x", "--contact-point", "1,2"]) == 2
     r = run_cli("--bus", "virtual://x", "--scenario", "nope")
     assert r.returncode == 2 and "press-slide" in r.stderr
+
+
+@pytest.mark.parametrize("option,value", [
+    ("--loop-rate", "0"), ("--loop-rate", "-5"), ("--loop-rate", "1.5"), ("--duration", "-1"), ("--duration", "0"),
+    ("--hand-stiffness", "nan"), ("--hand-damping", "-1"), ("--connect-timeout", "0"),
+])
+def test_a_bad_value_is_one_line_and_exit_2(option: str, value: str) -> None:
+    r = run_cli("--bus", f"virtual://{uuid.uuid4().hex}", "--self-host", "--clock", "virtual", option, value)
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert option in r.stderr and repr(value) in r.stderr
+
+
+def _closed_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.mark.parametrize("profile", ["fd", "classic"])
+def test_an_unreachable_bus_is_one_line_and_exit_1(profile: str) -> None:
+    port = _closed_port()
+    r = run_cli("--bus", f"socketcand://127.0.0.1:{port}/can0", "--profile", profile, "--connect-timeout", "1",
+                "--no-status")
+    assert r.returncode == 1, r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    # Refused at once, not python-can's 10 s of retries.
+    assert f"127.0.0.1:{port}" in r.stderr and "refused" in r.stderr.lower(), r.stderr
+
+
+@pytest.mark.parametrize("profile", ["fd", "classic"])
+def test_a_silent_server_is_given_up_after_the_connect_timeout(profile: str) -> None:
+    with socket.socket() as srv:
+        srv.bind(("127.0.0.1", 0))
+        srv.listen(4)  # accepts the connection (backlog) and never says hi
+        port = srv.getsockname()[1]
+        r = run_cli("--bus", f"socketcand://127.0.0.1:{port}/can0", "--profile", profile, "--connect-timeout",
+                    "0.5", "--no-status")
+    assert r.returncode == 1, r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert f"127.0.0.1:{port}" in r.stderr and "--connect-timeout 0.5 s" in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("profile", ["fd", "classic"])
+def test_a_channel_the_bus_lacks_is_named(profile: str) -> None:
+    from hapticsim.vbus.testing import require_server_binary
+    from hapticsim.vbus.server_process import VbusServer
+
+    require_server_binary()
+    with VbusServer(channels=("can0",)) as srv:
+        r = run_cli("--bus", f"socketcand://127.0.0.1:{srv.port}/nope", "--profile", profile, "--no-status")
+    assert r.returncode == 1, r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "unknown channel 'nope'" in r.stderr, r.stderr
+
+
+def test_help_lists_units_defaults_and_exit_statuses() -> None:
+    r = run_cli("--help")
+    assert r.returncode == 0
+    text = " ".join(r.stdout.split())
+    for needle in ("--loop-rate", "Hz", "(default: 1000)", "N/m", "--connect-timeout", "exit status: 0", "2 bad"):
+        assert needle in text, needle
 
 
 def test_over_the_virtual_bus_server(tmp_path: Path) -> None:

@@ -11,6 +11,7 @@ socketcand interface when --profile classic), virtual://CHANNEL (python-can's in
 --self-host adds the small host stub on a second connection to the same channel: handshake, heartbeat,
 and a patch under the scenario's contact point, so the emulator can be watched without the host.
 The status line goes to stderr; --log writes the CSV described in emulator.py.
+A bus that does not answer within --connect-timeout is one line on stderr and exit status 1.
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ import argparse
 import ipaddress
 import logging
 import os
+import socket
 import sys
 import threading
 import time
@@ -26,6 +28,8 @@ from urllib.parse import urlparse
 import can
 import numpy as np
 
+from hapticsim import cliargs
+
 from .device import DeviceConfig
 from .emulator import Emulator, open_log
 from .hand import HandImpedance
@@ -33,7 +37,28 @@ from .patch_loop import Combine
 from .scenarios import SCENARIOS, make_scenario
 
 
-def parse_bus(url: str, profile: str, allow_remote: bool = False) -> can.BusABC:
+EXIT_CODES = ("0 the run ended, 1 the bus could not be opened (unreachable, refused the channel, silent: one "
+              "line on stderr), 2 bad command line (one line on stderr)")
+
+
+class BusUnavailable(Exception):
+    """The bus named on the command line cannot be opened; the message names it and why."""
+
+
+def probe_socketcand(host: str, port: int, timeout: float) -> None:
+    """Connects and waits for the server's `< hi >` within timeout, then closes: python-can's socketcand client
+    would otherwise retry a refused connection for 10 s and wait without limit for a silent server."""
+    try:
+        with socket.create_connection((host, port), timeout=timeout) as s:
+            greeting = s.recv(64)
+    except OSError as exc:
+        raise BusUnavailable(f"socketcand {host}:{port}: {exc}") from None
+    if not greeting.startswith(b"< hi >"):
+        raise BusUnavailable(f"socketcand {host}:{port}: expected the greeting '< hi >', got {greeting[:32]!r}")
+
+
+def parse_bus(url: str, profile: str, allow_remote: bool = False, connect_timeout: float = 5.0) -> can.BusABC:
+    """Opens the bus of a --bus URL; SystemExit for a malformed URL, BusUnavailable when it cannot be opened."""
     u = urlparse(url)
     if u.scheme == "virtual":
         return can.Bus(interface="virtual", channel=u.netloc or u.path.strip("/") or "hapticsim")
@@ -49,34 +74,49 @@ def parse_bus(url: str, profile: str, allow_remote: bool = False) -> can.BusABC:
             loop = host == "localhost"
         if not loop:
             raise SystemExit(f"--bus host {host!r}: only loopback hosts unless --allow-remote")
-    if profile == "fd":
-        return can.Bus(interface="hapticsim_vbus", host=host, port=port, channel=channel)
-    return can.Bus(interface="socketcand", host=host, port=port, channel=channel)
+    try:
+        if profile == "fd":
+            return can.Bus(interface="hapticsim_vbus", host=host, port=port, channel=channel,
+                           connect_timeout=connect_timeout)
+        probe_socketcand(host, port, connect_timeout)
+        return can.Bus(interface="socketcand", host=host, port=port, channel=channel)
+    except (can.CanError, OSError, BusUnavailable) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        where = f"{host}:{port}"
+        raise BusUnavailable(reason if where in reason else f"{where}: {reason}") from None
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="emulator", description="Emulated haptic actuator board on a CAN bus.")
+    ap = cliargs.Parser(prog="emulator", description="Emulated haptic actuator board on a CAN bus.",
+                        epilog=__doc__, exit_codes=EXIT_CODES)
     ap.add_argument("--bus", help="socketcand://HOST:PORT/CHANNEL or virtual://CHANNEL")
     ap.add_argument("--interface", help="any python-can interface (with --channel), e.g. socketcan")
     ap.add_argument("--channel", help="python-can channel for --interface")
-    ap.add_argument("--profile", choices=("fd", "classic"), default="fd")
-    ap.add_argument("--scenario", choices=sorted(SCENARIOS), default="press-slide")
+    ap.add_argument("--profile", choices=("fd", "classic"), default="fd", help="CAN profile")
+    ap.add_argument("--scenario", choices=sorted(SCENARIOS), default="press-slide", help="hand script")
     ap.add_argument("--contact-point", default="0.02,0.02,0.0",
                     help="x,y,z (m) of the tissue surface point the scenario presses (default 0.02,0.02,0)")
     ap.add_argument("--tool", choices=("hand", "script"), default="hand",
                     help="hand: scripted hand + mechanism in closed loop; script: ideal tool on the path")
-    ap.add_argument("--hand-stiffness", type=float, default=400.0, help="N/m")
-    ap.add_argument("--hand-damping", type=float, default=4.0, help="N s/m")
+    ap.add_argument("--hand-stiffness", type=cliargs.number(0, 1e6, unit="N/m"), default=400.0,
+                    help="hand impedance stiffness (N/m, 0..1e6)")
+    ap.add_argument("--hand-damping", type=cliargs.number(0, 1e4, unit="N s/m"), default=4.0,
+                    help="hand impedance damping (N s/m, 0..1e4)")
     ap.add_argument("--clock", choices=("real", "virtual", "bus", "command"), default="real",
                     help="command: lock-step, ticks run only on the host's `command step`")
-    ap.add_argument("--loop-rate", type=int, default=1000, help="fast-loop rate (Hz)")
-    ap.add_argument("--duration", type=float, default=None, help="emulator seconds (default: the scenario's)")
+    ap.add_argument("--loop-rate", type=cliargs.number(1, 100000, integer=True, unit="Hz"), default=1000,
+                    help="fast-loop rate (Hz, 1..100000)")
+    ap.add_argument("--duration", type=cliargs.number(0, 1e6, lo_open=True, unit="s"), default=None,
+                    help="emulator seconds, > 0 (default: the scenario's)")
     ap.add_argument("--repeat", action="store_true", help="run until interrupted (scenario restarts are not modelled)")
     ap.add_argument("--combine", choices=[c.name.lower() for c in Combine], help="force weighting of 3 nodes")
     ap.add_argument("--log", help="CSV log file ('-' for stdout)")
-    ap.add_argument("--log-level", default="WARNING")
+    ap.add_argument("--log-level", default="WARNING", choices=("DEBUG", "INFO", "WARNING", "ERROR"),
+                    type=str.upper, help="Python logging level")
     ap.add_argument("--self-host", action="store_true", help="also run the small host stub on the same channel")
-    ap.add_argument("--allow-remote", action="store_true")
+    ap.add_argument("--allow-remote", action="store_true", help="accept a --bus host that is not loopback")
+    ap.add_argument("--connect-timeout", type=cliargs.number(0, 600, lo_open=True, unit="s"), default=5.0,
+                    help="s to wait for the bus to accept the connection and answer the handshake")
     ap.add_argument("--no-status", action="store_true", help="no live status line")
     return ap
 
@@ -100,36 +140,59 @@ def _self_host(bus: can.BusABC, profile: str, contact: np.ndarray, stop: threadi
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    logging.basicConfig(level=getattr(logging, args.log_level.upper(), logging.WARNING),
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=getattr(logging, args.log_level, logging.WARNING),
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
         contact = np.array([float(v) for v in args.contact_point.split(",")], dtype=np.float64)
         if contact.shape != (3,) or not np.all(np.isfinite(contact)):
             raise ValueError
     except ValueError:
-        print(f"--contact-point {args.contact_point!r}: expected three finite numbers x,y,z", file=sys.stderr)
+        print(f"emulator: --contact-point {args.contact_point!r}: expected three finite numbers x,y,z",
+              file=sys.stderr)
         return 2
-    if args.bus:
-        bus = parse_bus(args.bus, args.profile, args.allow_remote)
-    elif args.interface:
-        bus = can.Bus(interface=args.interface, channel=args.channel, fd=args.profile == "fd")
-    else:
-        print("give --bus URL or --interface NAME --channel CH", file=sys.stderr)
+    if not args.bus and not args.interface:
+        print("emulator: give --bus URL or --interface NAME --channel CH (see --help)", file=sys.stderr)
         return 2
+
+    def open_bus() -> can.BusABC:
+        if args.bus:
+            return parse_bus(args.bus, args.profile, args.allow_remote, args.connect_timeout)
+        try:
+            return can.Bus(interface=args.interface, channel=args.channel, fd=args.profile == "fd")
+        except (can.CanError, OSError, ValueError) as exc:
+            raise BusUnavailable(f"--interface {args.interface} --channel {args.channel}: {exc}") from None
+
+    try:
+        log_file = open_log(args.log)
+    except OSError as exc:
+        print(f"emulator: --log {args.log}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    try:
+        bus = open_bus()
+    except SystemExit as exc:  # a malformed --bus URL
+        print(f"emulator: {exc}", file=sys.stderr)
+        return 2
+    except BusUnavailable as exc:
+        print(f"emulator: bus: {exc} (--connect-timeout {args.connect_timeout:g} s)", file=sys.stderr)
+        return 1
     trajectory = make_scenario(args.scenario, contact)
     cfg = DeviceConfig(loop_rate_hz=args.loop_rate,
                        combine=Combine[args.combine.upper()] if args.combine else None,
                        lockstep=args.clock == "command")
-    log_file = open_log(args.log)
     emu = Emulator(bus, trajectory, cfg, tool=args.tool, profile=args.profile,
                    impedance=HandImpedance(args.hand_stiffness, args.hand_damping), log_file=log_file)
     stop = threading.Event()
     helper = None
     host_bus = None
     if args.self_host:
-        host_bus = parse_bus(args.bus, args.profile, args.allow_remote) if args.bus else \
-            can.Bus(interface=args.interface, channel=args.channel)
+        try:
+            host_bus = open_bus()
+        except BusUnavailable as exc:
+            bus.shutdown()
+            print(f"emulator: bus (host stub): {exc}", file=sys.stderr)
+            return 1
         if args.clock == "real":
             helper = threading.Thread(target=_self_host, args=(host_bus, args.profile, contact, stop, 20.0),
                                       daemon=True)
