@@ -24,6 +24,10 @@ target_compile_options(hapticsim_warnings INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor -Wold-style-cast>
   $<$<BOOL:${HAPTICSIM_WERROR}>:-Werror>)
 
+# The command-line contract of the C++ programs (--help, one-line usage errors, exit 2): header only.
+add_library(hapticsim_cli INTERFACE)
+target_include_directories(hapticsim_cli INTERFACE ${PROJECT_SOURCE_DIR}/host/cli/include)
+
 # Directories of components. Each has its own CMakeLists.txt; a component that is not there yet is skipped.
 # hapticsim_component_wanted(DIR OUT): whether DIR (relative to the project root) is part of this build, for a
 # target that links one configured later (the native board links host/transport, configured after firmware/).

@@ -40,5 +40,5 @@ gtest_discover_tests(hapticsim_app_tests DISCOVERY_TIMEOUT 60)
 # Benchmarks are never run by ctest (project rule); a tiny harness that prints a table.
 if(HAPTICSIM_BENCHMARKS)
   add_executable(hapticsim-app-bench bench/bench_host_step.cpp)
-  target_link_libraries(hapticsim-app-bench PRIVATE hapticsim_app hapticsim_warnings)
+  target_link_libraries(hapticsim-app-bench PRIVATE hapticsim_app hapticsim_cli hapticsim_warnings)
 endif()

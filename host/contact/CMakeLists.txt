@@ -28,7 +28,7 @@ target_include_directories(hapticsim_contact PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(hapticsim_contact PUBLIC hapticsim_core hapticsim_mesh hapticsim_physics PRIVATE hapticsim_warnings)
 
 add_executable(hapticsim-contact-reference apps/contact_reference.cpp)
-target_link_libraries(hapticsim-contact-reference PRIVATE hapticsim_contact hapticsim_warnings)
+target_link_libraries(hapticsim-contact-reference PRIVATE hapticsim_contact hapticsim_cli hapticsim_warnings)
 
 hapticsim_add_component(tests)
 if(HAPTICSIM_BENCHMARKS)

@@ -18,7 +18,7 @@ target_include_directories(hapticsim_dds PUBLIC include PRIVATE ${CMAKE_CURRENT_
 target_link_libraries(hapticsim_dds PUBLIC hapticsim_dds_types CycloneDDS::ddsc PRIVATE hapticsim_warnings)
 
 add_executable(hapticsim-dds-publish apps/dds_publish.cpp)
-target_link_libraries(hapticsim-dds-publish PRIVATE hapticsim_dds hapticsim_warnings)
+target_link_libraries(hapticsim-dds-publish PRIVATE hapticsim_dds hapticsim_cli hapticsim_warnings)
 
 add_executable(hapticsim_dds_tests tests/test_state_publisher.cpp)
 target_link_libraries(hapticsim_dds_tests PRIVATE hapticsim_dds hapticsim_warnings GTest::gtest_main)

@@ -9,11 +9,11 @@ target_include_directories(hapticsim_vbus PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(hapticsim_vbus PUBLIC hapticsim_transport hapticsim_protocol PRIVATE hapticsim_warnings)
 
 add_executable(hapticsim-vbus src/main.cpp)
-target_link_libraries(hapticsim-vbus PRIVATE hapticsim_vbus hapticsim_warnings)
+target_link_libraries(hapticsim-vbus PRIVATE hapticsim_vbus hapticsim_cli hapticsim_warnings)
 
 # A C++ node the Python tests talk to (python-can <-> C++ transport).
 add_executable(hapticsim-vbus-echo tools/echo_node.cpp)
-target_link_libraries(hapticsim-vbus-echo PRIVATE hapticsim_transport hapticsim_warnings)
+target_link_libraries(hapticsim-vbus-echo PRIVATE hapticsim_transport hapticsim_cli hapticsim_warnings)
 
 add_executable(hapticsim_vbus_tests
   tests/test_frame_timing.cpp
@@ -31,5 +31,5 @@ gtest_discover_tests(hapticsim_vbus_tests DISCOVERY_TIMEOUT 60)
 
 if(HAPTICSIM_BENCHMARKS)
   add_executable(hapticsim_vbus_bench bench/bench_latency.cpp)
-  target_link_libraries(hapticsim_vbus_bench PRIVATE hapticsim_vbus hapticsim_warnings)
+  target_link_libraries(hapticsim_vbus_bench PRIVATE hapticsim_vbus hapticsim_cli hapticsim_warnings)
 endif()

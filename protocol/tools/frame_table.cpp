@@ -56,6 +56,17 @@ int main(int argc, char** argv) {
     std::cerr << argv[2] << " is stale: regenerate it with protocol_frame_table > " << argv[2] << "\n";
     return 1;
   }
-  std::cerr << "usage: protocol_frame_table [--check FILE]\n";
+  if (argc == 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0)) {
+    std::cout << "usage: protocol_frame_table [--check FILE]\n"
+                 "The worst-case frame bits (bit counts per payload length, classic and CAN FD) of\n"
+                 "protocol/frame_timing.hpp as JSON, the table protocol/generated/frame_bits.json holds.\n"
+                 "  (no option)    the table on stdout\n"
+                 "  --check FILE   compare FILE with the table\n"
+                 "exit status: 0 printed, or FILE matches; 1 FILE is stale (with a hint); 2 bad command line (one\n"
+                 "line on stderr).\n";
+    return 0;
+  }
+  std::cerr << "protocol_frame_table: " << (argc > 1 ? "unexpected argument '" + std::string(argv[1]) + "'" : "")
+            << " (usage: protocol_frame_table [--check FILE], see --help)\n";
   return 2;
 }

@@ -103,8 +103,10 @@ int main(int argc, char** argv) {
   cfg.channel = opt.channel;
   tr::SocketcandClient client(cfg);
   if (!client.wait_ready(std::chrono::nanoseconds(static_cast<std::int64_t>(opt.connect_timeout_s * 1e9)))) {
-    std::fprintf(stderr, "hapticsim-board-native: bus %s:%u channel %s: not ready after %g s\n", opt.bus_host.c_str(),
-                 static_cast<unsigned>(opt.bus_port), opt.channel.c_str(), opt.connect_timeout_s);
+    std::fprintf(stderr, "hapticsim-board-native: bus %s:%u channel %s: %s (%s)\n", opt.bus_host.c_str(),
+                 static_cast<unsigned>(opt.bus_port), opt.channel.c_str(),
+                 client.refused() ? "the bus refused" : "not ready after --connect-timeout",
+                 client.last_error().empty() ? "no answer" : client.last_error().c_str());
     return 1;
   }
 

@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
   try {
     opt = app::parse_options(args);
   } catch (const app::UsageError& e) {
-    std::cerr << "hapticsim: " << e.what() << "\n" << app::usage();
+    std::cerr << "hapticsim: " << e.what() << " (see --help)\n";
     return 2;
   }
   mesh::Scene scene;
@@ -67,8 +67,13 @@ int main(int argc, char** argv) {
     cfg.port = static_cast<std::uint16_t>(addr.port);
     cfg.channel = addr.channel;
     auto c = std::make_unique<transport::SocketcandClient>(cfg);
-    if (!c->wait_ready(std::chrono::seconds(5))) {
-      std::cerr << "hapticsim: --bus " << opt.bus << ": no virtual bus answered within 5 s\n";
+    if (!c->wait_ready(std::chrono::seconds(app::kBusConnectTimeoutS))) {
+      if (c->refused()) {
+        std::cerr << "hapticsim: --bus " << opt.bus << ": the bus refused: " << c->last_error() << "\n";
+      } else {
+        std::cerr << "hapticsim: --bus " << opt.bus << ": no virtual bus ready within " << app::kBusConnectTimeoutS
+                  << " s (" << (c->last_error().empty() ? "no answer" : c->last_error()) << ")\n";
+      }
       return 1;
     }
     bus = std::move(c);

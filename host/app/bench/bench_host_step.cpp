@@ -23,6 +23,7 @@
 #include "protocol/reassembler.hpp"
 #include "protocol/transport.hpp"
 #include "transport/loopback.hpp"
+#include "hapticsim/cli.hpp"
 
 using namespace hapticsim;
 using Clock = std::chrono::steady_clock;
@@ -164,7 +165,13 @@ Row run(unsigned side, dds::StatePublisher* pub) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  hapticsim::cli::no_options(argc, argv, "hapticsim-app-bench",
+                             "usage: hapticsim-app-bench\n"
+                             "The host step's time at 1 kHz on 10k- and 100k-node grids (contact search, propagation,\n"
+                             "bus I/O, DDS positions), median us per call, with a full-mesh propagation baseline\n"
+                             "measured in the same run. Publishes on DDS domain 201 (loopback). No options.\n"
+                             "exit status: 0 done, 1 DDS could not start, 2 bad command line (one line on stderr).\n");
   dds::PublisherOptions po;
   po.domain_id = 231 - 30;  // a domain no test uses
   std::string err;

@@ -36,14 +36,26 @@ namespace hcn = hapticsim::contact;
 
 namespace {
 
+// Bad input: one line on stderr, exit 2.
 int usage(const char* why) {
-  std::fprintf(stderr,
-               "%s\nusage: hapticsim-contact-reference (--scene SCENE.toml [--object NAME] | --patch PATCH.json)\n"
-               "         --trajectory TRAJ.csv [--technique sticky_node|shrink_face|push_face] [--reach M]"
-               " [--rendering normal|vector] [--out FORCES.csv]\n",
-               why);
+  std::fprintf(stderr, "hapticsim-contact-reference: %s (see --help)\n", why);
   return 2;
 }
+
+constexpr const char* kHelp =
+    "usage: hapticsim-contact-reference (--scene SCENE.toml [--object NAME] | --patch PATCH.json)\n"
+    "         --trajectory TRAJ.csv [--technique sticky_node|shrink_face|push_face] [--reach M]\n"
+    "         [--rendering normal|vector] [--out FORCES.csv]\n"
+    "The converged full-mesh contact force (N) along a tool trajectory, as a board renders it.\n"
+    "  --scene FILE       scene (TOML); --object NAME picks the object (default the first)\n"
+    "  --patch FILE       a patch (JSON) instead of a scene\n"
+    "  --trajectory FILE  CSV of the tool samples (t in s, point and axis in m); required\n"
+    "  --technique T      sticky_node, shrink_face or push_face (default the scene tool's)\n"
+    "  --reach M          how far from the surface the tool still touches (m, > 0, default 0.05)\n"
+    "  --rendering R      normal: the force's component along the face normal ([0095], default); vector\n"
+    "  --out FILE         CSV t,fx,fy,fz,in_contact,face,fn,nx,ny,nz (default stdout)\n"
+    "exit status: 0 written, 2 bad command line or bad input (one line on stderr naming the file, key or\n"
+    "column, the index and the value).\n";
 
 std::optional<hc::Technique> technique_named(const std::string& s) {
   if (s == "sticky_node") return hc::Technique::kStickyNode;
@@ -77,7 +89,7 @@ int main(int argc, char** argv) {
       reach = std::strtod(v.c_str(), &end);
       if (v.empty() || *end != '\0' || !(reach > 0)) return usage(("--reach " + v + ": expected a length > 0 (m)").c_str());
     } else if (a == "-h" || a == "--help") {
-      usage("hapticsim-contact-reference: converged full-mesh contact force along a trajectory");
+      std::fputs(kHelp, stdout);
       return 0;
     } else {
       return usage(("unknown argument '" + a + "'").c_str());

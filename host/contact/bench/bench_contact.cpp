@@ -28,6 +28,7 @@
 #include "hapticsim/mesh/build.hpp"
 #include "hapticsim/mesh/generators.hpp"
 #include "hapticsim/physics/mesh_adapter.hpp"
+#include "hapticsim/cli.hpp"
 
 namespace hc = hapticsim::core;
 namespace hcn = hapticsim::contact;
@@ -321,10 +322,19 @@ void whole_mesh(std::FILE* csv) {
 
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
+  constexpr const char* kProg = "hapticsim-contact-bench";
+  hapticsim::cli::help_on_request(argc, argv,
+                                  "usage: hapticsim-contact-bench [CSV_PATH]\n"
+                                  "Global contact query (grid against brute force), method 600 iteration cost per technique, force\n"
+                                  "error (N, %) against a converged solve with run time (s), and the whole mesh under method 300.\n"
+                                  "  CSV_PATH   the error-vs-run-time rows (default contact_error_vs_runtime.csv)\n"
+                                  "exit status: 0 done, 1 the CSV cannot be written, 2 bad command line (one line on stderr).\n");
+  if (argc > 2) hapticsim::cli::usage_error(kProg, std::string("unexpected argument '") + argv[2] + "'");
+  if (argc > 1 && argv[1][0] == '-') hapticsim::cli::usage_error(kProg, std::string("unknown option '") + argv[1] + "'");
   const std::string csv_path = argc > 1 ? argv[1] : "contact_error_vs_runtime.csv";
   std::FILE* csv = std::fopen(csv_path.c_str(), "w");
   if (csv == nullptr) {
-    std::fprintf(stderr, "cannot write %s\n", csv_path.c_str());
+    std::fprintf(stderr, "%s: cannot write %s\n", kProg, csv_path.c_str());
     return 1;
   }
   std::fprintf(csv,

@@ -21,9 +21,19 @@ bool parse_number(const char* text, double* out) {
 }
 
 int usage(const char* why) {
-  std::fprintf(stderr, "hapticsim-dds-publish: %s\nusage: hapticsim-dds-publish [--domain N] [--seconds S] [--rate HZ] [--config XML|file://PATH]\n", why);
+  std::fprintf(stderr, "hapticsim-dds-publish: %s (see --help)\n", why);
   return 2;
 }
+
+constexpr const char* kHelp =
+    "usage: hapticsim-dds-publish [--domain N] [--seconds S] [--rate HZ] [--config XML|file://PATH]\n"
+    "A synthetic scene (a 4x4-node sheet with a moving dent, a tool and its force) on every topic, for checking\n"
+    "viewers and recorders without a device. Loopback only unless --config says otherwise (host/dds/README.md).\n"
+    "  --domain N       DDS domain id, 0..230 (default 0)\n"
+    "  --seconds S      how long to publish, s, > 0 (default 2)\n"
+    "  --rate HZ        positions, tool and force samples per second, (0, 10000] (default 60)\n"
+    "  --config C       Cyclone DDS XML, inline or file://PATH (default the compiled-in loopback one)\n"
+    "exit status: 0 done, 1 DDS could not start, 2 bad command line (one line on stderr).\n";
 
 }  // namespace
 
@@ -32,6 +42,13 @@ int main(int argc, char** argv) {
   double seconds = 2.0, rate = 60.0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::fputs(kHelp, stdout);
+      return 0;
+    }
+    if (a != "--domain" && a != "--seconds" && a != "--rate" && a != "--config") {
+      return usage(("unknown option '" + a + "'").c_str());
+    }
     if (i + 1 >= argc) return usage(("missing value after " + a).c_str());
     double v = 0;
     if (a == "--config") {
@@ -42,7 +59,7 @@ int main(int argc, char** argv) {
     if (a == "--domain" && v >= 0 && v <= 230) options.domain_id = static_cast<uint32_t>(v);
     else if (a == "--seconds" && v > 0) seconds = v;
     else if (a == "--rate" && v > 0 && v <= 10000) rate = v;
-    else return usage(("unknown option or value out of range: " + a).c_str());
+    else return usage((a + " '" + argv[i] + "': out of range (see the bounds in --help)").c_str());
   }
   std::string error;
   auto pub = hapticsim::dds::StatePublisher::create(options, &error);

@@ -2,8 +2,8 @@
 // mesh-connecting springs and the stability decision (DESIGN.md "Numerics"): the engine's one explicit
 // step bound (host/physics stability.hpp) on the whole scene and what the scene's solver.policy does
 // with it, the same decision the host applies at start-up. Built with host/physics.
-// Exit 0: valid scene (its step is within the bound, or its policy copes). 1: usage. 2: invalid scene.
-// 3: the step exceeds the bound under policy "refuse".
+// Exit 0: valid scene (its step is within the bound, or its policy copes). 2: bad command line or invalid
+// scene (one line on stderr). 3: the step exceeds the bound under policy "refuse".
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -14,6 +14,7 @@
 #include "hapticsim/mesh/stats.hpp"
 #include "hapticsim/physics/mesh_adapter.hpp"
 #include "hapticsim/physics/stability.hpp"
+#include "hapticsim/cli.hpp"
 
 using namespace hapticsim::mesh;
 
@@ -58,10 +59,17 @@ void print_connectors(const Scene& sc) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s SCENE.toml\n", argc > 0 ? argv[0] : "hapticsim-scene-info");
-    return 1;
-  }
+  constexpr const char* kProg = "hapticsim-scene-info";
+  hapticsim::cli::help_on_request(argc, argv,
+                                  "usage: hapticsim-scene-info SCENE.toml\n"
+                                  "Loads and validates a scene (host/scenes/README.md), prints each object's mesh statistics (nodes,\n"
+                                  "faces, edges, lengths in m, masses in kg, stiffness in N/m), the mesh-connecting springs, the tools and\n"
+                                  "the stability decision the host applies at start-up (step dt in s against the explicit bound).\n"
+                                  "No options.\n"
+                                  "exit status: 0 valid scene (its step within the bound, or its policy copes), 2 bad command line or\n"
+                                  "invalid scene (one line on stderr), 3 the step exceeds the bound under solver.policy \"refuse\".\n");
+  if (argc != 2) hapticsim::cli::usage_error(kProg, "expected one argument, the scene file SCENE.toml");
+  if (argv[1][0] == '-') hapticsim::cli::usage_error(kProg, std::string("unknown option '") + argv[1] + "'");
   Scene sc;
   try {
     sc = load_scene(argv[1]);

@@ -17,6 +17,7 @@
 #include "hapticsim/mesh/build.hpp"
 #include "hapticsim/mesh/generators.hpp"
 #include "hapticsim/mesh/rings.hpp"
+#include "hapticsim/cli.hpp"
 
 namespace hm = hapticsim::mesh;
 using hm::Index;
@@ -96,7 +97,13 @@ void bfs_baseline(const hm::Mesh& m, Index seed, std::uint32_t levels, std::vect
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  hapticsim::cli::no_options(argc, argv, "hapticsim-mesh-bench",
+                             "usage: hapticsim-mesh-bench\n"
+                             "Mesh build with adjacency (10k / 100k / 1M-node grids, validation included) and level-n\n"
+                             "ring queries, each next to a baseline measured in the same run; median CPU time (ms, ns\n"
+                             "per node). Prints a table on stdout. No options.\n"
+                             "exit status: 0 done, 2 bad command line (one line on stderr).\n");
   std::printf("mesh build with adjacency (grid, validation included, median CPU time)\n");
   std::printf("%-10s %10s %12s %12s %11s %13s %13s %8s\n", "case", "nodes", "build ms", "ns/node", "bytes/node",
               "baseline ms", "base ns/node", "ratio");

@@ -29,6 +29,7 @@
 #include "hapticsim/physics/propagation.hpp"
 #include "hapticsim/physics/reference_solver.hpp"
 #include "hapticsim/physics/stability.hpp"
+#include "hapticsim/cli.hpp"
 
 namespace hp = hapticsim::physics;
 using hp::Vec3d;
@@ -442,6 +443,18 @@ int main(int argc, char** argv) {
   std::string only;
   std::vector<std::size_t> sizes = {10000, 100000};
   bool quick = false;
+  if (hapticsim::cli::wants_help(argc, argv)) {
+    std::cout << "usage: hapticsim-physics-report [--out DIR] [--only error|stability|extreme] [--sizes N,N] [--quick]\n"
+                 "Runs the deformation-engine experiments and writes their raw results for tools/hapticsim/reports.\n"
+                 "  --out DIR        output folder (default build/reports): error_vs_runtime.csv (run time per step in s,\n"
+                 "                   displacement errors in m and force errors in N against the Newton reference),\n"
+                 "                   stability_map.csv, extreme_cases.json\n"
+                 "  --only WHICH     one experiment: error, stability or extreme (default all three)\n"
+                 "  --sizes N,N      grid node counts of the error experiment, each >= 16 (default 10000,100000)\n"
+                 "  --quick          coarser stability map and shorter extreme runs\n"
+                 "exit status: 0 written, 1 an experiment or a write failed, 2 bad command line (one line on stderr).\n";
+    return 0;
+  }
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -475,8 +488,7 @@ int main(int argc, char** argv) {
     } else if (a == "--quick") {
       quick = true;
     } else {
-      std::cerr << "usage: hapticsim-physics-report [--out DIR] [--only error|stability|extreme] [--sizes N,N] [--quick]\n";
-      return 2;
+      hapticsim::cli::usage_error("hapticsim-physics-report", "unknown option '" + a + "'");
     }
   }
   try {

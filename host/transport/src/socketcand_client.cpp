@@ -86,10 +86,14 @@ void SocketcandClient::start_connect(std::int64_t now) {
     len = sizeof(sockaddr_in6);
   } else {
     ++stats_.protocol_errors;  // not a numeric address: nothing to connect to, keep backing off
+    last_error_ = "host '" + cfg_.host + "': expected a numeric IPv4 or IPv6 address";
     return;
   }
   fd_ = ::socket(family, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  if (fd_ < 0) return;
+  if (fd_ < 0) {
+    last_error_ = std::string("socket: ") + std::strerror(errno);
+    return;
+  }
   const int one = 1;
   setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
   const int rc = ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), len);
@@ -98,6 +102,7 @@ void SocketcandClient::start_connect(std::int64_t now) {
   } else if (errno == EINPROGRESS) {
     phase_ = Phase::kConnecting;
   } else {
+    last_error_ = std::string("connect: ") + std::strerror(errno);
     close_link();
     return;
   }
@@ -116,10 +121,21 @@ void SocketcandClient::check_connect() {
   socklen_t len = sizeof err;
   getsockopt(fd_, SOL_SOCKET, SO_ERROR, &err, &len);
   if (err != 0) {
+    last_error_ = std::string("connect: ") + std::strerror(err);
     close_link();
     return;
   }
   phase_ = Phase::kAwaitHi;
+}
+
+void SocketcandClient::refuse(std::string_view inner) {
+  ++stats_.protocol_errors;
+  const auto first = inner.find_first_not_of(' ');
+  const auto last = inner.find_last_not_of(' ');
+  last_error_ = first == std::string_view::npos ? std::string("an empty reply")
+                                                : std::string(inner.substr(first, last - first + 1));
+  refused_ = true;
+  disconnect();
 }
 
 void SocketcandClient::write_text(std::string_view text) {
@@ -157,8 +173,7 @@ void SocketcandClient::handle(std::string_view inner) {
         phase_ = Phase::kAwaitOpen;
         write_text("< open " + cfg_.channel + " >");
       } else {
-        ++stats_.protocol_errors;
-        disconnect();
+        refuse(inner);
       }
       return;
     case Phase::kAwaitOpen:
@@ -166,8 +181,7 @@ void SocketcandClient::handle(std::string_view inner) {
         phase_ = Phase::kAwaitRaw;
         write_text("< rawmode >");
       } else {
-        ++stats_.protocol_errors;  // e.g. < error unknown channel >: retry later, the server may be reconfigured
-        disconnect();
+        refuse(inner);  // e.g. < error open: unknown channel ... >: retried later, the server may be reconfigured
       }
       return;
     case Phase::kAwaitRaw:
@@ -175,10 +189,11 @@ void SocketcandClient::handle(std::string_view inner) {
         phase_ = Phase::kReady;
         ++stats_.connects;
         backoff_ns_ = std::chrono::nanoseconds(cfg_.reconnect_min).count();
+        last_error_.clear();
+        refused_ = false;
         if (cfg_.receive_own) write_text("< vbus_echo on >");
       } else {
-        ++stats_.protocol_errors;
-        disconnect();
+        refuse(inner);
       }
       return;
     case Phase::kReady: {
@@ -214,6 +229,7 @@ void SocketcandClient::read_input() {
     }
     if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return;
     if (n < 0 && errno == EINTR) continue;
+    last_error_ = n == 0 ? "the server closed the connection" : std::string("recv: ") + std::strerror(errno);
     disconnect();  // orderly close (n == 0) or a reset: the server went away
     return;
   }
@@ -271,7 +287,8 @@ void SocketcandClient::poll(std::chrono::nanoseconds timeout) {
 
 bool SocketcandClient::wait_ready(std::chrono::nanoseconds timeout) {
   const std::int64_t deadline = mono_ns() + timeout.count();
-  while (phase_ != Phase::kReady) {
+  refused_ = false;
+  while (phase_ != Phase::kReady && !refused_) {
     const std::int64_t now = mono_ns();
     if (now >= deadline) break;
     poll(std::chrono::nanoseconds(deadline - now));

@@ -33,6 +33,7 @@
 #include "transport/socketcand_codec.hpp"
 #include "vbus/frame_timing.hpp"
 #include "vbus/server.hpp"
+#include "hapticsim/cli.hpp"
 
 using namespace hapticsim;
 using transport::CanFrame;
@@ -252,7 +253,13 @@ Result run_baseline(double rate, std::uint32_t frames) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  hapticsim::cli::no_options(argc, argv, "hapticsim_vbus_bench",
+                             "usage: hapticsim_vbus_bench\n"
+                             "Latency (us, send to receive) and throughput (frames/s) of the virtual bus: 1 sender and\n"
+                             "2 receivers on loopback at 1k and 10k frames/s and flat out, next to plain loopback TCP\n"
+                             "(the baseline, measured in the same run). No options.\n"
+                             "exit status: 0 done, 1 the bus could not start, 2 bad command line (one line on stderr).\n");
   struct Row {
     const char* name;
     double rate;

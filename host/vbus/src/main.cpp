@@ -11,6 +11,7 @@
 #include <string>
 #include <string_view>
 
+#include "hapticsim/cli.hpp"
 #include "transport/socketcand_codec.hpp"
 #include "vbus/control.hpp"
 #include "vbus/server.hpp"
@@ -24,8 +25,7 @@ void on_signal(int) {
 }
 
 [[noreturn]] void usage_error(const std::string& msg) {
-  std::fprintf(stderr, "hapticsim-vbus: %s\n(run with --help for usage)\n", msg.c_str());
-  std::exit(2);
+  hapticsim::cli::usage_error("hapticsim-vbus", msg);
 }
 
 std::uint64_t parse_number(std::string_view opt, std::string_view value, std::uint64_t lo, std::uint64_t hi) {
@@ -63,11 +63,17 @@ int main(int argc, char** argv) {
           "  --echo              deliver each frame to its sender too (default off; per client: < vbus_echo on >)\n"
           "  --seed N            fault injection random seed (default 1)\n"
           "  --settle-us U       hold frames this long after < rawmode > is answered (default 50000)\n"
-          "  --no-auto-recover   bus-off nodes stay off until < vbus_node CH node=N recover >");
+          "  --no-auto-recover   bus-off nodes stay off until < vbus_node CH node=N recover >\n"
+          "Prints VBUS_PORT=P on stdout once it listens; serves until SIGINT or SIGTERM.\n"
+          "exit status: 0 stopped by a signal, 1 cannot listen (port in use), 2 bad command line (one line on "
+          "stderr).");
       return 0;
     }
     if (a == "--host") {
       cfg.host = value();
+      if (cfg.host != "127.0.0.1" && cfg.host != "::1") {
+        usage_error("option --host value '" + cfg.host + "': the virtual bus binds loopback only, expected 127.0.0.1 or ::1");
+      }
     } else if (a == "--port") {
       cfg.port = static_cast<std::uint16_t>(parse_number(a, value(), 0, 65535));
     } else if (a == "--channels") {

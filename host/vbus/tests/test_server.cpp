@@ -297,6 +297,32 @@ TEST(Server, ClientReconnectsAfterServerRestart) {
   EXPECT_EQ(got[0].id, 0x55u);
 }
 
+TEST(Server, AnUnknownChannelEndsTheClientsWaitWithTheServersReason) {
+  RunningServer srv;
+  SocketcandClient c(client_cfg(srv.port(), "nope"));
+  // The wait ends on the refusal, long before its timeout (which is only the test's guard).
+  EXPECT_FALSE(c.wait_ready(30s));
+  EXPECT_TRUE(c.refused());
+  EXPECT_NE(c.last_error().find("unknown channel 'nope'"), std::string::npos) << c.last_error();
+  EXPECT_NE(c.last_error().find("can0"), std::string::npos) << c.last_error();
+  SocketcandClient ok(client_cfg(srv.port(), "can0"));
+  ASSERT_TRUE(ok.wait_ready(5s));
+  EXPECT_FALSE(ok.refused());
+  EXPECT_TRUE(ok.last_error().empty()) << ok.last_error();
+}
+
+TEST(Server, ANonListeningPortIsNamedAsConnectRefused) {
+  std::uint16_t port = 0;
+  {
+    RunningServer gone;
+    port = gone.port();
+  }
+  SocketcandClient c(client_cfg(port, "can0"));
+  EXPECT_FALSE(c.wait_ready(300ms));
+  EXPECT_FALSE(c.refused());
+  EXPECT_NE(c.last_error().find("connect: Connection refused"), std::string::npos) << c.last_error();
+}
+
 TEST(Server, RefusesNonLoopbackHost) {
   ServerConfig cfg;
   cfg.host = "0.0.0.0";

@@ -12,6 +12,7 @@
 #include <chrono>
 
 #include "transport/socketcand_client.hpp"
+#include "hapticsim/cli.hpp"
 
 namespace {
 volatile std::sig_atomic_t g_stop = 0;
@@ -20,18 +21,28 @@ void on_signal(int) { g_stop = 1; }
 
 int main(int argc, char** argv) {
   using namespace hapticsim::transport;
+  constexpr const char* kProg = "hapticsim-vbus-echo";
+  hapticsim::cli::help_on_request(argc, argv,
+                                  "usage: hapticsim-vbus-echo --port P [--channel can0]\n"
+                                  "A node on the virtual bus (127.0.0.1) answering every frame with the same frame one identifier\n"
+                                  "higher; prints ECHO_READY each time the link is ready, reconnects, stops on SIGINT/SIGTERM.\n"
+                                  "  --port P       the bus's TCP port, 1..65535; required\n"
+                                  "  --channel CH   bus channel (default can0)\n"
+                                  "exit status: 0 stopped by a signal, 2 bad command line (one line on stderr).\n");
   SocketcandConfig cfg;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  cfg.port = 0;
+  for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
+    if (a != "--port" && a != "--channel") hapticsim::cli::usage_error(kProg, "unknown option '" + std::string(a) + "'");
+    if (i + 1 >= argc) hapticsim::cli::usage_error(kProg, std::string(a) + ": expected a value after it");
+    const std::string_view v = argv[++i];
     if (a == "--port") {
-      cfg.port = static_cast<std::uint16_t>(std::strtoul(argv[i + 1], nullptr, 10));
-    } else if (a == "--channel") {
-      cfg.channel = argv[i + 1];
+      cfg.port = static_cast<std::uint16_t>(hapticsim::cli::number(kProg, a, v, 1, 65535));
     } else {
-      std::fprintf(stderr, "hapticsim-vbus-echo: unknown option '%s'\n", argv[i]);
-      return 2;
+      cfg.channel = std::string(v);
     }
   }
+  if (cfg.port == 0) hapticsim::cli::usage_error(kProg, "--port: required (the port hapticsim-vbus printed)");
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   SocketcandClient client(cfg);

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 #include "transport/frame_ring.hpp"
 #include "transport/socketcand_codec.hpp"
@@ -40,8 +41,15 @@ class SocketcandClient final : public Transport {
   [[nodiscard]] LinkState state() const override;
   [[nodiscard]] TransportStats stats() const override { return stats_; }
 
-  // Poll until the link is ready or the timeout passes; returns whether it is ready.
+  // Poll until the link is ready, the server refused the handshake (refused()) or the timeout passes; returns
+  // whether it is ready. A refusal ends the wait at once: the server answered and will answer the same again.
   bool wait_ready(std::chrono::nanoseconds timeout);
+  // Why the link is not (or no longer) ready: the connect error, the server's own reply to the handshake (e.g.
+  // "error open: unknown channel 'x', expected one of can0") or the server closing; empty while ready.
+  [[nodiscard]] const std::string& last_error() const noexcept { return last_error_; }
+  // The server answered the handshake with something other than ok (an unknown channel, say) since the last
+  // ready link. The client still retries in the background: the server may be reconfigured.
+  [[nodiscard]] bool refused() const noexcept { return refused_; }
   // The socket (for an external epoll), -1 while disconnected.
   [[nodiscard]] int fd() const noexcept { return fd_; }
   // The local TCP port of the current connection (the virtual bus lists nodes by it), 0 while disconnected.
@@ -59,6 +67,7 @@ class SocketcandClient final : public Transport {
   void write_text(std::string_view text);
   void flush();
   void close_link();
+  void refuse(std::string_view inner);
 
   SocketcandConfig cfg_;
   Phase phase_ = Phase::kIdle;
@@ -72,6 +81,8 @@ class SocketcandClient final : public Transport {
   std::size_t out_pos_ = 0;
   FrameRing rx_;
   TransportStats stats_{};
+  std::string last_error_;
+  bool refused_ = false;
 };
 
 }  // namespace hapticsim::transport

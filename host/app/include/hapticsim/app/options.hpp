@@ -28,6 +28,9 @@ struct Options {
   std::string contact_kind = "face";  // that point inside a face, on a node or in the middle of an edge
 };
 
+// s the host waits for the socketcand bus to accept it and answer the handshake before it gives up (exit 1).
+inline constexpr int kBusConnectTimeoutS = 5;
+
 class UsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
