@@ -96,6 +96,10 @@ def test_watchdog_zeroes_force_latches_and_rearms(bench: Bench, bench_report: Be
     h.handshake()
     latched = bench.device_ticks(0.4)
     assert all(r.force == (0.0, 0.0, 0.0) for r in latched if r.tick != zero.tick)
+    # The report tells the truth: the normal force the hand feels is zero too, while the technique, the tool
+    # still pressing, keeps requesting its force beside it.
+    assert all(r.normal == 0.0 for r in latched if r.tick != zero.tick), "a normal force reported with the output off"
+    assert float(np.mean([r.requested_normal for r in latched])) == pytest.approx(f0, rel=0.05)
     hb = h.wait_for(P.HeartbeatBoard, timeout=3.0, since=t_hb)
     assert hb.state == P.BoardState.TIMEOUT and hb.faults & P.FaultBits.WATCHDOG_EXPIRED
     # Re-arming: the explicit arm; the tool still presses: the force comes back.

@@ -85,7 +85,9 @@ def test_loop_and_stream_rates_latency_and_bus_load(bench: Bench, bench_report: 
 
 
 def test_force_and_slew_limits_hold_in_device_time(bench: Bench, bench_report: BenchReport) -> None:
-    """An extreme press against tight limits: |F| never beyond force_limit, never faster than slew_limit."""
+    """An extreme press against tight limits: |F| never beyond force_limit, never faster than slew_limit. The
+    report's force and normal are the commanded ones (within the limit), the technique's request rides beside
+    them (requested_normal, beyond it)."""
     bench.require_motion()
     force_limit, slew_limit = 0.5, 20.0     # N, N/s: both bind on a 6 mm press of the stiff patch
     from .bench import make_patch
@@ -107,7 +109,8 @@ def test_force_and_slew_limits_hold_in_device_time(bench: Bench, bench_report: B
     rate = bench.loop_rate()
     ticks = np.array([tick_diff(r.tick, reps[0].tick) for r in reps], dtype=np.float64)
     mag = np.array([np.linalg.norm(r.force) for r in reps])
-    requested = np.array([abs(r.normal) for r in reps])
+    requested = np.array([abs(r.requested_normal) for r in reps])
+    commanded_normal = np.array([abs(r.normal) for r in reps])
     dt = np.diff(ticks) / rate
     ok = dt > 0
     slew = np.abs(np.diff(mag))[ok] / dt[ok]
@@ -121,6 +124,8 @@ def test_force_and_slew_limits_hold_in_device_time(bench: Bench, bench_report: B
                       [("force_limit", force_limit)])
     assert requested.max() > 2 * force_limit, "the jab did not test the limit"
     assert mag.max() <= force_limit * (1 + 1e-4)
+    assert commanded_normal.max() <= force_limit * (1 + 1e-4) + 1e-3, \
+        f"reported normal force {commanded_normal.max():.3f} N beyond the force limit {force_limit} N"
     # |F| travels as three fixed-point components (1 mN): between two reports the quantisation alone can
     # change |F| by up to sqrt(3) mN, which over a report interval of dt is sqrt(3) mN / dt of apparent slew.
     slack = np.sqrt(3.0) * 1e-3 / dt[ok]

@@ -370,8 +370,11 @@ void BusEndpoint::streams(const TickOutput& o, const ToolState& tool, FrameSink 
     p::ForceReport fr{};
     fr.flags = flags;
     fr.tick = static_cast<std::uint16_t>(tick);
+    // What the motors are commanded (the hand feels) and, beside it, what the technique asked for.
     fr.force = {o.force.x, o.force.y, o.force.z};
-    fr.normal = o.normal_n;
+    fr.normal = commanded_normal(o.force, o.requested, o.normal_n);
+    fr.requested = {o.requested.x, o.requested.y, o.requested.z};
+    fr.requested_normal = o.normal_n;
     emit(fr, sink, ctx);
   }
   if (engine_ != nullptr && engine_->has_patch() && due(regs.u32<p::Register::kPatchStateRate>(), 5)) {

@@ -145,12 +145,17 @@ TickOutput FirmwareApp::tick(const ToolState& tool) {
     s = sm_.state();
   }
   const Vec3f force = s == State::kFault ? Vec3f{} : r.force;
+  if (r.rejected_non_finite) {
+    requested = Vec3f{};
+    normal = 0.0f;
+  }
 
   const bool heartbeat_due = heartbeat_.tick();
   // Every member given, in declaration order: a TickOutput filled in after its default construction is
   // zero-filled by a memset call first; the heartbeat payload
   // too is built in place rather than as a local copied in.
   return TickOutput{force,
+                    requested,
                     duty_.map_finite(force),  // finite: the output stage's final guard, or the fault zero
                     heartbeat_due,
                     heartbeat_due ? heartbeat_.make(s, static_cast<std::uint8_t>(watchdog_.status()), faults_, ticks_)

@@ -27,7 +27,8 @@ using CommandStatus = protocol::CommandStatus;
 using FaultBits = std::uint16_t;
 
 struct TickOutput {
-  Vec3f force{};           // commanded force (N), finite and limited
+  Vec3f force{};           // commanded force (N), finite and limited: after the safety stage, what the hand feels
+  Vec3f requested{};       // the technique's force after the cut give, before the safety stage (N); finite
   AxisDuty duty{};         // per-axis PWM duty in [-1, 1]
   bool heartbeat_due = false;
   HeartbeatPayload heartbeat{};
@@ -36,7 +37,7 @@ struct TickOutput {
   bool cutting = false;    // between cut_event and cut_stop
   std::uint8_t contact_events = 0;  // ContactEventBit from the engine
   int face = -1;           // patch face in contact
-  float normal_n = 0.0f;   // normal force on the contacted node(s), after the cut scale (N)
+  float normal_n = 0.0f;   // normal component of `requested` on the contacted node(s), after the cut scale (N)
   float cut_force_n = 0.0f;  // the same before the cut scale: what the cut threshold is compared with (N)
   core::Vec3<float> contact_point{};  // tool point relative to the patch origin
   // (The tool state the tick ran on is the caller's: BusEndpoint::on_tick takes it next to this, so the tick does

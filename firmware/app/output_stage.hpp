@@ -78,6 +78,15 @@ class OutputStage {
   std::uint32_t non_finite_ = 0;
 };
 
+// The normal component of a commanded force, from the request it came from and that request's normal component:
+// requested_normal scaled by the safety stage's gain along the request, (commanded . requested) / |requested|^2.
+// Exact when the stage scales the request (force limit, watchdog ramp, output off) and whenever the request lies
+// along the face normal ([0095]'s normal rendering, slew limit included); 0 when nothing (below 1 uN) is requested.
+inline float commanded_normal(const Vec3f& commanded, const Vec3f& requested, float requested_normal) {
+  const float rr = core::dot(requested, requested);
+  return rr > 1.0e-12f ? requested_normal * (core::dot(commanded, requested) / rr) : 0.0f;
+}
+
 // Per-axis duty in [-1, 1] from a force, given the force each axis produces at full duty (N).
 // A diagonal mechanism model: the board's kinematics (if any) sit before this.
 struct AxisDuty {

@@ -20,7 +20,9 @@
 # fault bits stack_guard and self_test; registers watchdog_ramp and force_at_full_duty_x/y/z.
 # 2.2: patch_node and patch_face carry the host's mesh index (the board keeps its contact state across a patch
 # swap by it); a cutting patch carries its material's cut hysteresis and cut give.
-protocol_version: {major: 2, minor: 2}
+# 2.3: force_report's force and normal are what the safety stage commands to the motors (force limit, slew limit,
+# watchdog ramp, output off); the technique's request before it travels beside them as requested, requested_normal.
+protocol_version: {major: 2, minor: 3}
 
 capacities:
   patch_nodes: 32      # board-simulated nodes of the local patch (contact face + level-one nodes)
@@ -248,14 +250,20 @@ messages:
   - name: force_report
     id: 0x030
     dir: b2h
-    doc: The haptic force commanded to the motors.
+    doc: "The haptic force commanded to the motors after the safety stage, and the force the technique requested."
     saturation_flag: {field: flags, bit: saturated}
     fields:
       - {name: tool, type: u8, valid: {max: 1}, doc: "0, or 1 with second_tool"}
       - {name: flags, type: flags, of: tool_flags}
       - {name: tick, type: u16, unit: tick}
-      - {name: force, type: fixed, base: i16, scale: 1.0e-3, unit: N, count: 3, doc: "feedback force on the hand"}
-      - {name: normal, type: fixed, base: i16, scale: 1.0e-3, unit: N, doc: "component along the contact face normal"}
+      - {name: force, type: fixed, base: i16, scale: 1.0e-3, unit: N, count: 3,
+         doc: "commanded to the motors after the safety stage: what the hand feels (0 with the output off)"}
+      - {name: normal, type: fixed, base: i16, scale: 1.0e-3, unit: N,
+         doc: "normal component of force: requested_normal scaled as the safety stage scaled the request"}
+      - {name: requested, type: fixed, base: i16, scale: 1.0e-3, unit: N, count: 3,
+         doc: "requested by the contact technique (after the cut give), before the safety stage"}
+      - {name: requested_normal, type: fixed, base: i16, scale: 1.0e-3, unit: N,
+         doc: "component of requested along the contact face normal, > 0 pushes the tool out"}
   - name: tool_state
     id: 0x040
     dir: b2h

@@ -59,10 +59,12 @@ def test_force_report_bytes_equal_the_codec(seed: int) -> None:
     if seed % 11 == 0:
         force[2] = np.nan
     normal = float(rng.normal() * 10 ** rng.uniform(-3, 2))
+    requested = rng.normal(size=3) * 10 ** rng.uniform(-3, 2)
+    requested_normal = float(rng.normal() * 10 ** rng.uniform(-3, 2))
     flags = int(rng.integers(0, 0x3F))
     tick = int(rng.integers(0, 2**32))
-    fast = force_report_frame(0, flags, tick, force, normal)
+    fast = force_report_frame(0, flags, tick, force, normal, requested, requested_normal)
     msg = P.ForceReport(tool=0, flags=P.ToolFlags(flags), tick=tick & 0xFFFF, force=tuple(float(v) for v in force),
-                        normal=normal)
+                        normal=normal, requested=tuple(float(v) for v in requested), requested_normal=requested_normal)
     [(can_id, data)] = P.encode(msg, "fd")
     assert (fast.can_id, fast.data) == (can_id, data)

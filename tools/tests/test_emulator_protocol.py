@@ -281,6 +281,41 @@ def test_watchdog_host_silent_force_ramps_to_zero_and_latches(fd_rig: Rig) -> No
     assert r.device.state in (State.READY, State.IN_CONTACT) and np.linalg.norm(r.device.last_force) > 0.1
 
 
+def test_force_report_under_the_force_limit_carries_the_clamped_force_and_the_request(rig: Rig) -> None:
+    """force and normal are what the safety stage commands (here clamped by the force limit), requested and
+    requested_normal the technique's force beside them; a clamp is not a fixed-point bound (no saturated flag)."""
+    limit = 0.02
+    rig.host.write_register(P.Register.FORCE_LIMIT, limit)
+    rig.step(1)
+    r = rig.armed_with_patch()
+    r.tool = r.centre - 0.004 * UP
+    r.step(300, heartbeat_every=20)
+    assert r.device.state == State.IN_CONTACT and r.device.last_normal > 5 * limit
+    fr = r.host.last(P.ForceReport)
+    assert float(np.linalg.norm(fr.force)) == pytest.approx(limit, abs=1.5e-3)
+    assert fr.normal == pytest.approx(fr.force[2], abs=2e-3)  # the normal rendering: the force along the normal
+    assert fr.requested_normal == pytest.approx(r.device.last_normal, abs=1e-3)
+    assert fr.requested[2] == pytest.approx(fr.requested_normal, abs=2e-3)
+    assert fr.requested_normal > 5 * fr.normal
+    assert not fr.flags & P.ToolFlags.SATURATED
+
+
+def test_force_report_in_timeout_carries_zero_and_the_request(rig: Rig) -> None:
+    """The host falls silent: the output ramps to zero and stays off, and the report says so (force and normal 0)
+    while the technique, still pressed, keeps requesting its force beside it."""
+    r = rig.armed_with_patch()
+    r.tool = r.centre - 0.004 * UP
+    r.step(300, heartbeat_every=20)
+    pressed = r.device.last_normal
+    assert pressed > 0.1
+    r.step(r.device.watchdog.timeout_ticks + r.device.watchdog.ramp_ticks + 100)  # no host frame
+    assert r.device.state == State.TIMEOUT
+    fr = r.host.last(P.ForceReport)
+    assert fr.force == (0.0, 0.0, 0.0) and fr.normal == 0.0
+    assert fr.requested_normal == pytest.approx(pressed, rel=0.02)
+    assert fr.requested[2] == pytest.approx(pressed, rel=0.02)
+
+
 def bad_patches() -> list[tuple[str, object, int]]:
     base = grid_patch()
     cases = []

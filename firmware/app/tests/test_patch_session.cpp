@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -918,4 +919,58 @@ TEST(PatchSession, OutOfSpecRingUpdateInContactLeavesTheForceUnchanged) {
   EXPECT_EQ(with.ep.counters().rx_out_of_spec, 3u);
   EXPECT_EQ(without.ep.counters().rx_out_of_spec, 0u);
   EXPECT_EQ(with.app.fault_flags(), 0u);
+}
+
+// force_report: force and normal are what the safety stage commands to the motors, requested and
+// requested_normal what the technique asked for. Clamped by the force limit, the report's force is the clamped
+// one (its normal with it) while the request beside it is the technique's, the same as on a board without the
+// limit.
+TEST(PatchSession, ForceReportUnderTheForceLimitCarriesTheClampedForceAndTheRequest) {
+  Rig free_board;
+  const fw::TickOutput unclamped = free_board.press_grid();
+  ASSERT_EQ(unclamped.state, fw::State::kInContact);
+  const float limit = 0.5f * unclamped.force.z;
+  Rig r;
+  r.app.boot(true);
+  r.send(p::RegisterWrite{p::Register::kForceLimit, 2, std::bit_cast<std::uint32_t>(limit)});
+  ASSERT_NEAR(r.app.registers().f32<p::Register::kForceLimit>(), limit, 0.0f);
+  const fw::TickOutput o = r.press_grid();  // start() arms again: ok when armed
+  ASSERT_EQ(o.state, fw::State::kInContact);
+  ASSERT_NEAR(o.force.z, limit, 1e-5f);
+  const auto reports = r.all<p::ForceReport>();
+  ASSERT_FALSE(reports.empty());
+  const p::ForceReport& fr = reports.back();
+  EXPECT_NEAR(fr.force[2], limit, 1e-3f);
+  EXPECT_NEAR(fr.normal, limit, 1e-3f);  // the normal rendering: the force lies along the face normal
+  EXPECT_NEAR(fr.requested[2], unclamped.force.z, 1e-3f);
+  EXPECT_NEAR(fr.requested_normal, unclamped.normal_n, 1e-3f);
+  EXPECT_GT(fr.requested_normal, fr.normal + 0.4f * unclamped.normal_n);
+  EXPECT_EQ(fr.flags & p::tool_flags::kSaturated, 0u);  // a clamp is not a fixed-point bound
+}
+
+// In timeout (the host fell silent) the output ramps to zero and stays off: the report says zero force and zero
+// normal force while the technique, still pressed, keeps requesting its force beside it.
+TEST(PatchSession, ForceReportInTimeoutCarriesZeroAndTheRequest) {
+  Rig r;
+  const fw::TickOutput pressed = r.press_grid();
+  ASSERT_GT(pressed.normal_n, 0.05f);
+  fw::TickOutput o{};
+  for (int k = 0; k < 4000 && o.state != fw::State::kTimeout; ++k) {  // no host traffic: the watchdog expires
+    o = r.app.tick(r.tool);
+    r.ep.on_tick(o, r.tool, Rig::sink, &r);
+  }
+  ASSERT_EQ(o.state, fw::State::kTimeout);
+  r.out.clear();
+  for (int k = 0; k < 500; ++k) {  // past the watchdog ramp
+    o = r.app.tick(r.tool);
+    r.ep.on_tick(o, r.tool, Rig::sink, &r);
+  }
+  ASSERT_EQ(o.state, fw::State::kTimeout);
+  const auto reports = r.all<p::ForceReport>();
+  ASSERT_FALSE(reports.empty());
+  const p::ForceReport& fr = reports.back();
+  EXPECT_EQ(fr.force, (std::array<float, 3>{0.0f, 0.0f, 0.0f}));
+  EXPECT_EQ(fr.normal, 0.0f);
+  EXPECT_NEAR(fr.requested_normal, pressed.normal_n, 0.02f * pressed.normal_n);
+  EXPECT_NEAR(fr.requested[2], pressed.force.z, 0.02f * pressed.force.z);
 }

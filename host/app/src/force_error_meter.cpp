@@ -80,6 +80,8 @@ void ForceErrorMeter::on_force(const hp::ForceReport& fr, bool have_patch, const
     pending_ = true;
     pending_tick_ = fr.tick;
     pending_flags_ = fr.flags;
+    pending_limited_ = false;
+    for (std::size_t i = 0; i < 3; ++i) pending_limited_ |= std::abs(fr.force[i] - fr.requested[i]) > 2e-3f;  // 2 LSB
     pending_fn_ = fr.normal;
     pending_f_ = last_force_;
     pending_point_ = tool_point;
@@ -174,7 +176,8 @@ void ForceErrorMeter::step(std::uint16_t tick, double t, const PatchManager& pat
     return;
   }
   pending_ = false;
-  if ((pending_flags_ & (hp::tool_flags::kCutting | hp::tool_flags::kSaturated)) != 0 || h.count == 0) {
+  if ((pending_flags_ & (hp::tool_flags::kCutting | hp::tool_flags::kSaturated)) != 0 || pending_limited_ ||
+      h.count == 0) {
     ++st_.force_skipped;
     return;
   }

@@ -561,11 +561,11 @@ constexpr void for_each_field(const HeartbeatHost& m, F&& visit) {
   visit(FieldRef{{}, -1, "tx_dropped", -1}, static_cast<double>(m.tx_dropped));
 }
 
-// force_report (0x030, board -> host). The haptic force commanded to the motors.
+// force_report (0x030, board -> host). The haptic force commanded to the motors after the safety stage, and the force the technique requested.
 struct ForceReport {
   static constexpr std::uint16_t kId = 0x030;
-  static constexpr std::size_t kMinSize = 12;
-  static constexpr std::size_t kMaxSize = 12;
+  static constexpr std::size_t kMinSize = 20;
+  static constexpr std::size_t kMaxSize = 20;
   static constexpr bool kMultiFrame = false;
   static constexpr std::string_view kName = "force_report";
   std::uint8_t tool{};
@@ -573,6 +573,8 @@ struct ForceReport {
   std::uint16_t tick{};  // tick
   std::array<float, 3> force{};  // N; 0.001/LSB, [-32.768, 32.767]
   float normal{};  // N; 0.001/LSB, [-32.768, 32.767]
+  std::array<float, 3> requested{};  // N; 0.001/LSB, [-32.768, 32.767]
+  float requested_normal{};  // N; 0.001/LSB, [-32.768, 32.767]
   friend constexpr bool operator==(const ForceReport&, const ForceReport&) = default;
 };
 
@@ -588,6 +590,10 @@ constexpr EncodeResult encode(const ForceReport& m, std::span<std::uint8_t> out)
   w.fixed<std::int16_t>(m.force[1], 0.001f, sat);
   w.fixed<std::int16_t>(m.force[2], 0.001f, sat);
   w.fixed<std::int16_t>(m.normal, 0.001f, sat);
+  w.fixed<std::int16_t>(m.requested[0], 0.001f, sat);
+  w.fixed<std::int16_t>(m.requested[1], 0.001f, sat);
+  w.fixed<std::int16_t>(m.requested[2], 0.001f, sat);
+  w.fixed<std::int16_t>(m.requested_normal, 0.001f, sat);
   if (w.non_finite()) return {Error::kNonFinite, 0, sat};
   if (w.overflow()) return {Error::kBufferTooSmall, 0, sat};
   // Saturation is reported in-band: the receiver learns the value is a bound, not a reading.
@@ -607,6 +613,10 @@ constexpr Error decode(std::span<const std::uint8_t> in, ForceReport& m) noexcep
   m.force[1] = r.fixed<std::int16_t>(0.001f);
   m.force[2] = r.fixed<std::int16_t>(0.001f);
   m.normal = r.fixed<std::int16_t>(0.001f);
+  m.requested[0] = r.fixed<std::int16_t>(0.001f);
+  m.requested[1] = r.fixed<std::int16_t>(0.001f);
+  m.requested[2] = r.fixed<std::int16_t>(0.001f);
+  m.requested_normal = r.fixed<std::int16_t>(0.001f);
   if (r.overrun()) return Error::kTooShort;
   if (r.non_finite()) return Error::kNonFinite;
   if (!padding_ok(r, in.size())) return Error::kBadLength;
@@ -623,6 +633,10 @@ constexpr void for_each_field(const ForceReport& m, F&& visit) {
   visit(FieldRef{{}, -1, "force", 1}, static_cast<double>(m.force[1]));
   visit(FieldRef{{}, -1, "force", 2}, static_cast<double>(m.force[2]));
   visit(FieldRef{{}, -1, "normal", -1}, static_cast<double>(m.normal));
+  visit(FieldRef{{}, -1, "requested", 0}, static_cast<double>(m.requested[0]));
+  visit(FieldRef{{}, -1, "requested", 1}, static_cast<double>(m.requested[1]));
+  visit(FieldRef{{}, -1, "requested", 2}, static_cast<double>(m.requested[2]));
+  visit(FieldRef{{}, -1, "requested_normal", -1}, static_cast<double>(m.requested_normal));
 }
 
 // tool_state (0x040, board -> host). Tool point and axis from the encoders, per tool.

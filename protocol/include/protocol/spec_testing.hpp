@@ -179,6 +179,10 @@ void randomize(ForceReport& m, Rng& rng) {
   m.force[1] = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 0.001f;
   m.force[2] = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 0.001f;
   m.normal = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 0.001f;
+  m.requested[0] = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 0.001f;
+  m.requested[1] = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 0.001f;
+  m.requested[2] = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 0.001f;
+  m.requested_normal = static_cast<float>(static_cast<std::int16_t>(next(rng))) * 0.001f;
 }
 
 // Every field random and valid; arrays random length; features random (optional fields follow).

@@ -35,7 +35,7 @@ from .fast_streams import force_report_frame, patch_state_frame, tool_state_fram
 from .patch import Patch, PatchError
 from .patch_loop import Combine, LoopConfig, LoopEvent, PatchLoop, Technique
 from .registers import RegisterFile
-from .safety import HostWatchdog, OutputLimits, OutputStage, WatchdogStatus
+from .safety import HostWatchdog, OutputLimits, OutputStage, WatchdogStatus, commanded_normal
 from .state_machine import Event, State, StateMachine, drives_outputs
 
 log = logging.getLogger("hapticsim.emulator")
@@ -124,8 +124,9 @@ class Device:
         self.rx_out_of_spec = 0  # of rx_errors: frames with a field outside its spec `valid` rule, never applied
         self.hb_seq = self.patch_seq = 0
         self.last_host_state: P.HostState | None = None
-        self.last_force = np.zeros(3, dtype=np.float32)
-        self.last_normal = 0.0
+        self.last_force = np.zeros(3, dtype=np.float32)  # commanded after the safety stage: what the hand feels
+        self.last_requested = np.zeros(3)  # the technique's force before the safety stage
+        self.last_normal = 0.0  # the technique's normal force (the request's normal component)
         self.last_reason = ""
         self.tool_point = np.zeros(3)
         self.steps_remaining = 0                        # ticks still owed to a `command step`
@@ -448,7 +449,7 @@ class Device:
             res = self.output.step(requested, self.watchdog.enable if drives_outputs(self.sm.state)
                                    or self.sm.state == State.TIMEOUT or self.sm.state == State.IDLE else 0.0)
             force = res.force
-        self.last_force, self.last_normal = force, fn
+        self.last_force, self.last_requested, self.last_normal = force, requested, fn
         self._streams(buttons, in_contact)
         if self.steps_remaining > 0:
             self.steps_remaining -= 1
@@ -504,12 +505,16 @@ class Device:
                                        point=tuple(float(v) for v in self.tool_point),
                                        axis=tuple(float(v) for v in self.cfg.tool_axis), jaw=0.0))
         if self._due(self.regs["force_report_rate"]):
+            # What the motors are commanded (the hand feels) and, beside it, what the technique asked for.
+            normal = commanded_normal(self.last_force, self.last_requested, self.last_normal)
             if self.fast_streams:
-                self._send(force_report_frame(0, int(flags), self.tick_count, self.last_force, self.last_normal))
+                self._send(force_report_frame(0, int(flags), self.tick_count, self.last_force, normal,
+                                              self.last_requested, self.last_normal))
             else:
                 self._send(P.ForceReport(tool=0, flags=flags, tick=self.tick_count & 0xFFFF,
-                                         force=tuple(float(v) for v in self.last_force),
-                                         normal=float(self.last_normal)))
+                                         force=tuple(float(v) for v in self.last_force), normal=normal,
+                                         requested=tuple(float(v) for v in self.last_requested),
+                                         requested_normal=float(self.last_normal)))
         if self.loop is not None and self._due(self.regs["patch_state_rate"]):
             self._patch_state()
         if self._due(self.regs["heartbeat_rate"]):

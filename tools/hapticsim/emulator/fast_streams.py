@@ -28,9 +28,9 @@ assert [(f.name, f.base) for f in P.PatchState.LAYOUT][:6] == [
     ("patch_id", "u8"), ("seq", "u8"), ("tick", "u16"), ("first_node", "u8"), ("scale", "u8"), ("count", "u8")], \
     "patch_state layout changed: update fast_streams.py"
 assert [(f.name, f.base, f.count) for f in P.ForceReport.LAYOUT] == [
-    ("tool", "u8", 1), ("flags", "u8", 1), ("tick", "u16", 1), ("force", "i16", 3), ("normal", "i16", 1)], \
-    "force_report layout changed: update fast_streams.py"
-_FORCE = struct.Struct("<BBH3hh")
+    ("tool", "u8", 1), ("flags", "u8", 1), ("tick", "u16", 1), ("force", "i16", 3), ("normal", "i16", 1),
+    ("requested", "i16", 3), ("requested_normal", "i16", 1)], "force_report layout changed: update fast_streams.py"
+_FORCE = struct.Struct("<BBH3hh3hh")
 _RES_FORCE = {f.name: f.scale for f in P.ForceReport.LAYOUT}
 _SAT_TOOL = int(P.ToolFlags.SATURATED)
 _I16 = (-0x8000, 0x7FFF)
@@ -86,11 +86,14 @@ def patch_state_frame(patch_id: int, seq: int, tick: int, first_node: int, scale
     return RawFrame(P.PatchState.ID, data + bytes(fd_round_up(len(data)) - len(data)))
 
 
-def force_report_frame(tool: int, flags: int, tick: int, force: npt.ArrayLike, normal: float) -> RawFrame:
+def force_report_frame(tool: int, flags: int, tick: int, force: npt.ArrayLike, normal: float,
+                       requested: npt.ArrayLike, requested_normal: float) -> RawFrame:
     """force_report (its rate register goes up to 1 kHz: the HIL bench reads it every tick)."""
     f, s1 = _quantize(force, _RES_FORCE["force"])
     n, s2 = _quantize((normal,), _RES_FORCE["normal"])
-    if s1 or s2:
+    r, s3 = _quantize(requested, _RES_FORCE["requested"])
+    rn, s4 = _quantize((requested_normal,), _RES_FORCE["requested_normal"])
+    if s1 or s2 or s3 or s4:
         flags |= _SAT_TOOL
-    data = _FORCE.pack(tool, flags, tick & 0xFFFF, *f, n[0])
+    data = _FORCE.pack(tool, flags, tick & 0xFFFF, *f, n[0], *r, rn[0])
     return RawFrame(P.ForceReport.ID, data + bytes(fd_round_up(len(data)) - len(data)))

@@ -144,6 +144,17 @@ class OutputStage:
         self.last = np.zeros(3, dtype=F32)
 
 
+def commanded_normal(commanded: npt.ArrayLike, requested: npt.ArrayLike, requested_normal: float) -> float:
+    """The normal component of a commanded force (the firmware's commanded_normal, output_stage.hpp): the
+    request's normal component scaled by the safety stage's gain along the request,
+    (commanded . requested) / |requested|^2. Exact when the stage scales the request (force limit, watchdog ramp,
+    output off) and whenever the request lies along the face normal; 0 when nothing (below 1 uN) is requested."""
+    cx, cy, cz = (float(v) for v in commanded)  # type: ignore[union-attr]
+    rx, ry, rz = (float(v) for v in requested)  # type: ignore[union-attr]
+    rr = rx * rx + ry * ry + rz * rz
+    return requested_normal * ((cx * rx + cy * ry + cz * rz) / rr) if rr > 1e-12 else 0.0
+
+
 def _f32(x: float) -> float:
     return float(F32(x))
 

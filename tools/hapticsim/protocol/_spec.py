@@ -11,7 +11,7 @@ from typing import ClassVar, NamedTuple, Optional
 
 from hapticsim.protocol.wire import FieldSpec, Valid
 
-PROTOCOL_VERSION = (2, 2)
+PROTOCOL_VERSION = (2, 3)
 CAPACITIES: dict[str, int] = {'patch_nodes': 32, 'patch_springs': 128, 'patch_faces': 64, 'patch_ring': 32, 'stream_nodes': 19}
 
 class BoardState(enum.IntEnum):
@@ -527,13 +527,13 @@ HeartbeatHost.LAYOUT = (
 
 @dataclass
 class ForceReport:
-    """force_report (0x030, board to host). The haptic force commanded to the motors."""
+    """force_report (0x030, board to host). The haptic force commanded to the motors after the safety stage, and the force the technique requested."""
 
     ID: ClassVar[int] = 0x030
     NAME: ClassVar[str] = 'force_report'
     DIR: ClassVar[str] = 'b2h'
-    MIN_SIZE: ClassVar[int] = 12
-    MAX_SIZE: ClassVar[int] = 12
+    MIN_SIZE: ClassVar[int] = 20
+    MAX_SIZE: ClassVar[int] = 20
     MULTI_FRAME: ClassVar[bool] = False
     FEATURES_FIELD: ClassVar[str] = ''
     SATURATION: ClassVar[Optional[tuple[int, int]]] = (1, 64)
@@ -545,6 +545,8 @@ class ForceReport:
     tick: int = 0
     force: tuple[float, float, float] = (0.0, 0.0, 0.0)
     normal: float = 0.0
+    requested: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    requested_normal: float = 0.0
 
 
 ForceReport.LAYOUT = (
@@ -553,6 +555,8 @@ ForceReport.LAYOUT = (
     FieldSpec('tick', 'u16', 'u16', 1, 1.0, None, '', 0, '', False),
     FieldSpec('force', 'fixed', 'i16', 3, 0.001, None, '', 0, '', False),
     FieldSpec('normal', 'fixed', 'i16', 1, 0.001, None, '', 0, '', False),
+    FieldSpec('requested', 'fixed', 'i16', 3, 0.001, None, '', 0, '', False),
+    FieldSpec('requested_normal', 'fixed', 'i16', 1, 0.001, None, '', 0, '', False),
 )
 
 

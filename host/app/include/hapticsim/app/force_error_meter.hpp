@@ -9,8 +9,12 @@
 // only the normal component is compared with the reference's normal component.
 //
 // The board sends its force report and then the patch state of the same tick (or one a few ticks later, on a
-// board whose loop runs faster than its streams); the report waits for that state. Reports while cutting ([0112]: the cut's give) or saturated are left out and counted. The force step
-// at each hand-off is the first report after the new patch streams against the last one before it was sent.
+// board whose loop runs faster than its streams); the report waits for that state. The board's force is the
+// report's commanded force (what the hand feels). A report whose commanded force differs from the technique's
+// request beside it (the safety stage clamped, slewed or ramped it) would compare the safety stage, not the
+// technique, with the reference: it is left out and counted (force_skipped) like those while cutting ([0112]: the
+// cut's give) or saturated. The force step at each hand-off is the first report after the new patch streams
+// against the last one before it was sent.
 #pragma once
 #include <array>
 #include <cstdint>
@@ -75,6 +79,7 @@ class ForceErrorMeter {
   bool pending_ = false;
   std::uint16_t pending_tick_ = 0;
   std::uint8_t pending_flags_ = 0;
+  bool pending_limited_ = false;  // the safety stage changed the technique's request
   std::array<double, 3> pending_f_{};
   double pending_fn_ = 0;
   mesh::Vec3d pending_point_{};
