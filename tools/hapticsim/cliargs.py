@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
+import sys
 import textwrap
-from typing import Any, Callable, NoReturn
+from typing import Any, Callable, NoReturn, Sequence
 
 EXIT_USAGE = 2
+_NEGATIVE = re.compile(r"^-\d+$|^-\d*\.\d+$")  # argparse's own test for a negative number
 # The usual statuses; a program with others passes its own text.
 EXIT_CODES = "0 done, 1 failed at run time (one line on stderr), 2 bad command line (one line on stderr)"
 
@@ -40,6 +43,21 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"{self.prog}: {message} (see --help)\n")
+
+    def parse_known_args(self, args: Sequence[str] | None = None,  # type: ignore[override]
+                         namespace: argparse.Namespace | None = None) -> tuple[argparse.Namespace, list[str]]:
+        # An unknown option is named before anything else (argparse would first report missing required ones).
+        argv = sys.argv[1:] if args is None else list(args)
+        known = self._option_string_actions
+        for token in argv:
+            if token == "--":
+                break
+            if not token.startswith("-") or token == "-" or " " in token or _NEGATIVE.match(token):
+                continue
+            name = token.split("=", 1)[0]
+            if name not in known and not (name.startswith("--") and any(o.startswith(name) for o in known)):
+                self.error(f"unknown option {name!r}")
+        return super().parse_known_args(argv, namespace)
 
 
 def number(lo: float = -math.inf, hi: float = math.inf, *, integer: bool = False, lo_open: bool = False,

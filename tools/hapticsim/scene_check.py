@@ -12,7 +12,6 @@ valid, 2 when one is not, 1 on usage errors.
 
 from __future__ import annotations
 
-import argparse
 import math
 import re
 import sys
@@ -20,6 +19,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
+
+from hapticsim import cliargs
 
 KNOWN_FEATURES: tuple[str, ...] = ("deformation", "contact", "cutting", "friction", "layers", "haptics", "viewer")
 INTEGRATORS: tuple[str, ...] = ("eq3", "symplectic_euler", "velocity_verlet", "implicit_euler")
@@ -569,13 +570,15 @@ def check_file(path: str | Path) -> SceneSummary:
 
 
 def main(argv: Iterable[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="hapticsim-scene", description="Validate hapticsim scene files (TOML).")
+    ap = cliargs.Parser(prog="hapticsim-scene", description="Validate hapticsim scene files (TOML).",
+                        exit_codes="0 every scene valid, 2 bad command line or an invalid scene (one line on stderr "
+                                   "per problem)")
     ap.add_argument("scenes", nargs="+", help="scene files")
     ap.add_argument("-q", "--quiet", action="store_true", help="print errors only")
     try:
         args = ap.parse_args(list(argv) if argv is not None else None)
     except SystemExit as e:
-        return 1 if e.code else 0
+        return int(e.code or 0)
     rc = 0
     for s in args.scenes:
         try:

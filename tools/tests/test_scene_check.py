@@ -117,7 +117,7 @@ def test_main_exit_codes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     bad = next(p for p in BAD if p.stem == "negative_ks")
     assert scene_check.main([str(SCENES[0]), str(bad)]) == 2
     assert "object[0].material.ks" in capsys.readouterr().err
-    assert scene_check.main([]) == 1
+    assert scene_check.main([]) == 2  # a bad command line
     missing = tmp_path / "nope.toml"
     assert scene_check.main([str(missing)]) == 2
     assert "cannot read the scene file" in capsys.readouterr().err

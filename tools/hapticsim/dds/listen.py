@@ -8,7 +8,6 @@ another is given), prints a line per topic with the number of samples and the ne
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from dataclasses import dataclass, field
@@ -21,6 +20,7 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
+from hapticsim import cliargs
 from hapticsim.dds.topics import LOOPBACK_CONFIG, TOPICS
 
 
@@ -69,9 +69,10 @@ def collect(domain_id: int, seconds: float, config: Path | None = None, keep: in
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--domain", type=int, default=0)
-    ap.add_argument("--seconds", type=float, default=3.0)
+    ap = cliargs.Parser(prog="hapticsim.dds.listen", description=__doc__)
+    ap.add_argument("--domain", type=cliargs.number(0, 230, integer=True), default=0, help="DDS domain id")
+    ap.add_argument("--seconds", type=cliargs.number(0, 1e6, lo_open=True, unit="s"), default=3.0,
+                    help="listening time (s)")
     ap.add_argument("--config", type=Path, default=None, help="Cyclone DDS XML (default: loopback only)")
     args = ap.parse_args(argv)
     print(f"listening on DDS domain {args.domain} for {args.seconds:.1f} s ...", flush=True)

@@ -5,7 +5,6 @@
 
 from __future__ import annotations
 
-import argparse
 import signal
 import sys
 import threading
@@ -16,6 +15,7 @@ from typing import Any
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
+from hapticsim import cliargs
 from hapticsim.dds.listen import open_participant, reader_qos
 from hapticsim.dds.record_format import write_record
 from hapticsim.dds.topics import TOPICS
@@ -61,10 +61,11 @@ def record(out_path: Path, domain_id: int, seconds: float, config: Path | None =
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--domain", type=int, default=0)
-    ap.add_argument("--seconds", type=float, default=3600.0)
+    ap = cliargs.Parser(prog="hapticsim.dds.recorder", description=__doc__)
+    ap.add_argument("--out", type=Path, required=True, help="the recording file to write")
+    ap.add_argument("--domain", type=cliargs.number(0, 230, integer=True), default=0, help="DDS domain id")
+    ap.add_argument("--seconds", type=cliargs.number(0, 1e7, lo_open=True, unit="s"), default=3600.0,
+                    help="recording time (s)")
     ap.add_argument("--config", type=Path, default=None)
     args = ap.parse_args(argv)
     counts = record(args.out, args.domain, args.seconds, args.config)

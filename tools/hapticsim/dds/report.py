@@ -12,7 +12,6 @@ both, which tells whether a spike is the device's or the reference's.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -24,6 +23,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from hapticsim import cliargs
 from hapticsim.dds.record_format import RecordingError, read_records  # noqa: E402
 
 __all__ = ["summarise", "read_records", "RecordingError", "main"]
@@ -238,7 +238,7 @@ def summarise(recording: Path, out_dir: Path, force_log: Path | None = None) -> 
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = cliargs.Parser(prog="hapticsim.dds.report", description=__doc__)
     ap.add_argument("recording", type=Path)
     ap.add_argument("--out", type=Path, default=Path("build/report"))
     ap.add_argument("--force-log", type=Path, default=None, help="the host's --force-log CSV")

@@ -8,7 +8,6 @@ animation (animation.gif) built from them.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
@@ -19,6 +18,7 @@ import numpy as np
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
+from hapticsim import cliargs
 from hapticsim.dds.listen import open_participant, reader_qos
 from hapticsim.dds.render import FrameState, draw, new_figure
 from hapticsim.dds.topics import (TOPIC_FORCE, TOPIC_MESH_POSITIONS, TOPIC_MESH_TOPOLOGY, TOPIC_TOOL_STATE,
@@ -92,10 +92,12 @@ def write_animation(frames: list[Path], target: Path | None, fps: float) -> None
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--domain", type=int, default=0)
-    ap.add_argument("--seconds", type=float, default=10.0)
-    ap.add_argument("--fps", type=float, default=10.0)
+    ap = cliargs.Parser(prog="hapticsim.dds.viewer", description=__doc__)
+    ap.add_argument("--domain", type=cliargs.number(0, 230, integer=True), default=0, help="DDS domain id")
+    ap.add_argument("--seconds", type=cliargs.number(0, 1e6, lo_open=True, unit="s"), default=10.0,
+                    help="viewing time (s)")
+    ap.add_argument("--fps", type=cliargs.number(0, 240, lo_open=True, unit="Hz"), default=10.0,
+                    help="frames drawn per second (Hz)")
     ap.add_argument("--out", type=Path, default=Path("build/viewer"))
     ap.add_argument("--window", action="store_true", help="open a window (needs a display)")
     args = ap.parse_args(argv)

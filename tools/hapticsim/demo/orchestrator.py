@@ -33,6 +33,7 @@ import time
 from pathlib import Path
 from typing import IO
 
+from hapticsim import cliargs
 from hapticsim.vbus.server_process import VbusServer, repo_root
 
 HOST_BUILD_DIRS = ("build/host", "build/app", "build/host-debug")
@@ -101,19 +102,23 @@ class Child:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="hapticsim.demo", description=__doc__.split("\n\n")[0],
-                                 epilog=__doc__.split("\n\n")[3], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = cliargs.Parser(prog="hapticsim.demo", description=__doc__.split("\n\n")[0],
+                        epilog=__doc__.split("\n\n")[3],
+                        exit_codes="0 the run ended with the host's summary, 1 the host wrote no summary, 2 bad "
+                                   "command line, a part not built, or the device failed (one line on stderr)")
     ap.add_argument("--device", choices=("emulator", "native", "qemu"), default="emulator",
                     help="the board: emulator (Python device emulator), native (the firmware built for the host), "
                          "qemu (the firmware image in QEMU); default emulator")
     ap.add_argument("--scene", type=Path, default=None, help="scene file (default host/scenes/default.toml)")
-    ap.add_argument("--seconds", type=float, default=10.0, help="run time (s), default 10")
+    ap.add_argument("--seconds", type=cliargs.number(0, 1e6, lo_open=True, unit="s"), default=10.0,
+                    help="run time (s), default 10")
     ap.add_argument("--scenario", default=None,
                     help="hand script (default: cut when the scene cuts, else press-slide)")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default build/demo)")
     ap.add_argument("--no-record", action="store_true", help="no DDS recording and no plots")
     ap.add_argument("--no-dds", action="store_true", help="the host publishes nothing on DDS (implies --no-record)")
-    ap.add_argument("--dds-domain", type=int, default=None, help="DDS domain (default: a random one in 100..199)")
+    ap.add_argument("--dds-domain", type=cliargs.number(0, 230, integer=True), default=None,
+                    help="DDS domain, 0..230 (default: a random one in 100..199)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     return ap
 

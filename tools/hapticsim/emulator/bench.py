@@ -17,7 +17,6 @@ next to the cost per tick; the reference's own cost per sample is its wall time 
 """
 from __future__ import annotations
 
-import argparse
 import gc
 import os
 import time
@@ -29,6 +28,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import can  # noqa: E402
 
+from hapticsim import cliargs
 from .emulator import Emulator  # noqa: E402
 from .host_stub import HostStub  # noqa: E402
 from .patch import Patch, grid_patch  # noqa: E402
@@ -236,7 +236,7 @@ def table_agreement(quick: bool) -> None:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = cliargs.Parser(prog="hapticsim.emulator.bench", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="shorter runs")
     args = ap.parse_args()
     table_real_time(args.quick)

@@ -10,7 +10,6 @@ truth's, no net energy into the hand, tool sample to ring update p99 <= 3 ms, mi
 """
 from __future__ import annotations
 
-import argparse
 import math
 import subprocess
 import sys
@@ -19,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hapticsim import cliargs
 from hapticsim.demo.orchestrator import find_host_binary
 from hapticsim.vbus.server_process import repo_root
 
@@ -143,7 +143,7 @@ def table(rows: list[dict[str, object]]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="hapticsim.fidelity", description=__doc__.split("\n\n")[0])
+    ap = cliargs.Parser(prog="hapticsim.fidelity", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="the CI subset (press and slow slide)")
     ap.add_argument("--cases", default=None, help="comma-separated case names (default: all, or the quick ones)")
     ap.add_argument("--techniques", default=",".join(TECHNIQUES), help="comma-separated (default all three)")

@@ -8,7 +8,6 @@ carries over from sample to sample, so the samples must follow the tool in small
 """
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
@@ -17,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from hapticsim import cliargs
 from hapticsim.emulator.reference import find_reference
 
 FloatArray = npt.NDArray[np.float64]
@@ -68,13 +68,14 @@ def truth_forces(scene: Path, technique: str, t: FloatArray, points: FloatArray,
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="hapticsim.fidelity.truth",
-                                 description="The converged whole-mesh force along a recorded run (the emulator's "
-                                             "CSV log: its measured tool point per tick).")
+    ap = cliargs.Parser(prog="hapticsim.fidelity.truth",
+                        description="The converged whole-mesh force along a recorded run (the emulator's "
+                                    "CSV log: its measured tool point per tick).")
     ap.add_argument("log", type=Path, help="the device's CSV log (columns t, meas_x, meas_y, meas_z)")
     ap.add_argument("--scene", type=Path, required=True, help="the scene the run used")
     ap.add_argument("--technique", required=True, choices=("sticky_node", "shrink_face", "push_face"))
-    ap.add_argument("--every", type=int, default=1, help="use every N-th tick (default 1)")
+    ap.add_argument("--every", type=cliargs.number(1, 1e9, integer=True), default=1,
+                    help="use every N-th tick (default 1)")
     ap.add_argument("--rendering", choices=("normal", "vector"), default="normal",
                     help="the normal component along the contact face's normal ([0095], default) or the whole force")
     ap.add_argument("--out", type=Path, required=True, help="CSV: t, truth fx, fy, fz, in_contact")

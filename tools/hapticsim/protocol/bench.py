@@ -6,11 +6,11 @@ struct.unpack of the same tool_state bytes (the floor for any Python decoder).
 
 from __future__ import annotations
 
-import argparse
 import struct
 import time
 from typing import Callable, Optional, Sequence
 
+from hapticsim import cliargs
 from hapticsim import protocol as p
 from hapticsim.protocol import node_stream
 
@@ -60,8 +60,9 @@ def rows(seconds: float = 0.6) -> list[tuple[str, float]]:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seconds", type=float, default=0.6, help="measuring time per case")
+    ap = cliargs.Parser(prog="hapticsim.protocol.bench", description=__doc__)
+    ap.add_argument("--seconds", type=cliargs.number(0, 600, lo_open=True, unit="s"), default=0.6,
+                    help="measuring time per case (s)")
     args = ap.parse_args(argv)
     table = rows(args.seconds)
     base = table[0][1]

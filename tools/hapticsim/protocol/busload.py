@@ -10,12 +10,13 @@ Run `python -m hapticsim.protocol.busload` for the table of every profile (the s
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Optional, Sequence
+
+from hapticsim import cliargs
 
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 MF_HEADER = 3  # transfer id (1) + frame index (2) in every frame of a multi-frame transfer
@@ -178,7 +179,7 @@ def markdown_table(profile_name: str, profile: Mapping[str, object], shapes: Map
 def main(argv: Optional[Sequence[str]] = None) -> int:
     from hapticsim.protocol import _spec
 
-    ap = argparse.ArgumentParser(description="CAN bus load of the protocol profiles (worst-case bit stuffing)")
+    ap = cliargs.Parser(prog="hapticsim.protocol.busload", description="CAN bus load of the protocol profiles (worst-case bit stuffing)")
     ap.add_argument("--profile", choices=sorted(_spec.PROFILES), help="only this profile")
     args = ap.parse_args(argv)
     shapes = shapes_from_messages(_spec.MESSAGES)

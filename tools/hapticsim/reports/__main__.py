@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
+from hapticsim import cliargs
 from . import error_runtime, extreme_cases, stability_map
 from .common import ReportInputError
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m hapticsim.reports", description=__doc__)
+    ap = cliargs.Parser(prog="hapticsim.reports", description=__doc__)
     ap.add_argument("--data", type=Path, default=Path("build/reports"), help="folder with the C++ driver's CSV/JSON")
     ap.add_argument("--out", type=Path, default=None, help="folder for Markdown + PNG (default: --data)")
     ap.add_argument("--only", choices=("error", "stability", "extreme"), default=None)

@@ -17,12 +17,11 @@ filter off (a test that wants the firmware to see foreign identifiers).
 
 The bridge exits (status 0) when QEMU closes the serial socket, which is what a test that owns one QEMU wants; with
 ``--reconnect`` it waits for the next QEMU on the same port instead (a bench that restarts the image, e.g. after a
-fault scenario). Losing the bus server ends it with status 2 and a one-line reason.
+fault scenario). Losing the bus server ends it with status 1 and a one-line reason.
 """
 
 from __future__ import annotations
 
-import argparse
 import select
 import socket
 import sys
@@ -32,6 +31,7 @@ from dataclasses import dataclass
 
 import can
 
+from hapticsim import cliargs
 from hapticsim.protocol import MESSAGES
 from hapticsim.vbus.python_can_plugin import VirtualBusFd
 from hapticsim.vbus.uart_framing import PacketDecoder, encode_packet
@@ -163,20 +163,33 @@ class UartBridge:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description="Bridge QEMU's serial TCP socket to the virtual CAN bus")
-    ap.add_argument("--serial-host", default="127.0.0.1")
-    ap.add_argument("--serial-port", type=int, required=True, help="QEMU's -serial tcp:HOST:PORT,server=on port")
-    ap.add_argument("--bus-host", default="127.0.0.1")
-    ap.add_argument("--bus-port", type=int, required=True, help="the port hapticsim-vbus printed (VBUS_PORT=)")
-    ap.add_argument("--channel", default="can0")
-    ap.add_argument("--connect-timeout", type=float, default=30.0)
+    ap = cliargs.Parser(prog="hapticsim.vbus.uart_bridge",
+                        description="Bridge QEMU's serial TCP socket to the virtual CAN bus",
+                        exit_codes="0 QEMU closed the serial socket, 1 the bus could not be opened or was lost, 2 bad "
+                                   "command line, 3 nothing listened on the serial port within --connect-timeout "
+                                   "(one line on stderr)")
+    port = cliargs.number(1, 65535, integer=True)
+    ap.add_argument("--serial-host", default="127.0.0.1", help="QEMU's serial socket host")
+    ap.add_argument("--serial-port", type=port, required=True, help="QEMU's -serial tcp:HOST:PORT,server=on port")
+    ap.add_argument("--bus-host", default="127.0.0.1", help="the virtual bus host")
+    ap.add_argument("--bus-port", type=port, required=True, help="the port hapticsim-vbus printed (VBUS_PORT=)")
+    ap.add_argument("--channel", default="can0", help="bus channel")
+    ap.add_argument("--connect-timeout", type=cliargs.number(0, 3600, lo_open=True, unit="s"), default=30.0,
+                    help="s to wait for QEMU's serial socket to listen")
     ap.add_argument("--reconnect", action="store_true",
                     help="when QEMU closes the serial socket, wait for the next QEMU on the same port (--connect-timeout)")
     ap.add_argument("--accept-all", action="store_true",
                     help="forward every bus frame to the board (default: only host-to-board identifiers)")
     args = ap.parse_args(argv)
-    bridge = UartBridge(args.serial_port, args.bus_port, args.channel, args.serial_host, args.bus_host,
-                        args.connect_timeout, accept_ids=None if args.accept_all else board_accepted_ids())
+    try:
+        bridge = UartBridge(args.serial_port, args.bus_port, args.channel, args.serial_host, args.bus_host,
+                            args.connect_timeout, accept_ids=None if args.accept_all else board_accepted_ids())
+    except can.CanError as exc:
+        print(f"uart_bridge: {exc}", file=sys.stderr)
+        return 1
+    except TimeoutError as exc:
+        print(f"uart_bridge: {exc}", file=sys.stderr)
+        return 3
     print("BRIDGE_READY", flush=True)
     status = 0
     try:
@@ -191,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
         pass
     except BusLost as exc:
         print(f"uart_bridge: {exc}", file=sys.stderr)
-        status = 2
+        status = 1
     except TimeoutError as exc:
         print(f"uart_bridge: {exc}", file=sys.stderr)
         status = 3
