@@ -123,6 +123,35 @@ def test_host_against_emulator_on_every_example_scene(vbus: VbusServer, tmp_path
         assert s["faces_end"] == s["faces_start"]
 
 
+@pytest.mark.parametrize("home", ["surface", "where_made"])
+def test_one_incision_stroke_is_one_cut_that_relaxes_to_the_surface_and_gapes(vbus: VbusServer, tmp_path: Path,
+                                                                              home: str) -> None:
+    """The default scene's incision: one cautery stroke through the cutting threshold, lift-off, a second's rest.
+    By default the cut's new nodes rest on the undeformed surface and the lips stand apart under the pre-tension
+    ([0041]); with the literal reading of [0115] (material.cut_new_node_home = "where_made") they stay in the
+    dent the tool pressed."""
+    scene = tmp_path / "default.toml"
+    text = (SCENES / "default.toml").read_text()
+    assert "cut_force_threshold = 0.33" in text
+    scene.write_text(text.replace("cut_force_threshold = 0.33",
+                                  f'cut_force_threshold = 0.33\ncut_new_node_home = "{home}"'))
+    summary = tmp_path / "summary.json"
+    host = start_host(vbus, scene, 60, summary)
+    emu = start_emulator(vbus, "cut", contact_point(SCENES / "default.toml"), 3.2)
+    erc, _, eerr = finish(emu)
+    rc, out, err = interrupt(host)
+    assert rc == 0 and erc == 0, err + eerr
+    s = json.loads(summary.read_text())
+    assert "incision at the end" in out, out
+    assert s["cut_new_nodes"] >= 6, s
+    if home == "surface":
+        assert s["cuts_made"] == 1, err  # one stroke, one cut, across every re-download and hand-off
+        assert s["cut_off_surface_max_m"] < 5e-4, s
+        assert s["cut_gap_mean_m"] > 1e-4, s
+    else:
+        assert s["cut_off_surface_mean_m"] > 2e-3, s
+
+
 @pytest.mark.parametrize("technique", ["sticky_node", "shrink_face", "push_face"])
 def test_board_force_follows_the_full_mesh_reference_for_every_technique(vbus: VbusServer, tmp_path: Path,
                                                                          technique: str) -> None:

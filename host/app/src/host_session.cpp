@@ -156,7 +156,7 @@ struct HostSession::Impl final : BoardListener {
     if (ce.kind == hp::ContactKind::kLeavingPatch) patches.on_leaving_patch(clock.now(), tool_point, tool_axis);
     if (ce.kind == hp::ContactKind::kContactLost && patches.has_patch()) {
       physics.release(o);
-      if (cuts.end(o)) topology_changed(o);
+      if (cuts.end(o, "contact lost")) topology_changed(o);
     }
     feed.contact(ce, clock.now(), static_cast<std::uint32_t>(o),
                  face == mesh::kNone ? -1 : static_cast<std::int32_t>(face), tool_point);
@@ -178,7 +178,7 @@ struct HostSession::Impl final : BoardListener {
         mesh::Index face = event_face;
         const SceneHit h = search.find(tool_point, tool_axis, 0.03, 0.03);
         if (h.hit && h.object == o) face = h.face;
-        if (face != mesh::kNone && cuts.begin(o, face, tool_point)) topology_changed(o);
+        if (face != mesh::kNone && cuts.begin(o, face, tool_point, clock.now())) topology_changed(o);
       }
       if (ce.kind == hp::CutKind::kCutStop && cuts.stop(o, clock.now())) topology_changed(o);
     }
@@ -256,6 +256,7 @@ struct HostSession::Impl final : BoardListener {
       st.error = e.what();  // the run ends here; its measurements so far are still the summary's
     }
     link.stop();
+    cuts.measure_incision();
     st.wall_s = clock.now();
     return std::move(st);
   }

@@ -42,8 +42,9 @@ std::string summary_text(const RunStats& s) {
                 "  F_ref: the whole mesh with only the board technique's held nodes at their streamed positions (same\n"
                 "  nodes, weights and tool point, same board tick, workspace frame, elastic spring force, no safety stage)\n"
                 "patches: %llu downloads, %llu hand-offs (force step p50 %.4f N, max %.4f N), contact events %llu\n"
-                "cuts: %llu cut events, %llu cuts, %llu face transitions applied, faces %zu -> %zu, nodes %zu -> %zu, "
-                "%llu patch re-downloads after cuts (%.1f ms rebuilding), %llu board cut stops right after a download ignored\n"
+                "cuts: %llu cut events, %llu cut(s) made (%llu started), %llu face transitions applied, faces %zu -> %zu, nodes %zu -> %zu, "
+                "%llu patch re-downloads after cuts (%.1f ms rebuilding), %llu board cut stops right after a download and %llu "
+                "cut starts right after a cut's end ignored\n"
                 "faults %llu, handshakes %llu, arm commands %llu (%llu refused), reconnects %llu, decode errors %llu, "
                 "handler errors %llu, "
                 "second-tool samples %llu (not driven)\n"
@@ -58,9 +59,10 @@ std::string summary_text(const RunStats& s) {
                 static_cast<unsigned long long>(s.force_unaligned), static_cast<unsigned long long>(s.downloads),
                 static_cast<unsigned long long>(s.handoffs), s.handoff_step_n.percentile(50), s.handoff_step_n.max(),
                 static_cast<unsigned long long>(s.contact_events), static_cast<unsigned long long>(s.cut_events),
-                static_cast<unsigned long long>(s.cuts_started), static_cast<unsigned long long>(s.cut_transitions),
-                s.faces_start, s.faces_now, s.nodes_start, s.nodes_now, static_cast<unsigned long long>(s.cut_downloads),
-                s.cut_rebuild_s * 1e3, static_cast<unsigned long long>(s.cut_stops_ignored), static_cast<unsigned long long>(s.faults),
+                static_cast<unsigned long long>(s.cuts_made), static_cast<unsigned long long>(s.cuts_started),
+                static_cast<unsigned long long>(s.cut_transitions), s.faces_start, s.faces_now, s.nodes_start, s.nodes_now, static_cast<unsigned long long>(s.cut_downloads),
+                s.cut_rebuild_s * 1e3, static_cast<unsigned long long>(s.cut_stops_ignored),
+                static_cast<unsigned long long>(s.cut_restarts_ignored), static_cast<unsigned long long>(s.faults),
                 static_cast<unsigned long long>(s.handshakes), static_cast<unsigned long long>(s.arm_commands),
                 static_cast<unsigned long long>(s.command_refusals), static_cast<unsigned long long>(s.reconnects),
                 static_cast<unsigned long long>(s.decode_errors), static_cast<unsigned long long>(s.handler_errors),
@@ -69,6 +71,14 @@ std::string summary_text(const RunStats& s) {
                 static_cast<unsigned long long>(s.downloads_deferred), s.error.empty() ? "" : "; ended early: ",
                 s.error.c_str());
   o << b;
+  if (s.cut_new_nodes > 0) {
+    std::snprintf(b, sizeof b,
+                  "incision at the end: %zu lip pairs, gap mean %.2f mm, max %.2f mm; %zu new nodes rest %.3f mm "
+                  "(mean), %.3f mm (max) off the undeformed surface\n",
+                  s.cut_lips, s.cut_gap_mean_m * 1e3, s.cut_gap_max_m * 1e3, s.cut_new_nodes,
+                  s.cut_off_surface_mean_m * 1e3, s.cut_off_surface_max_m * 1e3);
+    o << b;
+  }
   if (s.cut_threshold_n > 0 && s.cuts_started == 0) {
     std::snprintf(b, sizeof b,
                   "warning: the run could cut but never did: peak normal force %.3f N against the cutting threshold "
@@ -96,7 +106,10 @@ std::string summary_json(const RunStats& s) {
     << ", \"force_skipped\": " << s.force_skipped << ", \"force_unaligned\": " << s.force_unaligned
     << ", \"cut_threshold_n\": " << s.cut_threshold_n << ", \"peak_normal_n\": " << s.peak_normal_n
     << ", \"cuts_started\": " << s.cuts_started << ", \"cut_transitions\": " << s.cut_transitions
-    << ", \"cut_downloads\": " << s.cut_downloads << ", \"faces_start\": " << s.faces_start
+    << ", \"cut_downloads\": " << s.cut_downloads << ", \"cut_lips\": " << s.cut_lips
+    << ", \"cut_gap_mean_m\": " << s.cut_gap_mean_m << ", \"cut_gap_max_m\": " << s.cut_gap_max_m
+    << ", \"cuts_made\": " << s.cuts_made << ", \"cut_new_nodes\": " << s.cut_new_nodes << ", \"cut_off_surface_mean_m\": " << s.cut_off_surface_mean_m
+    << ", \"cut_off_surface_max_m\": " << s.cut_off_surface_max_m << ", \"faces_start\": " << s.faces_start
     << ", \"faces_end\": " << s.faces_now << ", \"nodes_start\": " << s.nodes_start << ", \"nodes_end\": " << s.nodes_now
     << ", \"handler_errors\": " << s.handler_errors << ", \"arm_commands\": " << s.arm_commands << ", \"command_refusals\": " << s.command_refusals
     << ", \"downloads\": " << s.downloads << ", \"handoffs\": " << s.handoffs

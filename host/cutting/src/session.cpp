@@ -27,6 +27,10 @@ bool barycentric(const Vec3d& p0, const Vec3d& p1, const Vec3d& p2, const Vec3d&
   return std::isfinite(out[0]) && std::isfinite(out[1]) && std::isfinite(out[2]);
 }
 
+Vec3d interpolate(const std::vector<Vec3d>& x, const std::array<Index, 3>& c, const Bary& b) {
+  return x[c[0]] * b[0] + x[c[1]] * b[1] + x[c[2]] * b[2];
+}
+
 // Projection onto the triangle's closed region, then every coordinate raised to at least `margin`.
 Bary clamp_inside(Bary b, double margin) {
   double s = 0;
@@ -123,7 +127,7 @@ EdgeMaterial CutSession::face_material(Index f) const {
   return mat;
 }
 
-Index CutSession::make_node(const Vec3d& pos, const std::array<Index, 3>& c) {
+Index CutSession::make_node(const Vec3d& pos, const Vec3d& home, const std::array<Index, 3>& c) {
   const double mass = cfg_.node_mass_scale * (m_.mass[c[0]] + m_.mass[c[1]] + m_.mass[c[2]]) / 3;
   const double hks = (m_.home_ks[c[0]] + m_.home_ks[c[1]] + m_.home_ks[c[2]]) / 3;
   const double hkd = (m_.home_kd[c[0]] + m_.home_kd[c[1]] + m_.home_kd[c[2]]) / 3;
@@ -141,14 +145,17 @@ Index CutSession::make_node(const Vec3d& pos, const std::array<Index, 3>& c) {
     m_.home_kd.push_back(0);
     m_.node_spring.push_back(kNone);
   }
-  // Home at the creation position ([0114]).
-  m_.position[v] = pos;
-  m_.home[v] = pos;
-  m_.velocity[v] = Vec3d{};
+  put(v, pos, home);
   m_.mass[v] = mass;
   m_.home_ks[v] = hks;
   m_.home_kd[v] = hkd;
   return v;
+}
+
+void CutSession::put(Index v, const Vec3d& pos, const Vec3d& home) {
+  m_.position[v] = pos;
+  m_.home[v] = cfg_.home_on_surface ? home : pos;
+  m_.velocity[v] = Vec3d{};
 }
 
 void CutSession::note_point(const Vec3d& p) {
@@ -161,12 +168,9 @@ void CutSession::place_tip(const Bary& bary) {
   if (phase_ != Phase::kCutting) return;
   const auto c = frame();
   const Bary b = clamp_inside(bary, cfg_.tip_margin);
-  const Vec3d p = m_.position[c[0]] * b[0] + m_.position[c[1]] * b[1] + m_.position[c[2]] * b[2];
   const Index d = ring_[0];
   // The tip is re-created where the tool is ([0119]: D at the current tool location).
-  m_.position[d] = p;
-  m_.home[d] = p;
-  m_.velocity[d] = Vec3d{};
+  put(d, interpolate(m_.position, c, b), interpolate(m_.home, c, b));
   refresh_rest_lengths(m_, d, mat_.kr);
   if (!contains(displaced_, d)) displaced_.push_back(d);
 }
@@ -215,7 +219,7 @@ bool CutSession::choose_face_at_node(int ring_index, const Vec3d& dir, Index& fa
       const Index f = m_.hs_face[h];
       if (f == kNone || contains(region_, f)) return;
       const auto c = rotate_to(m_.face_nodes[f], x);
-      const double s = sector_score(m_.position[c[0]], m_.position[c[1]], m_.position[c[2]], dir);
+      const double s = sector_score(geo(c[0]), geo(c[1]), geo(c[2]), dir);
       if (s > best) {
         best = s;
         face = f;
@@ -231,7 +235,7 @@ bool CutSession::choose_face_at_node(int ring_index, const Vec3d& dir, Index& fa
 
 bool CutSession::step_exit(const Vec3d& x, Exit& ex) {
   const auto c = frame();
-  const Vec3d p0 = m_.position[c[0]], p1 = m_.position[c[1]], p2 = m_.position[c[2]];
+  const Vec3d p0 = geo(c[0]), p1 = geo(c[1]), p2 = geo(c[2]);
   Bary xb{};
   if (!barycentric(p0, p1, p2, x, xb)) return false;  // collapsed face: hold until it recovers
   const Bary& l = last_;
@@ -292,7 +296,8 @@ bool CutSession::step_exit(const Vec3d& x, Exit& ex) {
     }
   }
   ex = Exit{};
-  ex.pos = p0 * eb[0] + p1 * eb[1] + p2 * eb[2];
+  ex.pos = interpolate(m_.position, c, eb);
+  ex.home = interpolate(m_.home, c, eb);
   ex.dir = p0 * (xb[0] - l[0]) + p1 * (xb[1] - l[1]) + p2 * (xb[2] - l[2]);
   if (!cutting) {
     ex.node = node;
@@ -343,7 +348,7 @@ void CutSession::begin(Index face, const Vec3d& point) {
   have_point_ = false;
   const auto c = m_.face_nodes[face];
   Bary b{};
-  if (!barycentric(m_.position[c[0]], m_.position[c[1]], m_.position[c[2]], point, b))
+  if (!barycentric(geo(c[0]), geo(c[1]), geo(c[2]), point, b))
     throw CutError(cut_message("begin() face", face, "zero area", "a face with area"));
   const Bary cb = clamp_inside(b, 0.0);
   // Close to an open boundary: the cut enters the face from outside (Fig. 18C/18D), so it can
@@ -362,8 +367,7 @@ void CutSession::begin(Index face, const Vec3d& point) {
     ring_.assign(c.begin(), c.end());
     start_bary_ = clamp_inside(b, cfg_.tip_margin);
     last_ = cb;
-    note_point(m_.position[c[0]] * start_bary_[0] + m_.position[c[1]] * start_bary_[1] +
-               m_.position[c[2]] * start_bary_[2]);
+    note_point(interpolate(cfg_.home_on_surface ? m_.home : m_.position, c, start_bary_));
     return;
   }
   // Enter from the boundary edge opposite corner `entry_edge`, at the projection of the point.
@@ -375,6 +379,7 @@ void CutSession::begin(Index face, const Vec3d& point) {
   ring_.assign(c.begin(), c.end());
   Exit ex;
   ex.pos = m_.position[c[static_cast<std::size_t>(i0)]] * (1 - s) + m_.position[c[static_cast<std::size_t>(j0)]] * s;
+  ex.home = m_.home[c[static_cast<std::size_t>(i0)]] * (1 - s) + m_.home[c[static_cast<std::size_t>(j0)]] * s;
   if (s < cfg_.snap || s > 1 - cfg_.snap) {
     ex.node = true;
     ex.ring_index = s < cfg_.snap ? i0 : j0;
@@ -382,16 +387,17 @@ void CutSession::begin(Index face, const Vec3d& point) {
     ex.ring_index = i0;
     ex.s = s;
   }
-  enter_from_boundary(face, ex.ring_index, ex.node, ex.s, ex.pos);
+  enter_from_boundary(face, ex.ring_index, ex.node, ex.s, ex.pos, ex.home);
   // The tool point, re-expressed in the entered face (its corners are the same three nodes).
   const auto fc = frame();
   Bary nb{};
   last_ = ex.node ? Bary{1, 0, 0} : Bary{1 - t_entry_, t_entry_, 0};
-  if (barycentric(m_.position[fc[0]], m_.position[fc[1]], m_.position[fc[2]], point, nb)) last_ = clamp_inside(nb, 0.0);
+  if (barycentric(geo(fc[0]), geo(fc[1]), geo(fc[2]), point, nb)) last_ = clamp_inside(nb, 0.0);
   place_tip(last_);
 }
 
-void CutSession::enter_from_boundary(Index face, int ring_index, bool node, double s, const Vec3d& pos) {
+void CutSession::enter_from_boundary(Index face, int ring_index, bool node, double s, const Vec3d& pos,
+                                     const Vec3d& home) {
   tris_.clear();
   mats_.clear();
   cuts_.clear();
@@ -407,12 +413,12 @@ void CutSession::enter_from_boundary(Index face, int ring_index, bool node, doub
     hc = rotate_to(c, q);
   } else {
     hc = rotate_to(c, c[static_cast<std::size_t>(ring_index)]);  // entry edge hc[0] -> hc[1]
-    q = make_node(pos, c);
+    q = make_node(pos, home, c);
     t = s;
   }
   const Bary eb = node ? Bary{1, 0, 0} : Bary{1 - t, t, 0};
   const Bary tb = clamp_inside(eb, cfg_.tip_margin);
-  const Index tip = make_node(m_.position[hc[0]] * tb[0] + m_.position[hc[1]] * tb[1] + m_.position[hc[2]] * tb[2], c);
+  const Index tip = make_node(interpolate(m_.position, hc, tb), interpolate(m_.home, hc, tb), c);
   if (node) {
     tris_.push_back({tip, hc[0], hc[1]});
     tris_.push_back({tip, hc[1], hc[2]});
@@ -439,7 +445,7 @@ void CutSession::enter_from_boundary(Index face, int ring_index, bool node, doub
   for (const auto& sp : rr_.split_nodes) displaced_.push_back(sp.second);
   stats_.nodes_created += m_.node_count() - n0;
   stats_.faces_created += m_.face_count() - f0;
-  note_point(pos);
+  note_point(cfg_.home_on_surface ? home : pos);
   transitions_.push_back({Figure::kNoFigure, node ? Figure::k18D : Figure::k18C, node, pos, q});
 }
 
@@ -492,7 +498,7 @@ void CutSession::transition(const Exit& ex) {
     for (std::size_t a = 0; a < n; ++a) {
       bool ok = true;
       for (std::size_t k = 1; k + 1 < n && ok; ++k) {
-        const Vec3d p0 = m_.position[poly[a]], p1 = m_.position[poly[(a + k) % n]], p2 = m_.position[poly[(a + k + 1) % n]];
+        const Vec3d p0 = geo(poly[a]), p1 = geo(poly[(a + k) % n]), p2 = geo(poly[(a + k + 1) % n]);
         const Vec3d e1 = p1 - p0, e2 = p2 - p0;
         ok = norm(cross(e1, e2)) > 1e-6 * norm(e1) * norm(e2);
       }
@@ -509,13 +515,12 @@ void CutSession::transition(const Exit& ex) {
   const auto corners = frame();
   if (start) {
     // Fig. 18A / 18B: the start-cut face becomes a fan around D at the start point ([0114]-[0116]).
-    const Vec3d sp = m_.position[corners[0]] * start_bary_[0] + m_.position[corners[1]] * start_bary_[1] +
-                     m_.position[corners[2]] * start_bary_[2];
-    const Index d0 = make_node(sp, corners);
+    const Index d0 = make_node(interpolate(m_.position, corners, start_bary_), interpolate(m_.home, corners, start_bary_),
+                               corners);
     displaced_.push_back(d0);
     poly_.assign(ring_.begin(), ring_.end());
     if (!ex.node) {
-      q = make_node(ex.pos, corners);
+      q = make_node(ex.pos, ex.home, corners);
       poly_.insert(poly_.begin() + ri + 1, q);
       left = Figure::k18A;
     } else {
@@ -539,7 +544,7 @@ void CutSession::transition(const Exit& ex) {
     if (!ex.node) {
       const bool keep = edge_entry && (uri == 1 || uri == n - 1);
       if (keep) {  // 19D: out through the ingress edge; D stays where the tool turned
-        q = make_node(ex.pos, corners);
+        q = make_node(ex.pos, ex.home, corners);
         poly_.assign(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(uri) + 1);
         poly_.push_back(q);
         fan(poly_);
@@ -551,9 +556,7 @@ void CutSession::transition(const Exit& ex) {
       } else {  // 19A, 19E, 19G: the tip becomes the exit point (D, D' its two sides)
         q = d;
         moved_d = d;
-        m_.position[d] = ex.pos;
-        m_.home[d] = ex.pos;
-        m_.velocity[d] = Vec3d{};
+        put(d, ex.pos, ex.home);
         poly_.assign(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(uri) + 1);
         fan(poly_);
         poly_.assign(1, d);
@@ -585,14 +588,12 @@ void CutSession::transition(const Exit& ex) {
   if (h != kNone) {
     const Bary eb = ex.node ? Bary{1, 0, 0} : Bary{1 - t, t, 0};
     const Bary tb = clamp_inside(eb, cfg_.tip_margin);
-    const Vec3d tp = m_.position[hc[0]] * tb[0] + m_.position[hc[1]] * tb[1] + m_.position[hc[2]] * tb[2];
+    const Vec3d tp = interpolate(m_.position, hc, tb), th = interpolate(m_.home, hc, tb);
     if (next_tip != kNone) {
       tip = next_tip;
-      m_.position[tip] = tp;
-      m_.home[tip] = tp;
-      m_.velocity[tip] = Vec3d{};
+      put(tip, tp, th);
     } else {
-      tip = make_node(tp, hc);
+      tip = make_node(tp, th, hc);
     }
     if (ex.node) {
       tris_.push_back({tip, hc[0], hc[1]});
@@ -630,7 +631,7 @@ void CutSession::transition(const Exit& ex) {
   stats_.nodes_created += m_.node_count() - n0;
   stats_.faces_created += m_.face_count() - f0;
   ++stats_.transitions;
-  note_point(ex.pos);
+  note_point(cfg_.home_on_surface ? ex.home : ex.pos);
   transitions_.push_back({left, entered, ex.node, ex.pos, q});
   if (h == kNone) {
     phase_ = Phase::kOffMesh;
@@ -670,7 +671,7 @@ void CutSession::end() {
   moved_faces_.clear();
   if (phase_ == Phase::kCutting) {
     place_tip(last_);  // D (= D', bound together) stays where the tool left the face ([0119])
-    note_point(m_.position[ring_[0]]);
+    note_point(geo(ring_[0]));
     transitions_.push_back({entry_ == Entry::kEdge ? Figure::k18C : Figure::k18D, Figure::kNoFigure, false,
                             m_.position[ring_[0]], ring_[0]});
   }

@@ -232,7 +232,7 @@ Material read_material(const TableReader& obj) {
   const toml::node& n = obj.req("material", "an [object.material] table");
   const TableReader r(obj.c(), as_table(obj, "material", n), obj.key_path("material"), line_of(n),
                       {"node_mass", "ks", "kd", "kr", "home_ks", "home_kd", "cut_force_threshold", "cut_hysteresis",
-                       "cut_give", "friction"});
+                       "cut_give", "cut_new_node_home", "friction"});
   Material m;
   m.node_mass = r.number("node_mass", 0, true, kMax, false, "a node mass > 0 kg");
   m.ks = r.number("ks", 0, true, kMax, false, "an edge spring constant > 0 N/m");
@@ -251,6 +251,11 @@ Material read_material(const TableReader& obj) {
   if (const toml::node* c = r.opt("cut_give")) {
     r.require_feature("cut_give", *c, "cutting");
     m.cut_give = r.number_of(*c, "cut_give", 0, false, 1, false, "a share 0 <= g <= 1 ([0112])");
+  }
+  if (const toml::node* c = r.opt("cut_new_node_home")) {
+    r.require_feature("cut_new_node_home", *c, "cutting");
+    m.cut_home_on_surface = r.string_of(*c, "cut_new_node_home", {"surface", "where_made"},
+                                        "where a cut's new node rests ([0115])") == "surface";
   }
   if (const toml::node* f = r.opt("friction")) {
     r.require_feature("friction", *f, "friction");

@@ -16,7 +16,7 @@ Modules (one concept each):
   mechanism    3-DOF Cartesian device: inertia, friction, torque limits, encoder quantisation, J^T F
   hand         scripted hand: impedance and trajectories
   timebase     real-time 1 kHz loop with jitter statistics, and lock-step virtual time
-  scenarios    named hand scripts (press, press-slide, lift-off, cut, tremor, jerk, hold)
+  scenarios    named hand scripts (press, press-slide, lift-off, cut, cut-strokes, tremor, jerk, hold)
   device       the board: host messages in, board messages out, one tick() per fast-loop tick
   fast_streams byte-exact encoders of the 1 kHz tool_state / patch_state frames
   link         the protocol glue: CAN frames on a python-can Bus <-> device

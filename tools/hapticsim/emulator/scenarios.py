@@ -36,7 +36,16 @@ def lift_off(c: Vec) -> Trajectory:
     return approach_press(c).move(c + 0.01 * UP, 0.3, "lift-off").hold(0.2, "free")
 
 
+def incision(c: Vec, depth: float = 0.008, stroke: float = 0.02) -> Trajectory:
+    """One incision: press through the cutting threshold, draw the cautery once along +x at 5 cm/s, lift off,
+    and leave the tissue alone so the cut can relax and gape."""
+    return (approach_press(c, depth).by([stroke, 0.0, 0.0], 0.4, "cut").move(c + stroke * np.array([1, 0, 0])
+                                                                             + 0.01 * UP, 0.3, "lift-off")
+            .hold(1.0, "release"))
+
+
 def cutting_strokes(c: Vec, depth: float = 0.008, stroke: float = 0.01, strokes: int = 3) -> Trajectory:
+    """Back-and-forth strokes over one line: every return re-enters the cut already made."""
     t = approach_press(c, depth)
     for _ in range(strokes):
         t.by([stroke, 0.0, 0.0], 0.3, "cut").by([-stroke, 0.0, 0.0], 0.3, "cut")
@@ -64,7 +73,8 @@ SCENARIOS: dict[str, Callable[[Vec], Trajectory]] = {
     "press-slide": press_slide,
     "slide-fast": fast_slide,
     "lift-off": lift_off,
-    "cut": cutting_strokes,
+    "cut": incision,
+    "cut-strokes": cutting_strokes,
     "tremor": tremor,
     "jerk": sudden_jerk,
     "hold": hold_still,

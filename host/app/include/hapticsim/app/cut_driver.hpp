@@ -7,10 +7,12 @@
 //              a few such samples are normal right after one);
 //   end():     contact lost, or the board's cut_stop (stop()).
 // A patch download restarts the board's cut decision ([0112]: its threshold crossing is per patch), so for a grace
-// time after each download the board's cut_stop and its missing cutting flag do not end the cut: one stroke stays
-// one cut across re-downloads and hand-offs.
+// time after each download the board's cut_stop and its missing cutting flag do not end the cut, and a cut_start
+// on the patch sent because a cut ended does not begin another: one stroke stays one cut across re-downloads and
+// hand-offs.
 // Each returns whether the object's topology changed; the caller then rebuilds what depends on it.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -31,15 +33,21 @@ class CutDriver {
   [[nodiscard]] bool cuttable(std::size_t o) const { return o < cut_.size() && cut_[o] != nullptr; }
   [[nodiscard]] bool active(std::size_t o) const { return cuttable(o) && cut_[o]->active(); }
 
-  bool begin(std::size_t o, mesh::Index face, const mesh::Vec3d& tool_point);
+  // The board's cut_start at time t. Refused (and counted) right after a cut that the board's cut_stop ended,
+  // while the patch sent for it restarts the board's decision.
+  bool begin(std::size_t o, mesh::Index face, const mesh::Vec3d& tool_point, double t);
   bool advance(std::size_t o, bool board_cutting, const mesh::Vec3d& tool_point, double t);
   // The board's cut_stop at time t: ends the cut unless a download restarted the board's decision just before.
   bool stop(std::size_t o, double t);
-  bool end(std::size_t o);
+  // Ends the running cut; `why` goes to the log.
+  bool end(std::size_t o, const char* why);
   // A patch went to the board at time t.
   void note_download(double t) { last_download_ = t; }
 
   static constexpr double kRestartGrace = 0.15;  // s after a download in which the board's cut decision restarts
+
+  // Measures the incision into the run's statistics (RunStats::cut_lips ...): at the end of the run.
+  void measure_incision();
 
   // The nodes the last call created or moved: the originally displaced nodes of method 300 ([0115]).
   [[nodiscard]] std::span<const mesh::Index> displaced_nodes(std::size_t o) const;
@@ -49,15 +57,21 @@ class CutDriver {
  private:
   // The counts the physics and search were built for differ from the mesh's, or the call made transitions.
   bool changed(std::size_t o, std::size_t faces_before, std::size_t nodes_before, std::size_t transitions) const;
+  // The running cut has ended (or left the mesh): counts it as made if it made a face transition.
+  void count_made();
 
   mesh::Scene& scene_;
   MeshPhysics& physics_;
   RunStats& st_;
   std::vector<std::unique_ptr<cutting::CutSession>> cut_;
+  std::vector<std::size_t> nodes_before_;  // each object's node count before any cut
+  std::vector<std::vector<std::array<mesh::Vec3d, 3>>> home_surface_;  // each cuttable object's home faces, uncut
+  std::uint64_t transitions_at_begin_ = 0;
   mesh::Vec3d last_point_{};
   int samples_not_cutting_ = 0;
   bool changed_in_cut_ = false;  // the running cut changed the topology: its end is published again
   double last_download_ = -1e9;
+  double last_end_ = -1e9;  // when the board's cut_stop last ended a cut
 };
 
 }  // namespace hapticsim::app

@@ -44,8 +44,17 @@ struct RunStats {
   // cutting: cuts started, face transitions applied, patch re-downloads after a topology change
   std::uint64_t cuts_started = 0, cut_transitions = 0, cut_downloads = 0;
   std::uint64_t cut_stops_ignored = 0;  // board cut_stops right after a download (its decision restarted)
+  std::uint64_t cut_restarts_ignored = 0;  // board cut_starts right after a cut ended, on the patch sent for it
   std::size_t faces_start = 0, faces_now = 0, nodes_start = 0, nodes_now = 0;
   double cut_rebuild_s = 0;             // time spent rebuilding physics, broad phase and patch after cuts
+  // The incision at the end of the run: the lips (groups of nodes that share one home position: a node and the
+  // copies a cut split off it), how far each lip pair stands apart, and how far the cut's new nodes rest from the
+  // undeformed surface of the uncut object.
+  std::size_t cut_lips = 0;
+  double cut_gap_mean_m = 0, cut_gap_max_m = 0;
+  std::size_t cut_new_nodes = 0;
+  double cut_off_surface_mean_m = 0, cut_off_surface_max_m = 0;
+  std::uint64_t cuts_made = 0;  // cuts that left their start face (those that changed the mesh, [0113])
   double cut_threshold_n = 0;           // the smallest cutting threshold of the cuttable objects (0: the run cannot cut)
   double peak_normal_n = 0;             // the largest normal force the board reported (N)
   std::uint32_t first_tick = 0, last_tick = 0;

@@ -48,6 +48,13 @@ struct CutConfig {
   double boundary_start = 0.05;  // begin() this close (barycentric) to an open boundary starts from it
   std::uint32_t max_transitions_per_advance = 256;
   double node_mass_scale = 1.0;  // mass of a new node = scale * mean mass of the face's corners
+  // Where the cut is drawn and where its new nodes rest. true: the tool's path is followed on the undeformed
+  // (home) surface, the tool point projected onto each home face, and a new node's home is the home-surface
+  // point at its barycentric coordinates in the face it splits, so the cut relaxes back to the surface and its
+  // lips gape under the tissue's pre-tension ([0041]); the deformation under the tool does not bend the path.
+  // false: the path is followed on the deformed surface and a node's home is where it is made (the literal
+  // reading of [0115]: its home "may be" its creation position), so the cut stays where the tool pressed it.
+  bool home_on_surface = true;
 };
 // Throws CutError naming the field ("cut.snap" ...), its value and the accepted range.
 void validate(const CutConfig& c);
@@ -110,19 +117,26 @@ class CutSession {
     bool node = false;
     int ring_index = -1;  // ring position of the node, or of the edge's first node
     double s = 0;         // parameter along the ring edge
-    Vec3d pos{};
-    Vec3d dir{};
+    Vec3d pos{};   // current position
+    Vec3d home{};  // home position (the same barycentric coordinates)
+    Vec3d dir{};   // direction of travel, in the geometry the cut follows
   };
 
   [[nodiscard]] std::array<Index, 3> frame() const;
   bool step_exit(const Vec3d& tool, Exit& ex);
   void transition(const Exit& ex);
   void place_tip(const std::array<double, 3>& bary);
-  Index make_node(const Vec3d& pos, const std::array<Index, 3>& corners);
+  // A new node at `pos` whose home is `home` (or `pos`, see CutConfig::home_on_surface); the corners give its
+  // mass and home spring.
+  Index make_node(const Vec3d& pos, const Vec3d& home, const std::array<Index, 3>& corners);
+  // The point the cut's geometry uses for node v: its home or its current position (CutConfig::home_on_surface).
+  [[nodiscard]] const Vec3d& geo(Index v) const { return cfg_.home_on_surface ? m_.home[v] : m_.position[v]; }
+  // Moves node v to `pos` with home `home` (or `pos`), at rest.
+  void put(Index v, const Vec3d& pos, const Vec3d& home);
   EdgeMaterial face_material(Index f) const;
   void read_ring(Index tip, std::span<const Index> faces, std::size_t expect);
   bool choose_face_at_node(int ring_index, const Vec3d& dir, Index& face, int& chosen_index) const;
-  void enter_from_boundary(Index face, int corner_or_edge, bool node, double s, const Vec3d& pos);
+  void enter_from_boundary(Index face, int corner_or_edge, bool node, double s, const Vec3d& pos, const Vec3d& home);
   void note_point(const Vec3d& p);
 
   Mesh& m_;

@@ -19,6 +19,8 @@ struct Material {
   double cut_hysteresis = 0.0;        // 0 <= h <= 0.99: a cut stops below (1 - h) x the threshold ([0117]: 0)
   double cut_give = 0.5;              // 0 <= g <= 1: the rendered force drops by this share while cutting ([0112])
   double friction = 0.0;              // Coulomb coefficient, >= 0 ([0130], fifth bullet)
+  // A cut's new nodes rest on the undeformed surface (true) or where they were made ([0115] literally).
+  bool cut_home_on_surface = true;
 };
 
 // Appends one kBadParameter issue per out-of-range (or NaN) field, naming it "material.<field>".
