@@ -10,6 +10,7 @@ target_include_directories(hapticsim_cutting PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(hapticsim_cutting PUBLIC hapticsim_mesh hapticsim_core PRIVATE hapticsim_warnings)
 
 hapticsim_add_component(tests)
+hapticsim_add_component(stress)
 if(HAPTICSIM_BENCHMARKS)
   hapticsim_add_component(bench)
 endif()

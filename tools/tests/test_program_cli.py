@@ -23,6 +23,7 @@ CPP_PROGRAMS = [
     "host/mesh/bench/hapticsim-mesh-bench",
     "host/physics/hapticsim-physics-report",
     "host/contact/hapticsim-contact-reference",
+    "host/cutting/stress/hapticsim-cut-stress",
     "host/contact/bench/hapticsim-contact-bench",
     "host/dds/hapticsim-dds-publish",
     "host/vbus/hapticsim-vbus",

@@ -8,6 +8,7 @@ add_executable(hapticsim_cutting_tests
   test_home_surface.cpp
 )
 target_link_libraries(hapticsim_cutting_tests PRIVATE hapticsim_cutting hapticsim_mesh hapticsim_warnings GTest::gtest_main)
+target_include_directories(hapticsim_cutting_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../stress)
 # The cut opening under method 300 itself needs host/physics (present when it is part of the build).
 if(TARGET hapticsim_physics)
   target_sources(hapticsim_cutting_tests PRIVATE test_opening_propagation.cpp)

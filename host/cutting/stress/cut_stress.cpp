@@ -1,0 +1,73 @@
+// hapticsim-cut-stress: random cut strokes with the mesh invariants checked after every face transition, on the
+// disc, a grid, a closed icosphere, the layered organ's outer surface and an organ read from an OBJ file. Prints the
+// seed it ran, the strokes and transitions per surface, the invariant failures and the smallest corner angle the
+// cuts left; exits 1 on any failure (with the first failure's stroke, step and report).
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <string_view>
+
+#include "hapticsim/cli.hpp"
+#include "random_strokes.hpp"
+
+namespace {
+
+constexpr const char* kHelp =
+    "usage: hapticsim-cut-stress [--strokes N] [--seed S]\n"
+    "Random cut strokes (starts inside faces, on nodes and on edges; long and tiny moves, reversals, moves onto\n"
+    "nodes and edges, across open boundaries, over earlier cuts) on five surfaces, with the mesh invariants checked\n"
+    "after every begin, advance and end.\n"
+    "  --strokes N   strokes in all, shared evenly by the five surfaces (default 10000, 5 ... 10000000)\n"
+    "  --seed S      random seed (default 20261222; the seed of surface k is S + k)\n"
+    "  --help, -h    this text\n"
+    "exit status: 0 no invariant failure, 1 a failure (printed), 2 a bad command line\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace hapticsim::cutting::stress;
+  constexpr std::string_view prog = "hapticsim-cut-stress";
+  hapticsim::cli::help_on_request(argc, argv, kHelp);
+  int strokes = 10000;
+  std::uint32_t seed = 20261222;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    if ((a == "--strokes" || a == "--seed") && i + 1 >= argc)
+      hapticsim::cli::usage_error(prog, std::string(a) + ": expected a value");
+    if (a == "--strokes") {
+      strokes = static_cast<int>(hapticsim::cli::number(prog, a, argv[++i], 5, 1e7));
+    } else if (a == "--seed") {
+      seed = static_cast<std::uint32_t>(hapticsim::cli::number(prog, a, argv[++i], 0, 4294967295.0));
+    } else {
+      hapticsim::cli::usage_error(prog, "unknown option '" + std::string(a) + "'");
+    }
+  }
+  const Shape shapes[] = {Shape::kDisc, Shape::kGrid, Shape::kSphere, Shape::kLayeredOrgan, Shape::kObjOrgan};
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  std::printf("cut stress: %d strokes, seed %u\n", strokes, static_cast<unsigned>(seed));
+  std::printf("| surface | strokes | face transitions | invariant failures | min angle, one cut (deg) | min angle, cut again (deg) |\n");
+  std::printf("|---|---|---|---|---|---|\n");
+  int failures = 0, total = 0;
+  unsigned long long transitions = 0;
+  std::string first;
+  for (std::size_t k = 0; k < std::size(shapes); ++k) {
+    const int n = strokes / 5 + (static_cast<int>(k) < strokes % 5 ? 1 : 0);
+    const StrokeReport r = run_strokes(shapes[k], n, seed + static_cast<std::uint32_t>(k));
+    std::printf("| %s | %d | %llu | %d | %.2f | %.3f |\n", to_string(shapes[k]), r.strokes,
+                static_cast<unsigned long long>(r.transitions), r.failures, std::asin(r.min_sine_one_cut) * kDeg,
+                std::asin(r.min_sine_any) * kDeg);
+    std::fflush(stdout);
+    failures += r.failures;
+    total += r.strokes;
+    transitions += r.transitions;
+    if (first.empty()) first = r.first_failure;
+  }
+  std::printf("total: %d strokes, %llu face transitions, %d invariant failures (seed %u)\n", total, transitions, failures,
+              static_cast<unsigned>(seed));
+  if (failures > 0) {
+    std::fprintf(stderr, "first failure: %s\n", first.c_str());
+    return 1;
+  }
+  return 0;
+}
