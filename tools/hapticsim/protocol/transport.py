@@ -124,13 +124,19 @@ class Reassembler:
         self._slots: dict[int, _Slot] = {}
 
     def feed(self, can_id: int, data: bytes, timestamp: float) -> Any:
+        payload = self.feed_payload(can_id, data, timestamp)
+        return None if payload is None else decode_payload(can_id, payload)
+
+    def feed_payload(self, can_id: int, data: bytes, timestamp: float) -> Optional[bytes]:
+        """As feed, but the message's payload bytes when complete (a single frame: its data, padding included;
+        a transfer: the joined payload, CRC checked), not yet decoded: for decoders of its own, such as cantools."""
         cls = _spec.MESSAGES.get(can_id)
         if cls is None:
             raise CodecError("unknown_id", f"CAN id 0x{can_id:03X} is not part of the message set")
         data = bytes(data)
         _check_length(can_id, data, self.profile)
         if not is_multi_frame(cls, self.profile):
-            return decode_payload(can_id, data)
+            return data
         where = f"{cls.NAME} transfer"
         if len(data) < MF_HEADER:
             raise CodecError("bad_length", f"{len(data)} bytes, a multi-frame frame has a 3-byte header", where)
@@ -159,7 +165,8 @@ class Reassembler:
             raise CodecError("out_of_order", f"frame {index} of transfer {tid}, expected {slot.next_index}", where)
         return self._append(cls, slot, data, timestamp, where)
 
-    def _start(self, cls: type, slot: Optional[_Slot], tid: int, data: bytes, t: float, where: str) -> Any:
+    def _start(self, cls: type, slot: Optional[_Slot], tid: int, data: bytes, t: float,
+               where: str) -> Optional[bytes]:
         if len(data) < MF_HEADER + MF_START_EXTRA:
             raise CodecError("bad_length", f"start frame of {len(data)} bytes has no length field", where)
         length = data[3] | (data[4] << 8)
@@ -178,7 +185,7 @@ class Reassembler:
         slot.buf = bytearray()
         return self._append(cls, slot, data, t, where)
 
-    def _append(self, cls: type, s: _Slot, data: bytes, t: float, where: str) -> Any:
+    def _append(self, cls: type, s: _Slot, data: bytes, t: float, where: str) -> Optional[bytes]:
         per = frame_capacity(self.profile) - MF_HEADER
         stream = MF_START_EXTRA + s.length + MF_CRC
         offset = s.next_index * per
@@ -201,4 +208,4 @@ class Reassembler:
         crc = s.buf[s.length] | (s.buf[s.length + 1] << 8)
         if crc16(payload) != crc:
             raise CodecError("crc", f"CRC 0x{crc:04X} received, 0x{crc16(payload):04X} computed", where)
-        return decode_payload(cls.ID, payload)  # type: ignore[attr-defined]
+        return payload
