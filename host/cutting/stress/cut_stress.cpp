@@ -1,7 +1,8 @@
 // hapticsim-cut-stress: random cut strokes with the mesh invariants checked after every face transition, on the
 // disc, a grid, a closed icosphere, the layered organ's outer surface and an organ read from an OBJ file. Prints the
-// seed it ran, the strokes and transitions per surface, the invariant failures and the smallest corner angle the
-// cuts left; exits 1 on any failure (with the first failure's stroke, step and report).
+// seed it ran, the strokes and transitions per surface, the invariant failures, the smallest corner angle the
+// cuts left and the faces by smallest angle before and after a stroke; exits 1 on any failure (with the first
+// failure's stroke, step and report).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -48,6 +49,7 @@ int main(int argc, char** argv) {
   std::printf("cut stress: %d strokes, seed %u\n", strokes, static_cast<unsigned>(seed));
   std::printf("| surface | strokes | face transitions | invariant failures | min angle, one cut (deg) | min angle, cut again (deg) |\n");
   std::printf("|---|---|---|---|---|---|\n");
+  AngleHistogram before, after;
   int failures = 0, total = 0;
   unsigned long long transitions = 0;
   std::string first;
@@ -62,6 +64,17 @@ int main(int argc, char** argv) {
     total += r.strokes;
     transitions += r.transitions;
     if (first.empty()) first = r.first_failure;
+    for (std::size_t b = 0; b < 6; ++b) {
+      before.count[b] += r.before.count[b];
+      after.count[b] += r.after_one.count[b];
+    }
+  }
+  std::printf("\nfaces by smallest corner angle, every surface (each mesh uncut, and after its first stroke):\n");
+  std::printf("| faces | < 1 deg | 1-2 deg | 2-5 deg | 5-10 deg | 10-20 deg | >= 20 deg |\n|---|---|---|---|---|---|---|\n");
+  for (const auto* h : {&before, &after}) {
+    std::printf("| %s |", h == &before ? "uncut" : "after one stroke");
+    for (std::size_t b = 0; b < 6; ++b) std::printf(" %llu |", static_cast<unsigned long long>(h->count[b]));
+    std::printf("\n");
   }
   std::printf("total: %d strokes, %llu face transitions, %d invariant failures (seed %u)\n", total, transitions, failures,
               static_cast<unsigned>(seed));

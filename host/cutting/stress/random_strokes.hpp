@@ -75,6 +75,27 @@ inline double min_corner_sine(const Mesh& m) {
   return worst;
 }
 
+// Faces by their smallest corner angle, in degrees: [0, 1), [1, 2), [2, 5), [5, 10), [10, 20), [20, 60].
+struct AngleHistogram {
+  static constexpr double kEdgesDeg[6] = {1, 2, 5, 10, 20, 1e9};
+  std::uint64_t count[6] = {};
+  void add(const Mesh& m) {
+    constexpr double kDeg = 180.0 / 3.14159265358979323846;
+    for (const auto& f : m.face_nodes) {
+      double worst = 1;
+      for (std::size_t c = 0; c < 3; ++c) {
+        const Vec3d p = m.position[f[c]];
+        const Vec3d e1 = m.position[f[(c + 1) % 3]] - p, e2 = m.position[f[(c + 2) % 3]] - p;
+        worst = std::fmin(worst, norm(cross(e1, e2)) / (norm(e1) * norm(e2)));
+      }
+      const double deg = std::asin(std::fmin(1.0, worst)) * kDeg;
+      std::size_t b = 0;
+      while (deg >= kEdgesDeg[b]) ++b;
+      ++count[b];
+    }
+  }
+};
+
 inline std::string invariant_report(const Mesh& m) {
   std::string s;
   for (const auto& is : mesh::check_invariants(m)) s += mesh::format_issue(is, {}) + "\n";
@@ -141,6 +162,8 @@ struct StrokeReport {
   double min_sine_one_cut = 1;  // over meshes cut by one stroke
   double min_sine_any = 1;      // over meshes cut again and again
   std::string first_failure;    // where and what
+  AngleHistogram before;        // the uncut meshes' faces
+  AngleHistogram after_one;     // the faces of each mesh after its first stroke
 };
 
 // Runs `strokes` random strokes on `shape` from `seed`; stops at the first invariant failure or exception.
@@ -149,7 +172,10 @@ inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
   StrokeReport out;
   Mesh m = make_shape(shape);
   for (int p = 0; p < strokes && out.failures == 0; ++p) {
-    if (p % 8 == 0) m = make_shape(shape);
+    if (p % 8 == 0) {
+      m = make_shape(shape);
+      out.before.add(m);
+    }
     CutSession s(m);
     const Index f = w.pick(m.face_count());
     Vec3d tool = w.start(m, f), before = tool;
@@ -181,7 +207,10 @@ inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
     ++out.strokes;
     if (out.failures == 0) {
       const double sine = min_corner_sine(m);
-      if (p % 8 == 0) out.min_sine_one_cut = std::fmin(out.min_sine_one_cut, sine);
+      if (p % 8 == 0) {
+        out.min_sine_one_cut = std::fmin(out.min_sine_one_cut, sine);
+        out.after_one.add(m);
+      }
       out.min_sine_any = std::fmin(out.min_sine_any, sine);
     }
   }
