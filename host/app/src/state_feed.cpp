@@ -21,8 +21,14 @@ void StateFeed::topology() {
     std::vector<std::uint32_t> tri;
     tri.reserve(3 * m.face_count());
     for (const auto& f : m.face_nodes) tri.insert(tri.end(), f.begin(), f.end());
+    // The home positions with the triangles: a cut's new nodes have homes no position stream shows.
+    std::vector<float> home;
+    home.reserve(3 * m.home.size());
+    for (const auto& h : m.home) {
+      home.insert(home.end(), {static_cast<float>(h.x), static_cast<float>(h.y), static_cast<float>(h.z)});
+    }
     dds_->publish_topology(static_cast<std::uint32_t>(o), scene_.objects[o].name, revision_,
-                           static_cast<std::uint32_t>(m.node_count()), tri);
+                           static_cast<std::uint32_t>(m.node_count()), tri, home);
   }
 }
 

@@ -94,7 +94,8 @@ StatePublisher::~StatePublisher() {
 }
 
 bool StatePublisher::publish_topology(uint32_t object_id, const std::string& name, uint32_t revision,
-                                      uint32_t node_count, std::span<const uint32_t> triangles) {
+                                      uint32_t node_count, std::span<const uint32_t> triangles,
+                                      std::span<const float> home_xyz) {
   if (w_topology_ <= 0) return false;
   hapticsim_dds_MeshTopology s{};
   s.object_id = object_id;
@@ -105,6 +106,10 @@ bool StatePublisher::publish_topology(uint32_t object_id, const std::string& nam
   s.triangles._length = static_cast<uint32_t>(triangles.size());
   s.triangles._buffer = const_cast<uint32_t*>(triangles.data());
   s.triangles._release = false;
+  s.home_xyz._maximum = static_cast<uint32_t>(home_xyz.size());
+  s.home_xyz._length = static_cast<uint32_t>(home_xyz.size());
+  s.home_xyz._buffer = const_cast<float*>(home_xyz.data());
+  s.home_xyz._release = false;
   return dds_write(w_topology_, &s) == DDS_RETCODE_OK;
 }
 

@@ -42,7 +42,8 @@ TEST(StatePublisher, LateReaderGetsTopologyAndThenPositions) {
   auto pub = hd::StatePublisher::create(options_for(kDomain), &error);
   ASSERT_NE(pub, nullptr) << error;
   const std::vector<uint32_t> tris = {0, 1, 2, 0, 2, 3};
-  ASSERT_TRUE(pub->publish_topology(7, "square", 3, 4, tris));
+  const std::vector<float> home = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0.25f};
+  ASSERT_TRUE(pub->publish_topology(7, "square", 3, 4, tris, home));
 
   // Created after the write: transient-local durability must still deliver the topology.
   const dds_entity_t participant = dds_create_participant(kDomain, nullptr, nullptr);
@@ -68,6 +69,8 @@ TEST(StatePublisher, LateReaderGetsTopologyAndThenPositions) {
   EXPECT_EQ(topo->revision, 3u);
   ASSERT_EQ(topo->triangles._length, tris.size());
   for (size_t k = 0; k < tris.size(); ++k) EXPECT_EQ(topo->triangles._buffer[k], tris[k]);
+  ASSERT_EQ(topo->home_xyz._length, home.size());
+  for (size_t k = 0; k < home.size(); ++k) EXPECT_FLOAT_EQ(topo->home_xyz._buffer[k], home[k]);
   dds_return_loan(topo_reader, samples, got);
 
   // Positions are best effort: publish until one arrives (discovery takes a moment).

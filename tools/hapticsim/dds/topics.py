@@ -39,6 +39,7 @@ class MeshTopology(IdlStruct, typename="hapticsim::dds::MeshTopology"):
     revision: uint32
     node_count: uint32
     triangles: sequence[uint32]
+    home_xyz: sequence[float32]
 
 
 @dataclass

@@ -48,8 +48,9 @@ class StatePublisher {
   StatePublisher& operator=(const StatePublisher&) = delete;
 
   // Each returns false when the topic was not enabled or the write failed.
+  // home_xyz: node_count * 3 home positions (m), or empty.
   bool publish_topology(uint32_t object_id, const std::string& name, uint32_t revision, uint32_t node_count,
-                        std::span<const uint32_t> triangles);
+                        std::span<const uint32_t> triangles, std::span<const float> home_xyz = {});
   bool publish_positions(uint32_t object_id, uint32_t revision, uint64_t sim_time_ns, std::span<const float> xyz);
   bool publish_tool(const hapticsim_dds_ToolState& sample);
   bool publish_force(const hapticsim_dds_ForceState& sample);
