@@ -47,6 +47,13 @@ def test_demo_with_its_recording_writes_the_plots(tmp_path: Path) -> None:
     for png in ("force_vs_reference.png", "force_deformation.png"):
         assert png in line, line
         assert next(tmp_path.rglob(png)).stat().st_size > 1000
+    # The default scenario cuts: the incision zoomed on the cut and the force across the stroke.
+    for png in ("incision.png", "cut_force.png"):
+        assert png in line, line
+        assert (tmp_path / "report" / png).stat().st_size > 20_000, png
+    text = (tmp_path / "report" / "summary.md").read_text(encoding="utf-8")
+    figures = dict(row.strip("| ").split(" | ") for row in text.splitlines() if row.startswith("| object0_cut"))
+    assert float(figures["object0_cut_open_edges"]) > 0 and float(figures["object0_cut_lip_pairs"]) > 0, text
 
 
 def test_ctrl_c_stops_every_part(tmp_path: Path) -> None:

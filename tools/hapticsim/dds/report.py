@@ -1,13 +1,17 @@
 """Plots force and deformation over time from a recording (hapticsim.dds.recorder).
 
-    python -m hapticsim.dds.report run.jsonl [--out DIR] [--force-log force.csv]
+    python -m hapticsim.dds.report run.jsonl [--out DIR] [--force-log force.csv] [--device-log emulator.csv]
+                                     [--cut-threshold N]
 
 Writes DIR/force_deformation.png (force magnitude and normal component per tool, largest node displacement
 per object, face count per object, contact and cut events marked), DIR/cut_topology.png when the topology
-changed (the mesh before and after, seen from above) and DIR/summary.md. With the host's --force-log CSV
-it also writes DIR/force_vs_reference.png (the board's force next to the host's full-mesh reference at
-the same board tick) and a table of the force steps at patch hand-offs, board face changes and cuts in
-both, which tells whether a spike is the device's or the reference's.
+changed (the whole mesh before and after, seen from above), DIR/incision.png (the cut zoomed, at home and at
+the end, its open edges and the tool's path) and DIR/cut_force.png (the cutting tool's force across the
+stroke, cutting shaded, the threshold drawn; hapticsim.dds.incision) when something was cut, and
+DIR/summary.md. With the host's --force-log CSV it also writes DIR/force_vs_reference.png (the board's force
+next to the host's full-mesh reference at the same board tick) and a table of the force steps at patch
+hand-offs, board face changes and cuts in both, which tells whether a spike is the device's or the
+reference's.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from hapticsim import cliargs
+from hapticsim.dds import incision  # noqa: E402
 from hapticsim.dds.record_format import RecordingError, read_records  # noqa: E402
 
 __all__ = ["summarise", "read_records", "RecordingError", "main"]
@@ -129,7 +134,11 @@ def plot_cut_topology(first: tuple[np.ndarray, np.ndarray], last: tuple[np.ndarr
     return png
 
 
-def summarise(recording: Path, out_dir: Path, force_log: Path | None = None) -> dict[str, float]:
+def summarise(recording: Path, out_dir: Path, force_log: Path | None = None, device_log: Path | None = None,
+              cut_threshold: float | None = None) -> dict[str, float]:
+    """Writes the plots and summary.md of `recording` into `out_dir`; returns the figures. `device_log`: the
+    device emulator's --log CSV (the force along the stroke); `cut_threshold`: the cutting threshold (N) the
+    host applied, drawn in cut_force.png."""
     force_t: dict[int, list[float]] = defaultdict(list)
     force_mag: dict[int, list[float]] = defaultdict(list)
     force_n: dict[int, list[float]] = defaultdict(list)
@@ -137,9 +146,13 @@ def summarise(recording: Path, out_dir: Path, force_log: Path | None = None) -> 
     disp_max: dict[int, list[float]] = defaultdict(list)
     rest: dict[int, np.ndarray] = {}
     events: list[tuple[float, str]] = []
-    # topology per object: (wall time, face count, triangles); the first positions seen per node count
-    topo: dict[int, list[tuple[float, int, np.ndarray]]] = defaultdict(list)
+    # topology per object: (wall time, face count, triangles, home positions or None); the first positions
+    # seen per node count, the last positions
+    topo: dict[int, list[tuple[float, int, np.ndarray, np.ndarray | None]]] = defaultdict(list)
     pos_by_count: dict[tuple[int, int], np.ndarray] = {}
+    last_pos: dict[int, tuple[float, np.ndarray]] = {}
+    tool_samples: list[dict[str, Any]] = []
+    cut_events: dict[int, list[tuple[float, str]]] = defaultdict(list)
     wall_to_sim: float | None = None
     for topic, wall, s in read_records(recording):
         if topic == "hapticsim_force":
@@ -150,13 +163,16 @@ def summarise(recording: Path, out_dir: Path, force_log: Path | None = None) -> 
             force_n[tid].append(float(s["normal"]))
         elif topic == "hapticsim_mesh_topology":
             tri = np.asarray(s["triangles"], dtype=np.int64).reshape(-1, 3)
-            topo[int(s["object_id"])].append((wall, len(tri), tri))
+            home_xyz = s.get("home_xyz") or []
+            home = np.asarray(home_xyz, dtype=float).reshape(-1, 3) if home_xyz else None
+            topo[int(s["object_id"])].append((wall, len(tri), tri, home))
         elif topic == "hapticsim_mesh_positions":
             oid = int(s["object_id"])
             pts = np.asarray(s["xyz"], dtype=float).reshape(-1, 3)
             if wall_to_sim is None:
                 wall_to_sim = wall - s["sim_time_ns"] * 1e-9
             pos_by_count.setdefault((oid, len(pts)), pts)
+            last_pos[oid] = (s["sim_time_ns"] * 1e-9, pts)
             if oid not in rest:
                 rest[oid] = pts
             elif rest[oid].shape != pts.shape:
@@ -165,8 +181,12 @@ def summarise(recording: Path, out_dir: Path, force_log: Path | None = None) -> 
                 rest[oid] = np.concatenate([rest[oid][:n_old], pts[n_old:]])
             disp_t[oid].append(s["sim_time_ns"] * 1e-9)
             disp_max[oid].append(float(np.linalg.norm(pts - rest[oid], axis=1).max()))
+        elif topic == "hapticsim_tool_state":
+            tool_samples.append(s)
         elif topic in ("hapticsim_contact_event", "hapticsim_cut_event"):
             events.append((s["sim_time_ns"] * 1e-9, str(s["kind"])))
+            if topic == "hapticsim_cut_event":
+                cut_events[int(s["tool_id"])].append((s["sim_time_ns"] * 1e-9, str(s["kind"])))
     out_dir.mkdir(parents=True, exist_ok=True)
     fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     for tid in sorted(force_t):
@@ -180,7 +200,7 @@ def summarise(recording: Path, out_dir: Path, force_log: Path | None = None) -> 
     a2.legend(fontsize=8)
     off = wall_to_sim or 0.0
     for oid in sorted(topo):
-        a3.step([w - off for w, _n, _t in topo[oid]], [n for _w, n, _t in topo[oid]], where="post",
+        a3.step([w - off for w, _n, _t, _h in topo[oid]], [n for _w, n, _t, _h in topo[oid]], where="post",
                 label=f"object {oid} faces")
     a3.set_ylabel("faces (cuts add faces)")
     a3.set_xlabel("simulated time (s)")
@@ -202,11 +222,17 @@ def summarise(recording: Path, out_dir: Path, force_log: Path | None = None) -> 
         "cut_events": float(sum(1 for _t, k in events if k.startswith("CUT"))),
     }
     extra = f"\n\n![force and deformation]({png.name})\n"
+    # The cutting tool (the one with the most cut starts) and its cutting intervals.
+    starts = {tid: sum(1 for _t, k in ev if k == "CUT_START") for tid, ev in cut_events.items()}
+    cutter = max(starts, key=lambda tid: starts[tid]) if starts and max(starts.values()) > 0 else None
+    t_last = max((max(v) for v in force_t.values() if v), default=0.0)
+    intervals = incision.cutting_intervals(cut_events[cutter], t_last) if cutter is not None else []
+    drawn: list[int] = []
     for oid in sorted(topo):
         first, last = topo[oid][0], topo[oid][-1]
         figures[f"object{oid}_faces_first"] = float(first[1])
         figures[f"object{oid}_faces_last"] = float(last[1])
-        if last[1] == first[1]:
+        if np.array_equal(first[2], last[2]):
             continue
         n_first, n_last = int(first[2].max()) + 1, int(last[2].max()) + 1
         counts = sorted(n for (o, n) in pos_by_count if o == oid)
@@ -216,6 +242,30 @@ def summarise(recording: Path, out_dir: Path, force_log: Path | None = None) -> 
             cut_png = plot_cut_topology((pos_by_count[(oid, c_first)], first[2]), (pos_by_count[(oid, c_last)], last[2]),
                                         out_dir)
             extra += f"\n![the mesh before and after the cuts]({cut_png.name})\n"
+        if oid in last_pos and cutter is not None:
+            firsts = {n: p for (o, n), p in pos_by_count.items() if o == oid}
+            inc = incision.find_incision(oid, first[2], last[2], last[3], firsts, last_pos[oid])
+            if inc is not None:
+                name = "incision.png" if not drawn else f"incision_object{oid}.png"
+                inc_png, box = incision.plot_incision(inc, incision.tool_rows(tool_samples, cutter, intervals), out_dir,
+                                                      name=name)
+                drawn.append(oid)
+                gaps = inc.lip_gaps()
+                figures[f"object{oid}_cut_new_nodes"] = float(len(inc.new_nodes))
+                figures[f"object{oid}_cut_open_edges"] = float(len(inc.open_edges))
+                figures[f"object{oid}_cut_lip_pairs"] = float(len(inc.lips))
+                if len(gaps):
+                    figures[f"object{oid}_cut_lip_gap_mean_m"] = float(gaps.mean())
+                    figures[f"object{oid}_cut_lip_gap_max_m"] = float(gaps.max())
+                figures.update({f"object{oid}_{k}": v for k, v in box.items()})
+                extra += f"\n![the incision, at home and at the end]({inc_png.name})\n"
+    if cutter is not None and force_t.get(cutter):
+        rows = np.stack([force_t[cutter], force_n[cutter], force_mag[cutter]], axis=1)
+        device = incision.read_device_log(device_log) if device_log is not None else None
+        cf_png, cf = incision.plot_cut_force(rows, incision.tool_rows(tool_samples, cutter, intervals), intervals,
+                                             cut_threshold, device, out_dir)
+        figures.update(cf)
+        extra += f"\n![the force across the cutting stroke]({cf_png.name})\n"
     if force_log is not None and force_log.is_file() and force_log.stat().st_size > 0:
         log = read_force_log(force_log)
         if len(log["t_s"]) > 1:
@@ -242,9 +292,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("recording", type=Path)
     ap.add_argument("--out", type=Path, default=Path("build/report"))
     ap.add_argument("--force-log", type=Path, default=None, help="the host's --force-log CSV")
+    ap.add_argument("--device-log", type=Path, default=None,
+                    help="the device emulator's --log CSV (the force along the cutting stroke)")
+    ap.add_argument("--cut-threshold", type=cliargs.number(0, 1e3, lo_open=True, unit="N"), default=None,
+                    help="the cutting threshold the host applied (N), drawn in cut_force.png")
     args = ap.parse_args(argv)
     try:
-        figures = summarise(args.recording, args.out, args.force_log)
+        figures = summarise(args.recording, args.out, args.force_log, args.device_log, args.cut_threshold)
     except (RecordingError, OSError) as exc:
         print(f"report: {exc}", file=sys.stderr)
         return 2

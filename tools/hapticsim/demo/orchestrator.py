@@ -236,9 +236,16 @@ def main(argv: list[str] | None = None) -> int:
     summary = json.loads(summary_path.read_text()) if summary_path.is_file() else None
     plots: list[str] = []
     if record and (out / "run.jsonl").is_file() and (out / "run.jsonl").stat().st_size > 0:
-        rep = subprocess.run([sys.executable, "-m", "hapticsim.dds.report", str(out / "run.jsonl"), "--out",
-                              str(out / "report"), "--force-log", str(out / "force.csv")],
-                             capture_output=True, text=True, timeout=120)
+        for stale in (out / "report").glob("*.png"):
+            stale.unlink()  # the plots line lists what this run's report wrote
+        rep_args = [sys.executable, "-m", "hapticsim.dds.report", str(out / "run.jsonl"), "--out", str(out / "report"),
+                    "--force-log", str(out / "force.csv")]
+        if emu is not None:
+            rep_args += ["--device-log", str(out / "emulator.csv")]
+        threshold = float(summary.get("cut_threshold_n", 0.0)) if summary is not None else 0.0
+        if threshold > 0:
+            rep_args += ["--cut-threshold", f"{threshold:g}"]
+        rep = subprocess.run(rep_args, capture_output=True, text=True, timeout=120)
         plots = sorted(str(p) for p in (out / "report").glob("*.png")) if rep.returncode == 0 else []
         if rep.returncode != 0:
             print(f"report failed: {rep.stderr.strip()[-500:]}")
