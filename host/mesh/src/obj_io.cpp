@@ -2,16 +2,52 @@
 
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 namespace hapticsim::mesh {
 namespace {
 
 [[noreturn]] void fail(const std::string& file, const std::string& what) {
   throw MeshError({file, {}}, {{IssueKind::kFileError, "", kNoIndex, what, "a readable Wavefront OBJ file with v and f records"}});
+}
+
+// Two vertices at exactly the same position are legal (a cut's lips start that way and write_obj keeps
+// them), but in a file they usually mean an unwelded export: faces on the two copies share no spring,
+// so the surface comes apart along them. One warning line on stderr per file: the first vertex that
+// repeats an earlier one (OBJ numbers, 1-based) and how many more do. tools/hapticsim/scene_check.py
+// prints the same line. O(N log N).
+void warn_duplicate_vertices(const std::vector<Vec3d>& nodes, const std::string& name) {
+  std::vector<std::size_t> order;
+  order.reserve(nodes.size());
+  for (std::size_t i = 0; i < nodes.size(); ++i)
+    if (std::isfinite(nodes[i].x) && std::isfinite(nodes[i].y) && std::isfinite(nodes[i].z)) order.push_back(i);
+  const auto key = [&](std::size_t i) { return std::tie(nodes[i].x, nodes[i].y, nodes[i].z); };
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+  std::size_t count = 0, dup = nodes.size(), same_as = 0;
+  for (std::size_t k = 1, run = 0; k < order.size(); ++k) {
+    if (key(order[k]) != key(order[run])) {
+      run = k;
+      continue;
+    }
+    ++count;  // order[run] is the lowest-numbered vertex at this position (stable sort)
+    if (order[k] < dup) {
+      dup = order[k];
+      same_as = order[run];
+    }
+  }
+  if (count == 0) return;
+  const Vec3d& p = nodes[dup];
+  std::fprintf(stderr,
+               "warning: %s: vertex %zu = (%.17g, %.17g, %.17g): duplicate vertex; expected each vertex at its own position "
+               "(vertex %zu is there too: faces on the two are not joined)%s\n",
+               name.c_str(), dup + 1, p.x, p.y, p.z, same_as + 1,
+               count > 1 ? (" (and " + std::to_string(count - 1) + " more)").c_str() : "");
 }
 
 Surface from_reader(const tinyobj::ObjReader& reader, const std::string& name) {
@@ -49,6 +85,7 @@ Surface from_reader(const tinyobj::ObjReader& reader, const std::string& name) {
   if (!issues.empty()) throw MeshError({name, {}}, std::move(issues));
   s.faces = triangles_from_delimited(delimited, issues);
   if (!issues.empty()) throw MeshError({name, {}}, std::move(issues));
+  warn_duplicate_vertices(s.nodes, name);
   return s;
 }
 

@@ -85,6 +85,25 @@ TEST(Obj, OutOfRangeVertexIsAnError) {
   }
 }
 
+TEST(Obj, DuplicateVerticesWarnOnceNamingTheFirstAndTheCount) {
+  // Vertices 4 and 5 repeat 2 and 3 (an unwelded seam); -0 is the same position as 0. The surface is
+  // still read: a warning, not an error.
+  const std::string text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 -0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 4 6 5\n";
+  ::testing::internal::CaptureStderr();
+  const hm::Surface s = hm::parse_obj(text, "seam.obj");
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(s.nodes.size(), 6u);
+  EXPECT_EQ(err,
+            "warning: seam.obj: vertex 4 = (1, -0, 0): duplicate vertex; expected each vertex at its own position "
+            "(vertex 2 is there too: faces on the two are not joined) (and 1 more)\n");
+}
+
+TEST(Obj, DistinctVerticesGiveNoWarning) {
+  ::testing::internal::CaptureStderr();
+  (void)hm::parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 1e-300\nf 1 2 3\nf 2 4 3\n", "clean.obj");
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+}
+
 TEST(Obj, WriteToUnwritablePathIsAnError) {
   const hm::Surface s = hm::make_grid(1, 1, 1, 1);
   EXPECT_THROW(hm::write_obj(fs::path("no/such/dir/out.obj"), s), hm::MeshError);
