@@ -2,17 +2,21 @@
 (host/mesh/src/scene.cpp, schema in host/scenes/README.md).
 
 Errors read ``<file>:<line>: <key path>: <what>; expected <what>``, with the same line and key path as
-the C++ loader reports for the same file (the tests run both on the same bad scenes). What only the
-C++ side can check: mesh topology (manifoldness, orientation, zero-area faces of OBJ files) and the
-node pairing of connectors (it needs the built meshes).
+the C++ loader reports for the same file (the tests run both on the same bad scenes). OBJ meshes are
+read and validated as the C++ side does (tinyobjloader's v/f parsing, host/mesh/src/obj_io.cpp and
+build.cpp): the same errors in the same words, and the same warning for duplicate vertices. What only
+the C++ side checks: the node pairing of connectors and the generated meshes (they need the C++
+generators; they are valid by construction).
 
 Console script ``hapticsim-scene``: ``hapticsim-scene SCENE.toml [...]``; exit 0 when every file is
-valid, 2 when one is not, 1 on usage errors.
+valid, 2 when one is not or on usage errors. Warnings go to stderr as ``warning: ...`` lines before the
+file's error or OK line; they do not change the exit status.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import re
 import sys
 import tomllib
@@ -238,9 +242,10 @@ def _show(v: Any) -> str:
 @dataclass
 class _Ctx:
     file: str
-    base: Path
+    base: str  # the directory OBJ paths are relative to, spelled as the C++ loader spells it
     lines: dict[str, int]
     features: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
     def line(self, path: str) -> int:
         return self.lines.get(path, 0)
@@ -358,6 +363,7 @@ class SceneSummary:
     objects: list[str]
     tools: list[str]
     connectors: int
+    warnings: list[str] = field(default_factory=list)
 
 
 # A scene object may not exceed this many nodes (as the C++ loader): a typo in a resolution must be
@@ -370,13 +376,503 @@ def _check_size(r: "_Table", nodes: float) -> None:
         r.fail("", f"would have {nodes:.12g} nodes; expected at most {MAX_NODES_PER_OBJECT} nodes per object (lower the resolution)")
 
 
-def _obj_vertex_count(p: Path) -> int:
-    with p.open("rb") as f:
-        return sum(1 for line in f if line.lstrip().startswith(b"v "))
+# --------------------------------------------------------------------------------------------------
+# OBJ meshes: a port of the C++ reader (host/mesh/src/obj_io.cpp over tinyobjloader's parser) and of
+# the mesh validator (build.cpp: validate_input and build_mesh's single-fan check), in the same order
+# of checks and with the same words, so both sides name the same first problem of a mesh. The number
+# parser is tinyobjloader's (not correctly rounded), so coordinates in messages agree to the last digit.
+
+MAX_ISSUES = 64  # kMaxIssues: a broken file can have millions of problems
+
+
+@dataclass
+class MeshContext:
+    """Where a mesh came from, for messages (the C++ Context): file and object name, either may be empty."""
+
+    file: str = ""
+    object: str = ""
+
+
+class MeshError(Exception):
+    """The C++ MeshError: issues formatted as format_issue() without the context prefix."""
+
+    def __init__(self, ctx: MeshContext, issues: list[str]) -> None:
+        self.ctx = ctx
+        self.issues = issues
+        prefix = (ctx.file + ": " if ctx.file else "") + (f"object '{ctx.object}': " if ctx.object else "")
+        text = prefix + issues[0] if issues else "mesh error"
+        if len(issues) > 1:
+            text += f" (and {len(issues) - 1} more:"
+            shown = min(len(issues), 6)
+            text += "".join("\n  " + prefix + i for i in issues[1:shown])
+            text += "\n  ...)" if shown < len(issues) else ")"
+        super().__init__(text)
+
+
+def _issue(element: str, index: int | None, value: str, kind: str, expected: str) -> str:
+    s = element + (f" {index}" if element and index is not None else "")
+    if value:
+        s += (" = " if element else "") + value
+    if element or value:
+        s += ": "
+    return s + kind + (f"; expected {expected}" if expected else "")
+
+
+def _push(out: list[str], issue: str) -> None:
+    if len(out) < MAX_ISSUES:
+        out.append(issue)
+
+
+def _num(v: float) -> str:
+    """A double as C++ prints it with precision 17 (%.17g; NaN keeps its sign)."""
+    if math.isnan(v):
+        return "-nan" if math.copysign(1.0, v) < 0 else "nan"
+    return f"{v:.17g}"
+
+
+def _vec(p: tuple[float, float, float]) -> str:
+    return f"({_num(p[0])}, {_num(p[1])}, {_num(p[2])})"
+
+
+def _tri(t: tuple[int, int, int]) -> str:
+    return f"({t[0]}, {t[1]}, {t[2]})"
+
+
+def _cpp_path_join(base: str, file: str) -> str:
+    """std::filesystem's base / file, as text."""
+    if file.startswith("/") or not base:
+        return file
+    return base + ("" if base.endswith("/") else "/") + file
+
+
+_ATOI_SPACE = b" \t\n\v\f\r"
+_DOT, _PLUS, _MINUS = ord("."), ord("+"), ord("-")
+
+
+def _isdigit(c: int) -> bool:
+    return 48 <= c <= 57
+
+
+def _wrap32(v: int) -> int:
+    return (v + 2**31) % 2**32 - 2**31
+
+
+def _atoi(s: bytes, i: int) -> int:
+    """glibc atoi: strtol (saturating at the 64-bit long range), converted to a 32-bit int."""
+    n = len(s)
+    while i < n and s[i] in _ATOI_SPACE:
+        i += 1
+    neg = i < n and s[i] == _MINUS
+    if i < n and s[i] in (_PLUS, _MINUS):
+        i += 1
+    j = i
+    while j < n and _isdigit(s[j]):
+        j += 1
+    v = int(s[i:j]) if j > i else 0
+    v = max(-(2**63), min(2**63 - 1, -v if neg else v))
+    return _wrap32(v)
+
+
+def _span(s: bytes, i: int, chars: bytes) -> int:
+    while i < len(s) and s[i] in chars:
+        i += 1
+    return i
+
+
+def _cspan(s: bytes, i: int, chars: bytes) -> int:
+    while i < len(s) and s[i] not in chars:
+        i += 1
+    return i
+
+
+_POW_LUT = (1.0, 0.1, 0.01, 0.001, 0.0001, 0.00001, 0.000001, 0.0000001)
+
+
+def _try_parse_double(s: bytes) -> float | None:
+    """tinyobjloader's tryParseDouble, operation for operation (None where it fails)."""
+    n = len(s)
+    if n == 0:
+        return None
+    mantissa = 0.0
+    exponent = 0
+    negative = False
+    i = 0
+    leading_dot = False
+    if s[0] in (_PLUS, _MINUS):
+        negative = s[0] == _MINUS
+        i = 1
+        leading_dot = i < n and s[i] == _DOT
+    elif _isdigit(s[0]):
+        pass
+    elif s[0] == _DOT:
+        leading_dot = True
+    else:
+        return None
+    if not leading_dot:
+        read = 0
+        while i < n and _isdigit(s[i]):
+            mantissa *= 10
+            mantissa += s[i] - 48
+            i += 1
+            read += 1
+        if read == 0:
+            return None
+    if i < n:
+        if s[i] == _DOT:
+            i += 1
+            read = 1
+            while i < n and _isdigit(s[i]):
+                mantissa += (s[i] - 48) * (_POW_LUT[read] if read < len(_POW_LUT) else math.pow(10.0, -read))
+                read += 1
+                i += 1
+        if i < n and s[i] in b"eE":
+            i += 1
+            exp_negative = False
+            if i < n and s[i] in (_PLUS, _MINUS):
+                exp_negative = s[i] == _MINUS
+                i += 1
+            elif not (i < n and _isdigit(s[i])):
+                return None
+            read = 0
+            while i < n and _isdigit(s[i]):
+                if exponent > 2147483647 // 10:
+                    return None
+                exponent = _wrap32(exponent * 10 + (s[i] - 48))
+                i += 1
+                read += 1
+            exponent = _wrap32(-exponent) if exp_negative else exponent
+            if read == 0:
+                return None
+    value = mantissa
+    if exponent:
+        try:
+            power = math.pow(5.0, exponent)
+        except OverflowError:
+            power = math.inf
+        m = mantissa * power
+        try:
+            value = math.ldexp(m, exponent)
+        except OverflowError:
+            value = math.copysign(math.inf, m)
+    return (-1.0 if negative else 1.0) * value
+
+
+def _parse_real(s: bytes, i: int, default: float) -> tuple[float, int]:
+    i = _span(s, i, b" \t")
+    end = _cspan(s, i, b" \t\r")
+    v = _try_parse_double(s[i:end])
+    return (default if v is None else v), end
+
+
+def _fix_index(idx: int, n: int) -> int | None:
+    if idx > 0:
+        return idx - 1
+    if idx == 0:
+        return None  # zero is not an OBJ index
+    return n + idx  # negative: relative to the vertices read so far
+
+
+def _parse_triple(s: bytes, i: int, vsize: int) -> tuple[int | None, int]:
+    """tinyobjloader's parseTriple: the vertex index (None on failure) and where parsing stopped.
+    Texture and normal indices only have to be non-zero."""
+    v = _fix_index(_atoi(s, i), vsize)
+    if v is None:
+        return None, i
+    i = _cspan(s, i, b"/ \t\r")
+    if i >= len(s) or s[i] != ord("/"):
+        return v, i
+    i += 1
+    if i < len(s) and s[i] == ord("/"):
+        i += 1
+        if _atoi(s, i) == 0:
+            return None, i
+        return v, _cspan(s, i, b"/ \t\r")
+    if _atoi(s, i) == 0:
+        return None, i
+    i = _cspan(s, i, b"/ \t\r")
+    if i >= len(s) or s[i] != ord("/"):
+        return v, i
+    i += 1
+    if _atoi(s, i) == 0:
+        return None, i
+    return v, _cspan(s, i, b"/ \t\r")
+
+
+def _tinyobj_parse(data: bytes) -> tuple[list[tuple[float, float, float]], list[list[int]]] | str:
+    """The vertices and polygons tinyobjloader reads from an OBJ text (faces of fewer than three
+    vertices dropped, as it does), or its error message."""
+    nodes: list[tuple[float, float, float]] = []
+    polys: list[list[int]] = []
+    for line_num, raw in enumerate(re.split(rb"\r\n|\r|\n", data), start=1):
+        line = raw.split(b"\0", 1)[0]
+        t = _span(line, 0, b" \t")
+        if t >= len(line) or line[t] == ord("#"):
+            continue
+        head, sep = line[t : t + 1], line[t + 1 : t + 2]
+        if head == b"v" and sep in (b" ", b"\t"):
+            x, i = _parse_real(line, t + 2, 0.0)
+            y, i = _parse_real(line, i, 0.0)
+            z, i = _parse_real(line, i, 0.0)
+            nodes.append((x, y, z))
+        elif line[t : t + 2] == b"vw" and line[t + 2 : t + 3] in (b" ", b"\t"):
+            i = _span(line, t + 3, b" \t")
+            i = _cspan(line, i, b" \t\r")
+            while i < len(line):
+                j, i = _parse_real(line, i, -1.0)
+                _, i = _parse_real(line, i, -1.0)
+                if j < 0:
+                    return f"Failed parse `vw' line. joint_id is negative. line {line_num}.)"
+                i = _span(line, i, b" \t\r")
+        elif head in (b"l", b"p", b"f") and sep in (b" ", b"\t"):
+            i = _span(line, t + 2, b" \t")
+            poly: list[int] = []
+            while i < len(line):
+                v, i = _parse_triple(line, i, len(nodes))
+                if v is None:
+                    what = "face" if head == b"f" else "vertex"
+                    return f"Failed parse `{head.decode()}' line(e.g. zero value for {what} index. line {line_num}.)"
+                poly.append(v)
+                i = _span(line, i, b" \t\r")
+            if head == b"f" and len(poly) >= 3:
+                polys.append(poly)
+    return nodes, polys
+
+
+def _warn_duplicate_vertices(nodes: Sequence[tuple[float, float, float]], name: str, warnings: list[str]) -> None:
+    """The C++ reader's warning (obj_io.cpp warn_duplicate_vertices), word for word."""
+    first_at: dict[tuple[float, float, float], int] = {}
+    count = 0
+    dup = -1
+    same_as = -1
+    for i, p in enumerate(nodes):
+        if not all(math.isfinite(c) for c in p):
+            continue
+        j = first_at.setdefault(p, i)  # -0.0 and 0.0 are the same position, as in C++
+        if j != i:
+            count += 1
+            if dup < 0:
+                dup, same_as = i, j
+    if count:
+        more = f" (and {count - 1} more)" if count > 1 else ""
+        warnings.append(f"{name}: vertex {dup + 1} = {_vec(nodes[dup])}: duplicate vertex; expected each vertex at its "
+                        f"own position (vertex {same_as + 1} is there too: faces on the two are not joined){more}")
+
+
+def read_obj(path: str, warnings: list[str]) -> tuple[list[tuple[float, float, float]], list[tuple[int, int, int]]]:
+    """The C++ read_obj: vertices and triangles (polygons split into fans); raises MeshError as it
+    does; appends the duplicate-vertex warning to `warnings`."""
+
+    def fail(what: str) -> MeshError:
+        expected = "a readable Wavefront OBJ file with v and f records"
+        return MeshError(MeshContext(path), [_issue("", None, what, "file error", expected)])
+
+    try:
+        data = b"" if os.path.isdir(path) else Path(path).read_bytes()  # a directory opens and reads as nothing
+    except OSError:
+        raise fail("cannot open the file") from None
+    parsed = _tinyobj_parse(data)
+    if isinstance(parsed, str):
+        raise fail(parsed)
+    nodes, polys = parsed
+    issues: list[str] = []
+    for face_no, poly in enumerate(polys):
+        for vi in poly:
+            if vi < 0 or vi >= len(nodes):
+                _push(issues, _issue("face", face_no, f"vertex {vi + 1}", "index out of range",
+                                     f"a vertex number between 1 and {len(nodes)}"))
+    if issues:
+        raise MeshError(MeshContext(path), issues)
+    faces = [(p[0], p[k], p[k + 1]) for p in polys for k in range(1, len(p) - 1)]
+    _warn_duplicate_vertices(nodes, path, warnings)
+    return nodes, faces
+
+
+def _sub(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _norm2(a: tuple[float, float, float]) -> float:
+    return a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
+
+
+def _cross(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _directed(n: int, faces: Sequence[tuple[int, int, int]], use: Sequence[bool] | None) -> list[list[tuple[int, int]]]:
+    """DirectedHalves: per node a, the (b, corner) of every face half-spring a -> b, in face order."""
+    out: list[list[tuple[int, int]]] = [[] for _ in range(n)]
+    for f, t in enumerate(faces):
+        if use is None or use[f]:
+            for c in range(3):
+                out[t[c]].append((t[(c + 1) % 3], 3 * f + c))
+    return out
+
+
+def _validate_input(nodes: Sequence[tuple[float, float, float]], faces: Sequence[tuple[int, int, int]]) -> list[str]:
+    """validate_input() without the material (the schema has checked it): the same issues in the same order."""
+    out: list[str] = []
+    n = len(nodes)
+    finite = [all(math.isfinite(c) for c in p) for p in nodes]
+    for i, p in enumerate(nodes):
+        if not finite[i]:
+            _push(out, _issue("node", i, _vec(p), "non-finite coordinate", "finite coordinates (m)"))
+    if not faces:
+        _push(out, _issue("faces", None, "0 faces", "bad parameter", "at least one triangle"))
+
+    use = [False] * len(faces)
+    for f, t in enumerate(faces):
+        if t[0] >= n or t[1] >= n or t[2] >= n:
+            _push(out, _issue("face", f, _tri(t), "index out of range", f"node indices below the node count {n}"))
+            continue
+        if t[0] == t[1] or t[1] == t[2] or t[0] == t[2]:
+            _push(out, _issue("face", f, _tri(t), "zero-area face", "three distinct nodes"))
+            continue
+        if finite[t[0]] and finite[t[1]] and finite[t[2]]:
+            a, b, c = nodes[t[0]], nodes[t[1]], nodes[t[2]]
+            area2 = _norm2(_cross(_sub(b, a), _sub(c, a)))
+            longest = max(_norm2(_sub(b, a)), _norm2(_sub(c, b)), _norm2(_sub(a, c)))
+            if not (area2 > 1e-24 * longest * longest) or longest == 0.0:
+                _push(out, _issue("face", f, _tri(t), "zero-area face",
+                                  "non-collinear corners (area > 1e-12 of the longest edge squared)"))
+                continue
+        use[f] = True
+
+    keys = sorted((tuple(sorted(faces[f])), f) for f in range(len(faces)) if use[f])
+    for (k0, f0), (k1, f1) in zip(keys, keys[1:]):
+        if k1 == k0:
+            _push(out, _issue("face", f1, _tri(faces[f1]), "duplicate face",
+                              f"no other face on the same nodes (face {f0} is {_tri(faces[f0])})"))
+            use[f1] = False
+
+    dh = _directed(n, faces, use)
+    edges_ok = True
+    for f, t in enumerate(faces):
+        if not use[f]:
+            continue
+        for c in range(3):
+            a, b = t[c], t[(c + 1) % 3]
+            my = 3 * f + c
+            same = [k for d, k in dh[a] if d == b]
+            rev = [k for d, k in dh[b] if d == a]
+            # Each bad edge once: at its first face corner.
+            if min(same + rev) != my or (len(same) + len(rev) <= 2 and len(same) < 2):
+                continue
+            same_f = sorted(k // 3 for k in same)
+            rev_f = [k // 3 for k in rev]
+            faces_list = ", ".join(str(g) for g in same_f + rev_f)
+            edge = f"edge ({a}, {b})"
+            if len(same_f) + len(rev_f) > 2:
+                edges_ok = False
+                _push(out, _issue("face", f, edge, "non-manifold edge",
+                                  f"at most 2 faces on an edge, found {len(same_f) + len(rev_f)} (faces {faces_list})"))
+            elif len(same_f) == 2:
+                edges_ok = False
+                _push(out, _issue("face", same_f[1], edge, "inconsistent orientation",
+                                  f"faces {faces_list} to run along the edge in opposite directions "
+                                  "(counter-clockwise corners, [0034])"))
+
+    if edges_ok:
+        gaps = [0] * n
+        for f, t in enumerate(faces):
+            if use[f]:
+                for c in range(3):
+                    a, b = t[c], t[(c + 1) % 3]
+                    if not any(d == a for d, _ in dh[b]):
+                        gaps[b] += 1  # the boundary half b -> a leaves b
+        for v in range(n):
+            if gaps[v] > 1:
+                _push(out, _issue("node", v, f"{gaps[v]} boundary gaps", "non-manifold node",
+                                  "the faces around a node to form a single fan (at most one boundary gap)"))
+
+    used = [False] * n
+    for t in faces:
+        for v in t:
+            if v < n:
+                used[v] = True
+    for v in range(n):
+        if not used[v]:
+            _push(out, _issue("node", v, _vec(nodes[v]), "unused node", "every node to belong to a face"))
+    return out
+
+
+def _fan_issues(n: int, faces: Sequence[tuple[int, int, int]]) -> list[str]:
+    """build_mesh()'s last check on a valid input: the half-spring structure it builds, and each node's
+    rotation from its first half-spring against its degree (two closed fans at one node pass the
+    per-edge checks)."""
+    dh = _directed(n, faces, None)
+    nf = len(faces)
+    half_of_corner = [-1] * (3 * nf)
+    edges = 0
+    boundary: list[int] = []
+    for f in range(nf):
+        for c in range(3):
+            k = 3 * f + c
+            if half_of_corner[k] >= 0:
+                continue
+            e = edges
+            edges += 1
+            half_of_corner[k] = 2 * e
+            twin = -1
+            for d, k2 in dh[faces[f][(c + 1) % 3]]:
+                if d == faces[f][c]:
+                    twin = k2
+            if twin >= 0:
+                half_of_corner[twin] = 2 * e + 1
+            else:
+                boundary.append(2 * e + 1)
+    nh = 2 * edges
+    origin = [-1] * nh
+    nxt = [-1] * nh
+    prev = [-1] * nh
+    node_spring = [-1] * n
+    for f in range(nf):
+        for c in range(3):
+            h = half_of_corner[3 * f + c]
+            origin[h] = faces[f][c]
+            nxt[h] = half_of_corner[3 * f + (c + 1) % 3]
+            prev[h] = half_of_corner[3 * f + (c + 2) % 3]
+            if node_spring[faces[f][c]] < 0:
+                node_spring[faces[f][c]] = h
+    for h in boundary:
+        origin[h] = origin[nxt[h ^ 1]]
+        node_spring[origin[h]] = h
+    for h in boundary:
+        following = node_spring[origin[h ^ 1]]
+        nxt[h] = following
+        prev[following] = h
+    degree = [0] * n
+    for h in range(nh):
+        degree[origin[h]] += 1
+    out: list[str] = []
+    for v in range(n):
+        first = node_spring[v]
+        count = 0
+        if first >= 0:
+            h = first
+            while True:
+                count += 1
+                h = prev[h] ^ 1  # next_around_node
+                if h == first or count > nh:
+                    break
+        if count != degree[v]:
+            _push(out, _issue("node", v, f"{degree[v]} springs, {count} in its first fan", "non-manifold node",
+                              "the faces around a node to form a single fan"))
+    return out
+
+
+def validate_mesh(nodes: Sequence[tuple[float, float, float]], faces: Sequence[tuple[int, int, int]],
+                  ctx: MeshContext) -> None:
+    """What the C++ build_mesh() refuses, raised as the MeshError it throws. O(N + F log F)."""
+    issues = _validate_input(nodes, faces)
+    if not issues:
+        issues = _fan_issues(len(nodes), faces)
+    if issues:
+        raise MeshError(ctx, issues)
 
 
 MATERIAL_KEYS = ("node_mass", "ks", "kd", "kr", "home_ks", "home_kd", "cut_force_threshold", "cut_hysteresis",
-                 "cut_give", "friction")
+                 "cut_give", "cut_new_node_home", "friction")
 
 
 def _material(obj: _Table) -> dict[str, float]:
@@ -398,6 +894,9 @@ def _material(obj: _Table) -> dict[str, float]:
     if "cut_give" in r.data:
         r.require_feature("cut_give", "cutting")
         m["cut_give"] = r.number("cut_give", 0, False, 1, False, "a share 0 <= g <= 1 ([0112])")
+    if "cut_new_node_home" in r.data:
+        r.require_feature("cut_new_node_home", "cutting")
+        r.string("cut_new_node_home", ("surface", "where_made"), "where a cut's new node rests ([0115])")
     if "friction" in r.data:
         r.require_feature("friction", "friction")
         m["friction"] = r.number("friction", 0, False, DBL_MAX, False, "a friction coefficient >= 0")
@@ -417,13 +916,20 @@ def _mesh(obj: _Table, name: str, mat: dict[str, float]) -> list[str]:
     if "obj" in t:
         r = _Table(obj.ctx, t, path, line, ("obj", "scale", "translate"))
         file = r.string("obj", (), "an OBJ file path relative to the scene file")
-        r.number_or("scale", 1.0, 0, True, DBL_MAX, False, "a scale factor > 0")
-        if "translate" in t:
-            r.vec3_of(t["translate"], "translate", False, xyz)
-        p = obj.ctx.base / file
-        if not p.is_file():
-            r.fail("obj", f"cannot use the OBJ file: {p}: cannot open the file; expected a readable Wavefront OBJ file")
-        _check_size(r, _obj_vertex_count(p))
+        scale = r.number_or("scale", 1.0, 0, True, DBL_MAX, False, "a scale factor > 0")
+        translate = r.vec3_of(t["translate"], "translate", False, xyz) if "translate" in t else (0.0, 0.0, 0.0)
+        p = _cpp_path_join(obj.ctx.base, file)
+        try:
+            nodes, faces = read_obj(p, obj.ctx.warnings)
+        except MeshError as e:
+            r.fail("obj", f"cannot use the OBJ file: {e}")
+        _check_size(r, len(nodes))
+        # As the C++ loader: scaled, then translated, then validated and built.
+        nodes = [((x * scale) + translate[0], (y * scale) + translate[1], (z * scale) + translate[2]) for x, y, z in nodes]
+        try:
+            validate_mesh(nodes, faces, MeshContext(p, name))
+        except MeshError as e:
+            obj.fail("mesh", f"invalid mesh: {e}", line=line)
         return [name]
     gen = t["generator"]
     if not isinstance(gen, str):
@@ -470,8 +976,10 @@ def _mesh(obj: _Table, name: str, mat: dict[str, float]) -> list[str]:
     return [name]
 
 
-def check_text(text: str, file: str, base: Path) -> SceneSummary:
-    """Validates scene text; raises SceneError at the first problem."""
+def check_text(text: str, file: str, base: str | Path, warnings: list[str] | None = None) -> SceneSummary:
+    """Validates scene text (OBJ paths relative to `base`, as the C++ parse_scene); raises SceneError
+    at the first problem. Warnings (duplicate OBJ vertices) are appended to `warnings` as they are
+    found, also when an error follows, and are in the summary."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -481,7 +989,7 @@ def check_text(text: str, file: str, base: Path) -> SceneSummary:
         m = re.search(r"at line (\d+)", str(e))
         line = int(m.group(1)) if m else max(1, text.count("\n") + (0 if text.endswith("\n") else 1))
         raise SceneError(file, line, "", f"TOML syntax error: {e}") from None
-    ctx = _Ctx(file, base, key_lines(text))
+    ctx = _Ctx(file, str(base), key_lines(text), warnings=warnings if warnings is not None else [])
     root = _Table(ctx, data, "", 1, ("scene", "solver", "object", "tool", "connector"))
 
     sc = root.sub("scene", ("name", "description", "features"), "a [scene] table with name and features")
@@ -556,17 +1064,19 @@ def check_text(text: str, file: str, base: Path) -> SceneSummary:
         r.number_or("kr", 1.0, 0, True, 1, False, "0 < kr <= 1")
         r.number_or("max_distance", DBL_MAX, 0, True, DBL_MAX, False, "a distance > 0 m")
 
-    return SceneSummary(file, name, list(ctx.features), names, tools, len(conns))
+    return SceneSummary(file, name, list(ctx.features), names, tools, len(conns), list(ctx.warnings))
 
 
-def check_file(path: str | Path) -> SceneSummary:
-    """Validates one scene file; raises SceneError (also for an unreadable file)."""
+def check_file(path: str | Path, warnings: list[str] | None = None) -> SceneSummary:
+    """Validates one scene file; raises SceneError (also for an unreadable file). See check_text."""
     p = Path(path)
     try:
         text = p.read_bytes().decode("utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise SceneError(str(path), 0, "", f"cannot read the scene file ({e}); expected a readable UTF-8 TOML file") from None
-    return check_text(text, str(path), p.parent)
+    # OBJ paths are relative to the scene's directory spelled as the C++ loader spells it (its
+    # parent_path), so both name the same OBJ path in messages.
+    return check_text(text, str(path), os.path.dirname(str(path)), warnings)
 
 
 def main(argv: Iterable[str] | None = None) -> int:
@@ -574,17 +1084,25 @@ def main(argv: Iterable[str] | None = None) -> int:
                         exit_codes="0 every scene valid, 2 bad command line or an invalid scene (one line on stderr "
                                    "per problem)")
     ap.add_argument("scenes", nargs="+", help="scene files")
-    ap.add_argument("-q", "--quiet", action="store_true", help="print errors only")
+    ap.add_argument("-q", "--quiet", action="store_true", help="print warnings and errors only")
     try:
         args = ap.parse_args(list(argv) if argv is not None else None)
     except SystemExit as e:
         return int(e.code or 0)
     rc = 0
     for s in args.scenes:
+        # Warnings first, on stderr, as the C++ loader prints them while it reads (before any error).
+        warnings: list[str] = []
+        summary: SceneSummary | None = None
+        error: SceneError | None = None
         try:
-            summary = check_file(s)
+            summary = check_file(s, warnings)
         except SceneError as e:
-            print(f"error: {e}", file=sys.stderr)
+            error = e
+        for w in warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        if summary is None:
+            print(f"error: {error}", file=sys.stderr)
             rc = 2
             continue
         if not args.quiet:

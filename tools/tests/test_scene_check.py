@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import random
 import subprocess
 from pathlib import Path
 
@@ -246,3 +247,153 @@ def test_python_and_cpp_agree_on_mutated_scenes(tmp_path: Path) -> None:
             assert py[0] == "syntax", f"{py} vs {r.stderr}"
         else:
             assert (py[1], py[2]) == (int(m.group(1)), m.group(2) or ""), f"{py} vs {r.stderr}\n{text}"
+
+
+# --------------------------------------------------------------------------------------------------
+# OBJ meshes: the Python checker reads and validates them as the C++ loader does (same first error in
+# the same words, same duplicate-vertex warning). The bad OBJ scenes above (empty, bad face indices,
+# non-manifold, flipped, unused vertex) run through test_bad_scene_error_names_file_line_and_key.
+
+MESHES = ROOT / "host" / "mesh" / "tests" / "bad_scenes" / "meshes"
+DUPLICATE_WARNING = (
+    "vertex 4 = (1, 0, 0): duplicate vertex; expected each vertex at its own position "
+    "(vertex 2 is there too: faces on the two are not joined) (and 1 more)"
+)
+
+
+def obj_scene(obj: str, extra_mesh: str = "", features: str = '"deformation", "contact"', material: str = "") -> str:
+    return (
+        f'[scene]\nname = "obj"\nfeatures = [{features}]\n\n[solver]\ndt = 1e-3\n\n'
+        f'[[object]]\nname = "body"\nmesh = {{ obj = "{obj}"{extra_mesh} }}\n\n'
+        "[object.material]\nnode_mass = 1e-3\nks = 50.0\nkd = 0.1\nkr = 0.95\nhome_ks = 10.0\nhome_kd = 0.05\n" + material
+    )
+
+
+def test_duplicate_vertices_are_a_warning_naming_the_first_and_the_count(tmp_path: Path,
+                                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    obj = MESHES / "duplicate_vertex.obj"
+    scene = tmp_path / "dup.toml"
+    scene.write_text(obj_scene(str(obj)))
+    summary = check_file(scene)
+    assert summary.warnings == [f"{obj}: {DUPLICATE_WARNING}"]
+    assert scene_check.main(["-q", str(scene)]) == 0
+    assert capsys.readouterr().err == f"warning: {obj}: {DUPLICATE_WARNING}\n"
+    # Warned while reading, so also printed before an error that follows (as the C++ loader does).
+    bowtie = tmp_path / "bowtie.obj"
+    bowtie.write_text((MESHES / "duplicate_vertex.obj").read_text().replace("f 4 5 6", "f 4 5 3"))
+    scene.write_text(obj_scene(str(bowtie)))
+    assert scene_check.main([str(scene)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == f"warning: {bowtie}: vertex 4 = (1, 0, 0): duplicate vertex; expected each vertex at its own " \
+                     "position (vertex 2 is there too: faces on the two are not joined) (and 1 more)"
+    assert err[1].startswith(f"error: {scene}:10: object[0].mesh: invalid mesh: {bowtie}: object 'body': node 2 = ")
+    assert "non-manifold node" in err[1]
+
+
+def test_distinct_vertices_give_no_warning() -> None:
+    for path in SCENES:
+        assert check_file(path).warnings == []
+
+
+@pytest.mark.parametrize("home", ["surface", "where_made"])
+def test_cut_new_node_home_is_accepted_with_cutting(tmp_path: Path, home: str) -> None:
+    scene = tmp_path / "cut.toml"
+    scene.write_text(obj_scene(str(ROOT / "host" / "scenes" / "meshes" / "tetrahedron.obj"),
+                               features='"deformation", "contact", "cutting"',
+                               material=f'cut_force_threshold = 2.0\ncut_new_node_home = "{home}"\n'))
+    assert check_file(scene).objects == ["body"]
+
+
+def test_cut_new_node_home_must_be_a_string(tmp_path: Path) -> None:
+    scene = tmp_path / "cut.toml"
+    scene.write_text(obj_scene(str(ROOT / "host" / "scenes" / "meshes" / "tetrahedron.obj"),
+                               features='"deformation", "contact", "cutting"', material="cut_new_node_home = 1\n"))
+    with pytest.raises(SceneError) as info:
+        check_file(scene)
+    assert str(info.value) == (f"{scene}:19: object[0].material.cut_new_node_home: value 1 is not a string; "
+                               "expected where a cut's new node rests ([0115])")
+    exe = scene_info()
+    if exe is not None:  # the C++ loader's words (its bad-value and missing-feature cases are bad_scenes/)
+        assert run_cpp(exe, scene).stderr == f"error: {info.value}\n"
+
+
+# OBJ texts both sides must judge alike: every branch of the reader and the validator, by hand.
+CRAFTED_OBJS: dict[str, str] = {
+    "welded_quad": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n",
+    "quad_polygon_and_groups": "o a\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\ng x\nf 1/1/1 2/1/1 3/1/1 4/1/1\n",
+    "relative_indices": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",
+    "crlf_and_tabs": "v\t0 0 0\r\nv 1 0 0\r\nv 0 1 0\rf 1\t2 3 \r\n",
+    "face_before_its_vertices": "f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n",
+    "two_vertex_face_dropped": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\nf 1 2 3\n",
+    "comment_in_face_line": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3 # one face\n",
+    "zero_texture_index": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/0 2/1 3/1\n",
+    "zero_in_line_record": "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 0 1\nf 1 2 3\n",
+    "negative_joint": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvw 0 -1 0.5\nf 1 2 3\n",
+    "many_bad_indices": "v 0 0 0\nv 1 0 0\nv 0 1 0\n" + "".join(f"f 1 2 {k}\n" for k in range(4, 80)),
+    "duplicate_face": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 3 2 1\n",
+    "repeated_corner": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 2\nf 1 2 3\n",
+    "collinear": "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n",
+    "non_finite": "v 1e400 0 0\nv 1 0 0\nv 0 1 0\nv 0e500 -0e500 0\nf 1 2 3\nf 2 4 3\n",  # inf, -nan
+    "odd_numbers": "v .5 -.25e1 +1.\nv 1.5e-3 2E2 -0\nv 3.x 7e 1e+\nf 1 2 3\n",
+    "unused_and_isolated": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 9 9 9\nv 8 8 8\nf 1 2 3\n",
+    "bowtie_open_fans": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv -1 0 0\nv 0 -1 0\nf 1 2 3\nf 1 4 5\n",
+    "two_tetrahedra_at_a_vertex": (
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv -1 0 0\nv 0 -1 0\nv 0 0 -1\n"
+        "f 1 2 4\nf 1 4 3\nf 1 3 2\nf 2 3 4\nf 1 5 7\nf 1 7 6\nf 1 6 5\nf 5 6 7\n"
+    ),
+    "duplicates_in_a_soup": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv -0 0 0\nv 2 2 0\nf 1 2 3\nf 4 6 5\nf 7 8 6\n",
+}
+
+
+def _random_obj(rng: random.Random) -> str:
+    """A small random OBJ text: a few vertices on a coarse lattice (so duplicates, collinear corners and
+    shared edges are common), random faces with valid, relative, zero and out-of-range indices."""
+    n = rng.randint(3, 7)
+    lines = []
+    for _ in range(n):
+        lines.append("v " + " ".join(rng.choice(["0", "1", "-1", "0.5", "2", "1e-3", "-0", ".5"]) for _ in range(3)))
+    for _ in range(rng.randint(1, 6)):
+        k = rng.choice([3, 3, 3, 4, 2])
+        idx = [rng.choice([rng.randint(1, n)] * 6 + [rng.randint(-n - 1, -1), 0, n + 1]) for _ in range(k)]
+        lines.insert(rng.randint(0, len(lines)), "f " + " ".join(str(i) for i in idx))
+    return rng.choice(["\n", "\r\n"]).join(lines) + "\n"
+
+
+def _cpp_and_python(exe: Path, scene: Path, capsys: pytest.CaptureFixture[str]) -> tuple[tuple[int, str], tuple[int, str]]:
+    r = run_cpp(exe, scene)
+    capsys.readouterr()
+    rc = scene_check.main(["-q", str(scene)])
+    py = capsys.readouterr()
+    assert py.out == ""
+    return (0 if r.returncode == 3 else r.returncode, r.stderr), (rc, py.err)
+
+
+def test_python_and_cpp_agree_on_bad_meshes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The same OBJ files through both checkers (the fixture meshes, the crafted texts above, random
+    ones, some scaled and moved): the same verdict and the same stderr, word for word (warnings and
+    the error, coordinates included)."""
+    exe = scene_info()
+    # The Python verdicts hold without a build; only the comparison needs the C++ tool.
+    rng = random.Random(20261222)
+    cases: list[tuple[str, str, str]] = [(p.stem, p.read_text(), "") for p in sorted(MESHES.glob("*.obj"))]
+    cases += [(name, text, "") for name, text in CRAFTED_OBJS.items()]
+    cases += [("scaled_" + name, text, ", scale = 1e-3, translate = [0.1, -0.2, 3]") for name, text in CRAFTED_OBJS.items()]
+    cases += [(f"random_{i}", _random_obj(rng), "") for i in range(150)]
+    verdicts = {True: 0, False: 0}
+    for name, text, extra in cases:
+        obj = tmp_path / f"{name}.obj"
+        obj.write_text(text, newline="")
+        scene = tmp_path / f"{name}.toml"
+        scene.write_text(obj_scene(obj.name, extra_mesh=extra))
+        rc = scene_check.main(["-q", str(scene)])
+        err = capsys.readouterr().err
+        assert rc in (0, 2) and "Traceback" not in err, err
+        verdicts[rc == 0] += 1
+        if exe is None:
+            continue
+        cpp, py = _cpp_and_python(exe, scene, capsys)
+        assert py == cpp, f"{name}:\n{text}"
+    assert verdicts[True] >= 10 and verdicts[False] >= 10, verdicts  # both verdicts are exercised
+    if exe is None:
+        pytest.skip("compared the verdicts of the Python checker only: hapticsim-scene-info is not built "
+                    "(set HAPTICSIM_BUILD_DIR or build the host preset)")
