@@ -199,7 +199,11 @@ void BoardLink::on_identity(const hp::Identity& id, BoardListener& listener) {
     if (identified_ || last_logged_ != problem) log("board re-identified without what the scene needs: " + problem + "; disarmed, waiting for a board that can run it");
     last_logged_ = problem;
     ++st_.reidentifications;
-    if (identified_) send_command(hp::CommandOp::kDisarm);
+    if (identified_) {
+      send_command(hp::CommandOp::kDisarm);
+      // The handshake starts again now: its timeout counts from here, not from the run's first handshake.
+      handshake_started_ = clock_.now();
+    }
     identified_ = false;
     return;
   }

@@ -1,7 +1,9 @@
 #include "hapticsim/app/host_session.hpp"
 
 #include <cstdio>
+#include <exception>
 #include <iostream>
+#include <string>
 
 #include "hapticsim/app/board_link.hpp"
 #include "hapticsim/app/cut_driver.hpp"
@@ -254,6 +256,9 @@ struct HostSession::Impl final : BoardListener {
       }
     } catch (const SessionError& e) {
       st.error = e.what();  // the run ends here; its measurements so far are still the summary's
+    } catch (const std::exception& e) {
+      // Any other failure of the loop ends the run the same way: the summary and recordings are still written.
+      st.error = std::string("internal error: ") + e.what();
     }
     link.stop();
     cuts.measure_incision();
