@@ -31,6 +31,18 @@ Vec3d interpolate(const std::vector<Vec3d>& x, const std::array<Index, 3>& c, co
   return x[c[0]] * b[0] + x[c[1]] * b[1] + x[c[2]] * b[2];
 }
 
+// The smallest corner sine of triangle (p0, p1, p2); 0 for a degenerate one.
+double min_corner_sine(const Vec3d& p0, const Vec3d& p1, const Vec3d& p2) {
+  const Vec3d q[3] = {p0, p1, p2};
+  double worst = 1;
+  for (int c = 0; c < 3; ++c) {
+    const Vec3d e1 = q[(c + 1) % 3] - q[c], e2 = q[(c + 2) % 3] - q[c];
+    const double l = norm(e1) * norm(e2);
+    worst = std::fmin(worst, l > 0 ? norm(cross(e1, e2)) / l : 0.0);
+  }
+  return worst;
+}
+
 // Projection onto the triangle's closed region, then every coordinate raised to at least `margin`.
 Bary clamp_inside(Bary b, double margin) {
   double s = 0;
@@ -73,6 +85,8 @@ void validate(const CutConfig& c) {
   check_field(std::isfinite(c.snap) && c.snap >= 0 && c.snap < 0.5, "snap", c.snap, "0 <= snap < 0.5");
   check_field(std::isfinite(c.tip_margin) && c.tip_margin > 0 && c.tip_margin < 1.0 / 3.0, "tip_margin",
               c.tip_margin, "0 < margin < 1/3");
+  check_field(std::isfinite(c.min_angle_deg) && c.min_angle_deg >= 0 && c.min_angle_deg < 30, "min_angle_deg",
+              c.min_angle_deg, "0 <= min_angle_deg < 30");
   check_field(std::isfinite(c.boundary_start) && c.boundary_start >= 0 && c.boundary_start < 0.5, "boundary_start",
               c.boundary_start, "0 <= boundary_start < 0.5");
   check_field(c.max_transitions_per_advance > 0, "max_transitions_per_advance", c.max_transitions_per_advance, ">= 1");
@@ -164,13 +178,42 @@ void CutSession::note_point(const Vec3d& p) {
   have_point_ = true;
 }
 
+double CutSession::tip_quality() const {
+  double worst = 1;
+  for (Index f : region_) {
+    const auto& n = m_.face_nodes[f];
+    worst = std::fmin(worst, min_corner_sine(geo(n[0]), geo(n[1]), geo(n[2])));
+  }
+  return worst;
+}
+
 void CutSession::place_tip(const Bary& bary) {
   if (phase_ != Phase::kCutting) return;
   const auto c = frame();
-  const Bary b = clamp_inside(bary, cfg_.tip_margin);
+  Bary b = clamp_inside(bary, cfg_.tip_margin);
   const Index d = ring_[0];
-  // The tip is re-created where the tool is ([0119]: D at the current tool location).
+  // The tip is re-created where the tool is ([0119]: D at the current tool location). Where that would make a
+  // face around it thinner than min_angle (the tool near a corner or an edge of the face), it moves toward the
+  // face's centroid by the least step that does not: the cut bends a little there instead of leaving a sliver.
   put(d, interpolate(m_.position, c, b), interpolate(m_.home, c, b));
+  const double want = std::sin(cfg_.min_angle_deg * 3.14159265358979323846 / 180.0);
+  if (tip_quality() < want) {
+    const Bary b0 = b;
+    Bary best = b;
+    double best_q = tip_quality();
+    for (int k = 1; k <= 10 && best_q < want; ++k) {
+      const double l = 0.1 * k;
+      for (std::size_t i = 0; i < 3; ++i) b[i] = (1 - l) * b0[i] + l / 3.0;
+      put(d, interpolate(m_.position, c, b), interpolate(m_.home, c, b));
+      const double q = tip_quality();
+      if (q > best_q) {
+        best_q = q;
+        best = b;
+      }
+    }
+    b = best;
+    put(d, interpolate(m_.position, c, b), interpolate(m_.home, c, b));
+  }
   refresh_rest_lengths(m_, d, mat_.kr);
   if (!contains(displaced_, d)) displaced_.push_back(d);
 }
@@ -488,23 +531,21 @@ void CutSession::transition(const Exit& ex) {
   remove_.clear();
   Index q = kNone, next_tip = kNone, moved_d = kNone;
   Figure left = Figure::kNoFigure;
-  // Triangulates a piece of the face as a fan, from its first node as the figures do, unless that
-  // would make a zero-area triangle (the first node on the same edge as two others, e.g. 19C where
-  // D' sits on B and AFD' would be a line): then from the next node that gives none.
+  // Triangulates a piece of the face as a fan, from its first node as the figures do, unless another apex
+  // gives fatter triangles (the first node on the same edge as two others, e.g. 19C where D' sits on B and AFD'
+  // would be a line): the apex whose fan has the largest smallest corner angle, the first one on a tie.
   auto fan = [&](std::span<const Index> poly) {
     const std::size_t n = poly.size();
     if (n < 3) return;
     std::size_t apex = 0;
+    double best = -1;
     for (std::size_t a = 0; a < n; ++a) {
-      bool ok = true;
-      for (std::size_t k = 1; k + 1 < n && ok; ++k) {
-        const Vec3d p0 = geo(poly[a]), p1 = geo(poly[(a + k) % n]), p2 = geo(poly[(a + k + 1) % n]);
-        const Vec3d e1 = p1 - p0, e2 = p2 - p0;
-        ok = norm(cross(e1, e2)) > 1e-6 * norm(e1) * norm(e2);
-      }
-      if (ok) {
+      double worst = 1;
+      for (std::size_t k = 1; k + 1 < n; ++k)
+        worst = std::fmin(worst, min_corner_sine(geo(poly[a]), geo(poly[(a + k) % n]), geo(poly[(a + k + 1) % n])));
+      if (worst > best * (1 + 1e-9) + 1e-12) {
+        best = worst;
         apex = a;
-        break;
       }
     }
     for (std::size_t k = 1; k + 1 < n; ++k) {
@@ -514,9 +555,31 @@ void CutSession::transition(const Exit& ex) {
   };
   const auto corners = frame();
   if (start) {
-    // Fig. 18A / 18B: the start-cut face becomes a fan around D at the start point ([0114]-[0116]).
-    const Index d0 = make_node(interpolate(m_.position, corners, start_bary_), interpolate(m_.home, corners, start_bary_),
-                               corners);
+    // Fig. 18A / 18B: the start-cut face becomes a fan around D at the start point ([0114]-[0116]). Where the
+    // start point would make a thin fan face (near a corner or an edge), D moves toward the face's centroid by
+    // the least step that keeps every fan face at min_angle, as a tip does.
+    std::vector<Vec3d> fan_geo{geo(ring_[0]), geo(ring_[1]), geo(ring_[2])};
+    if (!ex.node) fan_geo.insert(fan_geo.begin() + ri + 1, cfg_.home_on_surface ? ex.home : ex.pos);
+    const auto fan_quality = [&](const Bary& b) {
+      const Vec3d p = interpolate(cfg_.home_on_surface ? m_.home : m_.position, corners, b);
+      double worst = 1;
+      for (std::size_t k = 0; k < fan_geo.size(); ++k)
+        worst = std::fmin(worst, min_corner_sine(p, fan_geo[k], fan_geo[(k + 1) % fan_geo.size()]));
+      return worst;
+    };
+    const double want = std::sin(cfg_.min_angle_deg * 3.14159265358979323846 / 180.0);
+    Bary sb = start_bary_;
+    double best_q = fan_quality(sb);
+    for (int k = 1; k <= 10 && best_q < want; ++k) {
+      Bary b{};
+      for (std::size_t i = 0; i < 3; ++i) b[i] = (1 - 0.1 * k) * start_bary_[i] + 0.1 * k / 3.0;
+      const double qb = fan_quality(b);
+      if (qb > best_q) {
+        best_q = qb;
+        sb = b;
+      }
+    }
+    const Index d0 = make_node(interpolate(m_.position, corners, sb), interpolate(m_.home, corners, sb), corners);
     displaced_.push_back(d0);
     poly_.assign(ring_.begin(), ring_.end());
     if (!ex.node) {
@@ -648,6 +711,7 @@ void CutSession::transition(const Exit& ex) {
   read_ring(tip, std::span<const Index>(rr_.faces).last(nh), ex.node ? 5 : 6);
   last_ = ex.node ? Bary{1, 0, 0} : Bary{1 - t, t, 0};
   if (!contains(displaced_, tip)) displaced_.push_back(tip);
+  place_tip(last_);
 }
 
 std::size_t CutSession::advance(const Vec3d& tool) {

@@ -31,7 +31,7 @@ int path_count() {
 // Slivers are avoided, not merged: crossings snap to nodes within `snap` of an edge's length and tips keep a
 // margin, so one cut leaves no corner angle near 0 or 180 degrees. Cutting the same faces again subdivides the
 // pieces further, so the bound compounds (still never a zero-area face).
-constexpr double kOneCutMinSine = 1e-3;
+constexpr double kOneCutMinSine = 5e-3;
 
 void run_shape(Shape shape, int paths, std::uint32_t seed) {
   const stress::StrokeReport r = stress::run_strokes(shape, paths, seed);

@@ -45,6 +45,8 @@ namespace hapticsim::cutting {
 struct CutConfig {
   double snap = 0.1;             // 0 <= snap < 0.5, fraction of an edge
   double tip_margin = 0.05;      // 0 < margin < 1/3, minimum barycentric coordinate of a tip
+  double min_angle_deg = 2.5;    // 0 <= a < 30: a tip moves toward its face's centroid rather than leave a face
+                                 // around it with a smaller corner angle
   double boundary_start = 0.05;  // begin() this close (barycentric) to an open boundary starts from it
   std::uint32_t max_transitions_per_advance = 256;
   double node_mass_scale = 1.0;  // mass of a new node = scale * mean mass of the face's corners
@@ -126,6 +128,8 @@ class CutSession {
   bool step_exit(const Vec3d& tool, Exit& ex);
   void transition(const Exit& ex);
   void place_tip(const std::array<double, 3>& bary);
+  // The smallest corner sine of the faces around the tip (the current face's region).
+  [[nodiscard]] double tip_quality() const;
   // A new node at `pos` whose home is `home` (or `pos`, see CutConfig::home_on_surface); the corners give its
   // mass and home spring.
   Index make_node(const Vec3d& pos, const Vec3d& home, const std::array<Index, 3>& corners);
