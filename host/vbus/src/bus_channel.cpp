@@ -96,6 +96,11 @@ SubmitResult BusChannel::submit(NodeId id, const CanFrame& f, std::int64_t now) 
   return r;
 }
 
+void BusChannel::note_receive_drop(NodeId id) noexcept {
+  if (Node* n = find(id)) ++n->info.rx_drops;
+  ++stats_.receive_drops;
+}
+
 bool BusChannel::receives(NodeId id) const noexcept {
   const Node* n = find(id);
   return n != nullptr && !n->info.cut && n->info.state != NodeState::kBusOff;
@@ -157,7 +162,7 @@ void BusChannel::reset_stats() noexcept {
   id_stats_.clear();
   window_.clear();
   for (Node& n : nodes_) {
-    n.info.sent = n.info.tx_errors = n.info.queue_drops = n.info.busoff_count = 0;
+    n.info.sent = n.info.tx_errors = n.info.queue_drops = n.info.busoff_count = n.info.rx_drops = 0;
   }
 }
 

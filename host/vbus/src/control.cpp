@@ -431,6 +431,7 @@ void execute_control(ControlContext& ctx, const sc::Tokens& t, std::string& out)
     append_kv(out, "reordered", s.reordered);
     append_kv(out, "babbled", s.babbled);
     append_kv(out, "queue_drops", s.queue_drops);
+    append_kv(out, "receive_drops", s.receive_drops);
     append_kv(out, "pending", s.pending);
     append_kv(out, "bitrate", ch->timing().nominal_bps);
     append_kv(out, "data_bitrate", ch->timing().data_bps);
@@ -463,10 +464,11 @@ void execute_control(ControlContext& ctx, const sc::Tokens& t, std::string& out)
       char buf[256];
       std::snprintf(buf, sizeof buf,
                     " node=%u,port=%u,state=%s,tec=%d,rec=%d,cut=%d,pending=%zu,sent=%llu,tx_errors=%llu,"
-                    "queue_drops=%llu,busoff_count=%llu",
+                    "queue_drops=%llu,busoff_count=%llu,rx_drops=%llu",
                     n.id, static_cast<unsigned>(n.port), to_string(n.state), n.tec, n.rec, n.cut ? 1 : 0, n.pending,
                     static_cast<unsigned long long>(n.sent), static_cast<unsigned long long>(n.tx_errors),
-                    static_cast<unsigned long long>(n.queue_drops), static_cast<unsigned long long>(n.busoff_count));
+                    static_cast<unsigned long long>(n.queue_drops), static_cast<unsigned long long>(n.busoff_count),
+                    static_cast<unsigned long long>(n.rx_drops));
       out += buf;
     }
     out += " >";

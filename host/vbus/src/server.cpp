@@ -57,7 +57,8 @@ struct Server::Session {
   bool epollout = false;
   std::int64_t hold_until = 0;
   std::int64_t rx_time = 0;  // monotonic kernel receive time of the bytes being handled
-  std::uint64_t overruns = 0;
+  std::uint64_t overruns = 0;           // frames to this client dropped while its output was full
+  std::uint64_t overruns_reported = 0;  // of those, already told to the client
   [[nodiscard]] std::size_t pending_bytes() const noexcept { return out.size() - out_pos; }
 };
 
@@ -248,7 +249,9 @@ struct Server::Impl {
       }
       BusChannel& ch = channels[static_cast<std::size_t>(s.channel)];
       ch.advance(now, deliveries[static_cast<std::size_t>(s.channel)]);
-      ch.submit(s.node, f, std::min(s.rx_time, now));
+      const SubmitResult r = ch.submit(s.node, f, std::min(s.rx_time, now));
+      // Every frame the bus refuses is answered to its sender (and counted in queue_drops): no silent drop.
+      if (r != SubmitResult::kQueued) reply(s, refusal(f, r));
       return;
     }
     if (cmd == "open") {
@@ -312,6 +315,24 @@ struct Server::Impl {
     reply(s, scratch);
   }
 
+  // `< error send ID: WHY, frame dropped >` for a frame the bus refused.
+  const std::string& refusal(const CanFrame& f, SubmitResult r) {
+    char id[16];
+    std::snprintf(id, sizeof id, f.extended() ? "%08X" : "%03X", static_cast<unsigned>(f.id));
+    scratch = "< error send ";
+    scratch += id;
+    switch (r) {
+      case SubmitResult::kQueueFull:
+        scratch += ": transmit queue full (" + std::to_string(cfg.options.queue_capacity) + " frames)";
+        break;
+      case SubmitResult::kBusOff: scratch += ": node is bus-off"; break;
+      case SubmitResult::kCut: scratch += ": node is cut off the bus"; break;
+      default: scratch += ": frame refused by the bus"; break;
+    }
+    scratch += ", frame dropped >";
+    return scratch;
+  }
+
   void fan_out(std::int64_t now) {
     for (std::size_t ci = 0; ci < channels.size(); ++ci) {
       BusChannel& ch = channels[ci];
@@ -327,7 +348,17 @@ struct Server::Impl {
           if (!ch.receives(s.node)) continue;
           if (s.pending_bytes() > cfg.max_output_bytes) {
             ++s.overruns;
+            ch.note_receive_drop(s.node);
             continue;
+          }
+          if (s.overruns > s.overruns_reported) {
+            // The reader caught up: tell it how many frames it lost, in order with the frames it gets.
+            char note[160];
+            std::snprintf(note, sizeof note,
+                          "< error receive: %llu frame(s) to this node dropped, it read more than %zu bytes behind >",
+                          static_cast<unsigned long long>(s.overruns - s.overruns_reported), cfg.max_output_bytes);
+            s.out.append(note);
+            s.overruns_reported = s.overruns;
           }
           s.out.append(scratch);
         }

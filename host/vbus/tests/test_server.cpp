@@ -376,3 +376,40 @@ TEST(Server, SurvivesRandomAndMutatedInput) {
   EXPECT_EQ(check.element(), "< hi >");
   EXPECT_EQ(check.command("< vbus_channels >"), "< vbus_channels can0 can1 >");
 }
+
+// A full transmit queue drops frames, and every dropped frame is answered to its sender and counted.
+TEST(Server, EveryFrameTheBusRefusesIsAnsweredToItsSenderAndCounted) {
+  RunningServer srv;
+  Raw ctl(srv.port());
+  ctl.element();
+  Raw node(srv.port());
+  ASSERT_EQ(node.element(), "< hi >");
+  ASSERT_EQ(node.command("< open can0 >"), "< ok >");
+  ASSERT_EQ(node.command("< rawmode >"), "< ok >");
+  // A held bus: nothing leaves the node's queue, so frames beyond its capacity cannot be queued.
+  ASSERT_EQ(ctl.command("< vbus_pause can0 >"), "< ok >");
+  constexpr std::size_t kCapacity = BusChannel::Options{}.queue_capacity;
+  constexpr std::size_t kExtra = 7;
+  std::string burst;
+  for (std::size_t i = 0; i < kCapacity + kExtra; ++i) burst += "< send 123 2 AA BB >";
+  node.send(burst);
+  for (std::size_t i = 0; i < kExtra; ++i) {
+    EXPECT_EQ(node.element(), "< error send 123: transmit queue full (" + std::to_string(kCapacity) +
+                                  " frames), frame dropped >");
+  }
+  const std::string stats = ctl.command("< vbus_stats can0 >");
+  EXPECT_EQ(stat_value(stats, "queue_drops"), kExtra) << stats;
+  EXPECT_EQ(stat_value(stats, "pending"), kCapacity) << stats;
+  EXPECT_EQ(stat_value(stats, "receive_drops"), 0u) << stats;
+  // A cut node's frames never reach the bus: refused and answered the same way.
+  ASSERT_EQ(ctl.command("< vbus_resume can0 >"), "< ok >");
+  const std::string nodes = ctl.command("< vbus_nodes can0 >");
+  const auto at = nodes.find("node=");
+  ASSERT_NE(at, std::string::npos) << nodes;
+  const std::string id = nodes.substr(at + 5, nodes.find(',', at) - at - 5);
+  ASSERT_EQ(ctl.command("< vbus_fault can0 cut node=" + id + " >"), "< ok >");
+  node.send("< fdsend 0000ABCD 1 2 0102 >");
+  EXPECT_EQ(node.element(), "< error send 0000ABCD: node is cut off the bus, frame dropped >");
+  EXPECT_NE(ctl.command("< vbus_nodes can0 >").find(",queue_drops=" + std::to_string(kExtra + 1) + ","),
+            std::string::npos);
+}

@@ -7,10 +7,20 @@ Registered as the ``can.interface`` entry point ``hapticsim_vbus`` (tools/pyproj
 python-can's own ``socketcand`` interface works with the bus unchanged but carries classic frames only; this one
 speaks the same protocol plus ``fdsend``/``fdframe``, reads the handshake as a stream (it does not rely on each
 reply arriving in its own recv), and can ask for its own frames back (``receive_own_messages=True``).
+
+Dropped frames: the bus answers every frame it cannot queue (the node's transmit queue full, bus-off, cut) with
+``< error send ID: WHY, frame dropped >``, and tells a reader that fell too far behind how many frames to it were
+dropped. The answer comes after ``send()`` has returned (the bus is on the other end of a socket), so ``send()``
+cannot raise for it as SocketCAN's ENOBUFS does. Instead each report is counted (``tx_dropped``, ``rx_dropped``)
+and logged as a warning on the ``can.hapticsim_vbus`` logger when it is read (by ``recv()`` or ``sync()``);
+``sync()`` waits until every frame sent before it has been accepted or refused, so after a burst
+``bus.sync(); bus.tx_dropped`` is exact.
 """
 
 from __future__ import annotations
 
+import logging
+import re
 import select
 import socket
 import time
@@ -20,6 +30,9 @@ from typing import Any
 import can
 
 from hapticsim.vbus.wire import ElementReader, WireFrame, format_send, parse_frame
+
+log = logging.getLogger("can.hapticsim_vbus")
+_RX_DROPS = re.compile(r"error receive: (\d+) frame")
 
 
 class VirtualBusFd(can.BusABC):
@@ -38,6 +51,9 @@ class VirtualBusFd(can.BusABC):
         self._elements: deque[str] = deque()
         self._messages: deque[can.Message] = deque()
         self._closed = False
+        self.tx_dropped = 0  # frames this node sent that the bus refused (see the module comment)
+        self.rx_dropped = 0  # frames to this node the bus dropped because it read too slowly
+        self._echoes = 0  # < echo > replies read and not yet claimed by sync()
         deadline = time.monotonic() + connect_timeout
         try:
             self._expect("hi", deadline)
@@ -85,11 +101,43 @@ class VirtualBusFd(can.BusABC):
             except ValueError:
                 continue
             if wf is None:
-                continue  # < ok > and the like
+                self._other_element(inner)  # < ok >, < echo >, the bus's drop reports
+                continue
             self._messages.append(can.Message(
                 timestamp=wf.timestamp, arbitration_id=wf.arbitration_id, is_extended_id=wf.is_extended_id,
                 data=wf.data, dlc=len(wf.data), is_fd=wf.is_fd, bitrate_switch=wf.bitrate_switch,
                 error_state_indicator=wf.error_state_indicator, is_rx=True, channel=self.channel))
+
+    def _other_element(self, inner: str) -> None:
+        if inner == "echo":
+            self._echoes += 1
+        elif inner.startswith("error send ") and inner.endswith("frame dropped"):
+            self.tx_dropped += 1
+            log.warning("%s: the bus dropped a frame this node sent (%s)", self.channel_info, inner[6:])
+        elif (m := _RX_DROPS.match(inner)) is not None:
+            self.rx_dropped += int(m.group(1))
+            log.warning("%s: %s", self.channel_info, inner[6:])
+
+    def sync(self, timeout: float = 5.0) -> None:
+        """Wait until the bus has answered every frame sent before this call (accepted or refused), so that
+        ``tx_dropped`` counts all of them. Frames received meanwhile are kept for ``recv()``."""
+        self._drain_elements()
+        wanted = self._echoes + 1
+        try:
+            self._sock.sendall(b"< echo >")
+        except OSError as exc:
+            raise can.CanOperationError(f"{self.channel_info}: {exc}") from exc
+        deadline = time.monotonic() + timeout
+        while self._echoes < wanted:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise can.CanOperationError(f"{self.channel_info}: no answer to < echo > within {timeout} s")
+            try:
+                self._fill(left)
+            except OSError as exc:
+                raise can.CanOperationError(f"{self.channel_info}: {exc}") from exc
+            self._drain_elements()
+        self._echoes -= wanted
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
         self._drain_elements()

@@ -57,6 +57,7 @@ struct NodeInfo {
   std::uint64_t tx_errors = 0;     // failed transmissions (corrupted)
   std::uint64_t queue_drops = 0;   // refused because the queue was full, the node was bus-off or cut
   std::uint64_t busoff_count = 0;
+  std::uint64_t rx_drops = 0;      // frames to this node the server dropped because it read too slowly
 };
 
 struct IdStats {
@@ -78,7 +79,8 @@ struct ChannelStats {
   std::uint64_t duplicated = 0;
   std::uint64_t reordered = 0;
   std::uint64_t babbled = 0;
-  std::uint64_t queue_drops = 0;
+  std::uint64_t queue_drops = 0;   // frames refused at submit (each also answered to its sender)
+  std::uint64_t receive_drops = 0;  // frames not written to a receiver that read too slowly (once per receiver)
   std::size_t pending = 0;         // frames waiting in node queues now
   double load_window = 0.0;        // busy fraction over the last window_ns
   std::int64_t window_ns = 1'000'000'000;
@@ -111,6 +113,8 @@ class BusChannel {
   void advance(std::int64_t now, std::vector<Delivery>& out);
   // When advance() next has work to do (kNever if nothing is scheduled).
   [[nodiscard]] std::int64_t next_event_ns() const noexcept;
+  // The server dropped a delivered frame to node `id` (its reader fell behind): counted in the statistics.
+  void note_receive_drop(NodeId id) noexcept;
   // Whether a node currently receives frames (not cut, not bus off).
   [[nodiscard]] bool receives(NodeId id) const noexcept;
 
