@@ -35,7 +35,8 @@ timespec to_timespec(std::int64_t ns) noexcept {
 SocketcandClient::SocketcandClient(SocketcandConfig config)
     : cfg_(std::move(config)),
       backoff_ns_(std::chrono::nanoseconds(cfg_.reconnect_min).count()),
-      rx_(cfg_.rx_capacity) {
+      rx_(cfg_.rx_capacity),
+      in_flight_(cfg_.confirm_window) {
   out_.reserve(4096);
   service();
 }
@@ -58,6 +59,9 @@ void SocketcandClient::close_link() {
   reader_.clear();
   out_.clear();
   out_pos_ = 0;
+  in_flight_.clear();
+  confirming_ = false;
+  echo_asked_ = false;
 }
 
 void SocketcandClient::disconnect() {
@@ -191,7 +195,11 @@ void SocketcandClient::handle(std::string_view inner) {
         backoff_ns_ = std::chrono::nanoseconds(cfg_.reconnect_min).count();
         last_error_.clear();
         refused_ = false;
-        if (cfg_.receive_own) write_text("< vbus_echo on >");
+        if (cfg_.receive_own || cfg_.confirm_window > 0) {
+          write_text("< vbus_echo on >");
+          echo_asked_ = true;
+          confirming_ = cfg_.confirm_window > 0;  // counted from the first frame; off again if the server refuses
+        }
       } else {
         refuse(inner);
       }
@@ -203,18 +211,77 @@ void SocketcandClient::handle(std::string_view inner) {
           ++stats_.protocol_errors;
           return;
         }
+        if (confirming_) confirm(f);
         if (rx_.push(f)) {
           ++stats_.received;
         } else {
           ++stats_.rx_overruns;
         }
+        return;
       }
-      // < ok > answers our own extension commands; anything else is not ours to act on.
+      if (cmd == "error") {
+        if (echo_asked_ && tokens_.count > 3 && tokens_[3] == "'vbus_echo'") {
+          // A socketcand server without the virtual bus's extensions: no echoes, so no confirmation.
+          echo_asked_ = false;
+          confirming_ = false;
+          in_flight_.clear();
+        } else if (tokens_.count > 2 && tokens_[1] == "send" && inner.find("frame dropped") != std::string_view::npos) {
+          dropped_by_bus();
+        }
+        return;
+      }
+      if (cmd == "ok" && echo_asked_) echo_asked_ = false;
+      // Anything else is not ours to act on.
       return;
     }
     default:
       return;
   }
+}
+
+// An echo of the oldest frames in flight is ours: it and any older one still waiting (lost to a fault) are done.
+// Only the first few are searched, so a frame from another node that happens to be equal is rarely taken for ours.
+void SocketcandClient::confirm(CanFrame& f) {
+  const std::size_t n = std::min<std::size_t>(in_flight_.size(), 16);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in_flight_.at(i) == f) {
+      for (std::size_t k = 0; k <= i; ++k) in_flight_.erase(0);
+      ++stats_.tx_confirmed;
+      f.flags |= kFlagOwn;
+      return;
+    }
+  }
+}
+
+// `< error send ID: ..., frame dropped >`: the oldest frame in flight with that identifier never reached the bus.
+void SocketcandClient::dropped_by_bus() {
+  ++stats_.tx_refused;
+  if (!confirming_) return;
+  std::string_view id = tokens_[2];
+  if (!id.empty() && id.back() == ':') id.remove_suffix(1);
+  CanFrame probe;
+  if (!socketcand::parse_id(id, probe).empty()) return;
+  for (std::size_t i = 0; i < in_flight_.size(); ++i) {
+    if (in_flight_.at(i).id == probe.id && in_flight_.at(i).extended() == probe.extended()) {
+      in_flight_.erase(i);
+      return;
+    }
+  }
+}
+
+void SocketcandClient::expire_in_flight(std::int64_t now) {
+  const std::int64_t limit = std::chrono::nanoseconds(cfg_.confirm_timeout).count();
+  CanFrame f;
+  while (!in_flight_.empty() && now - in_flight_.at(0).timestamp_ns > limit) in_flight_.pop(f);
+}
+
+std::size_t SocketcandClient::tx_room() const {
+  if (phase_ != Phase::kReady) return 0;
+  const std::size_t pending = out_.size() - out_pos_;
+  // An fdsend element of 64 bytes is under 160 characters.
+  std::size_t room = pending >= cfg_.tx_buffer_bytes ? 0 : (cfg_.tx_buffer_bytes - pending) / 160 + 1;
+  if (confirming_) room = std::min(room, cfg_.confirm_window - in_flight_.size());
+  return room;
 }
 
 void SocketcandClient::read_input() {
@@ -243,6 +310,7 @@ void SocketcandClient::service() {
     read_input();
     flush();
   }
+  if (confirming_) expire_in_flight(now);
 }
 
 Status SocketcandClient::send(const CanFrame& frame) {
@@ -250,7 +318,14 @@ Status SocketcandClient::send(const CanFrame& frame) {
   service();
   if (phase_ != Phase::kReady) return Status::kNotConnected;
   if (out_.size() - out_pos_ > cfg_.tx_buffer_bytes) return Status::kWouldBlock;
+  if (confirming_ && in_flight_.size() >= cfg_.confirm_window) return Status::kWouldBlock;
   socketcand::append_send(out_, frame);
+  if (confirming_) {
+    CanFrame f = frame;
+    f.timestamp_ns = mono_ns();
+    f.flags = static_cast<std::uint8_t>(f.flags & (kFlagExtended | kFlagFd | kFlagBrs));  // as the echo carries it
+    in_flight_.push(f);
+  }
   flush();
   ++stats_.sent;
   return Status::kOk;

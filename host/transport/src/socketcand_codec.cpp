@@ -37,22 +37,6 @@ void append_dec(std::string& out, std::uint64_t v, int min_digits) {
   while (n > 0) out.push_back(tmp[--n]);
 }
 
-// ID token: 3 hex digits = standard, 8 = extended (the socketcand/python-can rule); other lengths are refused
-// because the receiving side could not tell the frame format.
-std::string_view parse_id(std::string_view s, CanFrame& f) noexcept {
-  std::uint64_t v = 0;
-  if (s.size() != 3 && s.size() != 8) return "identifier must have 3 (standard) or 8 (extended) hex digits";
-  if (!parse_hex(s, v)) return "identifier is not hex";
-  if (s.size() == 8) {
-    if (v > kMaxExtendedId) return "extended identifier above 0x1FFFFFFF";
-    f.flags |= kFlagExtended;
-  } else if (v > kMaxStandardId) {
-    return "standard identifier above 0x7FF";
-  }
-  f.id = static_cast<std::uint32_t>(v);
-  return {};
-}
-
 // Data given either as one contiguous hex token or as one token per byte (tokens first..count-1).
 std::string_view parse_data(const Tokens& t, std::size_t first, CanFrame& f, std::size_t max_len) noexcept {
   std::size_t n = 0;
@@ -95,6 +79,22 @@ std::string_view parse_timestamp(std::string_view s, std::int64_t& ns) noexcept 
 }
 
 }  // namespace
+
+// ID token: 3 hex digits = standard, 8 = extended (the socketcand/python-can rule); other lengths are refused
+// because the receiving side could not tell the frame format.
+std::string_view parse_id(std::string_view s, CanFrame& f) noexcept {
+  std::uint64_t v = 0;
+  if (s.size() != 3 && s.size() != 8) return "identifier must have 3 (standard) or 8 (extended) hex digits";
+  if (!parse_hex(s, v)) return "identifier is not hex";
+  if (s.size() == 8) {
+    if (v > kMaxExtendedId) return "extended identifier above 0x1FFFFFFF";
+    f.flags |= kFlagExtended;
+  } else if (v > kMaxStandardId) {
+    return "standard identifier above 0x7FF";
+  }
+  f.id = static_cast<std::uint32_t>(v);
+  return {};
+}
 
 void ElementReader::feed(const char* data, std::size_t n) {
   // Compact lazily: only when the consumed prefix dominates, so steady streaming does not memmove per element.

@@ -413,3 +413,57 @@ TEST(Server, EveryFrameTheBusRefusesIsAnsweredToItsSenderAndCounted) {
   EXPECT_NE(ctl.command("< vbus_nodes can0 >").find(",queue_drops=" + std::to_string(kExtra + 1) + ","),
             std::string::npos);
 }
+
+// Flow control by confirmation: a client never has more frames in flight than its window, so its queue on the bus
+// never overflows however long the bus is held; the echoes of its frames open the window again.
+TEST(Server, AConfirmingClientNeverOverrunsItsQueueOnTheBus) {
+  RunningServer srv;
+  Raw ctl(srv.port());
+  ctl.element();
+  SocketcandConfig cfg = client_cfg(srv.port(), "can0");
+  cfg.confirm_window = 64;
+  SocketcandClient a(cfg);
+  SocketcandClient b(client_cfg(srv.port(), "can0"));
+  ASSERT_TRUE(a.wait_ready(5s));
+  ASSERT_TRUE(b.wait_ready(5s));
+  EXPECT_TRUE(a.confirms_own());
+  ASSERT_EQ(ctl.command("< vbus_pause can0 >"), "< ok >");
+  std::size_t accepted = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Status s = a.send(make(0x300, 8));
+    if (s == Status::kOk) ++accepted;
+    else EXPECT_EQ(s, Status::kWouldBlock);
+  }
+  EXPECT_EQ(accepted, cfg.confirm_window);
+  EXPECT_EQ(a.tx_room(), 0u);
+  ASSERT_EQ(ctl.command("< vbus_resume can0 >"), "< ok >");
+  const auto got = collect(b, accepted);
+  EXPECT_EQ(got.size(), accepted);
+  // Every echo confirmed: the whole window is free again, flagged echoes came back to the sender.
+  std::array<CanFrame, 128> buf{};
+  std::size_t own = 0;
+  for (int i = 0; i < 500 && a.stats().tx_confirmed < accepted; ++i) {
+    a.poll(2ms);
+    const std::size_t k = a.receive(buf);
+    for (std::size_t j = 0; j < k; ++j) own += (buf[j].flags & kFlagOwn) != 0 ? 1u : 0u;
+  }
+  EXPECT_EQ(a.stats().tx_confirmed, accepted);
+  EXPECT_EQ(a.tx_room(), cfg.confirm_window);
+  EXPECT_GT(own, 0u);
+  EXPECT_EQ(stat_value(ctl.command("< vbus_stats can0 >"), "queue_drops"), 0u);
+}
+
+// Without a window the same burst overruns the node's queue, and each refusal reaches the C++ client's statistics.
+TEST(Server, AClientWithoutAWindowIsToldOfEveryFrameTheBusDropped) {
+  RunningServer srv;
+  Raw ctl(srv.port());
+  ctl.element();
+  SocketcandClient a(client_cfg(srv.port(), "can0"));
+  ASSERT_TRUE(a.wait_ready(5s));
+  ASSERT_EQ(ctl.command("< vbus_pause can0 >"), "< ok >");
+  constexpr std::size_t kCapacity = BusChannel::Options{}.queue_capacity;
+  for (std::size_t i = 0; i < kCapacity + 10; ++i) ASSERT_EQ(a.send(make(0x301, 8)), Status::kOk);
+  for (int i = 0; i < 500 && a.stats().tx_refused < 10; ++i) a.poll(2ms);
+  EXPECT_EQ(a.stats().tx_refused, 10u);
+  EXPECT_EQ(stat_value(ctl.command("< vbus_stats can0 >"), "queue_drops"), 10u);
+}

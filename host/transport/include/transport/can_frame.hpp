@@ -16,6 +16,9 @@ inline constexpr std::uint8_t kFlagFd = 0x02;        // CAN FD frame format (FDF
 inline constexpr std::uint8_t kFlagBrs = 0x04;       // FD bit rate switch: data phase at the data bitrate
 inline constexpr std::uint8_t kFlagEsi = 0x08;       // FD error state indicator (transmitter error passive)
 inline constexpr std::uint8_t kFlagRtr = 0x10;       // classic remote frame
+// Received only: this transport's own frame, echoed back when its transmission ended on the bus (its timestamp is
+// that end), so the sender knows it left the transmit queue. Like SocketCAN's MSG_CONFIRM.
+inline constexpr std::uint8_t kFlagOwn = 0x20;
 
 inline constexpr std::uint32_t kMaxStandardId = 0x7FFu;
 inline constexpr std::uint32_t kMaxExtendedId = 0x1FFFFFFFu;

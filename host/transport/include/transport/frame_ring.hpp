@@ -25,6 +25,13 @@ class FrameRing {
     --size_;
     return true;
   }
+  // The i-th oldest frame (i < size()).
+  [[nodiscard]] const CanFrame& at(std::size_t i) const noexcept { return slots_[(head_ + i) % slots_.size()]; }
+  // Removes the i-th oldest frame (i < size()), keeping the order of the others.
+  void erase(std::size_t i) noexcept {
+    for (std::size_t k = i; k + 1 < size_; ++k) slots_[(head_ + k) % slots_.size()] = slots_[(head_ + k + 1) % slots_.size()];
+    --size_;
+  }
   [[nodiscard]] std::size_t size() const noexcept { return size_; }
   [[nodiscard]] bool empty() const noexcept { return size_ == 0; }
   void clear() noexcept { head_ = size_ = 0; }

@@ -28,6 +28,13 @@ struct SocketcandConfig {
   std::size_t rx_capacity = 8192;
   std::size_t tx_buffer_bytes = 256 * 1024;  // unsent text beyond this makes send() return kWouldBlock
   bool receive_own = false;  // ask the virtual bus to echo our own frames (its `< vbus_echo on >` extension)
+  // > 0: flow control by confirmation. The client asks the virtual bus for its own frames back (`< vbus_echo on >`)
+  // and keeps at most this many frames in flight (sent, neither echoed as transmitted nor reported dropped):
+  // send() returns kWouldBlock beyond that, so the node's queue on the bus never overflows when it is longer than
+  // the window. Echoes are received flagged kFlagOwn. A server without the extension answers with an error and
+  // the client carries on without confirmation. A frame in flight longer than confirm_timeout counts as lost.
+  std::size_t confirm_window = 0;
+  std::chrono::milliseconds confirm_timeout{2000};
 };
 
 class SocketcandClient final : public Transport {
@@ -40,6 +47,8 @@ class SocketcandClient final : public Transport {
   void poll(std::chrono::nanoseconds timeout) override;
   [[nodiscard]] LinkState state() const override;
   [[nodiscard]] TransportStats stats() const override { return stats_; }
+  [[nodiscard]] std::size_t tx_room() const override;
+  [[nodiscard]] bool confirms_own() const override { return confirming_; }
 
   // Poll until the link is ready, the server refused the handshake (refused()) or the timeout passes; returns
   // whether it is ready. A refusal ends the wait at once: the server answered and will answer the same again.
@@ -68,6 +77,9 @@ class SocketcandClient final : public Transport {
   void flush();
   void close_link();
   void refuse(std::string_view inner);
+  void confirm(CanFrame& f);
+  void dropped_by_bus();
+  void expire_in_flight(std::int64_t now);
 
   SocketcandConfig cfg_;
   Phase phase_ = Phase::kIdle;
@@ -83,6 +95,9 @@ class SocketcandClient final : public Transport {
   TransportStats stats_{};
   std::string last_error_;
   bool refused_ = false;
+  FrameRing in_flight_;      // confirm_window: own frames sent and not yet answered (timestamp_ns: mono send time)
+  bool confirming_ = false;  // flow control by confirmation is on for this link
+  bool echo_asked_ = false;  // < vbus_echo on > sent, its answer not yet read
 };
 
 }  // namespace hapticsim::transport

@@ -60,6 +60,8 @@ bool split(std::string_view inner, Tokens& out) noexcept;
 
 // Parse "send ..." or "fdsend ..." tokens into a frame. Returns an empty view on success, else what was wrong.
 std::string_view parse_send(const Tokens& t, CanFrame& out) noexcept;
+// Parse an ID token (3 hex digits standard, 8 extended) into f.id and its extended flag.
+std::string_view parse_id(std::string_view s, CanFrame& f) noexcept;
 // Parse "frame ..." or "fdframe ..." tokens into a frame (timestamp_ns from SEC.USEC).
 std::string_view parse_frame(const Tokens& t, CanFrame& out) noexcept;
 

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 
 #include "transport/can_frame.hpp"
@@ -44,6 +45,8 @@ struct TransportStats {
   std::uint64_t rx_overruns = 0;    // frames lost because the receive queue was full
   std::uint64_t protocol_errors = 0;  // unparseable input from the peer
   std::uint64_t connects = 0;       // successful (re)connections
+  std::uint64_t tx_confirmed = 0;   // own frames the bus echoed as transmitted (confirming transports)
+  std::uint64_t tx_refused = 0;     // own frames the bus reported dropped (its transmit queue full, bus-off, cut)
 };
 
 class Transport {
@@ -58,6 +61,11 @@ class Transport {
   virtual void poll(std::chrono::nanoseconds timeout) = 0;
   [[nodiscard]] virtual LinkState state() const = 0;
   [[nodiscard]] virtual TransportStats stats() const = 0;
+  // How many frames send() takes now without kWouldBlock, so that a multi-frame transfer goes out whole or not at
+  // all; SIZE_MAX when the transport cannot tell.
+  [[nodiscard]] virtual std::size_t tx_room() const { return std::numeric_limits<std::size_t>::max(); }
+  // Whether own frames come back from receive() flagged kFlagOwn once they completed on the bus.
+  [[nodiscard]] virtual bool confirms_own() const { return false; }
 };
 
 // Wall clock in ns since the Unix epoch: the time base of bus timestamps (socketcand sends gettimeofday time).
