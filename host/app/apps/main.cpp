@@ -66,6 +66,8 @@ int main(int argc, char** argv) {
     cfg.host = addr.host;
     cfg.port = static_cast<std::uint16_t>(addr.port);
     cfg.channel = addr.channel;
+    // Flow control: at most this many own frames in flight, a quarter of the virtual bus's default node queue.
+    cfg.confirm_window = 256;
     auto c = std::make_unique<transport::SocketcandClient>(cfg);
     if (!c->wait_ready(std::chrono::seconds(app::kBusConnectTimeoutS))) {
       if (c->refused()) {

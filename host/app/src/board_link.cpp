@@ -1,5 +1,6 @@
 #include "hapticsim/app/board_link.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -15,7 +16,9 @@ namespace ht = hapticsim::transport;
 BoardLink::BoardLink(ht::Transport& bus, hp::Profile profile, const Requirements& req, std::string scene_file,
                      std::string bus_name, double handshake_timeout_s, const SessionClock& clock, RunStats& st)
     : bus_(bus), profile_(profile), req_(req), scene_file_(std::move(scene_file)), bus_name_(std::move(bus_name)),
-      handshake_timeout_s_(handshake_timeout_s), clock_(clock), st_(st), rx_(profile, 50000) {}
+      handshake_timeout_s_(handshake_timeout_s), clock_(clock), st_(st), rx_(profile, 50000) {
+  frames_.reserve(256);
+}
 
 void BoardLink::log(const std::string& line) { std::cerr << "hapticsim: " << line << "\n"; }
 
@@ -29,7 +32,39 @@ bool BoardLink::send_frame(const hp::Frame& f) {
   ++st_.frames_tx;
   st_.bytes_tx += f.len;
   st_.bus_time_s += frame_bus_time_s(f.len, f.fd);
+  // A transport that echoes our frames times them on the bus; otherwise the frame is taken as sent now.
+  if (!bus_.confirms_own()) note_bus(ht::wall_clock_ns(), frame_bus_time_s(f.len, f.fd));
   return true;
+}
+
+bool BoardLink::send_whole(std::uint8_t& tid, std::uint8_t tid_before) {
+  if (frames_.size() > bus_.tx_room()) {
+    // No room for the whole message: none of it goes (a transfer with frames missing is lost at the board anyway).
+    if (ready()) ++st_.tx_deferred;  // (with the link down every send fails: that is not flow control)
+    tid = tid_before;
+    return false;
+  }
+  for (const protocol::Frame& f : frames_) {
+    if (!send_frame(f)) return false;  // the link went down mid-message
+  }
+  return true;
+}
+
+void BoardLink::note_bus(std::int64_t end_ns, double duration_s) {
+  const std::int64_t now = ht::wall_clock_ns();
+  end_ns = std::min(end_ns, now);
+  std::int64_t begin = end_ns - static_cast<std::int64_t>(duration_s * 1e9);
+  if (load_start_ns_ == 0) load_start_ns_ = load_covered_ns_ = begin;
+  begin = std::max(begin, load_covered_ns_);  // frames overlap only when the bus or a clock says so: count once
+  if (end_ns > begin) st_.bus_busy_s += static_cast<double>(end_ns - begin) * 1e-9;
+  load_covered_ns_ = std::max(load_covered_ns_, end_ns);
+  st_.bus_span_s = static_cast<double>(now - load_start_ns_) * 1e-9;
+}
+
+double BoardLink::bus_load() const {
+  if (load_start_ns_ == 0) return 0;
+  const double span = static_cast<double>(ht::wall_clock_ns() - load_start_ns_) * 1e-9;
+  return span > 0 ? std::clamp(st_.bus_busy_s / span, 0.0, 1.0) : 0.0;
 }
 
 void BoardLink::encode_failed(unsigned id, hp::Error e) {
@@ -130,9 +165,14 @@ void BoardLink::patch_sent() {
 void BoardLink::stop() {
   if (ready() && identified_) send_heartbeat(hp::HostState::kStopping);
   bus_.poll(std::chrono::milliseconds(20));
+  if (load_start_ns_ != 0) st_.bus_span_s = static_cast<double>(ht::wall_clock_ns() - load_start_ns_) * 1e-9;
+  const ht::TransportStats ts = bus_.stats();
+  st_.tx_refused_by_bus = ts.tx_refused;
 }
 
 void BoardLink::dispatch(const ht::CanFrame& f, BoardListener& listener) {
+  note_bus(f.timestamp_ns > 0 ? f.timestamp_ns : ht::wall_clock_ns(), frame_bus_time_s(f.len, f.fd()));
+  if ((f.flags & ht::kFlagOwn) != 0) return;  // our own frame, echoed when it left the bus: counted when sent
   ++st_.frames_rx;
   st_.bytes_rx += f.len;
   st_.bus_time_s += frame_bus_time_s(f.len, f.fd());

@@ -231,13 +231,13 @@ struct HostSession::Impl final : BoardListener {
     std::cerr << "progress: " << buf << "\n";
   }
 
-  DeviceStatus device(double t) const {
+  DeviceStatus device() const {
     return {st.identity,
             static_cast<std::uint8_t>(link.board_state()),
             link.board_faults(),
             rate(st.last_tick - st.first_tick, st.first_tick_wall, st.last_tick_wall),
             rate(st.patch_updates - 1, st.patch_first_wall, st.patch_last_wall),
-            st.bus_time_s / std::max(t, 1e-3),
+            link.bus_load(),
             link.ready()};
   }
 
@@ -251,7 +251,7 @@ struct HostSession::Impl final : BoardListener {
         if (t >= deadline) break;
         link.service(t);
         link.receive(std::chrono::microseconds(500), *this);
-        feed.periodic(t, physics, device(t));
+        feed.periodic(t, physics, device());
         progress(t);
       }
     } catch (const SessionError& e) {

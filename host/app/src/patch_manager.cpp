@@ -36,8 +36,12 @@ void PatchManager::request(double t, std::size_t object, mesh::Index face, Downl
     wanted_ = {true, object, face, kind};
     return;
   }
-  wanted_.on = false;
-  if (download(object, face, kind)) last_download_ = t;
+  if (download(object, face, kind)) {
+    wanted_.on = false;
+    last_download_ = t;
+  } else {
+    wanted_ = {true, object, face, kind};  // not sent (no room on the link): the next tool sample tries again
+  }
 }
 
 void PatchManager::on_tool_sample(double t, const mesh::Vec3d& point, const mesh::Vec3d& axis, bool in_contact) {
@@ -102,9 +106,12 @@ bool PatchManager::download(std::size_t object, mesh::Index face, DownloadKind k
     return false;
   }
   if (!link_.send(bp.msg, TransferChannel::kDownload)) {
-    std::cerr << "hapticsim: patch download refused by the transport (link down); retrying on the next tool sample\n";
+    const std::string why = "patch download not sent (link down or no transmit room for all its frames); retrying";
+    if (last_error_ != why) std::cerr << "hapticsim: " << why << "\n";
+    last_error_ = why;
     return false;
   }
+  last_error_.clear();
   if (have_) physics_.release(object_);
   patch_ = std::move(bp);
   object_ = object;

@@ -22,6 +22,9 @@ std::string json_escape(const std::string& in) {
   return out;
 }
 
+// The measured busy fraction of the bus (never above 1: a union of frame times over the span it covers).
+double bus_load(const RunStats& s) { return s.bus_span_s > 0 ? std::clamp(s.bus_busy_s / s.bus_span_s, 0.0, 1.0) : 0.0; }
+
 }  // namespace
 
 std::string summary_text(const RunStats& s) {
@@ -36,7 +39,7 @@ std::string summary_text(const RunStats& s) {
                 "rates: board loop %.0f Hz (tool-sample ticks), state stream %.0f Hz, host propagation %.0f steps/s (%.1f us/step, "
                 "at most %zu nodes moving, to level %u)\n"
                 "latency tool sample -> ring update: p50 %.2f ms, p99 %.2f ms (%zu samples)\n"
-                "bus load: %.1f %% (modelled CAN %s frame time of %llu rx + %llu tx frames)\n"
+                "bus load: %.1f %% (measured: the union of the bus time of the frames on the bus over %.1f s; %llu rx + %llu tx frames)\n"
                 "force error |F_board - F_ref|: p50 %.4f N, p99 %.4f N; normal component p50 %.4f N, p99 %.4f N "
                 "(|F_ref| p50 %.4f N, |F_board| p50 %.4f N; %zu samples, %llu while cutting/saturated and %llu unaligned left out)\n"
                 "  F_ref: the whole mesh with only the board technique's held nodes at their streamed positions (same\n"
@@ -48,10 +51,11 @@ std::string summary_text(const RunStats& s) {
                 "faults %llu, handshakes %llu, arm commands %llu (%llu refused), reconnects %llu, decode errors %llu, "
                 "handler errors %llu, "
                 "second-tool samples %llu (not driven)\n"
-                "link: %llu re-identifications, %llu unsolicited replies, %llu downloads deferred by the rate limit%s%s\n",
+                "link: %llu re-identifications, %llu unsolicited replies, %llu downloads deferred by the rate limit, %llu messages "
+                "deferred for transmit room, %llu frames the bus dropped%s%s\n",
                 s.wall_s, s.identity.c_str(), s.enabled.c_str(), loop, stream, static_cast<double>(s.propagation_steps) / w,
                 s.propagation_steps ? s.prop_time_s / static_cast<double>(s.propagation_steps) * 1e6 : 0.0,
-                s.propagation_peak_nodes, static_cast<unsigned>(s.propagation_peak_level), s.latency_ms.percentile(50), s.latency_ms.percentile(99), s.latency_ms.size(), 100.0 * s.bus_time_s / w, "FD/classic",
+                s.propagation_peak_nodes, static_cast<unsigned>(s.propagation_peak_level), s.latency_ms.percentile(50), s.latency_ms.percentile(99), s.latency_ms.size(), 100.0 * bus_load(s), s.bus_span_s,
                 static_cast<unsigned long long>(s.frames_rx), static_cast<unsigned long long>(s.frames_tx),
                 s.force_err_n.percentile(50), s.force_err_n.percentile(99), s.force_normal_err_n.percentile(50),
                 s.force_normal_err_n.percentile(99), s.force_ref_n.percentile(50), s.force_board_n.percentile(50),
@@ -68,7 +72,8 @@ std::string summary_text(const RunStats& s) {
                 static_cast<unsigned long long>(s.decode_errors), static_cast<unsigned long long>(s.handler_errors),
                 static_cast<unsigned long long>(s.other_tool_states),
                 static_cast<unsigned long long>(s.reidentifications), static_cast<unsigned long long>(s.unsolicited_replies),
-                static_cast<unsigned long long>(s.downloads_deferred), s.error.empty() ? "" : "; ended early: ",
+                static_cast<unsigned long long>(s.downloads_deferred), static_cast<unsigned long long>(s.tx_deferred),
+                static_cast<unsigned long long>(s.tx_refused_by_bus), s.error.empty() ? "" : "; ended early: ",
                 s.error.c_str());
   o << b;
   if (s.cut_new_nodes > 0) {
@@ -97,7 +102,7 @@ std::string summary_json(const RunStats& s) {
   o << "{\"wall_s\": " << s.wall_s << ", \"technique\": \"" << json_escape(s.technique) << "\"" << ", \"board_loop_hz\": " << loop << ", \"state_stream_hz\": " << stream
     << ", \"propagation_hz\": " << static_cast<double>(s.propagation_steps) / w
     << ", \"latency_p50_ms\": " << s.latency_ms.percentile(50) << ", \"latency_p99_ms\": " << s.latency_ms.percentile(99)
-    << ", \"latency_samples\": " << s.latency_ms.size() << ", \"bus_load\": " << s.bus_time_s / w
+    << ", \"latency_samples\": " << s.latency_ms.size() << ", \"bus_load\": " << bus_load(s)
     << ", \"force_error_p50_n\": " << s.force_err_n.percentile(50) << ", \"force_error_p99_n\": " << s.force_err_n.percentile(99)
     << ", \"force_reference_p50_n\": " << s.force_ref_n.percentile(50) << ", \"force_samples\": " << s.force_err_n.size()
     << ", \"force_board_p50_n\": " << s.force_board_n.percentile(50)
@@ -121,7 +126,8 @@ std::string summary_json(const RunStats& s) {
     << ", \"reconnects\": " << s.reconnects << ", \"decode_errors\": " << s.decode_errors
     << ", \"frames_rx\": " << s.frames_rx << ", \"frames_tx\": " << s.frames_tx
     << ", \"reidentifications\": " << s.reidentifications << ", \"unsolicited_replies\": " << s.unsolicited_replies
-    << ", \"downloads_deferred\": " << s.downloads_deferred << ", \"error\": \"" << json_escape(s.error) << "\"}";
+    << ", \"downloads_deferred\": " << s.downloads_deferred << ", \"tx_deferred\": " << s.tx_deferred
+    << ", \"tx_refused_by_bus\": " << s.tx_refused_by_bus << ", \"error\": \"" << json_escape(s.error) << "\"}";
   return o.str();
 }
 

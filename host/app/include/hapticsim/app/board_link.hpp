@@ -13,7 +13,10 @@
 //   - a command reply whose sequence number is not among the last commands sent is counted as unsolicited.
 // Link messages are handled here; the application's (tool and patch state, force report, contact and cut
 // events) go to a BoardListener. A handler that throws is counted and its message dropped: the run goes on.
-// Transfers stop at the first frame the transport refuses, so no transfer goes out with a frame missing.
+// Flow control: a message goes out whole or not at all. Its frames are encoded first and sent only when the
+// transport has room for all of them (Transport::tx_room); otherwise nothing is sent and it counts as deferred.
+// Bus load: the measured busy fraction, the union of the bus time of every frame seen on the bus (received frames
+// and the transport's echoes of our own, at their bus end time), never above 1.
 #pragma once
 #include <chrono>
 #include <cstdint>
@@ -58,13 +61,14 @@ class BoardLink {
   template <typename Msg>
   bool send(const Msg& m, TransferChannel ch = TransferChannel::kOther) {
     std::uint8_t& tid = ch == TransferChannel::kDownload ? tid_download_ : tid_other_;
-    bool ok = true;
-    const auto r = protocol::send(m, profile_, tid, [&](const protocol::Frame& f) { ok = ok && send_frame(f); });
+    const std::uint8_t tid_before = tid;
+    frames_.clear();
+    const auto r = protocol::send(m, profile_, tid, [&](const protocol::Frame& f) { frames_.push_back(f); });
     if (r.error != protocol::Error::kOk) {
       encode_failed(Msg::kId, r.error);
       return false;
     }
-    return ok;
+    return send_whole(tid, tid_before);
   }
 
   // The handshake, heartbeat and re-handshake timers at time t. Throws SessionError on a handshake timeout.
@@ -82,9 +86,13 @@ class BoardLink {
   [[nodiscard]] protocol::BoardState board_state() const { return board_state_; }
   [[nodiscard]] std::uint16_t board_faults() const { return board_faults_; }
   [[nodiscard]] protocol::Profile profile() const { return profile_; }
+  // The measured bus load since the first frame seen or sent: a busy fraction in [0, 1].
+  [[nodiscard]] double bus_load() const;
 
  private:
   bool send_frame(const protocol::Frame& f);
+  bool send_whole(std::uint8_t& tid, std::uint8_t tid_before);
+  void note_bus(std::int64_t end_ns, double duration_s);
   void encode_failed(unsigned id, protocol::Error e);
   void dispatch(const transport::CanFrame& f, BoardListener& listener);
   template <typename M>
@@ -110,6 +118,8 @@ class BoardLink {
   RunStats& st_;
   protocol::Reassembler<4, protocol::PatchDownload::kMaxSize> rx_;
   std::uint8_t tid_download_ = 0, tid_other_ = 0;
+  std::vector<protocol::Frame> frames_;  // the message being sent, encoded (reserved once)
+  std::int64_t load_start_ns_ = 0, load_covered_ns_ = 0;  // the bus-load union: its start and how far it reaches
   std::string refusal_;  // set while decoding (the codec's visitor is noexcept), thrown by receive()
 
   bool identified_ = false;

@@ -40,6 +40,10 @@ struct RunStats {
   std::uint64_t reidentifications = 0;   // identities from a board already identified (reboots)
   std::uint64_t unsolicited_replies = 0;  // command replies to no command of this host
   std::uint64_t downloads_deferred = 0;   // patch downloads held back by the download rate limit
+  std::uint64_t tx_deferred = 0;          // messages not sent because the transport had no room for all their frames
+  std::uint64_t tx_refused_by_bus = 0;    // own frames the bus reported dropped (must stay 0 with flow control)
+  double bus_busy_s = 0;                  // measured: the union of the bus time of every frame seen on the bus
+  double bus_span_s = 0;                  // the time bus_busy_s was measured over (bus load = busy / span <= 1)
   std::string error;                      // why the run ended early (empty: it ran to its end or was stopped)
   // cutting: cuts started, face transitions applied, patch re-downloads after a topology change
   std::uint64_t cuts_started = 0, cut_transitions = 0, cut_downloads = 0;
