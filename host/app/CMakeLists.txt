@@ -30,17 +30,21 @@ add_executable(hapticsim_app_tests
   tests/test_host_session.cpp
   tests/test_run_summary.cpp
   tests/test_mesh_physics.cpp
+  tests/test_incremental_cut.cpp
   tests/test_board_link.cpp
 )
 target_link_libraries(hapticsim_app_tests PRIVATE hapticsim_app hapticsim_warnings GTest::gtest_main)
 hapticsim_test_build(hapticsim_app_tests OWN_PCH
   GROUP tests/test_options.cpp tests/test_capabilities.cpp tests/test_patch_builder.cpp
   GROUP tests/test_scene_contact.cpp tests/test_host_session.cpp tests/test_run_summary.cpp tests/test_mesh_physics.cpp
-  tests/test_board_link.cpp)
+  tests/test_board_link.cpp
+  GROUP tests/test_incremental_cut.cpp)
 gtest_discover_tests(hapticsim_app_tests DISCOVERY_TIMEOUT 60)
 
 # Benchmarks are never run by ctest (project rule); a tiny harness that prints a table.
 if(HAPTICSIM_BENCHMARKS)
   add_executable(hapticsim-app-bench bench/bench_host_step.cpp)
   target_link_libraries(hapticsim-app-bench PRIVATE hapticsim_app hapticsim_cli hapticsim_warnings)
+  add_executable(hapticsim-cut-transition-bench bench/bench_cut_transition.cpp)
+  target_link_libraries(hapticsim-cut-transition-bench PRIVATE hapticsim_app hapticsim_cli hapticsim_warnings)
 endif()

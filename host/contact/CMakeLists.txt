@@ -12,6 +12,7 @@ endif()
 
 add_library(hapticsim_contact STATIC
   src/surface.cpp
+  src/node_lists.cpp
   src/face_adjacency.cpp
   src/uniform_grid.cpp
   src/contact_search.cpp

@@ -42,8 +42,14 @@ ForceErrorMeter::ForceErrorMeter(mesh::Scene& scene, const Requirements& req, co
   }
 }
 
-void ForceErrorMeter::rebuild(std::size_t o) {
-  if (ref_ && o < ref_->object_count()) ref_->rebuild(o, {});
+void ForceErrorMeter::rebuild(std::size_t o, std::span<const mesh::Index> changed) {
+  if (ref_ && o < ref_->object_count()) ref_->rebuild(o, {}, changed);
+  ref_held_ = {};
+  event_ = "cut";
+}
+
+void ForceErrorMeter::rebuild_full(std::size_t o) {
+  if (ref_ && o < ref_->object_count()) ref_->rebuild_full(o, {});
   ref_held_ = {};
   event_ = "cut";
 }

@@ -199,8 +199,9 @@ struct HostSession::Impl final : BoardListener {
       if (q != o) physics.sync_mesh(q);
     physics.rebuild(o, displaced);
     // A rebuilt body moves the position views of all its objects.
-    for (const std::size_t q : physics.body_objects(o)) search.rebuild(q, scene.objects[q].mesh, physics.positions(q));
-    meter.rebuild(o);
+    for (const std::size_t q : physics.body_objects(o))
+      search.update(q, scene.objects[q].mesh, physics.positions(q), physics.last_change(q));
+    meter.rebuild(o, physics.last_change(o).nodes);
     st.faces_now = total_faces(scene);
     st.nodes_now = total_nodes(scene);
     feed.topology();

@@ -1,6 +1,7 @@
 #include "hapticsim/app/mesh_physics.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "hapticsim/app/session_error.hpp"
@@ -52,6 +53,7 @@ MeshPhysics::MeshPhysics(mesh::Scene& scene, const physics::PropagationConfig& c
   offset_.assign(n, 0);
   count_.assign(n, 0);
   load_.resize(n);
+  change_.resize(n);
   for (const auto& objects : physics::scene_bodies(scene_)) {
     for (const std::size_t o : objects) body_of_[o] = bodies_.size();
     bodies_.emplace_back();
@@ -61,6 +63,16 @@ MeshPhysics::MeshPhysics(mesh::Scene& scene, const physics::PropagationConfig& c
 
 void MeshPhysics::build(std::size_t b, std::vector<std::size_t> objects) {
   bodies_[b] = make_body_physics(scene_, objects, config_);
+  // Room for what cuts append (rebuild()), so that the first cuts do not copy every array.
+  physics::SpringSystem& s = bodies_[b]->sys;
+  const std::size_t rn = s.node_count() + s.node_count() / 8 + 256, rs = s.spring_count() + s.spring_count() / 8 + 256;
+  for (auto* v : {&s.position, &s.prev_position, &s.velocity, &s.home}) v->reserve(rn);
+  for (auto* v : {&s.mass, &s.inv_mass, &s.home_ks, &s.home_kd}) v->reserve(rn);
+  for (auto* v : {&s.ks, &s.kd, &s.rest}) v->reserve(rs);
+  for (auto* v : {&s.adj_begin, &s.adj_end, &s.adj_capacity}) v->reserve(rn);
+  for (auto* v : {&s.spring_i, &s.spring_j}) v->reserve(rs);
+  for (auto* v : {&s.adj_spring, &s.adj_node}) v->reserve(2 * rs);
+  if (visit_.size() < rn) visit_.resize(rn, 0);
   for (std::size_t k = 0; k < objects.size(); ++k) {
     const std::size_t o = objects[k];
     offset_[o] = static_cast<std::uint32_t>(bodies_[b]->offset[k]);
@@ -114,7 +126,7 @@ void MeshPhysics::propagate(std::size_t o, std::span<const std::uint32_t> nodes,
 
 void MeshPhysics::release(std::size_t o) { body(o).prop->release(); }
 
-void MeshPhysics::rebuild(std::size_t o, std::span<const std::uint32_t> displaced) {
+void MeshPhysics::rebuild_full(std::size_t o, std::span<const std::uint32_t> displaced) {
   // The nodes still moving keep moving in the new system (an inner layer relaxing while the outer one is cut):
   // each as (object, node of the object), renumbered by the new offsets after the build.
   const BodyPhysics& old = body(o);
@@ -133,6 +145,118 @@ void MeshPhysics::rebuild(std::size_t o, std::span<const std::uint32_t> displace
   for (const auto& [q, local] : moving)
     if (local < count_[q]) scratch_.push_back(offset_[q] + local);
   if (!scratch_.empty()) body(o).prop->activate(scratch_);
+  for (const std::size_t q : body(o).objects) change_[q] = {};
+}
+
+// Node v of the body's only object: its data from the mesh, its springs matched by far end against the mesh's
+// edges at v (added, retired, constants updated). True when anything but the position and velocity differed.
+bool MeshPhysics::sync_node(BodyPhysics& bp, const mesh::Mesh& m, std::uint32_t v) {
+  physics::SpringSystem& s = bp.sys;
+  bool diff = s.home[v] != m.home[v] || s.mass[v] != m.mass[v] || s.home_ks[v] != m.home_ks[v] || s.home_kd[v] != m.home_kd[v];
+  s.position[v] = m.position[v];
+  s.prev_position[v] = m.position[v];
+  s.velocity[v] = m.velocity.size() == m.node_count() ? m.velocity[v] : mesh::Vec3d{};
+  s.home[v] = m.home[v];
+  s.mass[v] = m.mass[v];
+  s.inv_mass[v] = 1.0 / m.mass[v];
+  s.home_ks[v] = m.home_ks[v];
+  s.home_kd[v] = m.home_kd[v];
+  // The springs at v now, each matched once (a slit may join the same two nodes twice).
+  const auto first = static_cast<std::uint32_t>(seen_springs_.size());
+  mesh::for_each_outgoing(m, v, [&](mesh::Index h) {
+    const mesh::Index e = mesh::edge_of(h);
+    const mesh::Index w = mesh::terminal_node(m, h);
+    for (std::uint32_t k = s.adj_begin[v]; k < s.adj_end[v]; ++k) {
+      const std::uint32_t sp = s.adj_spring[k];
+      if (s.adj_node[k] != w || std::find(seen_springs_.begin() + first, seen_springs_.end(), sp) != seen_springs_.end())
+        continue;
+      if (s.ks[sp] != m.ks[e] || s.kd[sp] != m.kd[e] || s.rest[sp] != m.rest_length[e]) {
+        s.ks[sp] = m.ks[e];
+        s.kd[sp] = m.kd[e];
+        s.rest[sp] = m.rest_length[e];
+        diff = true;
+      }
+      seen_springs_.push_back(sp);
+      return;
+    }
+    seen_springs_.push_back(physics::add_spring(s, v, w, m.ks[e], m.kd[e], m.rest_length[e]));
+    diff = true;
+  });
+  for (std::uint32_t k = s.adj_begin[v]; k < s.adj_end[v];) {
+    const std::uint32_t sp = s.adj_spring[k];
+    if (std::find(seen_springs_.begin() + first, seen_springs_.end(), sp) != seen_springs_.end()) {
+      ++k;
+      continue;
+    }
+    physics::retire_spring(s, sp);  // the list's last entry moves into slot k
+    diff = true;
+  }
+  seen_springs_.resize(first);
+  return diff;
+}
+
+void MeshPhysics::rebuild(std::size_t o, std::span<const std::uint32_t> displaced, std::span<const mesh::Index> seeds) {
+  BodyPhysics& bp = body(o);
+  const mesh::Mesh& m = scene_.objects[o].mesh;
+  const std::size_t old_n = count_[o], new_n = m.node_count();
+  if (bp.objects.size() != 1 || new_n < old_n || new_n == 0) {
+    rebuild_full(o, displaced);
+    return;
+  }
+  physics::SpringSystem& s = bp.sys;
+  // The nodes still moving keep moving: the ids of a one-object body do not change.
+  std::vector<std::uint32_t> moving(bp.prop->active_nodes().begin(), bp.prop->active_nodes().end());
+  physics::add_nodes(s, new_n - old_n);
+  count_[o] = new_n;
+  load_[o].ks.resize(new_n, 0.0);  // a cut's new node has no connector
+  load_[o].kd.resize(new_n, 0.0);
+  if (visit_.size() < new_n) visit_.resize(std::max(new_n, 2 * visit_.size()), 0);
+  if (++epoch_ == 0) {
+    std::fill(visit_.begin(), visit_.end(), 0u);
+    epoch_ = 1;
+  }
+  // The walk: the seeds and their neighbours (old springs and new edges) always, further out only from a node
+  // that differed. queue_ holds (node, depth 0 for a seed).
+  queue_.clear();
+  auto push = [&](std::uint32_t v, std::uint32_t seed) {
+    if (v >= new_n || visit_[v] == epoch_) return;
+    visit_[v] = epoch_;
+    queue_.push_back(v);
+    queue_.push_back(seed);
+  };
+  for (const std::uint32_t v : displaced) push(v, 1);
+  for (const mesh::Index v : seeds) push(v, 1);
+  for (std::size_t v = old_n; v < new_n; ++v) push(static_cast<std::uint32_t>(v), 1);
+  TopologyChange& ch = change_[o];
+  ch.everything = false;
+  ch.nodes.clear();
+  try {
+    for (std::size_t q = 0; q < queue_.size(); q += 2) {
+      const std::uint32_t v = queue_[q];
+      const bool seed = queue_[q + 1] != 0;
+      // Old neighbours first (the springs sync_node may retire), then the mesh's.
+      for (std::uint32_t k = s.adj_begin[v]; k < s.adj_end[v]; ++k) {
+        const std::uint32_t w = s.adj_node[k];
+        if (visit_[w] != epoch_) scratch_.push_back(w);
+      }
+      const bool diff = sync_node(bp, m, v);
+      if (diff || seed) ch.nodes.push_back(v);
+      if (diff || seed) {
+        for (const std::uint32_t w : scratch_) push(w, 0);
+        mesh::for_each_outgoing(m, v, [&](mesh::Index h) { push(mesh::terminal_node(m, h), 0); });
+      }
+      scratch_.clear();
+      if (!(m.mass[v] > 0) || !std::isfinite(m.mass[v])) {
+        throw physics::PhysicsError("node " + std::to_string(v) + " mass = " + std::to_string(m.mass[v]) +
+                                    ": expected a finite mass > 0");
+      }
+    }
+    to_body(o, displaced);
+    scratch_.insert(scratch_.end(), moving.begin(), moving.end());
+    bp.prop->restart(scratch_);
+  } catch (const std::exception& e) {
+    throw SessionError(scene_.file + ": object[" + std::to_string(o) + "] '" + scene_.objects[o].name + "': " + e.what());
+  }
 }
 
 void MeshPhysics::sync_mesh(std::size_t o) {

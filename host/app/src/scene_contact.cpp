@@ -33,6 +33,81 @@ void SceneContact::rebuild(std::size_t o, const mesh::Mesh& m, std::span<const m
   const double cell = std::max(0.5 * (po.longest_edge + 3.0 * max_drift_), 1e-6);
   po.search.build(contact::SurfaceView{po.pos, po.tris}, m, cell, "object " + std::to_string(o));
   po.regions.build(m);
+  // Room for what cuts append (update()), so that the first cuts do not copy every array.
+  po.tris.reserve(po.tris.size() + po.tris.size() / 8 + 256);
+  const std::size_t rn = m.node_count() + m.node_count() / 8 + 256, rf = po.tris.capacity();
+  if (node_mark_.size() < rn) node_mark_.resize(rn, 0);
+  if (face_mark_.size() < rf) face_mark_.resize(rf, 0);
+}
+
+void SceneContact::update(std::size_t o, const mesh::Mesh& m, std::span<const mesh::Vec3d> positions,
+                          const TopologyChange& change) {
+  if (change.everything || o >= obj_.size() || obj_[o].tris.empty() || m.face_count() == 0) {
+    rebuild(o, m, positions);
+    return;
+  }
+  PerObject& po = obj_[o];
+  po.pos = positions;
+  const std::size_t n = m.node_count(), old_f = po.tris.size(), new_f = m.face_count();
+  if (node_mark_.size() < n) node_mark_.resize(std::max(n, 2 * node_mark_.size()), 0);
+  if (face_mark_.size() < std::max(old_f, new_f)) face_mark_.resize(std::max(std::max(old_f, new_f), 2 * face_mark_.size()), 0);
+  if (++epoch_ == 0) {
+    std::fill(node_mark_.begin(), node_mark_.end(), 0u);
+    std::fill(face_mark_.begin(), face_mark_.end(), 0u);
+    epoch_ = 1;
+  }
+  nodes_.clear();
+  faces_.clear();
+  auto add_node = [&](std::size_t v) {
+    if (v >= n || node_mark_[v] == epoch_) return;
+    node_mark_[v] = epoch_;
+    nodes_.push_back(static_cast<std::int32_t>(v));
+  };
+  auto add_face = [&](std::size_t f) {
+    if (f >= new_f || face_mark_[f] == epoch_) return;
+    face_mark_[f] = epoch_;
+    faces_.push_back(static_cast<std::int32_t>(f));
+  };
+  const contact::FaceAdjacency& old = po.search.adjacency();  // as before the edit, with po.tris
+  std::vector<mesh::Index> around;
+  // The faces around a node before the edit (old ids, old corners) and after it.
+  auto each_face = [&](std::size_t v, auto&& fn) {
+    if (v < old.node_count()) {
+      for (const std::int32_t f : old.node_faces(static_cast<std::int32_t>(v))) fn(static_cast<std::size_t>(f), true);
+    }
+    around.clear();
+    mesh::node_faces(m, static_cast<mesh::Index>(v), around);
+    for (const mesh::Index f : around) fn(f, false);
+  };
+  auto corners = [&](std::size_t f, bool before) {
+    if (before) {
+      for (const std::int32_t c : po.tris[f]) add_node(static_cast<std::size_t>(c));
+    } else {
+      for (const mesh::Index c : m.face_nodes[f]) add_node(c);
+    }
+  };
+  for (const mesh::Index v : change.nodes) add_node(v);
+  const std::size_t changed = nodes_.size();
+  for (std::size_t f = new_f; f < old_f; ++f) corners(f, true);  // dropped by the compaction: moved or gone
+  for (std::size_t f = old_f; f < new_f; ++f) corners(f, false);
+  // The changed nodes' faces, before and after, and their corners: a face whose id was reused for a new
+  // triangle leaves the lists of its old corners.
+  for (std::size_t k = 0; k < changed; ++k) each_face(static_cast<std::size_t>(nodes_[k]), corners);
+  for (std::size_t k = 0; k < nodes_.size(); ++k) {
+    each_face(static_cast<std::size_t>(nodes_[k]), [&](std::size_t f, bool) { add_face(f); });
+  }
+  for (std::size_t f = old_f; f < new_f; ++f) add_face(f);
+  po.tris.resize(new_f);
+  for (const std::int32_t f : faces_) {
+    const auto& fn = m.face_nodes[static_cast<std::size_t>(f)];
+    po.tris[static_cast<std::size_t>(f)] = {static_cast<std::int32_t>(fn[0]), static_cast<std::int32_t>(fn[1]),
+                                            static_cast<std::int32_t>(fn[2])};
+    for (std::size_t k = 0; k < 3; ++k) {
+      po.longest_edge = std::max(po.longest_edge, core::norm(positions[fn[k]] - positions[fn[(k + 1) % 3]]));
+    }
+  }
+  po.search.update(contact::SurfaceView{po.pos, po.tris}, m, nodes_, faces_);
+  po.regions.update(m, nodes_);
 }
 
 void SceneContact::region(std::size_t o, mesh::Index face, contact::PatchRegion& out) {

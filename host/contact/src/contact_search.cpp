@@ -75,9 +75,24 @@ void ContactSearch::build_grid(const SurfaceView& s, double cell_size) {
     for (int k = 0; k < 3; ++k)
       longest_edge_ = std::max(longest_edge_, core::norm(s.positions[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])] -
                                                          s.positions[static_cast<std::size_t>(t[static_cast<std::size_t>((k + 1) % 3)])]));
+  face_stamp_.reserve(s.triangles.size() + s.triangles.size() / 8 + 256);  // room for a cut's new faces
   face_stamp_.assign(s.triangles.size(), 0);
   stamp_ = 0;
   grid_.build(s.positions, cell_size > 0 ? cell_size : (longest_edge_ > 0 ? longest_edge_ : 1.0));
+}
+
+void ContactSearch::update(const SurfaceView& s, const mesh::Mesh& topology, std::span<const std::int32_t> nodes,
+                           std::span<const std::int32_t> faces) {
+  adj_.update(topology, nodes, faces);
+  for (const std::int32_t f : faces) {
+    if (static_cast<std::size_t>(f) >= s.triangles.size()) continue;
+    const Triangle& t = s.triangles[static_cast<std::size_t>(f)];
+    for (int k = 0; k < 3; ++k)
+      longest_edge_ = std::max(longest_edge_, core::norm(s.positions[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])] -
+                                                         s.positions[static_cast<std::size_t>(t[static_cast<std::size_t>((k + 1) % 3)])]));
+  }
+  face_stamp_.resize(s.triangles.size(), 0);
+  grid_.add_loose(s.positions, nodes);
 }
 
 void ContactSearch::refit(const SurfaceView& s) { grid_.build(s.positions, grid_.cell_size()); }

@@ -6,14 +6,15 @@
 namespace hapticsim::contact {
 
 FaceAdjacency::FaceAdjacency(std::size_t node_count, std::span<const Triangle> tris) {
-  node_face_begin_.assign(node_count + 1, 0);
+  std::vector<std::int32_t> begin(node_count + 1, 0);
   for (const Triangle& t : tris)
-    for (const std::int32_t n : t) ++node_face_begin_[static_cast<std::size_t>(n) + 1];
-  for (std::size_t i = 0; i < node_count; ++i) node_face_begin_[i + 1] += node_face_begin_[i];
-  node_faces_.resize(tris.size() * 3);
-  std::vector<std::int32_t> fill(node_face_begin_.begin(), node_face_begin_.end() - 1);
+    for (const std::int32_t n : t) ++begin[static_cast<std::size_t>(n) + 1];
+  for (std::size_t i = 0; i < node_count; ++i) begin[i + 1] += begin[i];
+  std::vector<std::int32_t> items(tris.size() * 3);
+  std::vector<std::int32_t> fill(begin.begin(), begin.end() - 1);
   for (std::size_t f = 0; f < tris.size(); ++f)
-    for (const std::int32_t n : tris[f]) node_faces_[static_cast<std::size_t>(fill[static_cast<std::size_t>(n)]++)] = static_cast<std::int32_t>(f);
+    for (const std::int32_t n : tris[f]) items[static_cast<std::size_t>(fill[static_cast<std::size_t>(n)]++)] = static_cast<std::int32_t>(f);
+  node_faces_.assign_csr(begin, items);
 
   // Edge neighbours: sort (min, max, face, corner) and pair equal keys.
   struct Key {

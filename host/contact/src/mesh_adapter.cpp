@@ -60,20 +60,44 @@ void copy_positions(const SpringMesh& from, mesh::Mesh& to) { to.position = from
 // each face's springs ([0109]), read with host/mesh's navigation instead of re-deriving them.
 FaceAdjacency::FaceAdjacency(const mesh::Mesh& m) {
   const std::size_t n = m.node_count();
-  node_face_begin_.assign(n + 1, 0);
-  node_faces_.clear();
-  node_faces_.reserve(m.face_count() * 3);
+  std::vector<std::int32_t> begin(n + 1, 0), items;
+  items.reserve(m.face_count() * 3);
   std::vector<mesh::Index> around;
   for (std::size_t i = 0; i < n; ++i) {
     around.clear();
     mesh::node_faces(m, static_cast<mesh::Index>(i), around);
-    for (const mesh::Index f : around) node_faces_.push_back(static_cast<std::int32_t>(f));
-    node_face_begin_[i + 1] = static_cast<std::int32_t>(node_faces_.size());
+    for (const mesh::Index f : around) items.push_back(static_cast<std::int32_t>(f));
+    begin[i + 1] = static_cast<std::int32_t>(items.size());
   }
+  node_faces_.assign_csr(begin, items);
+  edge_nbr_.reserve(3 * (m.face_count() + m.face_count() / 8 + 256));  // room for a cut's new faces
   edge_nbr_.assign(m.face_count() * 3, -1);
   for (std::size_t f = 0; f < m.face_count(); ++f) {
     const auto nb = mesh::edge_neighbour_faces(m, static_cast<mesh::Index>(f));
     for (std::size_t k = 0; k < 3; ++k) edge_nbr_[f * 3 + k] = nb[k] == mesh::kNone ? -1 : static_cast<std::int32_t>(nb[k]);
+  }
+}
+
+void FaceAdjacency::update(const mesh::Mesh& m, std::span<const std::int32_t> nodes, std::span<const std::int32_t> faces) {
+  node_faces_.resize(m.node_count());
+  edge_nbr_.resize(m.face_count() * 3, -1);
+  std::vector<mesh::Index> around;
+  std::vector<std::int32_t> list;
+  for (const std::int32_t v : nodes) {
+    around.clear();
+    mesh::node_faces(m, static_cast<mesh::Index>(v), around);
+    list.assign(around.begin(), around.end());
+    node_faces_.set(static_cast<std::size_t>(v), list);
+  }
+  auto read = [&](std::size_t f) {
+    const auto nb = mesh::edge_neighbour_faces(m, static_cast<mesh::Index>(f));
+    for (std::size_t k = 0; k < 3; ++k) edge_nbr_[f * 3 + k] = nb[k] == mesh::kNone ? -1 : static_cast<std::int32_t>(nb[k]);
+    return nb;
+  };
+  for (const std::int32_t f : faces) {
+    if (static_cast<std::size_t>(f) >= m.face_count()) continue;
+    for (const mesh::Index g : read(static_cast<std::size_t>(f)))
+      if (g != mesh::kNone) (void)read(g);
   }
 }
 

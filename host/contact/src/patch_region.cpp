@@ -8,39 +8,65 @@ namespace hapticsim::contact {
 
 void PatchRegionFinder::build(std::size_t node_count, std::span<const std::array<std::int32_t, 2>> edges) {
   edges_.assign(edges.begin(), edges.end());
-  edge_begin_.assign(node_count + 1, 0);
+  std::vector<std::int32_t> begin(node_count + 1, 0);
   for (const auto& e : edges_) {
-    ++edge_begin_[static_cast<std::size_t>(e[0]) + 1];
-    ++edge_begin_[static_cast<std::size_t>(e[1]) + 1];
+    ++begin[static_cast<std::size_t>(e[0]) + 1];
+    ++begin[static_cast<std::size_t>(e[1]) + 1];
   }
-  for (std::size_t i = 0; i < node_count; ++i) edge_begin_[i + 1] += edge_begin_[i];
-  edge_list_.resize(edges_.size() * 2);
-  std::vector<std::int32_t> fill(edge_begin_.begin(), edge_begin_.end() - 1);
+  for (std::size_t i = 0; i < node_count; ++i) begin[i + 1] += begin[i];
+  std::vector<std::int32_t> list(edges_.size() * 2);
+  std::vector<std::int32_t> fill(begin.begin(), begin.end() - 1);
   for (std::size_t e = 0; e < edges_.size(); ++e) {
-    edge_list_[static_cast<std::size_t>(fill[static_cast<std::size_t>(edges_[e][0])]++)] = static_cast<std::int32_t>(e);
-    edge_list_[static_cast<std::size_t>(fill[static_cast<std::size_t>(edges_[e][1])]++)] = static_cast<std::int32_t>(e);
+    list[static_cast<std::size_t>(fill[static_cast<std::size_t>(edges_[e][0])]++)] = static_cast<std::int32_t>(e);
+    list[static_cast<std::size_t>(fill[static_cast<std::size_t>(edges_[e][1])]++)] = static_cast<std::int32_t>(e);
   }
+  lists_.assign_csr(begin, list);
   slot_.assign(node_count, 0);
 }
 
 void PatchRegionFinder::build(const mesh::Mesh& m) {
   const std::size_t n = m.node_count();
+  edges_.reserve(m.edge_count() + m.edge_count() / 8 + 256);  // room for a cut's new edges and nodes
+  slot_.reserve(n + n / 8 + 256);
   edges_.resize(m.edge_count());
   for (std::size_t e = 0; e < edges_.size(); ++e) {
     edges_[e] = {static_cast<std::int32_t>(m.hs_origin[2 * e]), static_cast<std::int32_t>(m.hs_origin[2 * e + 1])};
   }
   // Node -> edge lists from the half-spring rotation around each node.
-  edge_begin_.assign(n + 1, 0);
-  edge_list_.clear();
-  edge_list_.reserve(edges_.size() * 2);
+  std::vector<std::int32_t> begin(n + 1, 0), list;
+  list.reserve(edges_.size() * 2);
   std::vector<mesh::Index> around;
   for (std::size_t i = 0; i < n; ++i) {
     around.clear();
     mesh::node_edges(m, static_cast<mesh::Index>(i), around);
-    for (const mesh::Index e : around) edge_list_.push_back(static_cast<std::int32_t>(e));
-    edge_begin_[i + 1] = static_cast<std::int32_t>(edge_list_.size());
+    for (const mesh::Index e : around) list.push_back(static_cast<std::int32_t>(e));
+    begin[i + 1] = static_cast<std::int32_t>(list.size());
   }
+  lists_.assign_csr(begin, list);
   slot_.assign(n, 0);
+}
+
+void PatchRegionFinder::update(const mesh::Mesh& m, std::span<const std::int32_t> nodes) {
+  const std::size_t n = m.node_count(), ne = m.edge_count();
+  std::vector<std::int32_t> todo(nodes.begin(), nodes.end());
+  for (std::size_t e = ne; e < edges_.size(); ++e) {
+    for (const std::int32_t v : edges_[e])
+      if (static_cast<std::size_t>(v) < n) todo.push_back(v);
+  }
+  edges_.resize(ne);
+  lists_.resize(n);
+  slot_.resize(n, 0);
+  std::vector<mesh::Index> around;
+  std::vector<std::int32_t> list;
+  for (const std::int32_t v : todo) {
+    around.clear();
+    mesh::node_edges(m, static_cast<mesh::Index>(v), around);
+    list.assign(around.begin(), around.end());
+    lists_.set(static_cast<std::size_t>(v), list);
+    for (const mesh::Index e : around) {
+      edges_[e] = {static_cast<std::int32_t>(m.hs_origin[2 * e]), static_cast<std::int32_t>(m.hs_origin[2 * e + 1])};
+    }
+  }
 }
 
 void PatchRegionFinder::select(std::int32_t face, std::span<const Triangle> triangles, const FaceAdjacency& adj,

@@ -1,5 +1,6 @@
 #include "hapticsim/contact/uniform_grid.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -39,8 +40,23 @@ void UniformGrid::build(std::span<const Vec3> positions, double cell_size) {
   }
   for (std::size_t b = 0; b < buckets; ++b) bucket_begin_[b + 1] += bucket_begin_[b];
   nodes_.resize(positions.size());
+  loose_.clear();
+  is_loose_.reserve(positions.size() + positions.size() / 8 + 256);
+  is_loose_.assign(positions.size(), 0);
   std::vector<std::uint32_t> fill(bucket_begin_.begin(), bucket_begin_.end() - 1);
   for (std::size_t n = 0; n < positions.size(); ++n) nodes_[fill[of[n]]++] = static_cast<std::int32_t>(n);
+}
+
+void UniformGrid::add_loose(std::span<const Vec3> positions, std::span<const std::int32_t> nodes) {
+  pos_ = positions;
+  for (const std::int32_t n : nodes) {
+    const auto u = static_cast<std::size_t>(n);
+    if (u >= positions.size()) continue;
+    if (u >= is_loose_.size()) is_loose_.resize(std::max(u + 1, 2 * is_loose_.size()), 0);
+    if (is_loose_[u] != 0) continue;
+    is_loose_[u] = 1;
+    loose_.push_back(n);
+  }
 }
 
 void UniformGrid::query(const Aabb& box, std::vector<std::int32_t>& out) const {
@@ -68,9 +84,12 @@ void UniformGrid::query(const Aabb& box, std::vector<std::int32_t>& out) const {
         stamp_[b] = query_;
         for (std::uint32_t m = bucket_begin_[b]; m < bucket_begin_[b + 1]; ++m) {
           const std::int32_t n = nodes_[m];
+          if (is_loose_[static_cast<std::size_t>(n)] != 0) continue;  // tested below
           if (box.contains(pos_[static_cast<std::size_t>(n)])) out.push_back(n);
         }
       }
+  for (const std::int32_t n : loose_)
+    if (box.contains(pos_[static_cast<std::size_t>(n)])) out.push_back(n);
 }
 
 }  // namespace hapticsim::contact

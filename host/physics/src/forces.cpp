@@ -31,7 +31,7 @@ Vec3d elastic_node_force(const SpringSystem& s, std::uint32_t n) {
   // With k_d = 0 neither dt nor the damping model matter; pass a unit dt.
   Vec3d f = detail::spring_force_on(xi, s.home[n], {}, {}, {s.home_ks[n], 0.0, 0.0}, 1.0, DampingModel::kVelocity, s.law,
                                     s.power);
-  for (std::uint32_t k = s.adj_offset[n]; k < s.adj_offset[n + 1]; ++k) {
+  for (std::uint32_t k = s.adj_begin[n]; k < s.adj_end[n]; ++k) {
     const std::uint32_t sp = s.adj_spring[k];
     f += detail::spring_force_on(xi, s.position[s.adj_node[k]], {}, {}, {s.ks[sp], 0.0, s.rest[sp]}, 1.0,
                                  DampingModel::kVelocity, s.law, s.power);
@@ -63,7 +63,7 @@ double region_energy(const SpringSystem& s, std::span<const std::uint32_t> nodes
   for (const std::uint32_t n : nodes) {
     e += 0.5 * s.mass[n] * core::norm_squared(s.velocity[n]);
     e += spring_potential(s.home_ks[n], core::norm(s.position[n] - s.home[n]), s.law, s.power);
-    for (std::uint32_t k = s.adj_offset[n]; k < s.adj_offset[n + 1]; ++k) {
+    for (std::uint32_t k = s.adj_begin[n]; k < s.adj_end[n]; ++k) {
       const std::uint32_t j = s.adj_node[k];
       // A spring between two region nodes is counted from its lower-numbered end only.
       if (mark[j] != 0 && j < n) continue;

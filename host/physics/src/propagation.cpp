@@ -71,6 +71,13 @@ Propagator::Propagator(SpringSystem& sys, PropagationConfig config)
     bound_dt_ = step_bound_at(integrator_, bound_omega_, bound_c_);
   }
 
+  // Room for the nodes a cut appends (restart()), so that the first cuts do not copy every array.
+  const std::size_t room = n + n / 8 + 256;
+  level_.reserve(room);
+  held_flag_.reserve(room);
+  in_next_.reserve(room);
+  touched_flag_.reserve(room);
+  mark_.reserve(room);
   level_.assign(n, kNoLevelCap);
   held_flag_.assign(n, 0);
   in_next_.assign(n, 0);
@@ -106,7 +113,7 @@ void Propagator::touch(std::uint32_t n) {
   // energy, its springs to untouched nodes) was constant until now, so it moves into the reference.
   double e = 0.5 * sys_.mass[n] * core::norm_squared(sys_.velocity[n]) +
              spring_potential(sys_.home_ks[n], core::norm(sys_.position[n] - sys_.home[n]), sys_.law, sys_.power);
-  for (std::uint32_t k = sys_.adj_offset[n]; k < sys_.adj_offset[n + 1]; ++k) {
+  for (std::uint32_t k = sys_.adj_begin[n]; k < sys_.adj_end[n]; ++k) {
     const std::uint32_t j = sys_.adj_node[k];
     if (touched_flag_[j] != 0) continue;
     const std::uint32_t sp = sys_.adj_spring[k];
@@ -226,7 +233,7 @@ void Propagator::displace(std::span<const std::uint32_t> nodes, std::span<const 
     for (const std::uint32_t a : active_) add_next(a, kNoLevelCap);
     for (const std::uint32_t h : old_held) add_next(h, kNoLevelCap);
     for (const std::uint32_t x : held_) {
-      for (std::uint32_t k = sys_.adj_offset[x]; k < sys_.adj_offset[x + 1]; ++k) add_next(sys_.adj_node[k], 1);
+      for (std::uint32_t k = sys_.adj_begin[x]; k < sys_.adj_end[x]; ++k) add_next(sys_.adj_node[k], 1);
     }
     for (const std::uint32_t i : next_) in_next_[i] = 0;
   }
@@ -286,6 +293,40 @@ void Propagator::activate(std::span<const std::uint32_t> nodes) {
   restart_energy_reference();
   stats_.complete = active_.empty();
   stats_.active_nodes = active_.size();
+}
+
+void Propagator::restart(std::span<const std::uint32_t> nodes) {
+  const std::size_t n = sys_.node_count();
+  if (!config_.node_group.empty() && config_.node_group.size() != n) {
+    bad_config("node_group has " + std::to_string(config_.node_group.size()) + " entries after a topology change: expected " +
+               std::to_string(n));
+  }
+  // A node beyond a level cap gets a level without being touched: those are neighbours of touched nodes.
+  for (const std::uint32_t t : touched_) {
+    level_[t] = kNoLevelCap;
+    touched_flag_[t] = 0;
+    for (std::uint32_t k = sys_.adj_begin[t]; k < sys_.adj_end[t]; ++k) {
+      if (sys_.adj_node[k] < level_.size()) level_[sys_.adj_node[k]] = kNoLevelCap;
+    }
+  }
+  for (const std::uint32_t a : active_) level_[a] = kNoLevelCap;
+  for (const std::uint32_t h : held_) {
+    held_flag_[h] = 0;
+    level_[h] = kNoLevelCap;
+  }
+  touched_.clear();
+  active_.clear();
+  held_.clear();
+  level_.resize(n, kNoLevelCap);
+  held_flag_.resize(n, 0);
+  in_next_.resize(n, 0);
+  touched_flag_.resize(n, 0);
+  mark_.resize(n, 0);
+  if (config_.mode == PropagationMode::kFullMesh) full_force_.resize(n, Vec3d{});
+  integrator_ = config_.integrator;
+  damping_ = default_damping(integrator_);
+  stats_ = {};
+  activate(nodes);
 }
 
 bool Propagator::step() {
@@ -416,7 +457,7 @@ bool Propagator::iterate_active(double h) {
     add_next(n, level_[n]);
     max_level = std::max(max_level, level_[n]);
     const std::uint32_t lv = level_[n] == kNoLevelCap ? kNoLevelCap : level_[n] + 1;
-    for (std::uint32_t k = sys_.adj_offset[n]; k < sys_.adj_offset[n + 1]; ++k) add_next(sys_.adj_node[k], lv);
+    for (std::uint32_t k = sys_.adj_begin[n]; k < sys_.adj_end[n]; ++k) add_next(sys_.adj_node[k], lv);
   }
   if (integrator_ == Integrator::kVelocityVerlet) {
     // Closing kick at the new positions, after every move of this iteration. It is due for every node
@@ -440,7 +481,7 @@ bool Propagator::iterate_active(double h) {
       const std::uint32_t n = next_[k];
       if (sys_.velocity[n] == Vec3d{}) continue;
       const std::uint32_t lv = level_[n] == kNoLevelCap ? kNoLevelCap : level_[n] + 1;
-      for (std::uint32_t j = sys_.adj_offset[n]; j < sys_.adj_offset[n + 1]; ++j) add_next(sys_.adj_node[j], lv);
+      for (std::uint32_t j = sys_.adj_begin[n]; j < sys_.adj_end[n]; ++j) add_next(sys_.adj_node[j], lv);
     }
   }
   for (const std::uint32_t i : next_) in_next_[i] = 0;

@@ -51,7 +51,7 @@ void assemble(const SpringSystem& s, std::span<const std::uint32_t> free_nodes, 
     const Block hb = spring_block(s.position[n], s.home[n], s.home_params(n), s.law, s.power, clamp_geometric);
     Eigen::Matrix3d diag = a_m * s.mass[n] * Eigen::Matrix3d::Identity() + a_k * hb.k + a_c * hb.c;
     Eigen::Vector3d kvn = hb.k * vec(s.velocity[n]);
-    for (std::uint32_t k = s.adj_offset[n]; k < s.adj_offset[n + 1]; ++k) {
+    for (std::uint32_t k = s.adj_begin[n]; k < s.adj_end[n]; ++k) {
       const std::uint32_t j = s.adj_node[k];
       const Block b = spring_block(s.position[n], s.position[j], s.spring_params(s.adj_spring[k]), s.law, s.power,
                                    clamp_geometric);

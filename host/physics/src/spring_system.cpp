@@ -138,23 +138,124 @@ void build_adjacency(SpringSystem& sys) {
   // Counting sort by node: O(N + E).
   const std::size_t n = sys.node_count();
   const std::size_t m = sys.spring_count();
-  sys.adj_offset.assign(n + 1, 0);
+  std::vector<std::uint32_t> offset(n + 1, 0);
   for (std::size_t s = 0; s < m; ++s) {
-    ++sys.adj_offset[sys.spring_i[s] + 1];
-    ++sys.adj_offset[sys.spring_j[s] + 1];
+    if (sys.spring_i[s] == sys.spring_j[s]) continue;  // retired
+    ++offset[sys.spring_i[s] + 1];
+    ++offset[sys.spring_j[s] + 1];
   }
-  for (std::size_t i = 0; i < n; ++i) sys.adj_offset[i + 1] += sys.adj_offset[i];
-  sys.adj_spring.resize(2 * m);
-  sys.adj_node.resize(2 * m);
-  std::vector<std::uint32_t> fill(sys.adj_offset.begin(), sys.adj_offset.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) offset[i + 1] += offset[i];
+  sys.adj_spring.resize(offset[n]);
+  sys.adj_node.resize(offset[n]);
+  sys.adj_begin.assign(offset.begin(), offset.end() - 1);
+  sys.adj_end.assign(offset.begin(), offset.end() - 1);
   for (std::size_t s = 0; s < m; ++s) {
     const std::uint32_t a = sys.spring_i[s];
     const std::uint32_t b = sys.spring_j[s];
-    sys.adj_spring[fill[a]] = static_cast<std::uint32_t>(s);
-    sys.adj_node[fill[a]++] = b;
-    sys.adj_spring[fill[b]] = static_cast<std::uint32_t>(s);
-    sys.adj_node[fill[b]++] = a;
+    if (a == b) continue;
+    sys.adj_spring[sys.adj_end[a]] = static_cast<std::uint32_t>(s);
+    sys.adj_node[sys.adj_end[a]++] = b;
+    sys.adj_spring[sys.adj_end[b]] = static_cast<std::uint32_t>(s);
+    sys.adj_node[sys.adj_end[b]++] = a;
   }
+  sys.adj_capacity.resize(n);
+  for (std::size_t i = 0; i < n; ++i) sys.adj_capacity[i] = sys.adj_end[i] - sys.adj_begin[i];
+  sys.adj_unused = 0;
+}
+
+namespace {
+
+void list_push(SpringSystem& sys, std::uint32_t n, std::uint32_t spring, std::uint32_t other) {
+  if (sys.adj_end[n] - sys.adj_begin[n] == sys.adj_capacity[n]) {
+    // Full: the list moves to the end of the arrays with room to grow; its old slot is left unused.
+    const std::uint32_t deg = sys.adj_end[n] - sys.adj_begin[n];
+    const auto at = static_cast<std::uint32_t>(sys.adj_spring.size());
+    const std::uint32_t cap = 2 * deg + 2;
+    sys.adj_spring.resize(at + cap);
+    sys.adj_node.resize(at + cap);
+    std::copy(sys.adj_spring.begin() + sys.adj_begin[n], sys.adj_spring.begin() + sys.adj_end[n], sys.adj_spring.begin() + at);
+    std::copy(sys.adj_node.begin() + sys.adj_begin[n], sys.adj_node.begin() + sys.adj_end[n], sys.adj_node.begin() + at);
+    sys.adj_unused += sys.adj_capacity[n] + cap - deg;
+    sys.adj_begin[n] = at;
+    sys.adj_end[n] = at + deg;
+    sys.adj_capacity[n] = cap;
+  }
+  --sys.adj_unused;
+  sys.adj_spring[sys.adj_end[n]] = spring;
+  sys.adj_node[sys.adj_end[n]++] = other;
+}
+
+void list_erase(SpringSystem& sys, std::uint32_t n, std::uint32_t spring) {
+  for (std::uint32_t k = sys.adj_begin[n]; k < sys.adj_end[n]; ++k) {
+    if (sys.adj_spring[k] != spring) continue;
+    const std::uint32_t last = --sys.adj_end[n];
+    sys.adj_spring[k] = sys.adj_spring[last];
+    sys.adj_node[k] = sys.adj_node[last];
+    ++sys.adj_unused;
+    return;
+  }
+}
+
+}  // namespace
+
+void add_nodes(SpringSystem& sys, std::size_t count) {
+  const std::size_t n = sys.node_count() + count;
+  if (n >= std::size_t{0xFFFFFFFFu}) fail("spring system", "too many nodes: " + std::to_string(n));
+  sys.position.resize(n);
+  sys.prev_position.resize(n);
+  sys.velocity.resize(n);
+  sys.home.resize(n);
+  sys.mass.resize(n, 1.0);
+  sys.inv_mass.resize(n, 1.0);
+  sys.home_ks.resize(n, 0.0);
+  sys.home_kd.resize(n, 0.0);
+  const auto end = static_cast<std::uint32_t>(sys.adj_spring.size());
+  sys.adj_begin.resize(n, end);
+  sys.adj_end.resize(n, end);
+  sys.adj_capacity.resize(n, 0);
+}
+
+std::uint32_t add_spring(SpringSystem& sys, std::uint32_t i, std::uint32_t j, double ks, double kd, double rest) {
+  const std::size_t n = sys.node_count();
+  if (i >= n || j >= n || i == j) {
+    std::ostringstream os;
+    os << "(" << i << ", " << j << "): expected two distinct node indices < " << n;
+    fail("add_spring", os.str());
+  }
+  std::uint32_t s;
+  if (!sys.retired.empty()) {
+    s = sys.retired.back();
+    sys.retired.pop_back();
+  } else {
+    s = static_cast<std::uint32_t>(sys.spring_count());
+    sys.spring_i.push_back(0);
+    sys.spring_j.push_back(0);
+    sys.ks.push_back(0);
+    sys.kd.push_back(0);
+    sys.rest.push_back(0);
+  }
+  // Mostly unused slots: compact first (O(N + E), amortised over the edits that left them), while s is in no
+  // list and looks retired (both ends the same), so the rebuilt lists leave it out.
+  if (sys.adj_unused > sys.adj_spring.size() / 2 + 64) build_adjacency(sys);
+  sys.spring_i[s] = i;
+  sys.spring_j[s] = j;
+  list_push(sys, i, s, j);
+  list_push(sys, j, s, i);
+  sys.ks[s] = ks;
+  sys.kd[s] = kd;
+  sys.rest[s] = rest;
+  return s;
+}
+
+void retire_spring(SpringSystem& sys, std::uint32_t s) {
+  if (sys.is_retired(s)) return;
+  list_erase(sys, sys.spring_i[s], s);
+  list_erase(sys, sys.spring_j[s], s);
+  sys.spring_j[s] = sys.spring_i[s];
+  sys.ks[s] = 0.0;
+  sys.kd[s] = 0.0;
+  sys.rest[s] = 0.0;
+  sys.retired.push_back(s);
 }
 
 void reset_to_home(SpringSystem& sys) {

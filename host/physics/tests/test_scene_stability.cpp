@@ -95,7 +95,7 @@ TEST(SceneStability, LightNodeSceneIsCaughtBySceneInfo) {
   double per_node = 1e300;
   for (std::uint32_t i = 0; i < sys.node_count(); ++i) {
     double k = sys.home_ks[i];
-    for (std::uint32_t a = sys.adj_offset[i]; a < sys.adj_offset[i + 1]; ++a) k += sys.ks[sys.adj_spring[a]];
+    for (std::uint32_t a = sys.adj_begin[i]; a < sys.adj_end[i]; ++a) k += sys.ks[sys.adj_spring[a]];
     per_node = std::min(per_node, 2.0 * std::sqrt(sys.mass[i] / k));
   }
   EXPECT_GT(per_node, 1.5 * sc.solver.dt);

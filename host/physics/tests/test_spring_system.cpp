@@ -42,7 +42,7 @@ TEST(SpringSystem, GridHasOneSpringPerDistinctEdgeAndSymmetricAdjacency) {
   }
   std::size_t total = 0;
   for (std::uint32_t n = 0; n < s.node_count(); ++n) {
-    for (std::uint32_t k = s.adj_offset[n]; k < s.adj_offset[n + 1]; ++k) {
+    for (std::uint32_t k = s.adj_begin[n]; k < s.adj_end[n]; ++k) {
       const std::uint32_t sp = s.adj_spring[k];
       const std::uint32_t other = s.adj_node[k];
       EXPECT_TRUE((s.spring_i[sp] == n && s.spring_j[sp] == other) || (s.spring_j[sp] == n && s.spring_i[sp] == other));

@@ -29,7 +29,7 @@ inline std::vector<std::uint32_t> bfs_levels(const SpringSystem& s, const std::v
   while (!q.empty()) {
     const std::uint32_t n = q.front();
     q.pop_front();
-    for (std::uint32_t k = s.adj_offset[n]; k < s.adj_offset[n + 1]; ++k) {
+    for (std::uint32_t k = s.adj_begin[n]; k < s.adj_end[n]; ++k) {
       const std::uint32_t j = s.adj_node[k];
       if (lv[j] == std::numeric_limits<std::uint32_t>::max()) {
         lv[j] = lv[n] + 1;

@@ -44,7 +44,11 @@ class ForceErrorMeter {
   ForceErrorMeter(mesh::Scene& scene, const Requirements& req, const physics::PropagationConfig& physics,
                   const std::string& force_log, RunStats& st);
 
-  void rebuild(std::size_t o);  // object o's topology changed
+  // Object o's topology changed: the reference follows the mesh through MeshPhysics::rebuild, walking out
+  // from `changed` (the host physics' last_change of o); its own state stays outside the changed nodes.
+  void rebuild(std::size_t o, std::span<const mesh::Index> changed);
+  // The same from the whole mesh (MeshPhysics::rebuild_full: the reference takes the mesh's state everywhere).
+  void rebuild_full(std::size_t o);
   void on_download(DownloadKind kind, std::uint8_t patch_id);
   void on_face_changed();
   void on_patch_state_of(std::uint8_t patch_id);  // a patch_state of this patch arrived

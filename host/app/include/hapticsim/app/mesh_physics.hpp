@@ -40,6 +40,14 @@ struct BodyPhysics {
 // What a mesh node's connectors add where the board sees no far end, per node (N/m, N s/m), for the patch
 // to fold into the node's home spring: each connector k_c in series with the far node's home spring k_h,
 // k_c k_h / (k_c + k_h) (damping scaled alike).
+// What the last rebuild() of an object changed, for the parts that mirror the mesh (contact search, the
+// force reference): `everything`, or the object's nodes whose springs, constants, faces or data may differ
+// from before (every node whose springs changed, the new nodes and the cut's displaced nodes among them).
+struct TopologyChange {
+  bool everything = true;
+  std::vector<mesh::Index> nodes;
+};
+
 struct ConnectorLoad {
   std::vector<double> ks;
   std::vector<double> kd;
@@ -73,10 +81,21 @@ class MeshPhysics {
   void propagate(std::size_t o, std::span<const std::uint32_t> nodes, std::span<const mesh::Vec3d> at);
   // Frees the held set of o's body: it relaxes home on the following steps ([0106]).
   void release(std::size_t o);
-  // Object o's mesh changed topology: its body's physics again from the meshes as they are (sync_mesh the
-  // body's other objects first to keep their state), `displaced` (of o) activated (the cut's new nodes
-  // move first, [0115]).
-  void rebuild(std::size_t o, std::span<const std::uint32_t> displaced);
+  // Object o's mesh changed topology (a cut): its body's physics follows the mesh as it is now, `displaced`
+  // (of o) activated with the nodes still moving (the cut's new nodes move first, [0115]). The mesh must
+  // hold the physics state (sync_mesh before the cut; the cut only appends nodes and edits near its path).
+  // Locally: from `displaced`, `seeds` and the new nodes, the nodes whose springs (by end nodes), spring
+  // constants, homes, masses or home springs differ from the mesh, found by walking out from them while
+  // they differ; their springs are added, retired or updated in place and their node data copied, and the
+  // propagator restarts on the same system (Propagator::restart). Cost O(changed nodes x degree), never
+  // O(mesh). The result equals rebuild_full() on a synced mesh (same springs, rest lengths and node data;
+  // spring ids differ). A body of several objects (mesh-connecting springs) is rebuilt in full.
+  void rebuild(std::size_t o, std::span<const std::uint32_t> displaced, std::span<const mesh::Index> seeds = {});
+  // The same from the meshes as they are, every node and spring (sync_mesh the body's other objects first to
+  // keep their state). O(body nodes + springs).
+  void rebuild_full(std::size_t o, std::span<const std::uint32_t> displaced);
+  // What the last rebuild of object o changed (everything after rebuild_full or at construction).
+  [[nodiscard]] const TopologyChange& last_change(std::size_t o) const { return change_[o]; }
   // The physics positions and velocities into object o's mesh.
   void sync_mesh(std::size_t o);
   // The mesh no longer has the node count the physics was built with.
@@ -85,6 +104,7 @@ class MeshPhysics {
  private:
   void build(std::size_t body, std::vector<std::size_t> objects);
   void to_body(std::size_t o, std::span<const std::uint32_t> nodes);
+  bool sync_node(BodyPhysics& bp, const mesh::Mesh& m, std::uint32_t v);
 
   mesh::Scene& scene_;
   physics::PropagationConfig config_;
@@ -94,6 +114,9 @@ class MeshPhysics {
   std::vector<std::size_t> count_;  // object o's node count when its body was built
   std::vector<ConnectorLoad> load_;
   std::vector<std::uint32_t> scratch_;
+  std::vector<TopologyChange> change_;
+  std::vector<std::uint32_t> visit_, queue_, seen_springs_;  // rebuild(): per-node stamps, walk, matched springs
+  std::uint32_t epoch_ = 0;
   std::size_t peak_active_ = 0;
   std::uint32_t peak_level_ = 0;
 };

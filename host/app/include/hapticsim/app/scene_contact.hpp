@@ -15,6 +15,7 @@
 #include "core/motion_box.hpp"
 #include "hapticsim/contact/contact_search.hpp"
 #include "hapticsim/contact/patch_region.hpp"
+#include "hapticsim/app/mesh_physics.hpp"
 #include "hapticsim/mesh/scene.hpp"
 
 namespace hapticsim::app {
@@ -36,6 +37,11 @@ class SceneContact {
   void build(const mesh::Scene& scene, std::span<const std::span<const mesh::Vec3d>> positions);
   // Object o's topology changed: its triangles, adjacency and grid again.
   void rebuild(std::size_t o, const mesh::Mesh& m, std::span<const mesh::Vec3d> positions);
+  // Object o's topology changed locally (MeshPhysics::rebuild's `change`): the faces around the changed nodes,
+  // the faces the edit appended or dropped and their corners go into the triangles, the adjacency, the patch
+  // selection's edge lists and the grid (as loose nodes until the next refit); `change.everything`: rebuild().
+  // Answers as rebuild() would. O(changed nodes x degree), never O(mesh).
+  void update(std::size_t o, const mesh::Mesh& m, std::span<const mesh::Vec3d> positions, const TopologyChange& change);
   // The positions moved (same topology): every grid again.
   void refit();
 
@@ -66,6 +72,9 @@ class SceneContact {
   double last_motion_t_ = 0;
   core::MotionBoxParams<double> box_{};
   std::size_t last_candidates_ = 0;
+  std::vector<std::uint32_t> node_mark_, face_mark_;  // update(): stamps
+  std::uint32_t epoch_ = 0;
+  std::vector<std::int32_t> nodes_, faces_;
 };
 
 // A surface point for a scripted tool to press, on the up-facing face (+z) of the first object nearest its

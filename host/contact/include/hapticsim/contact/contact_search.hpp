@@ -51,6 +51,12 @@ class ContactSearch {
   // triangles of `s`).
   void build(const SurfaceView& s, const mesh::Mesh& topology, double cell_size = 0,
              const std::string& source = "surface");
+  // After a local edit of `topology` (a cut) whose triangles `s` has: `nodes` (every node whose faces, edges or
+  // position the edit changed) and `faces` (every face whose corners it changed, the new ones included) go
+  // into the adjacency, the nodes into the grid as loose nodes until the next refit, and the longest edge
+  // takes the changed faces' edges. Queries then answer as after a build. O(nodes' degrees + faces).
+  void update(const SurfaceView& s, const mesh::Mesh& topology, std::span<const std::int32_t> nodes,
+              std::span<const std::int32_t> faces);
   // Rebuilds only the grid, for positions that moved (same array, same triangles). O(N).
   void refit(const SurfaceView& s);
 

@@ -9,6 +9,7 @@
 #include <span>
 #include <vector>
 
+#include "hapticsim/contact/node_lists.hpp"
 #include "hapticsim/contact/surface.hpp"
 #include "hapticsim/mesh/mesh.hpp"
 
@@ -24,11 +25,7 @@ class FaceAdjacency {
   explicit FaceAdjacency(const mesh::Mesh& m);
 
   // Faces that have node n as a corner.
-  std::span<const std::int32_t> node_faces(std::int32_t n) const {
-    const auto b = static_cast<std::size_t>(node_face_begin_[static_cast<std::size_t>(n)]);
-    const auto e = static_cast<std::size_t>(node_face_begin_[static_cast<std::size_t>(n) + 1]);
-    return {node_faces_.data() + b, e - b};
-  }
+  std::span<const std::int32_t> node_faces(std::int32_t n) const { return node_faces_.get(static_cast<std::size_t>(n)); }
   // The face across edge k (corner k -> corner k+1) of face f, or -1 on an open boundary.
   std::int32_t edge_neighbour(std::int32_t f, int k) const {
     return edge_nbr_[static_cast<std::size_t>(f) * 3 + static_cast<std::size_t>(k)];
@@ -36,11 +33,16 @@ class FaceAdjacency {
   // Appends the node-neighbour faces of f (sharing exactly one corner, [0110]) to out, each once.
   void node_neighbours(std::span<const Triangle> triangles, std::int32_t f, std::vector<std::int32_t>& out) const;
 
-  std::size_t node_count() const { return node_face_begin_.empty() ? 0 : node_face_begin_.size() - 1; }
+  std::size_t node_count() const { return node_faces_.size(); }
+
+  // After a local edit of `m` (a cut): the node and face counts of `m`, the face lists of `nodes` and the
+  // edge neighbours of `faces` and of the faces across their edges read again from `m`, as the Mesh
+  // constructor reads them. The caller names every node whose face list and every face whose corners or
+  // edge neighbours may have changed. O(listed nodes' degrees + listed faces).
+  void update(const mesh::Mesh& m, std::span<const std::int32_t> nodes, std::span<const std::int32_t> faces);
 
  private:
-  std::vector<std::int32_t> node_face_begin_;
-  std::vector<std::int32_t> node_faces_;
+  NodeLists node_faces_;
   std::vector<std::int32_t> edge_nbr_;
 };
 

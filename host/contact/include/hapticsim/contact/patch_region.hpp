@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "hapticsim/contact/face_adjacency.hpp"
+#include "hapticsim/contact/node_lists.hpp"
 #include "hapticsim/contact/surface.hpp"
 #include "hapticsim/mesh/mesh.hpp"
 
@@ -44,18 +45,20 @@ class PatchRegionFinder {
   // The region around `face` of the surface whose triangles and node -> faces lists are given.
   void select(std::int32_t face, std::span<const Triangle> triangles, const FaceAdjacency& adj, PatchRegion& out);
 
-  [[nodiscard]] std::span<const std::int32_t> node_edges(std::int32_t n) const {
-    const auto b = static_cast<std::size_t>(edge_begin_[static_cast<std::size_t>(n)]);
-    const auto e = static_cast<std::size_t>(edge_begin_[static_cast<std::size_t>(n) + 1]);
-    return {edge_list_.data() + b, e - b};
-  }
+  // After a local edit of `m` (a cut): the edge ends and the edge lists of `nodes` read again from `m`, and of
+  // the ends of every edge id that `m` no longer has (the edit's compaction moves the last edges into the holes
+  // it leaves). The caller names every node whose edges may have changed. O(listed nodes' degrees + removed
+  // edge ids).
+  void update(const mesh::Mesh& m, std::span<const std::int32_t> nodes);
+
+  [[nodiscard]] std::span<const std::int32_t> node_edges(std::int32_t n) const { return lists_.get(static_cast<std::size_t>(n)); }
   [[nodiscard]] std::int32_t other_end(std::int32_t e, std::int32_t n) const {
     const auto& ed = edges_[static_cast<std::size_t>(e)];
     return ed[0] == n ? ed[1] : ed[0];
   }
 
  private:
-  std::vector<std::int32_t> edge_begin_, edge_list_;
+  NodeLists lists_;
   std::vector<std::array<std::int32_t, 2>> edges_;
   std::vector<std::int32_t> slot_;  // per node: 0 outside, k + 1 simulated node k, -1 ring; cleared after each select
 };

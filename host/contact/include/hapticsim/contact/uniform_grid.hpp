@@ -26,6 +26,11 @@ class UniformGrid {
 
   double cell_size() const { return cell_; }
 
+  // After a local edit (a cut): `positions` is the node array now (it may have grown or moved) and `nodes`
+  // (new or moved) are kept outside the cells and tested by every query until the next build. O(nodes).
+  void add_loose(std::span<const Vec3> positions, std::span<const std::int32_t> nodes);
+  std::size_t loose_count() const { return loose_.size(); }
+
  private:
   std::uint32_t bucket(std::int64_t i, std::int64_t j, std::int64_t k) const;
 
@@ -34,6 +39,8 @@ class UniformGrid {
   std::vector<std::uint32_t> bucket_begin_;  // size buckets + 1
   std::vector<std::int32_t> nodes_;          // node ids sorted by bucket
   std::uint32_t mask_ = 0;
+  std::vector<std::int32_t> loose_;
+  std::vector<std::uint8_t> is_loose_;  // per node; nodes beyond its size (added since the build) are loose
   // Buckets already visited by the current query (hash collisions would repeat nodes otherwise).
   mutable std::vector<std::uint32_t> stamp_;
   mutable std::uint32_t query_ = 0;

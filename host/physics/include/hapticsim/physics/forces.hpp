@@ -48,7 +48,7 @@ inline Vec3d node_force(const SpringSystem& s, std::uint32_t n, double dt, Dampi
   const Vec3d vi = s.velocity[n];
   const Vec3d pi = s.prev_position[n];
   Vec3d f = detail::spring_force_on(xi, s.home[n], -vi, s.home[n] - pi, s.home_params(n), dt, model, s.law, s.power);
-  for (std::uint32_t k = s.adj_offset[n]; k < s.adj_offset[n + 1]; ++k) {
+  for (std::uint32_t k = s.adj_begin[n]; k < s.adj_end[n]; ++k) {
     const std::uint32_t j = s.adj_node[k];
     const std::uint32_t sp = s.adj_spring[k];
     f += detail::spring_force_on(xi, s.position[j], s.velocity[j] - vi, s.prev_position[j] - pi, s.spring_params(sp),

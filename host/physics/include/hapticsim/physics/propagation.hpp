@@ -116,6 +116,15 @@ class Propagator {
   // displacements set directly on the system): `nodes` become active at level 0.
   void activate(std::span<const std::uint32_t> nodes);
 
+  // The system changed in place (a cut: nodes appended, springs added or retired; the same SpringSystem):
+  // the propagator is as a new one on the changed system after activate(nodes): per-node scratch grown to
+  // the node count, held set, active set, levels, guard state and stats dropped, the configured integrator
+  // again. The explicit step bound of the guard is kept (the cut's new springs and masses are the mesh's own
+  // constants). The caller keeps inv_mass of new nodes current. O(touched + active + nodes), no O(N) work
+  // beyond the amortised growth of the scratch. Throws PhysicsError as activate() and for a node_group
+  // configuration (one entry per node) that no longer fits.
+  void restart(std::span<const std::uint32_t> nodes);
+
   // One host step: `substeps` iterations of loop 301. Returns true while propagation continues.
   bool step();
   // One iteration of loop 301 with step h.

@@ -74,18 +74,27 @@ struct SpringSystem {
   std::vector<double> kd;
   std::vector<double> rest;
   std::size_t edge_spring_count = 0;  // springs [edge_spring_count, end) are mesh-connecting springs
-  // ---- CSR adjacency: the springs of node n are adj_spring[adj_offset[n] .. adj_offset[n+1]),
-  // adj_node holds the node at the other end of each.
-  std::vector<std::uint32_t> adj_offset;
+  // ---- adjacency: the springs of node n are adj_spring[adj_begin[n] .. adj_end[n]), adj_node holds the node
+  // at the other end of each. Built as a CSR (adj_end[n] == adj_begin[n + 1]); a topology edit (add_spring,
+  // retire_spring) changes only the lists of the spring's two ends: a list that outgrows its slot
+  // (adj_capacity[n]) moves to the end of the arrays, so an edit never shifts the other nodes' lists.
+  std::vector<std::uint32_t> adj_begin;
+  std::vector<std::uint32_t> adj_end;
+  std::vector<std::uint32_t> adj_capacity;
   std::vector<std::uint32_t> adj_spring;
   std::vector<std::uint32_t> adj_node;
+  std::size_t adj_unused = 0;  // slots of the arrays no list holds (left by moved lists)
+  // Springs retired by a topology edit: k_s = k_d = rest = 0, both ends the same node, in no list; reused
+  // first by add_spring. Every loop over the spring arrays may count them (they add no force or energy).
+  std::vector<std::uint32_t> retired;
   // ---- force law for every spring
   ForceLaw law = ForceLaw::kHooke;
   double power = 2.0;
 
   [[nodiscard]] std::size_t node_count() const { return position.size(); }
   [[nodiscard]] std::size_t spring_count() const { return spring_i.size(); }
-  [[nodiscard]] std::uint32_t degree(std::uint32_t n) const { return adj_offset[n + 1] - adj_offset[n]; }
+  [[nodiscard]] std::uint32_t degree(std::uint32_t n) const { return adj_end[n] - adj_begin[n]; }
+  [[nodiscard]] bool is_retired(std::uint32_t s) const { return spring_i[s] == spring_j[s]; }
   [[nodiscard]] core::SpringParams<double> spring_params(std::uint32_t s) const { return {ks[s], kd[s], rest[s]}; }
   [[nodiscard]] core::SpringParams<double> home_params(std::uint32_t n) const { return {home_ks[n], home_kd[n], 0.0}; }
 };
@@ -104,9 +113,18 @@ SpringSystem build_spring_system(std::span<const Vec3d> positions, std::span<con
 // and rebuilds the adjacency. O(extra).
 void append_springs(SpringSystem& sys, std::span<const ExtraSpring> extra);
 
-// (Re)builds the CSR adjacency from spring_i / spring_j. O(N + E). For builders that fill the arrays
-// themselves (the hapticsim::mesh adapter).
+// (Re)builds the CSR adjacency from spring_i / spring_j (retired springs left out). O(N + E). For builders
+// that fill the arrays themselves (the hapticsim::mesh adapter).
 void build_adjacency(SpringSystem& sys);
+
+// ---- topology edits in place (a cut), each O(degree of the ends), never O(N) but for array growth:
+// Appends `count` nodes at the origin, mass 1, no home spring, no springs; the caller sets their data.
+void add_nodes(SpringSystem& sys, std::size_t count);
+// A spring between distinct nodes i and j (a retired id reused, else appended), in both nodes' lists.
+// Returns its id. Throws PhysicsError for i == j or an index out of range.
+std::uint32_t add_spring(SpringSystem& sys, std::uint32_t i, std::uint32_t j, double ks, double kd, double rest);
+// Takes spring s out of its nodes' lists and retires it (see SpringSystem::retired).
+void retire_spring(SpringSystem& sys, std::uint32_t s);
 
 // Puts every node back at home and at rest (p = p(n-1) = home, v = 0). O(N).
 void reset_to_home(SpringSystem& sys);
