@@ -5,8 +5,10 @@
 
 Starts, in this order, each as its own process group so that Ctrl-C reaches only this script, which then
 stops them in reverse order: the virtual CAN bus (hapticsim-vbus, a free port on 127.0.0.1), the host
-(hapticsim, waits for the board's identity), the DDS recorder (unless --no-record), and the device with a
-scenario (press and slide; press and cutting strokes when the scene can be cut). Shows the host's progress
+(hapticsim, waits for the board's identity), the DDS recorder (unless --no-record), the browser viewer
+(hapticsim.viewer, unless --no-view: its URL is printed, and the drive URL with this run's token), and the device
+with a scenario (press and slide; press and cutting strokes when the scene can be cut). With the viewer the
+emulator also takes live hand targets from the page's virtual instrument (the script until the first one). Shows the host's progress
 lines while it runs, then the host's summary (rates, latencies, bus load, force error) and the plots the
 report wrote from the recording.
 
@@ -62,14 +64,15 @@ class Child:
     """A child process in its own session; its output lines go to a log file and optionally to us."""
 
     def __init__(self, name: str, args: list[str], log: Path, echo_prefix: str | None = None,
-                 echo_filter: str | None = None) -> None:
+                 echo_filter: str | None = None, env: dict[str, str] | None = None) -> None:
         self.name = name
         self.args = args
         self.log_path = log
         self.lines: list[str] = []
         self._log: IO[str] = log.open("w")
         self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                     start_new_session=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                                     start_new_session=True,
+                                     env={**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})})
         self._thread = threading.Thread(target=self._pump, args=(echo_prefix, echo_filter), daemon=True)
         self._thread.start()
 
@@ -119,8 +122,40 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--no-dds", action="store_true", help="the host publishes nothing on DDS (implies --no-record)")
     ap.add_argument("--dds-domain", type=cliargs.number(0, 230, integer=True), default=None,
                     help="DDS domain, 0..230 (default: a random one in 100..199)")
+    ap.add_argument("--no-view", action="store_true", help="no browser viewer (it is off with --no-dds too)")
+    ap.add_argument("--view-port", type=cliargs.number(0, 65535, integer=True), default=0,
+                    help="the viewer's HTTP port on 127.0.0.1 (0: a free one)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     return ap
+
+
+def free_udp_port() -> int:
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def start_viewer(out: Path, domain: int, port: int, hand_port: int | None, contact: str) -> tuple[Child, str | None]:
+    """Starts hapticsim.viewer on this run's DDS domain; returns it and its URL lines (None: it did not come up)."""
+    import secrets
+
+    token = secrets.token_urlsafe(12)
+    args = [sys.executable, "-m", "hapticsim.viewer", "--domain", str(domain), "--port", str(port),
+            "--log-level", "WARNING"]
+    if hand_port is not None:
+        x, y, z = (float(v) for v in contact.split(","))
+        # The box about where the script starts (10 mm above the contact point): the mechanism's origin.
+        args += ["--hand-port", str(hand_port), f"--workspace={x:.6f},{y:.6f},{z + 0.01:.6f}"]
+    viewer = Child("viewer", args, out / "viewer.log", env={"HAPTICSIM_VIEWER_TOKEN": token})
+    deadline = time.monotonic() + 15.0
+    while time.monotonic() < deadline and viewer.proc.poll() is None:
+        urls = [ln for ln in viewer.lines if ln.startswith("viewer: ") and "http://" in ln]
+        if len(urls) >= (2 if hand_port is not None else 1):
+            return viewer, "\n".join("demo: " + ln for ln in urls)
+        time.sleep(0.05)
+    return viewer, None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -176,6 +211,16 @@ def main(argv: list[str] | None = None) -> int:
                 host_args += ["--dds", "--dds-domain", str(domain)]
             host = Child("host", host_args, out / "host.log", None if args.quiet else "  ", "progress:")
             children.append(host)
+            view = not (args.no_view or args.no_dds)
+            hand_port = free_udp_port() if view and args.device == "emulator" else None
+            if view:
+                viewer, urls = start_viewer(out, domain, args.view_port, hand_port, point)
+                children.append(viewer)
+                if urls is None:
+                    print(f"demo: the viewer did not start (see {out / 'viewer.log'}); the run goes on without it",
+                          flush=True)
+                else:
+                    print(urls, flush=True)
             if record:
                 children.append(Child("recorder", [sys.executable, "-m", "hapticsim.dds.recorder", "--out",
                                                    str(out / "run.jsonl"), "--domain", str(domain), "--seconds",
@@ -183,7 +228,9 @@ def main(argv: list[str] | None = None) -> int:
             if args.device == "emulator":
                 emu = Child("emulator", [sys.executable, "-m", "hapticsim.emulator", "--bus", url, "--scenario",
                                          scenario, f"--contact-point={point}", "--duration", f"{args.seconds:g}",
-                                         "--no-status", "--log", str(out / "emulator.csv")], out / "emulator.log")
+                                         "--no-status", "--log", str(out / "emulator.csv")]
+                            + (["--live-hand", str(hand_port)] if hand_port is not None else []),
+                            out / "emulator.log")
                 children.append(emu)
             else:
                 from .firmware_board import BoardUnavailable, FirmwareBoard

@@ -118,6 +118,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--connect-timeout", type=cliargs.number(0, 600, lo_open=True, unit="s"), default=5.0,
                     help="s to wait for the bus to accept the connection and answer the handshake")
     ap.add_argument("--no-status", action="store_true", help="no live status line")
+    ap.add_argument("--live-hand", type=cliargs.number(0, 65535, integer=True), default=None, metavar="PORT",
+                    help="the hand follows live targets from UDP 127.0.0.1:PORT (0: a free port) once the first "
+                         "arrives (hapticsim.viewer's virtual instrument); the script until then")
+    ap.add_argument("--live-wait", action="store_true",
+                    help="with --live-hand: hold the script's start point until the first target")
     return ap
 
 
@@ -178,6 +183,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"emulator: bus: {exc} (--connect-timeout {args.connect_timeout:g} s)", file=sys.stderr)
         return 1
     trajectory = make_scenario(args.scenario, contact)
+    if args.live_hand is not None:
+        from .live_hand import LiveTrajectory, open_live_socket
+        from .mechanism import MechanismParams
+
+        try:
+            live_sock = open_live_socket(args.live_hand)
+        except OSError as exc:
+            bus.shutdown()
+            print(f"emulator: --live-hand {args.live_hand}: {exc.strerror or exc}", file=sys.stderr)
+            return 2
+        # The targets stay inside the mechanism's travel about where the script starts (its origin).
+        trajectory = LiveTrajectory(trajectory, live_sock, trajectory.position(0.0), MechanismParams().travel_m,
+                                    wait=args.live_wait)
+        print(f"emulator: live hand targets on udp 127.0.0.1:{live_sock.getsockname()[1]}", file=sys.stderr,
+              flush=True)
     cfg = DeviceConfig(loop_rate_hz=args.loop_rate,
                        combine=Combine[args.combine.upper()] if args.combine else None,
                        lockstep=args.clock == "command")

@@ -66,7 +66,8 @@ class Emulator:
             log_file.write(LOG_COLUMNS + "\n")
 
     def _board_fn(self, tool_point: np.ndarray) -> np.ndarray:
-        r = self.device.tick(tool_point)
+        # A live hand (live_hand.LiveTrajectory) carries the instrument's buttons (bit 0: the jaws closed).
+        r = self.device.tick(tool_point, int(getattr(self.trajectory, "buttons", 0)))
         self._in_contact = r.in_contact
         self._face = self.device.loop.face if (self.device.loop is not None and r.in_contact) else -1
         return r.force.astype(np.float64)
