@@ -98,6 +98,13 @@ void PatchContactEngine::swap_in() {
   (void)tick_.take_pending(b_.store, meta_[1].contact_face, meta_[0].origin - meta_[1].origin);
   patch_ = &b_.store.active();
   meta_[0] = meta_[1];
+  const core::FeedbackSource fb =
+      meta_[0].return_feedback ? core::FeedbackSource::kReturnHalfSprings : core::FeedbackSource::kNetSpringForce;
+  if (tick_.params().feedback != fb) {
+    core::TechniqueParams<float> prm = tick_.params();
+    prm.feedback = fb;
+    (void)tick_.set_params(prm, kReachM);  // refused parameters render no force (BoardTick)
+  }
   bool friction = false;
   for (int f = 0; f < patch_->face_count; ++f) friction = friction || patch_->face_friction[f] > 0.0f;
   if (!friction || !friction_patch_) reset_velocity();

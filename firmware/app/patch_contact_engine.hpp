@@ -49,6 +49,7 @@ struct PatchMeta {
   float cut_threshold_n = 0.0f;  // N; 0: the board's register; kPatchDoesNotCut: no cutting on this patch
   float cut_release = 1.0f;      // ContactResult::cut_release: from the patch's cut_hysteresis
   float cut_keep = 1.0f;         // ContactResult::cut_keep: from the patch's cut_give
+  bool return_feedback = false;  // the haptic force from the patch's return half-springs (claims 10-12, 40-44)
 };
 
 using BoardPatch = core::Patch<float, kPatchMaxNodes, kPatchMaxSprings, kPatchMaxFaces>;

@@ -52,6 +52,7 @@ const char* patch_field_name(PatchField f) {
     case PatchField::kFace: return "faces";
     case PatchField::kRing: return "ring";
     case PatchField::kContactFace: return "contact_face";
+    case PatchField::kSpringLaw: return "spring_law";
   }
   return "?";
 }
@@ -69,6 +70,12 @@ PatchLoadResult load_patch_download(const p::PatchDownload& m, PatchContactEngin
     return refuse(PatchField::kCounts, -1);
   }
   if (!(std::isfinite(damping_gain) && damping_gain >= 0.0f)) damping_gain = 1.0f;
+  // [0130]: 0 is Hooke's law, else the power law's exponent; claims 10-12, 40-44: a return scale > 0 gives every
+  // spring a return half-spring of that many times its constants, and the haptic force comes from those.
+  const bool power_law = m.spring_power > 0.0f;
+  if (power_law && !(m.spring_power >= 1.0f && m.spring_power <= 10.0f)) return refuse(PatchField::kSpringLaw, -1);
+  const float ret_scale = m.return_scale;
+  if (!(std::isfinite(ret_scale) && ret_scale >= 0.0f)) return refuse(PatchField::kSpringLaw, -1);
 
   PatchContactEngine::PatchT& patch = engine.begin_load();
   for (int i = 0; i < n; ++i) {
@@ -99,7 +106,11 @@ PatchLoadResult load_patch_download(const p::PatchDownload& m, PatchContactEngin
     // `a` must be simulated here: a spring between two held ring nodes would never act on the patch.
     if (ps.a >= n || ps.b >= n + r || ps.a == ps.b) return refuse(engine, PatchField::kSpring, s);
     if (!finite_nonneg(ps.k_s) || !finite_nonneg(ps.k_d)) return refuse(engine, PatchField::kSpring, s);
-    if (!patch.add_spring(ps.a, ps.b, {ps.k_s, ps.k_d * damping_gain, ps.rest}).ok()) {
+    const core::SpringParams<float> fwd{ps.k_s, ps.k_d * damping_gain, ps.rest};
+    const core::SpringParams<float> ret = ret_scale > 0.0f ? core::SpringParams<float>{ps.k_s * ret_scale,
+                                                                                          ps.k_d * damping_gain * ret_scale, ps.rest}
+                                                           : fwd;
+    if (!patch.add_spring(ps.a, ps.b, fwd, ret).ok()) {
       return refuse(engine, PatchField::kSpring, s);
     }
   }
@@ -112,6 +123,9 @@ PatchLoadResult load_patch_download(const p::PatchDownload& m, PatchContactEngin
     }
   }
   if (m.contact_face >= m.face_count) return refuse(engine, PatchField::kContactFace, m.contact_face);
+  if (power_law && !patch.set_law(core::ForceLaw::kPower, m.spring_power).ok()) {
+    return refuse(engine, PatchField::kSpringLaw, -1);
+  }
 
   PatchMeta meta;
   meta.patch_id = m.patch_id;
@@ -125,6 +139,7 @@ PatchLoadResult load_patch_download(const p::PatchDownload& m, PatchContactEngin
   meta.cut_threshold_n = cuts ? m.cut_threshold : kPatchDoesNotCut;
   meta.cut_release = cuts ? 1.0f - 0.01f * static_cast<float>(m.cut_hysteresis) : 1.0f;
   meta.cut_keep = cuts ? 1.0f - 0.01f * static_cast<float>(m.cut_give) : 1.0f;
+  meta.return_feedback = ret_scale > 0.0f;
   const core::Status st = engine.commit(meta);
   if (!st.ok()) return from_core(st, n);
   return {};

@@ -17,7 +17,7 @@
 
 namespace hapticsim::fw {
 
-enum class PatchField : std::uint8_t { kNone, kFeatures, kCounts, kNode, kSpring, kFace, kRing, kContactFace };
+enum class PatchField : std::uint8_t { kNone, kFeatures, kCounts, kNode, kSpring, kFace, kRing, kContactFace, kSpringLaw };
 
 struct PatchLoadResult {
   bool ok = true;

@@ -22,7 +22,9 @@
 # swap by it); a cutting patch carries its material's cut hysteresis and cut give.
 # 2.3: force_report's force and normal are what the safety stage commands to the motors (force limit, slew limit,
 # watchdog ramp, output off); the technique's request before it travels beside them as requested, requested_normal.
-protocol_version: {major: 2, minor: 3}
+# 2.4: patch_download carries the patch's spring law (the [0130] power law's exponent, 0 for Hooke) and the scale of
+# its return half-springs (claims 10-12, 40-44: the haptic force from them; 0 for the net spring force).
+protocol_version: {major: 2, minor: 4}
 
 capacities:
   patch_nodes: 32      # board-simulated nodes of the local patch (contact face + level-one nodes)
@@ -361,6 +363,10 @@ messages:
       - {name: cut_give, type: u8, unit: "%", if_feature: cutting, valid: {max: 100},
          doc: "[0112] while cutting, the rendered force is reduced by this share (the give of the tissue); 0: none"}
       - {name: friction, type: fixed, base: u16, scale: 1.0e-4, unit: "1", if_feature: friction, doc: "Coulomb coefficient"}
+      - {name: spring_power, type: fixed, base: u16, scale: 1.0e-3, unit: "1",
+         doc: "[0130] the patch's springs pull with k_s |e|^p (e the extension): p here, 1 <= p <= 10; 0: Hooke's law of equation (1)"}
+      - {name: return_scale, type: fixed, base: u16, scale: 1.0e-3, unit: "1",
+         doc: "claims 10-12, 40-44: the haptic force comes from return half-springs of this many times each spring's k_s and k_d, not from the springs that deform the patch; 0: from the net spring force"}
       - {name: nodes, type: array, of: patch_node, count_field: node_count, max: patch_nodes}
       - {name: springs, type: array, of: patch_spring, count_field: spring_count, max: patch_springs}
       - {name: faces, type: array, of: patch_face, count_field: face_count, max: patch_faces}

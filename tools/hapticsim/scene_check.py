@@ -872,7 +872,8 @@ def validate_mesh(nodes: Sequence[tuple[float, float, float]], faces: Sequence[t
 
 
 MATERIAL_KEYS = ("node_mass", "ks", "kd", "kr", "home_ks", "home_kd", "cut_force_threshold", "cut_hysteresis",
-                 "cut_give", "cut_new_node_home", "friction")
+                 "cut_give", "cut_new_node_home", "friction", "spring_law", "spring_power", "return_scale",
+                 "half_edge_springs")
 
 
 def _material(obj: _Table) -> dict[str, float]:
@@ -897,6 +898,18 @@ def _material(obj: _Table) -> dict[str, float]:
     if "cut_new_node_home" in r.data:
         r.require_feature("cut_new_node_home", "cutting")
         r.string("cut_new_node_home", ("surface", "where_made"), "where a cut's new node rests ([0115])")
+    law = r.string_or("spring_law", "hooke", ("hooke", "power"), "a spring law ([0130])")
+    if "spring_power" in r.data:
+        if law != "power":
+            r.fail("spring_power", f'value {_show(r.data["spring_power"])} needs spring_law = "power" (spring_law is "{law}")')
+        m["spring_power"] = r.number("spring_power", 1, False, 10, False, "an exponent 1 <= p <= 10 ([0130])")
+    elif law == "power":
+        m["spring_power"] = 2.0  # [0130]: "the distance between the nodes squared"
+    if "return_scale" in r.data:
+        m["return_scale"] = r.number("return_scale", 0, True, 1000, False,
+                                     "a return half-spring scale 0 < s <= 1000 (claims 10-12, 40-44)")
+    if "half_edge_springs" in r.data and not isinstance(r.data["half_edge_springs"], bool):
+        r.fail("half_edge_springs", f'value {_show(r.data["half_edge_springs"])} is not true or false ([0067])')
     if "friction" in r.data:
         r.require_feature("friction", "friction")
         m["friction"] = r.number("friction", 0, False, DBL_MAX, False, "a friction coefficient >= 0")

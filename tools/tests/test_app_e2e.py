@@ -152,6 +152,43 @@ def test_one_incision_stroke_is_one_cut_that_relaxes_to_the_surface_and_gapes(vb
         assert s["cut_off_surface_mean_m"] > 2e-3, s
 
 
+def run_grid_press(vbus: VbusServer, tmp_path: Path, name: str, material: str) -> dict[str, float]:
+    """The grid scene's press with extra material lines; the host's JSON summary."""
+    scene = tmp_path / f"{name}.toml"
+    text = (SCENES / "grid.toml").read_text()
+    assert "friction = 0.3" in text
+    scene.write_text(text.replace("friction = 0.3", "friction = 0.3\n" + material))
+    summary = tmp_path / f"{name}.json"
+    host = start_host(vbus, scene, 60, summary)
+    emu = start_emulator(vbus, "press", contact_point(SCENES / "grid.toml"), 1.4)
+    erc, _, eerr = finish(emu)
+    rc, _, err = interrupt(host)
+    assert rc == 0 and erc == 0, err + eerr
+    s: dict[str, float] = json.loads(summary.read_text())
+    assert s["force_samples"] > 20, s
+    return s
+
+
+def test_return_half_springs_change_the_feedback_and_not_the_deformation(vbus: VbusServer, tmp_path: Path) -> None:
+    """Claims 10-12, 40-44 end to end: material.return_scale reaches the board in the patch; return half-springs of
+    twice the forward constants raise the force the hand gets, while the deformation the board streams (the forward
+    springs') stays the same."""
+    net = run_grid_press(vbus, tmp_path, "net", "")
+    ret = run_grid_press(vbus, tmp_path, "ret", "return_scale = 2.0")
+    # The home spring counts in the feedback as before (claim 44), so the force grows by less than the scale.
+    assert 1.15 * net["force_board_p50_n"] < ret["force_board_p50_n"] < 2.05 * net["force_board_p50_n"], (net, ret)
+    d0, d1 = net["peak_patch_displacement_m"], ret["peak_patch_displacement_m"]
+    assert d0 > 1e-3 and abs(d1 - d0) < 0.1 * d0, (d0, d1)
+
+
+def test_half_edge_springs_halve_the_edge_stiffness_the_board_gets(vbus: VbusServer, tmp_path: Path) -> None:
+    """[0067]'s half-spring model (material.half_edge_springs): every directed half-edge spring at ks/2, in the host's
+    mesh and so in the springs of every patch: the same press meets a softer sheet."""
+    full = run_grid_press(vbus, tmp_path, "full", "")
+    half = run_grid_press(vbus, tmp_path, "half", "half_edge_springs = true")
+    assert half["force_board_p50_n"] < 0.9 * full["force_board_p50_n"], (full, half)
+
+
 @pytest.mark.parametrize("technique", ["sticky_node", "shrink_face", "push_face"])
 def test_board_force_follows_the_full_mesh_reference_for_every_technique(vbus: VbusServer, tmp_path: Path,
                                                                          technique: str) -> None:

@@ -974,3 +974,62 @@ TEST(PatchSession, ForceReportInTimeoutCarriesZeroAndTheRequest) {
   EXPECT_NEAR(fr.requested_normal, pressed.normal_n, 0.02f * pressed.normal_n);
   EXPECT_NEAR(fr.requested[2], pressed.force.z, 0.02f * pressed.force.z);
 }
+
+namespace {
+
+// The sheet pressed `depth` into its middle with the patch's spring law and return half-springs; the force and the
+// pressed node's depth after the press has settled.
+struct Pressed {
+  float force = 0.0f;
+  float lowest = 0.0f;  // the deepest board node (m, < 0)
+};
+Pressed press_with(float depth, float spring_power, float return_scale, float ks = 200.0f) {
+  Rig r;
+  p::PatchDownload m = grid_patch(4, ks);
+  m.spring_power = spring_power;
+  m.return_scale = return_scale;
+  r.start();
+  r.send(m);
+  r.tool.point.z = -depth;
+  const fw::TickOutput o = r.tick(400);
+  EXPECT_EQ(o.state, fw::State::kInContact);
+  Pressed out;
+  out.force = o.force.z;
+  for (int i = 0; i < 9; ++i) out.lowest = std::fmin(out.lowest, r.engine.displacement(i).z);
+  return out;
+}
+
+}  // namespace
+
+// [0130] second bullet: a patch that carries a spring exponent pulls with k_s |e|^p. Doubling the press stiffens the
+// sheet under either law (its springs turn toward the press), and more under the square law, whose springs and home
+// springs stiffen with their extension.
+TEST(PatchSession, ThePowerLawChangesTheForceCurve) {
+  const float hooke = press_with(0.004f, 0.0f, 0.0f).force / press_with(0.002f, 0.0f, 0.0f).force;
+  // ks in N/m^2: about the Hooke sheet's force at a 2 mm extension.
+  const float square = press_with(0.004f, 2.0f, 0.0f, 1e5f).force / press_with(0.002f, 2.0f, 0.0f, 1e5f).force;
+  EXPECT_GT(hooke, 1.5f);
+  EXPECT_GT(square, 1.3f * hooke) << "Hooke " << hooke << ", square law " << square;
+  // Out of its range, the exponent refuses the patch.
+  Rig r;
+  r.start();
+  r.out.clear();
+  p::PatchDownload bad = grid_patch(5);
+  bad.spring_power = 0.5f;
+  r.send(bad);
+  const auto faults = r.all<p::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_NE(faults[0].raised & p::fault_bits::kPatchInvalid, 0u);
+  EXPECT_FALSE(r.engine.has_patch());
+}
+
+// Claims 10-12, 40-44: with return half-springs the force on the hand comes from them (and the home spring), the
+// deformation from the forward springs: twice the return constants give a larger force for the same deformation.
+TEST(PatchSession, ReturnHalfSpringsChangeTheFeedbackAndNotTheDeformation) {
+  const Pressed net = press_with(0.002f, 0.0f, 0.0f);
+  const Pressed same = press_with(0.002f, 0.0f, 1.0f);
+  const Pressed twice = press_with(0.002f, 0.0f, 2.0f);
+  EXPECT_NEAR(same.force, net.force, 1e-3f * net.force);  // return halves equal to the forward springs: no change
+  EXPECT_GT(twice.force, 1.5f * net.force);
+  EXPECT_NEAR(twice.lowest, net.lowest, 1e-6f);  // the same deformation
+}

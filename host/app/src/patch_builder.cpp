@@ -156,6 +156,8 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& 
   msg.cut_hysteresis = percent(spec.cut_hysteresis, 0.99);
   msg.cut_give = percent(spec.cut_give, 1.0);
   msg.friction = static_cast<float>(spec.friction);
+  msg.spring_power = static_cast<float>(spec.spring_power);
+  msg.return_scale = static_cast<float>(spec.return_scale);
   // Leave the workspace clean for the next build (no O(N) clear).
   for (const mesh::Index v : out.board_nodes) local_[v] = -1;
   for (const mesh::Index v : out.ring_nodes) local_[v] = -1;

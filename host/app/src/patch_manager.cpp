@@ -92,6 +92,8 @@ bool PatchManager::download(std::size_t object, mesh::Index face, DownloadKind k
     spec.cut_hysteresis = mat.cut_hysteresis;
     spec.cut_give = mat.cut_give;
   } else spec.features = static_cast<std::uint16_t>(spec.features & ~hp::feature_bits::kCutting);
+  spec.spring_power = mat.spring_power;
+  spec.return_scale = mat.return_scale;
   if (req_.friction && mat.friction > 0) spec.friction = mat.friction;
   else spec.features = static_cast<std::uint16_t>(spec.features & ~hp::feature_bits::kFriction);
   spec.connector_ks = physics_.connector_load(object).ks;
@@ -159,6 +161,7 @@ bool PatchManager::on_patch_state(const hp::PatchState& ps) {
     const auto& home = m.home[patch_.board_nodes[k]];
     displaced_[k] = {home.x + static_cast<double>(d[0]), home.y + static_cast<double>(d[1]),
                      home.z + static_cast<double>(d[2])};
+    st_.peak_patch_displacement_m = std::max(st_.peak_patch_displacement_m, core::norm(displaced_[k] - home));
   }
   // One update ends with the slice that holds the last node (slices arrive in order).
   return ps.first_node + ps.count >= n;

@@ -113,7 +113,7 @@ std::string summary_json(const RunStats& s) {
     << ", \"cuts_started\": " << s.cuts_started << ", \"cut_transitions\": " << s.cut_transitions
     << ", \"cut_downloads\": " << s.cut_downloads << ", \"cut_lips\": " << s.cut_lips
     << ", \"cut_gap_mean_m\": " << s.cut_gap_mean_m << ", \"cut_gap_max_m\": " << s.cut_gap_max_m
-    << ", \"cuts_made\": " << s.cuts_made << ", \"cut_new_nodes\": " << s.cut_new_nodes << ", \"cut_off_surface_mean_m\": " << s.cut_off_surface_mean_m
+    << ", \"cuts_made\": " << s.cuts_made << ", \"peak_patch_displacement_m\": " << s.peak_patch_displacement_m << ", \"cut_new_nodes\": " << s.cut_new_nodes << ", \"cut_off_surface_mean_m\": " << s.cut_off_surface_mean_m
     << ", \"cut_off_surface_max_m\": " << s.cut_off_surface_max_m << ", \"faces_start\": " << s.faces_start
     << ", \"faces_end\": " << s.faces_now << ", \"nodes_start\": " << s.nodes_start << ", \"nodes_end\": " << s.nodes_now
     << ", \"handler_errors\": " << s.handler_errors << ", \"arm_commands\": " << s.arm_commands << ", \"command_refusals\": " << s.command_refusals

@@ -80,6 +80,10 @@ void validate_material(const Material& m, std::vector<Issue>& out) {
               "a share 0 <= h <= 0.99 ([0117])");
   check_param(out, "cut_give", m.cut_give, m.cut_give >= 0 && m.cut_give <= 1, "a share 0 <= g <= 1 ([0112])");
   check_param(out, "friction", m.friction, m.friction >= 0 && std::isfinite(m.friction), "a finite coefficient >= 0");
+  check_param(out, "spring_power", m.spring_power, m.spring_power == 0 || (m.spring_power >= 1 && m.spring_power <= 10),
+              "0 (Hooke) or an exponent 1 <= p <= 10 ([0130])");
+  check_param(out, "return_scale", m.return_scale, m.return_scale >= 0 && m.return_scale <= 1000,
+              "0 or a return half-spring scale 0 < s <= 1000");
 }
 
 std::vector<Triangle> triangles_from_delimited(std::span<const std::int64_t> indices, std::vector<Issue>& issues) {
@@ -320,7 +324,7 @@ Mesh build_mesh(std::span<const Vec3d> nodes, std::span<const Triangle> faces, c
   if (!issues.empty()) throw MeshError(ctx, std::move(issues));
 
   m.rest_length.resize(edges);
-  m.ks.assign(edges, mat.ks);
+  m.ks.assign(edges, mat.half_edge_springs ? 0.5 * mat.ks : mat.ks);  // [0067]: each half-edge spring at ks/2
   m.kd.assign(edges, mat.kd);
   for (Index e = 0; e < edges; ++e)
     m.rest_length[e] = mat.kr * norm(m.home[m.hs_origin[2 * e]] - m.home[m.hs_origin[2 * e + 1]]);

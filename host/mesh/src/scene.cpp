@@ -232,7 +232,8 @@ Material read_material(const TableReader& obj) {
   const toml::node& n = obj.req("material", "an [object.material] table");
   const TableReader r(obj.c(), as_table(obj, "material", n), obj.key_path("material"), line_of(n),
                       {"node_mass", "ks", "kd", "kr", "home_ks", "home_kd", "cut_force_threshold", "cut_hysteresis",
-                       "cut_give", "cut_new_node_home", "friction"});
+                       "cut_give", "cut_new_node_home", "friction", "spring_law", "spring_power", "return_scale",
+                       "half_edge_springs"});
   Material m;
   m.node_mass = r.number("node_mass", 0, true, kMax, false, "a node mass > 0 kg");
   m.ks = r.number("ks", 0, true, kMax, false, "an edge spring constant > 0 N/m");
@@ -256,6 +257,21 @@ Material read_material(const TableReader& obj) {
     r.require_feature("cut_new_node_home", *c, "cutting");
     m.cut_home_on_surface = r.string_of(*c, "cut_new_node_home", {"surface", "where_made"},
                                         "where a cut's new node rests ([0115])") == "surface";
+  }
+  const std::string law = r.string_or("spring_law", "hooke", {"hooke", "power"}, "a spring law ([0130])");
+  if (const toml::node* p = r.opt("spring_power")) {
+    if (law != "power")
+      r.fail(line_of(*p), "spring_power", "value " + show(*p) + " needs spring_law = \"power\" (spring_law is \"" + law + "\")");
+    m.spring_power = r.number_of(*p, "spring_power", 1, false, 10, false, "an exponent 1 <= p <= 10 ([0130])");
+  } else if (law == "power") {
+    m.spring_power = 2.0;  // [0130]: "the distance between the nodes squared"
+  }
+  if (const toml::node* q = r.opt("return_scale"))
+    m.return_scale = r.number_of(*q, "return_scale", 0, true, 1000, false,
+                                 "a return half-spring scale 0 < s <= 1000 (claims 10-12, 40-44)");
+  if (const toml::node* h = r.opt("half_edge_springs")) {
+    if (!h->is_boolean()) r.fail(line_of(*h), "half_edge_springs", "value " + show(*h) + " is not true or false ([0067])");
+    m.half_edge_springs = h->as_boolean()->get();
   }
   if (const toml::node* f = r.opt("friction")) {
     r.require_feature("friction", *f, "friction");

@@ -180,3 +180,31 @@ TEST(SceneText, MissingFileIsAnError) {
 }
 
 }  // namespace
+
+namespace {
+
+hm::Scene disc_with(const std::string& extra) {
+  return hm::parse_scene(
+      "[scene]\nname = \"s\"\nfeatures = [\"deformation\"]\n[solver]\ndt = 1e-3\nintegrator = \"symplectic_euler\"\n"
+      "[[object]]\nname = \"disc\"\nmesh = { generator = \"disc\", radius = 0.05, rings = 3 }\n[object.material]\n"
+      "node_mass = 1e-3\nks = 50.0\nkd = 0.1\nkr = 0.95\nhome_ks = 10.0\nhome_kd = 0.05\n" + extra,
+      "inline.toml", ".");
+}
+
+}  // namespace
+
+// The spring mechanisms as material fields: [0067]'s half-edge springs at ks/2, [0130]'s power law (squared by
+// default), and the return half-springs' scale (claims 10-12, 40-44); none of them unless the scene asks.
+TEST(SceneText, SpringMechanismsAreMaterialFields) {
+  const hm::Scene plain = disc_with("");
+  const hm::Material& m0 = plain.objects[0].material;
+  EXPECT_EQ(m0.spring_power, 0.0);
+  EXPECT_EQ(m0.return_scale, 0.0);
+  EXPECT_FALSE(m0.half_edge_springs);
+  EXPECT_DOUBLE_EQ(plain.objects[0].mesh.ks[0], 50.0);
+  const hm::Scene half = disc_with("half_edge_springs = true\n");
+  for (const double k : half.objects[0].mesh.ks) EXPECT_DOUBLE_EQ(k, 25.0);
+  EXPECT_EQ(disc_with("spring_law = \"power\"\n").objects[0].material.spring_power, 2.0);
+  EXPECT_EQ(disc_with("spring_law = \"power\"\nspring_power = 3\n").objects[0].material.spring_power, 3.0);
+  EXPECT_EQ(disc_with("return_scale = 2\n").objects[0].material.return_scale, 2.0);
+}

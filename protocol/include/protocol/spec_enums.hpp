@@ -8,7 +8,7 @@
 namespace hapticsim::protocol {
 
 inline constexpr std::uint8_t kProtocolVersionMajor = 2;
-inline constexpr std::uint8_t kProtocolVersionMinor = 3;
+inline constexpr std::uint8_t kProtocolVersionMinor = 4;
 
 // State machine of the actuator board; the host uses the same values.
 enum class BoardState : std::uint8_t {

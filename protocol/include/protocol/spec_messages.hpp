@@ -1080,8 +1080,8 @@ constexpr void for_each_field(const TimeSyncReply& m, F&& visit) {
 // patch_download (0x100, host -> board). The local patch, sent on contact and after each topology change (multi-frame).
 struct PatchDownload {
   static constexpr std::uint16_t kId = 0x100;
-  static constexpr std::size_t kMinSize = 21;
-  static constexpr std::size_t kMaxSize = 3131;
+  static constexpr std::size_t kMinSize = 25;
+  static constexpr std::size_t kMaxSize = 3135;
   static constexpr bool kMultiFrame = true;
   static constexpr std::string_view kName = "patch_download";
   std::uint8_t patch_id{};
@@ -1097,6 +1097,8 @@ struct PatchDownload {
   std::uint8_t cut_hysteresis{};  // %; only with feature_bits::kCutting
   std::uint8_t cut_give{};  // %; only with feature_bits::kCutting
   float friction{};  // 1; 0.0001/LSB, [0, 6.5535]; only with feature_bits::kFriction
+  float spring_power{};  // 1; 0.001/LSB, [0, 65.535]
+  float return_scale{};  // 1; 0.001/LSB, [0, 65.535]
   std::array<PatchNode, 32> nodes{};
   std::array<PatchSpring, 128> springs{};
   std::array<PatchFace, 64> faces{};
@@ -1139,6 +1141,8 @@ constexpr EncodeResult encode(const PatchDownload& m, std::span<std::uint8_t> ou
   if ((m.features & feature_bits::kFriction) != 0) {
     w.fixed<std::uint16_t>(m.friction, 0.0001f, sat);
   }
+  w.fixed<std::uint16_t>(m.spring_power, 0.001f, sat);
+  w.fixed<std::uint16_t>(m.return_scale, 0.001f, sat);
   for (std::size_t i = 0; i < m.node_count; ++i) {
     if (!detail::put(w, m.nodes[i], sat)) return {Error::kOutOfRange, 0, false};
   }
@@ -1203,6 +1207,8 @@ constexpr Error decode(std::span<const std::uint8_t> in, PatchDownload& m) noexc
   } else {
     m.friction = {};
   }
+  m.spring_power = r.fixed<std::uint16_t>(0.001f);
+  m.return_scale = r.fixed<std::uint16_t>(0.001f);
   for (std::size_t i = 0; i < m.node_count; ++i) {
     const Error e = detail::get(r, m.nodes[i]);
     if (e != Error::kOk) return e;
@@ -1251,6 +1257,8 @@ constexpr void for_each_field(const PatchDownload& m, F&& visit) {
   if ((m.features & feature_bits::kFriction) != 0) {
     visit(FieldRef{{}, -1, "friction", -1}, static_cast<double>(m.friction));
   }
+  visit(FieldRef{{}, -1, "spring_power", -1}, static_cast<double>(m.spring_power));
+  visit(FieldRef{{}, -1, "return_scale", -1}, static_cast<double>(m.return_scale));
   for (std::size_t i = 0; i < m.node_count; ++i) {
     detail::visit_struct(m.nodes[i], "nodes", static_cast<int>(i), visit);
   }

@@ -331,6 +331,8 @@ void randomize(PatchDownload& m, Rng& rng) {
   if ((m.features & feature_bits::kFriction) != 0) {
     m.friction = static_cast<float>(static_cast<std::uint16_t>(next(rng))) * 0.0001f;
   }
+  m.spring_power = static_cast<float>(static_cast<std::uint16_t>(next(rng))) * 0.001f;
+  m.return_scale = static_cast<float>(static_cast<std::uint16_t>(next(rng))) * 0.001f;
   for (std::size_t i = 0; i < m.node_count; ++i) randomize(m.nodes[i], rng);
   for (std::size_t i = 0; i < m.spring_count; ++i) randomize(m.springs[i], rng);
   for (std::size_t i = 0; i < m.face_count; ++i) randomize(m.faces[i], rng);

@@ -119,6 +119,7 @@ class Device:
         self.ring_index = np.zeros(0, dtype=np.int64)   # ring entry -> loop node index
         self.board_nodes = 0
         self.patch_id = 0
+        self._patch_law = "Hooke springs, net spring force feedback"  # logged when a patch changes it
         self.outbox: list[object] = []
         self.rx_frames = self.tx_frames = self.rx_errors = self.tx_dropped = 0
         self.rx_out_of_spec = 0  # of rx_errors: frames with a field outside its spec `valid` rule, never applied
@@ -390,9 +391,16 @@ class Device:
                       np.array(kd, dtype=np.float64), np.array(rest, dtype=np.float64), faces,
                       int(msg.contact_face), ring, friction, cut, int(msg.material), release, keep,
                       np.array([int(nd.id) for nd in msg.nodes] + [-1] * r, dtype=np.int64),
-                      np.array([int(f.id) for f in msg.faces], dtype=np.int64))
+                      np.array([int(f.id) for f in msg.faces], dtype=np.int64),
+                      float(msg.spring_power), float(msg.return_scale))
         patch.validate(max_nodes=P.CAPACITIES["patch_nodes"] + P.CAPACITIES["patch_ring"],
                        max_springs=P.CAPACITIES["patch_springs"], max_faces=P.CAPACITIES["patch_faces"])
+        law = (f"power-law springs p={patch.spring_power:g} ([0130])" if patch.spring_power > 0 else "Hooke springs") + \
+            (f", return half-spring feedback x{patch.return_scale:g} (claims 10-12, 40-44)" if patch.return_scale > 0
+             else ", net spring force feedback")
+        if law != self._patch_law:
+            log.info("patch %d: %s", patch.patch_id, law)  # what the patches switch on, when it changes
+            self._patch_law = law
         return patch, home[n:].copy(), np.arange(n, n + r, dtype=np.int64)
 
     def _on_ring(self, msg: P.RingUpdate) -> None:

@@ -51,6 +51,9 @@ class Patch:
     cut_keep: float = 1.0                   # [0112] share of the force rendered while cutting
     node_ids: npt.NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # (n,) host
     face_ids: npt.NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # (f,) host
+    spring_power: float = 0.0               # [0130] the springs pull with k_s |e|^p: p (1 <= p <= 10); 0: Hooke
+    return_scale: float = 0.0               # claims 10-12, 40-44: feedback from return half-springs this many
+    #                                         times the forward ones (home spring included); 0: the net force
     # node_ids / face_ids: the host mesh's indices (empty: the patch's own indices); a node in two patches keeps
     # the board's state across the swap by its id (ring nodes have none: -1).
 
@@ -63,7 +66,8 @@ class Patch:
                      self.home_ks.copy(), self.home_kd.copy(), self.springs.copy(), self.spring_ks.copy(),
                      self.spring_kd.copy(), self.spring_rest.copy(), self.faces.copy(), self.contact_face,
                      self.ring.copy(), self.friction.copy(), self.cut_threshold, self.material_flags,
-                     self.cut_release, self.cut_keep, self.node_ids.copy(), self.face_ids.copy())
+                     self.cut_release, self.cut_keep, self.node_ids.copy(), self.face_ids.copy(),
+                     self.spring_power, self.return_scale)
 
     def node_id_array(self) -> npt.NDArray[np.int64]:
         """The host id of every node (the patch index where none was given; -1 for a ring node without one)."""
@@ -113,6 +117,10 @@ class Patch:
             raise PatchError("cut_release", -1, self.cut_release, "a fraction in (0, 1]")
         if not (np.isfinite(self.cut_keep) and 0.0 <= self.cut_keep <= 1.0):
             raise PatchError("cut_keep", -1, self.cut_keep, "a fraction in [0, 1]")
+        if not (self.spring_power == 0.0 or (np.isfinite(self.spring_power) and 1.0 <= self.spring_power <= 10.0)):
+            raise PatchError("spring_power", -1, self.spring_power, "0 (Hooke) or an exponent 1 <= p <= 10")
+        if not (np.isfinite(self.return_scale) and self.return_scale >= 0.0):
+            raise PatchError("return_scale", -1, self.return_scale, "a finite scale >= 0 (0: the net force)")
         for name, ids, count in (("node_ids", self.node_ids, n), ("face_ids", self.face_ids, nf)):
             if ids.size not in (0, count):
                 raise PatchError(name, -1, ids.size, f"0 or {count} ids")

@@ -148,6 +148,8 @@ class PatchLoop:
         self.sj = patch.springs[:, 1].astype(np.int64)
         self.ks, self.kd, self.rest = patch.spring_ks, patch.spring_kd, patch.spring_rest
         self.hks, self.hkd = patch.home_ks, patch.home_kd
+        # [0130]: the spring law of the whole patch (springs.py's exponent; 1 is Hooke's law).
+        self.power = float(patch.spring_power) if patch.spring_power > 0.0 else 1.0
         m = len(self.si)
         nodes = np.arange(n)
         self.ei = np.concatenate([self.si, nodes])
@@ -236,7 +238,8 @@ class PatchLoop:
         """Net force on every patch node ([0053], [0056]): edge springs plus home spring, eqs. (1)-(2).
         Returns (forces (n, 3), spring lengths to use as L(n-1) next time)."""
         xe = self.xe
-        fij, length = spring_vectors(xe.take(self.ei, axis=0), xe.take(self.ej, axis=0), self.eks, self.ekd, self.erest, self.prev_len, h)
+        fij, length = spring_vectors(xe.take(self.ei, axis=0), xe.take(self.ej, axis=0), self.eks, self.ekd, self.erest,
+                                     self.prev_len, h, self.power)
         return self.incidence @ fij, length
 
     # ---- the tick -------------------------------------------------------------------------------
@@ -321,7 +324,7 @@ class PatchLoop:
         fn = 0.0
         if nodes.size:
             normal = self._outward_normal(self.face, a)
-            total = weights @ f[nodes]
+            total = weights @ (self._return_forces(nodes) if self.patch.return_scale > 0.0 else f[nodes])
             fn = float(total @ normal)
             force = total if cfg.rendering == ForceRendering.VECTOR else fn * normal
             force = force + self._friction(tool, normal, fn)
@@ -468,8 +471,20 @@ class PatchLoop:
         """Net elastic spring force (edge and home springs, no damping) on every node at the current positions."""
         xe = self.xe
         fij, _ = spring_vectors(xe.take(self.ei, axis=0), xe.take(self.ej, axis=0), self.eks, self._no_kd, self.erest,
-                                self.prev_len, 1.0)
+                                self.prev_len, 1.0, self.power)
         return self.incidence @ fij
+
+    def _return_forces(self, nodes: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
+        """Claims 10-12, 40-44: the feedback force on the held nodes from the return half-springs, which point back
+        at them with return_scale times each forward spring's constants, plus the home spring (claim 44); elastic,
+        as the board's feedback. The forward springs still move the patch."""
+        xe = self.xe
+        fij, _ = spring_vectors(xe.take(self.ei, axis=0), xe.take(self.ej, axis=0), self.eks, self._no_kd, self.erest,
+                                self.prev_len, 1.0, self.power)
+        m = len(self.si)
+        edges = self.incidence[nodes, :m] @ fij[:m]
+        home = self.incidence[nodes, m:] @ fij[m:]
+        return home + self.patch.return_scale * edges
 
     def _settle(self) -> None:
         """Blocks 640/645 run to convergence on the ticks where the held set changes ([0104] a new sticky

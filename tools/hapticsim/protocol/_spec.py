@@ -11,7 +11,7 @@ from typing import ClassVar, NamedTuple, Optional
 
 from hapticsim.protocol.wire import FieldSpec, Valid
 
-PROTOCOL_VERSION = (2, 3)
+PROTOCOL_VERSION = (2, 4)
 CAPACITIES: dict[str, int] = {'patch_nodes': 32, 'patch_springs': 128, 'patch_faces': 64, 'patch_ring': 32, 'stream_nodes': 19}
 
 class BoardState(enum.IntEnum):
@@ -782,8 +782,8 @@ class PatchDownload:
     ID: ClassVar[int] = 0x100
     NAME: ClassVar[str] = 'patch_download'
     DIR: ClassVar[str] = 'h2b'
-    MIN_SIZE: ClassVar[int] = 21
-    MAX_SIZE: ClassVar[int] = 3131
+    MIN_SIZE: ClassVar[int] = 25
+    MAX_SIZE: ClassVar[int] = 3135
     MULTI_FRAME: ClassVar[bool] = True
     FEATURES_FIELD: ClassVar[str] = 'features'
     SATURATION: ClassVar[Optional[tuple[int, int]]] = None
@@ -799,6 +799,8 @@ class PatchDownload:
     cut_hysteresis: int = 0
     cut_give: int = 0
     friction: float = 0.0
+    spring_power: float = 0.0
+    return_scale: float = 0.0
     nodes: list[PatchNode] = field(default_factory=list)
     springs: list[PatchSpring] = field(default_factory=list)
     faces: list[PatchFace] = field(default_factory=list)
@@ -819,6 +821,8 @@ PatchDownload.LAYOUT = (
     FieldSpec('cut_hysteresis', 'u8', 'u8', 1, 1.0, None, '', 0, 'cutting', False, Valid(0, 99, (), (), (), '0..99')),
     FieldSpec('cut_give', 'u8', 'u8', 1, 1.0, None, '', 0, 'cutting', False, Valid(0, 100, (), (), (), '0..100')),
     FieldSpec('friction', 'fixed', 'u16', 1, 0.0001, None, '', 0, 'friction', False),
+    FieldSpec('spring_power', 'fixed', 'u16', 1, 0.001, None, '', 0, '', False),
+    FieldSpec('return_scale', 'fixed', 'u16', 1, 0.001, None, '', 0, '', False),
     FieldSpec('nodes', 'array', 'u8', 1, 1.0, PatchNode, 'node_count', 32, '', False),
     FieldSpec('springs', 'array', 'u8', 1, 1.0, PatchSpring, 'spring_count', 128, '', False),
     FieldSpec('faces', 'array', 'u8', 1, 1.0, PatchFace, 'face_count', 64, '', False),

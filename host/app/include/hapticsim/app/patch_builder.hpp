@@ -27,6 +27,8 @@ struct PatchSpec {
   double friction = 0;             // with friction
   double cut_hysteresis = 0;       // with cutting: [0117], 0..0.99 (sent in 1 % steps)
   double cut_give = 0;             // with cutting: [0112], 0..1 (sent in 1 % steps)
+  double spring_power = 0;         // [0130] power-law exponent of the patch's springs; 0: Hooke
+  double return_scale = 0;         // claims 10-12, 40-44: return half-spring scale of the feedback; 0: net force
   // Mesh-connecting springs ([0130]) as the node's extra home stiffness per mesh node (N/m, N s/m; empty:
   // none; MeshPhysics::connector_load). The patch has no far end for them (it lies in another object), so
   // they are folded into the node's home spring: isotropic where a connector resists along its line only.

@@ -59,6 +59,7 @@ struct RunStats {
   std::size_t cut_new_nodes = 0;
   double cut_off_surface_mean_m = 0, cut_off_surface_max_m = 0;
   std::uint64_t cuts_made = 0;  // cuts that left their start face (those that changed the mesh, [0113])
+  double peak_patch_displacement_m = 0;  // the largest |position - home| of a board node the board streamed
   double cut_threshold_n = 0;           // the smallest cutting threshold of the cuttable objects (0: the run cannot cut)
   double peak_normal_n = 0;             // the largest normal force the board reported (N)
   std::uint32_t first_tick = 0, last_tick = 0;

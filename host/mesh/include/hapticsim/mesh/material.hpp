@@ -21,6 +21,16 @@ struct Material {
   double friction = 0.0;              // Coulomb coefficient, >= 0 ([0130], fifth bullet)
   // A cut's new nodes rest on the undeformed surface (true) or where they were made ([0115] literally).
   bool cut_home_on_surface = true;
+  // [0130] second bullet: 0 is Hooke's law (equation (1)); p >= 1 makes every spring pull with ks |e|^p (ks in
+  // N/m^p), in the host's propagation and on the board.
+  double spring_power = 0.0;
+  // Claims 10-12, 40-44: > 0 gives every edge spring a return half-spring of this many times its ks and kd, and the
+  // haptic force comes from the return halves (and the home spring); the deformation stays the forward springs'.
+  // 0: the force is the net spring force.
+  double return_scale = 0.0;
+  // [0067]: the half-spring data model, each directed half-edge spring at ks/2 (the edge's two halves act on its
+  // two ends, so a node feels half the full model's ks).
+  bool half_edge_springs = false;
 };
 
 // Appends one kBadParameter issue per out-of-range (or NaN) field, naming it "material.<field>".
