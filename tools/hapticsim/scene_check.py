@@ -227,6 +227,11 @@ def key_lines(text: str) -> dict[str, int]:
 # Schema checks, in the same order as the C++ loader.
 
 
+def _fmt(v: float) -> str:
+    """A number as the C++ loader prints it (12 significant digits, shortest form)."""
+    return f"{v:.12g}"
+
+
 def _show(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
@@ -1032,6 +1037,7 @@ def check_text(text: str, file: str, base: str | Path, warnings: list[str] | Non
     if not objects:
         root.fail("object", "missing; expected at least one [[object]] section", line=1)
     names: list[str] = []
+    first_power = 0.0
     for i, o in enumerate(objects):
         path = f"object[{i}]"
         r = _Table(ctx, o, path, ctx.line(path), ("name", "mesh", "material"))
@@ -1041,6 +1047,12 @@ def check_text(text: str, file: str, base: str | Path, warnings: list[str] | Non
         if any(n == oname or n.startswith(oname + "/") for n in names):
             r.fail("name", f'value "{oname}" is used twice; expected unique object names')
         mat = _material(r)
+        power = mat.get("spring_power", 0.0)
+        if i == 0:
+            first_power = power
+        elif power != first_power:
+            r.fail("material", f"spring power {_fmt(power)} differs from object[0]'s {_fmt(first_power)}; "
+                   "expected one spring law in a scene ([0130]; 0: Hooke)", line=ctx.line(path + ".material"))
         names.extend(_mesh(r, oname, mat))
 
     tools: list[str] = []

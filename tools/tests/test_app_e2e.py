@@ -181,6 +181,41 @@ def test_return_half_springs_change_the_feedback_and_not_the_deformation(vbus: V
     assert d0 > 1e-3 and abs(d1 - d0) < 0.1 * d0, (d0, d1)
 
 
+def press_curve(vbus: VbusServer, tmp_path: Path, name: str, material: str) -> float:
+    """The grid press with the material lines: the board's normal force at 2.6 mm over that at 1.3 mm."""
+    scene = tmp_path / f"{name}.toml"
+    text = (SCENES / "grid.toml").read_text()
+    for key, value in (("ks = 80.0", "ks"), ("home_ks = 20.0", "home_ks")):
+        assert key in text, value
+    if material:
+        text = text.replace("ks = 80.0", "ks = 4.0e4").replace("home_ks = 20.0", "home_ks = 1.0e4")
+    scene.write_text(text.replace("friction = 0.3", "friction = 0.3\n" + material))
+    log = tmp_path / f"{name}.csv"
+    point = contact_point(SCENES / "grid.toml")
+    surface_z = float(point.split(",")[2])
+    host = start_host(vbus, scene, 60, tmp_path / f"{name}.json", "--force-log", str(log))
+    emu = start_emulator(vbus, "press", point, 1.0)
+    erc, _, eerr = finish(emu)
+    rc, _, err = interrupt(host)
+    assert rc == 0 and erc == 0, err + eerr
+    import csv
+    rows = [(surface_z - float(r["tool_z"]), float(r["board_fn"])) for r in csv.DictReader(log.open())]
+    def at(depth: float) -> float:
+        return min(rows, key=lambda r: abs(r[0] - depth))[1]
+    assert max(d for d, _ in rows) > 2.7e-3, rows[-5:]
+    return at(2.6e-3) / at(1.3e-3)
+
+
+def test_the_power_law_changes_the_force_curve(vbus: VbusServer, tmp_path: Path) -> None:
+    """[0130]'s power law end to end (material.spring_law = "power": the host's propagation and the board's patch,
+    patch_download.spring_power): doubling the press depth raises the force by more than under Hooke's law (ks and
+    home_ks in N/m^2, set to give the Hooke sheet's force at a 2 mm extension)."""
+    hooke = press_curve(vbus, tmp_path, "hooke", "")
+    square = press_curve(vbus, tmp_path, "square", 'spring_law = "power"')
+    assert hooke > 1.3, hooke
+    assert square > 1.25 * hooke, (hooke, square)
+
+
 def test_half_edge_springs_halve_the_edge_stiffness_the_board_gets(vbus: VbusServer, tmp_path: Path) -> None:
     """[0067]'s half-spring model (material.half_edge_springs): every directed half-edge spring at ks/2, in the host's
     mesh and so in the springs of every patch: the same press meets a softer sheet."""
@@ -220,6 +255,23 @@ def test_default_scene_enables_cutting_and_the_grid_friction(vbus: VbusServer, t
         _, _, err = finish(host)
         line = next(ln for ln in err.splitlines() if "enabled:" in ln)
         assert want in line and absent in line and "no DDS" in line, line
+
+
+def test_the_log_says_which_spring_mechanisms_are_on(vbus: VbusServer, tmp_path: Path) -> None:
+    # A scene that uses none of them says nothing of them; one that uses each says so.
+    plain = start_host(vbus, SCENES / "grid.toml", 0.3, tmp_path / "p.json", "--handshake-timeout", "0.2")
+    _, _, err = finish(plain)
+    line = next(ln for ln in err.splitlines() if "enabled:" in ln)
+    assert "power-law" not in line and "return half-spring" not in line and "half-edge" not in line, line
+    scene = tmp_path / "all.toml"
+    text = (SCENES / "grid.toml").read_text().replace("ks = 80.0", "ks = 4.0e4").replace("home_ks = 20.0", "home_ks = 1.0e4")
+    scene.write_text(text.replace("friction = 0.3", 'friction = 0.3\nspring_law = "power"\nspring_power = 2.5\n'
+                                  "return_scale = 1.5\nhalf_edge_springs = true"))
+    host = start_host(vbus, scene, 0.3, tmp_path / "s.json", "--handshake-timeout", "0.2")
+    _, _, err = finish(host)
+    line = next(ln for ln in err.splitlines() if "enabled:" in ln)
+    assert "power-law springs (p = 2.5" in line and "return half-spring feedback (x1.5" in line, line
+    assert "half-edge springs" in line, line
 
 
 def test_capability_mismatch_is_refused_with_a_clear_error(vbus: VbusServer, tmp_path: Path) -> None:

@@ -1,5 +1,6 @@
 #include "hapticsim/app/host_session.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -294,6 +295,23 @@ HostSession::HostSession(mesh::Scene scene, Options options, transport::Transpor
   }
   e += im.req.cutting ? ", cutting (face subdivision, Figs. 18A-19H)" : ", no cutting";
   e += im.req.friction ? ", friction" : ", no friction";
+  // The spring mechanisms a material switches on (each said once; what no material uses is not mentioned).
+  double power = 0, ret = 0;
+  bool half = false;
+  for (const auto& o : im.scene.objects) {
+    power = std::max(power, o.material.spring_power);
+    ret = std::max(ret, o.material.return_scale);
+    half = half || o.material.half_edge_springs;
+  }
+  if (power > 0) {
+    std::snprintf(num, sizeof num, "%g", power);
+    e += std::string(", power-law springs (p = ") + num + ", [0130])";
+  }
+  if (ret > 0) {
+    std::snprintf(num, sizeof num, "%g", ret);
+    e += std::string(", return half-spring feedback (x") + num + ", claims 10-12, 40-44)";
+  }
+  if (half) e += ", half-edge springs (k_s/2 each, [0067])";
   e += im.feed.on() ? ", DDS" : ", no DDS";
   im.enabled = e;
   im.st.enabled = e;

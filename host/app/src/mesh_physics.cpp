@@ -22,9 +22,7 @@ std::unique_ptr<BodyPhysics> make_body_physics(const mesh::Scene& scene, std::sp
     names += (names.empty() ? "object[" : ", object[") + std::to_string(o) + "] '" + scene.objects[o].name + "'";
   }
   try {
-    bp->sys = objects.size() == 1 ? physics::from_mesh(scene.objects[objects[0]].mesh, physics::ForceLaw::kHooke, 2.0, {},
-                                                       scene.file + ": object " + scene.objects[objects[0]].name)
-                                  : physics::body_spring_system(scene, objects);
+    bp->sys = physics::body_spring_system(scene, objects);
     bp->prop = std::make_unique<physics::Propagator>(bp->sys, config);
   } catch (const std::exception& e) {
     throw SessionError(scene.file + ": " + names + ": " + e.what());

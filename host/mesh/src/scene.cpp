@@ -483,6 +483,11 @@ Scene parse_table(const toml::table& root_table, const std::string& file, const 
       if (o.name == name || o.name.rfind(name + "/", 0) == 0)
         r.fail(line_of(*r.opt("name")), "name", std::string("value \"") + name + "\" is used twice; expected unique object names");
     const Material mat = read_material(r);
+    if (!sc.objects.empty() && mat.spring_power != sc.objects[0].material.spring_power) {
+      r.fail(line_of(*r.opt("material")), "material",
+             "spring power " + fmt(mat.spring_power) + " differs from object[0]'s " + fmt(sc.objects[0].material.spring_power) +
+                 "; expected one spring law in a scene ([0130]; 0: Hooke)");
+    }
     Built b = read_object_mesh(r, name, mat);
     const auto first = static_cast<Index>(sc.objects.size());
     for (SceneObject& o : b.objects) sc.objects.push_back(std::move(o));

@@ -91,9 +91,20 @@ SpringSystem body_spring_system(const mesh::Scene& scene, std::span<const std::s
     links.push_back({static_cast<std::uint32_t>(offset[c.object_a] + c.node_a), static_cast<std::uint32_t>(offset[c.object_b] + c.node_b),
                      c.ks, c.kd, c.rest_length});
   }
+  // [0130]: the material's spring law; one per body (a spring system has one law).
+  const mesh::Material& first = scene.objects[objects.front()].material;
+  const ForceLaw law = first.spring_power > 0 ? ForceLaw::kPower : ForceLaw::kHooke;
+  const double power = first.spring_power > 0 ? first.spring_power : 2.0;
   SpringSystem all;
+  all.law = law;
+  all.power = power;
   for (const std::size_t o : objects) {
-    const SpringSystem s = from_mesh(scene.objects[o].mesh, ForceLaw::kHooke, 2.0, {}, scene.file + ": object " + scene.objects[o].name);
+    if (scene.objects[o].material.spring_power != first.spring_power) {
+      throw PhysicsError(scene.file + ": object '" + scene.objects[o].name + "' material.spring_power " +
+                         std::to_string(scene.objects[o].material.spring_power) + ": expected the law of the objects it is joined to ('" +
+                         scene.objects[objects.front()].name + "': " + std::to_string(first.spring_power) + ")");
+    }
+    const SpringSystem s = from_mesh(scene.objects[o].mesh, law, power, {}, scene.file + ": object " + scene.objects[o].name);
     const auto base = static_cast<std::uint32_t>(offset[o]);
     all.position.insert(all.position.end(), s.position.begin(), s.position.end());
     all.prev_position.insert(all.prev_position.end(), s.prev_position.begin(), s.prev_position.end());
