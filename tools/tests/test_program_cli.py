@@ -35,7 +35,7 @@ CPP_PROGRAMS = [
 # Every `python -m hapticsim.X` program (the console scripts of tools/pyproject.toml are among them).
 PY_MODULES = [
     "scene_check", "emulator", "emulator.bench", "vbus", "vbus.uart_bridge", "demo", "fidelity", "fidelity.truth",
-    "protocol.bench", "protocol.busload", "reports", "dds.listen", "dds.recorder", "dds.report", "dds.viewer",
+    "protocol.bench", "protocol.busload", "reports", "dds.listen", "dds.recorder", "dds.report", "dds.viewer", "soak",
 ]
 EXIT_STATUSES = re.compile(r"exit (status|code)", re.IGNORECASE)
 

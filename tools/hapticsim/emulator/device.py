@@ -23,6 +23,8 @@ Protocol 2.0 choices (protocol/README.md, "Commands"):
 from __future__ import annotations
 
 import logging
+import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -39,6 +41,7 @@ from .safety import HostWatchdog, OutputLimits, OutputStage, WatchdogStatus, com
 from .state_machine import Event, State, StateMachine, drives_outputs
 
 log = logging.getLogger("hapticsim.emulator")
+RX_ERROR_LOGS_PER_S = 5
 
 NO_FACE = 255
 # The features this emulator implements (its "build"; DeviceConfig.features may leave some out).
@@ -129,6 +132,9 @@ class Device:
         self.last_requested = np.zeros(3)  # the technique's force before the safety stage
         self.last_normal = 0.0  # the technique's normal force (the request's normal component)
         self.last_reason = ""
+        self._rx_log_window = -math.inf  # start of the rx-error log's current one-second window (monotonic s)
+        self._rx_log_count = self._rx_log_suppressed = 0
+        self._rx_log_last = ""
         self.tool_point = np.zeros(3)
         self.steps_remaining = 0                        # ticks still owed to a `command step`
         self._step_reply: tuple[int, int] | None = None  # (op, seq) to answer after the last one
@@ -175,7 +181,20 @@ class Device:
         if kind == "out_of_range":
             self.rx_out_of_spec += 1
         self.last_reason = reason
-        log.warning("rx error: %s", reason)
+        # A flood (a babbling node) is counted in full but logged at most RX_ERROR_LOGS_PER_S times a second, the
+        # rest as one line saying how many were not logged: the log never grows at the flood's rate.
+        now = time.monotonic()
+        if now - self._rx_log_window >= 1.0:
+            if self._rx_log_suppressed:
+                log.warning("rx error: %d more in the last second not logged (the last: %s)",
+                            self._rx_log_suppressed, self._rx_log_last)
+            self._rx_log_window, self._rx_log_count, self._rx_log_suppressed = now, 0, 0
+        if self._rx_log_count < RX_ERROR_LOGS_PER_S:
+            self._rx_log_count += 1
+            log.warning("rx error: %s", reason)
+        else:
+            self._rx_log_suppressed += 1
+            self._rx_log_last = reason
 
     def receive(self, msg: object) -> None:
         self.rx_frames += 1
