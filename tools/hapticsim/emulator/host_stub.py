@@ -57,6 +57,7 @@ def patch_to_message(patch: Patch, origin: npt.ArrayLike = (0.0, 0.0, 0.0),
         kw["friction"] = float(patch.friction[0]) if patch.friction.size else 0.0
     return P.PatchDownload(patch_id=patch.patch_id & 0xFF, features=feats, material=P.MaterialFlags(0),
                            origin=tuple(map(float, origin)), contact_face=int(patch.contact_face),
+                           spring_power=float(patch.spring_power), return_scale=float(patch.return_scale),
                            nodes=nodes, springs=springs, faces=faces, ring=ring_nodes, **kw)
 
 
