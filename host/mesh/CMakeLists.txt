@@ -17,6 +17,8 @@ add_library(hapticsim_mesh STATIC
   src/generators.cpp
   src/obj_io.cpp
   src/scene.cpp
+  src/physical.cpp
+  src/quality.cpp
 )
 target_include_directories(hapticsim_mesh PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hapticsim_mesh

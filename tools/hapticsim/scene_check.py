@@ -251,6 +251,7 @@ class _Ctx:
     lines: dict[str, int]
     features: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    quality: list[tuple[str, "MeshQuality"]] = field(default_factory=list)
 
     def line(self, path: str) -> int:
         return self.lines.get(path, 0)
@@ -369,6 +370,7 @@ class SceneSummary:
     tools: list[str]
     connectors: int
     warnings: list[str] = field(default_factory=list)
+    quality: list[tuple[str, "MeshQuality"]] = field(default_factory=list)  # OBJ objects: (name, report)
 
 
 # A scene object may not exceed this many nodes (as the C++ loader): a typo in a resolution must be
@@ -878,19 +880,55 @@ def validate_mesh(nodes: Sequence[tuple[float, float, float]], faces: Sequence[t
 
 MATERIAL_KEYS = ("node_mass", "ks", "kd", "kr", "home_ks", "home_kd", "cut_force_threshold", "cut_hysteresis",
                  "cut_give", "cut_new_node_home", "friction", "spring_law", "spring_power", "return_scale",
-                 "half_edge_springs")
+                 "half_edge_springs", "areal_density", "density", "thickness", "youngs_modulus", "poisson_ratio",
+                 "home_stiffness", "damping_ratio")
 
 
 def _material(obj: _Table) -> dict[str, float]:
     r = obj.sub("material", MATERIAL_KEYS, "an [object.material] table")
-    m = {
-        "node_mass": r.number("node_mass", 0, True, DBL_MAX, False, "a node mass > 0 kg"),
-        "ks": r.number("ks", 0, True, DBL_MAX, False, "an edge spring constant > 0 N/m"),
-        "kd": r.number("kd", 0, False, DBL_MAX, False, "an edge damping constant >= 0 N s/m"),
-        "kr": r.number("kr", 0, True, 1, False, "a rest length factor 0 < kr <= 1 ([0042])"),
-        "home_ks": r.number("home_ks", 0, False, DBL_MAX, False, "a home spring constant >= 0 N/m"),
-        "home_kd": r.number("home_kd", 0, False, DBL_MAX, False, "a home damping constant >= 0 N s/m"),
-    }
+    # Each constant in its per-node / per-edge form or its physical form (mesh/physical.hpp), as the C++ loader.
+    for a, b in (("node_mass", "areal_density"), ("node_mass", "density"), ("areal_density", "density"),
+                 ("ks", "youngs_modulus"), ("home_ks", "home_stiffness"), ("kd", "damping_ratio"),
+                 ("home_kd", "damping_ratio")):
+        if a in r.data and b in r.data:
+            r.fail(b, f"cannot be given with {a}; expected one of {a} or {b}")
+    needs_thickness = "density" in r.data or "youngs_modulus" in r.data
+    if "thickness" in r.data:
+        if not needs_thickness:
+            r.fail("thickness", "is used only with density or youngs_modulus; expected one of them too")
+        r.number("thickness", 0, True, 1, False, "a thickness 0 < t <= 1 m")
+    elif needs_thickness:
+        r.fail("thickness", "missing required key; expected a thickness 0 < t <= 1 m (density and youngs_modulus need it)",
+               line=r.line)
+    m: dict[str, float] = {}
+    if "areal_density" in r.data:
+        r.number("areal_density", 0, True, DBL_MAX, False, "an areal density > 0 kg/m^2")
+    elif "density" in r.data:
+        r.number("density", 0, True, DBL_MAX, False, "a density > 0 kg/m^3")
+    else:
+        m["node_mass"] = r.number("node_mass", 0, True, DBL_MAX, False,
+                                  "a node mass > 0 kg (or areal_density, or density with thickness)")
+    if "youngs_modulus" in r.data:
+        r.number("youngs_modulus", 0, True, DBL_MAX, False, "a Young's modulus > 0 Pa")
+        r.number_or("poisson_ratio", 1.0 / 3.0, 0, False, 0.5, True, "a Poisson ratio 0 <= nu < 0.5")
+        m["ks"] = 1.0  # replaced from the geometry
+    else:
+        if "poisson_ratio" in r.data:
+            r.fail("poisson_ratio", "is used only with youngs_modulus; expected it too")
+        m["ks"] = r.number("ks", 0, True, DBL_MAX, False, "an edge spring constant > 0 N/m (or youngs_modulus with thickness)")
+    ratio = "damping_ratio" in r.data
+    if ratio:
+        r.number("damping_ratio", 0, False, 100, False, "a damping ratio 0 <= z <= 100 (1: critical)")
+        m["kd"] = 0.0
+    else:
+        m["kd"] = r.number("kd", 0, False, DBL_MAX, False, "an edge damping constant >= 0 N s/m (or damping_ratio)")
+    m["kr"] = r.number("kr", 0, True, 1, False, "a rest length factor 0 < kr <= 1 ([0042])")
+    if "home_stiffness" in r.data:
+        r.number("home_stiffness", 0, True, DBL_MAX, False, "a home stiffness > 0 N/m per m^2")
+    else:
+        r.number("home_ks", 0, False, DBL_MAX, False, "a home spring constant >= 0 N/m (or home_stiffness)")
+    if not ratio:
+        r.number("home_kd", 0, False, DBL_MAX, False, "a home damping constant >= 0 N s/m (or damping_ratio)")
     if "cut_force_threshold" in r.data:
         r.require_feature("cut_force_threshold", "cutting")
         m["cut_force_threshold"] = r.number("cut_force_threshold", 0, True, DBL_MAX, False, "a cutting force threshold > 0 N")
@@ -921,6 +959,247 @@ def _material(obj: _Table) -> dict[str, float]:
     return m
 
 
+Vec = tuple[float, float, float]
+PLACEMENT_KEYS = ("translate", "center", "up", "euler_deg", "axis_angle")
+WIRE_RANGE = 0.32767  # m: tool points and patch nodes are i16 x 10 um on the wire (protocol/spec/messages.yaml)
+WIRE_RESOLUTION = 1e-5
+SLIVER_ANGLE_DEG = 10.0
+SHORT_EDGE_SHARE = 0.1
+_DEG_TO_RAD = 3.14159265358979323846 / 180.0
+
+
+def _g3(v: float) -> str:
+    return "%.3g" % v
+
+
+@dataclass
+class _Placement:
+    """The C++ loader's Placement (scene.cpp): scaled, centred, turned (up, euler_deg, axis_angle), translated."""
+    scale: float = 1.0
+    center: bool = False
+    up: int = 2
+    euler: Vec | None = None
+    axis: Vec | None = None
+    angle_deg: float = 0.0
+    translate: Vec = (0.0, 0.0, 0.0)
+
+
+def _turn_about(axis: int, deg: float, v: Vec) -> Vec:
+    a = deg * _DEG_TO_RAD
+    c, sn = math.cos(a), math.sin(a)
+    if axis == 0:
+        return (v[0], c * v[1] - sn * v[2], sn * v[1] + c * v[2])
+    if axis == 1:
+        return (c * v[0] + sn * v[2], v[1], -sn * v[0] + c * v[2])
+    return (c * v[0] - sn * v[1], sn * v[0] + c * v[1], v[2])
+
+
+def _place(pl: _Placement, nodes: list[Vec]) -> list[Vec]:
+    out = [(x * pl.scale, y * pl.scale, z * pl.scale) for x, y, z in nodes]
+    if pl.center:
+        lo = [min(v[k] for v in out) if out else DBL_MAX for k in range(3)]
+        hi = [max(v[k] for v in out) if out else -DBL_MAX for k in range(3)]
+        mid = [0.5 * (lo[k] + hi[k]) for k in range(3)]
+        out = [(v[0] - mid[0], v[1] - mid[1], v[2] - mid[2]) for v in out]
+    res: list[Vec] = []
+    for v in out:
+        if pl.up == 1:
+            v = (v[0], -v[2], v[1])
+        elif pl.up == 0:
+            v = (-v[2], v[1], v[0])
+        if pl.euler is not None:
+            v = _turn_about(2, pl.euler[2], _turn_about(1, pl.euler[1], _turn_about(0, pl.euler[0], v)))
+        if pl.axis is not None:
+            a = pl.angle_deg * _DEG_TO_RAD
+            c, sn = math.cos(a), math.sin(a)
+            k = pl.axis
+            cr = (k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2], k[0] * v[1] - k[1] * v[0])
+            d = k[0] * v[0] + k[1] * v[1] + k[2] * v[2]
+            v = tuple(v[i] * c + cr[i] * sn + k[i] * (d * (1.0 - c)) for i in range(3))  # type: ignore[assignment]
+        res.append((v[0] + pl.translate[0], v[1] + pl.translate[1], v[2] + pl.translate[2]))
+    return res
+
+
+def _read_placement(r: "_Table") -> _Placement:
+    pl = _Placement()
+    t = r.data
+    if "translate" in t:
+        pl.translate = r.vec3_of(t["translate"], "translate", False, "[x, y, z] in m")
+    if "center" in t:
+        if not isinstance(t["center"], bool):
+            r.fail("center", f"value {_show(t['center'])} is not true or false")
+        pl.center = t["center"]
+    if "up" in t:
+        pl.up = ("x", "y", "z").index(r.string("up", ("x", "y", "z"), "the mesh's up axis"))
+    if "euler_deg" in t:
+        pl.euler = r.vec3_of(t["euler_deg"], "euler_deg", False, "[about x, about y, about z] in degrees")
+    if "axis_angle" in t:
+        v = t["axis_angle"]
+        expected = "[axis x, axis y, axis z, angle in degrees]"
+        if not isinstance(v, list) or len(v) != 4:
+            r.fail("axis_angle", f"value {_show(v)} is not an array of 4 numbers; expected {expected}")
+        x = [r.number_of(e, f"axis_angle[{i}]", -DBL_MAX, False, DBL_MAX, False, expected) for i, e in enumerate(v)]
+        n = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+        if not n > 0:
+            r.fail("axis_angle", f"the axis is zero; expected {expected} with a non-zero axis")
+        pl.axis = (x[0] / n, x[1] / n, x[2] / n)
+        pl.angle_deg = x[3]
+    return pl
+
+
+def _inferred_unit(nodes: Sequence[Vec], where: str, warnings: list[str]) -> float:
+    """The C++ inferred_unit: an OBJ over 1 m across without units or scale is read in dm, cm or mm."""
+    fin = [v for v in nodes if all(math.isfinite(c) for c in v)]
+    if not fin:
+        return 1.0
+    d = max(max(v[k] for v in fin) - min(v[k] for v in fin) for k in range(3))
+    if not d > 1.0:
+        return 1.0
+    names, units = ("dm", "cm", "mm"), (0.1, 0.01, 0.001)
+    best = 0
+    for k in (1, 2):
+        if abs(math.log10(d * units[k] / 0.1)) < abs(math.log10(d * units[best] / 0.1)):
+            best = k
+    warnings.append(f"{where}: no units given and the OBJ is {_g3(d)} units across, too large for metres: read as "
+                    f"{names[best]} ({_g3(d * units[best])} m across); expected units = \"m\", \"dm\", \"cm\" or \"mm\" "
+                    "in the mesh table to say which")
+    return units[best]
+
+
+@dataclass
+class MeshQuality:
+    """host/mesh quality.hpp's MeshQuality, computed the same way."""
+    nodes: int = 0
+    faces: int = 0
+    edges: int = 0
+    min_angle_deg: float = 180.0
+    min_angle_face: int = 0
+    sliver_faces: int = 0
+    edge_min: float = 0.0
+    edge_mean: float = 0.0
+    edge_max: float = 0.0
+    edge_min_a: int = 0
+    edge_min_b: int = 0
+    boundary_edges: int = 0
+    boundary_loops: int = 0
+    components: int = 0
+    genus: int = 0
+    ends: list[tuple[int, int]] = field(default_factory=list)
+
+
+def _angle(nodes: Sequence[Vec], a: int, b: int, d: int) -> float:
+    u, v = _sub(nodes[b], nodes[a]), _sub(nodes[d], nodes[a])
+    cosine = (u[0] * v[0] + u[1] * v[1] + u[2] * v[2]) / (math.sqrt(_norm2(u)) * math.sqrt(_norm2(v)))
+    return math.acos(min(max(cosine, -1.0), 1.0)) * (180.0 / 3.14159265358979323846)
+
+
+def mesh_quality(nodes: Sequence[Vec], faces: Sequence[tuple[int, int, int]]) -> MeshQuality:
+    """The C++ mesh_quality of a valid surface. O(N + F)."""
+    q = MeshQuality(nodes=len(nodes), faces=len(faces))
+    edge_of: dict[tuple[int, int], int] = {}
+    count: list[int] = []
+    directed: set[tuple[int, int]] = set()
+    root = list(range(len(nodes)))
+
+    def find(x: int) -> int:
+        while root[x] != x:
+            root[x] = root[root[x]]
+            x = root[x]
+        return x
+
+    for f, t in enumerate(faces):
+        sliver = False
+        for c in range(3):
+            a, b, d = t[c], t[(c + 1) % 3], t[(c + 2) % 3]
+            deg = _angle(nodes, a, b, d)
+            if deg < q.min_angle_deg:
+                q.min_angle_deg, q.min_angle_face = deg, f
+            sliver = sliver or deg < SLIVER_ANGLE_DEG
+            key = (min(a, b), max(a, b))
+            if key not in edge_of:
+                edge_of[key] = len(q.ends)
+                q.ends.append((a, b))
+                count.append(0)
+            count[edge_of[key]] += 1
+            directed.add((a, b))
+            ra, rb = find(a), find(b)
+            if ra != rb:
+                root[max(ra, rb)] = min(ra, rb)
+        q.sliver_faces += 1 if sliver else 0
+    q.edges = len(q.ends)
+    total = 0.0
+    q.edge_min = math.inf
+    nxt: dict[int, int] = {}
+    for e, (a, b) in enumerate(q.ends):
+        length = math.sqrt(_norm2(_sub(nodes[b], nodes[a])))
+        total += length
+        if length < q.edge_min:
+            q.edge_min, q.edge_min_a, q.edge_min_b = length, a, b
+        q.edge_max = max(q.edge_max, length)
+        if count[e] == 1:
+            q.boundary_edges += 1
+            if (a, b) in directed:
+                nxt[a] = b
+            else:
+                nxt[b] = a
+    q.edge_mean = total / len(q.ends) if q.ends else 0.0
+    if not q.ends:
+        q.edge_min = 0.0
+    seen: set[int] = set()
+    for s0 in sorted(nxt):
+        if s0 in seen:
+            continue
+        q.boundary_loops += 1
+        v = s0
+        while v not in seen and v in nxt:
+            seen.add(v)
+            v = nxt[v]
+    q.components = sum(1 for i in range(len(nodes)) if find(i) == i)
+    chi = q.nodes - q.edges + q.faces
+    q.genus = int((2 * q.components - chi - q.boundary_loops) / 2)
+    return q
+
+
+def format_quality(q: MeshQuality) -> str:
+    """The C++ format_quality, word for word."""
+    bound = "closed" if q.boundary_loops == 0 else f"{q.boundary_loops} boundary loop(s) ({q.boundary_edges} edges)"
+    return (f"quality: {q.nodes} nodes, {q.faces} faces, {q.edges} edges, min angle {_g3(q.min_angle_deg)} deg "
+            f"(face {q.min_angle_face}), edges {_g3(q.edge_min)} .. {_g3(q.edge_max)} m (mean {_g3(q.edge_mean)}), "
+            f"{bound}, {q.components} component(s), genus {q.genus}")
+
+
+def quality_warnings(q: MeshQuality, where: str) -> list[str]:
+    """The C++ quality_warnings, word for word."""
+    out = []
+    if q.sliver_faces > 0:
+        out.append(f"{where}: {q.sliver_faces} face(s) with a corner under {_g3(SLIVER_ANGLE_DEG)} degrees (smallest "
+                   f"{_g3(q.min_angle_deg)} degrees at face {q.min_angle_face}): slivers stiffen the mesh and lower the "
+                   f"stable step; expected corners of {_g3(SLIVER_ANGLE_DEG)} degrees or more (remesh the OBJ)")
+    if q.edges > 0 and q.edge_min < SHORT_EDGE_SHARE * q.edge_mean:
+        out.append(f"{where}: shortest edge {_g3(q.edge_min)} m (vertices {q.edge_min_a + 1} and {q.edge_min_b + 1}) is "
+                   f"{_g3(q.edge_min / q.edge_mean)} of the mean {_g3(q.edge_mean)} m: it sets the stable step; expected "
+                   f"edges of at least {_g3(SHORT_EDGE_SHARE)} x the mean (remesh the OBJ)")
+    return out
+
+
+def _check_wire_range(r: "_Table", nodes: Sequence[Vec], q: MeshQuality, line: int) -> None:
+    """The C++ check_wire_range (scenes with contact)."""
+    for i, v in enumerate(nodes):
+        for k in range(3):
+            if abs(v[k]) > WIRE_RANGE:
+                r.fail("", f"node {i} at ({_g3(v[0])}, {_g3(v[1])}, {_g3(v[2])}) m: {'xyz'[k]} = {_g3(v[k])} m is outside "
+                       "the wire range +-0.32767 m of tool positions (tool_state.point, i16 x 10 um); expected every node "
+                       "within it (set units, scale, center or translate)", line=line)
+    for e, (a, b) in enumerate(q.ends):
+        length = math.sqrt(_norm2(_sub(nodes[a], nodes[b])))
+        if length > 0.5 * WIRE_RANGE:
+            r.fail("", f"edge {e} (nodes {a}, {b}) is {_g3(length)} m long: a patch's nodes are sent relative to its face "
+                   "centre within +-0.32767 m (i16 x 10 um); expected edges up to 0.164 m (refine the mesh)", line=line)
+        if length < WIRE_RESOLUTION:
+            r.fail("", f"edge {e} (nodes {a}, {b}) is {_g3(length)} m long, under the wire's 1e-05 m resolution (its "
+                   "faces collapse on the board); expected edges of at least 1e-05 m (merge the vertices)", line=line)
+
+
 def _mesh(obj: _Table, name: str, mat: dict[str, float]) -> list[str]:
     """Checks the mesh table; returns the object names it creates."""
     t = obj.req("mesh", 'a mesh table {generator = ...} or {obj = "file.obj"}')
@@ -930,60 +1209,66 @@ def _mesh(obj: _Table, name: str, mat: dict[str, float]) -> list[str]:
     line = obj.ctx.line(path)
     if ("generator" in t) == ("obj" in t):
         obj.fail("mesh", 'needs exactly one of generator or obj; expected {generator = "disc", ...} or {obj = "file.obj"}')
-    xyz = "[x, y, z] in m"
     if "obj" in t:
-        r = _Table(obj.ctx, t, path, line, ("obj", "scale", "translate"))
+        r = _Table(obj.ctx, t, path, line, ("obj", "units", "scale") + PLACEMENT_KEYS)
         file = r.string("obj", (), "an OBJ file path relative to the scene file")
-        scale = r.number_or("scale", 1.0, 0, True, DBL_MAX, False, "a scale factor > 0")
-        translate = r.vec3_of(t["translate"], "translate", False, xyz) if "translate" in t else (0.0, 0.0, 0.0)
+        pl = _read_placement(r)
+        pl.scale = r.number_or("scale", 1.0, 0, True, DBL_MAX, False, "a scale factor > 0")
+        if "units" in t:
+            u = r.string("units", ("m", "dm", "cm", "mm"), "the OBJ's length unit")
+            pl.scale *= {"m": 1.0, "dm": 0.1, "cm": 0.01, "mm": 0.001}[u]
         p = _cpp_path_join(obj.ctx.base, file)
         try:
             nodes, faces = read_obj(p, obj.ctx.warnings)
         except MeshError as e:
             r.fail("obj", f"cannot use the OBJ file: {e}")
         _check_size(r, len(nodes))
-        # As the C++ loader: scaled, then translated, then validated and built.
-        nodes = [((x * scale) + translate[0], (y * scale) + translate[1], (z * scale) + translate[2]) for x, y, z in nodes]
+        if "units" not in t and "scale" not in t:
+            where = f"{obj.ctx.file}:{line}" if line > 0 else obj.ctx.file
+            pl.scale = _inferred_unit(nodes, f"{where}: {path}", obj.ctx.warnings)
+        # As the C++ loader: placed, then validated and built, then its quality and the wire range.
+        nodes = _place(pl, nodes)
         try:
             validate_mesh(nodes, faces, MeshContext(p, name))
         except MeshError as e:
             obj.fail("mesh", f"invalid mesh: {e}", line=line)
+        q = mesh_quality(nodes, faces)
+        obj.ctx.warnings.extend(quality_warnings(q, f"{p}: object '{name}'"))
+        obj.ctx.quality.append((name, q))
+        if "contact" in obj.ctx.features:
+            _check_wire_range(r, nodes, q, line)
         return [name]
     gen = t["generator"]
     if not isinstance(gen, str):
         obj.fail("mesh.generator", f"value {_show(gen)} is not a string; expected one of " + ", ".join(GENERATORS))
     if gen == "grid":
-        r = _Table(obj.ctx, t, path, line, ("generator", "nx", "ny", "width", "height", "translate"))
+        r = _Table(obj.ctx, t, path, line, ("generator", "nx", "ny", "width", "height") + PLACEMENT_KEYS)
         nx = r.integer("nx", 1, 4096, "cells along x, 1..4096")
         ny = r.integer("ny", 1, 4096, "cells along y, 1..4096")
         r.number("width", 0, True, DBL_MAX, False, "a width > 0 m")
         r.number("height", 0, True, DBL_MAX, False, "a height > 0 m")
-        if "translate" in t:
-            r.vec3_of(t["translate"], "translate", False, xyz)
+        _read_placement(r)
         _check_size(r, (nx + 1) * (ny + 1))
     elif gen == "disc":
-        r = _Table(obj.ctx, t, path, line, ("generator", "radius", "rings", "translate"))
+        r = _Table(obj.ctx, t, path, line, ("generator", "radius", "rings") + PLACEMENT_KEYS)
         r.number("radius", 0, True, DBL_MAX, False, "a radius > 0 m")
         rings = r.integer("rings", 1, 1024, "rings 1..1024")
-        if "translate" in t:
-            r.vec3_of(t["translate"], "translate", False, xyz)
+        _read_placement(r)
         _check_size(r, 1 + 3 * rings * (rings + 1))
     elif gen == "icosphere":
-        r = _Table(obj.ctx, t, path, line, ("generator", "radius", "subdivisions", "translate"))
+        r = _Table(obj.ctx, t, path, line, ("generator", "radius", "subdivisions") + PLACEMENT_KEYS)
         r.number("radius", 0, True, DBL_MAX, False, "a radius > 0 m")
         sub = r.integer("subdivisions", 0, 7, "subdivisions 0..7")
-        if "translate" in t:
-            r.vec3_of(t["translate"], "translate", False, xyz)
+        _read_placement(r)
         _check_size(r, 10 * 4**sub + 2)
     elif gen == "layered_organ":
         r = _Table(obj.ctx, t, path, line,
-                   ("generator", "radii", "inner_scale", "subdivisions", "translate", "connector_ks", "connector_kd", "connector_kr"))
+                   ("generator", "radii", "inner_scale", "subdivisions", "connector_ks", "connector_kd", "connector_kr") + PLACEMENT_KEYS)
         r.require_feature("generator", "layers")
         r.vec3_of(r.req("radii", "[a, b, c] semi-axes in m"), "radii", True, "semi-axes > 0 m")
         r.number("inner_scale", 0, True, 1, True, "0 < inner_scale < 1")
         r.integer("subdivisions", 0, 6, "subdivisions 0..6")
-        if "translate" in t:
-            r.vec3_of(t["translate"], "translate", False, xyz)
+        _read_placement(r)
         r.number_or("connector_ks", mat["ks"], 0, True, DBL_MAX, False, "a connecting spring constant > 0 N/m")
         r.number_or("connector_kd", mat["kd"], 0, False, DBL_MAX, False, "a connecting damping constant >= 0 N s/m")
         r.number_or("connector_kr", mat["kr"], 0, True, 1, False, "0 < connector_kr <= 1")
@@ -1010,7 +1295,7 @@ def check_text(text: str, file: str, base: str | Path, warnings: list[str] | Non
     ctx = _Ctx(file, str(base), key_lines(text), warnings=warnings if warnings is not None else [])
     root = _Table(ctx, data, "", 1, ("scene", "solver", "object", "tool", "connector"))
 
-    sc = root.sub("scene", ("name", "description", "features"), "a [scene] table with name and features")
+    sc = root.sub("scene", ("name", "description", "features", "contact_point"), "a [scene] table with name and features")
     name = sc.string("name", (), "a non-empty scene name")
     sc.string_or("description", "-", (), "a description")
     feats = sc.req("features", "an array of feature names: " + ", ".join(KNOWN_FEATURES))
@@ -1022,6 +1307,13 @@ def check_text(text: str, file: str, base: str | Path, warnings: list[str] | Non
         if f in ctx.features:
             sc.fail(key, f'value "{f}" is listed twice; expected each feature once')
         ctx.features.append(f)
+    if "contact_point" in sc.data:  # placed on the surface by the C++ loader (it has the generated meshes)
+        sc.require_feature("contact_point", "contact")
+        cp = sc.data["contact_point"]
+        if not isinstance(cp, list) or len(cp) != 2:
+            sc.fail("contact_point", f"value {_show(cp)} is not an array of 2 numbers; expected [x, y] in m")
+        for k, v in enumerate(cp):
+            sc.number_of(v, f"contact_point[{k}]", -DBL_MAX, False, DBL_MAX, False, "[x, y] in m")
 
     so = root.sub("solver", ("dt", "integrator", "substeps", "policy", "min_displacement", "min_force", "max_level"),
                   "a [solver] table with dt")
@@ -1089,7 +1381,7 @@ def check_text(text: str, file: str, base: str | Path, warnings: list[str] | Non
         r.number_or("kr", 1.0, 0, True, 1, False, "0 < kr <= 1")
         r.number_or("max_distance", DBL_MAX, 0, True, DBL_MAX, False, "a distance > 0 m")
 
-    return SceneSummary(file, name, list(ctx.features), names, tools, len(conns), list(ctx.warnings))
+    return SceneSummary(file, name, list(ctx.features), names, tools, len(conns), list(ctx.warnings), list(ctx.quality))
 
 
 def check_file(path: str | Path, warnings: list[str] | None = None) -> SceneSummary:
@@ -1133,6 +1425,8 @@ def main(argv: Iterable[str] | None = None) -> int:
         if not args.quiet:
             print(f"{s}: scene '{summary.name}' OK: objects {', '.join(summary.objects)}; "
                   f"tools {', '.join(summary.tools) or 'none'}; features {', '.join(summary.features)}")
+            for oname, q in summary.quality:
+                print(f"  object '{oname}': {format_quality(q)}")
     return rc
 
 

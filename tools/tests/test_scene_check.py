@@ -261,7 +261,7 @@ DUPLICATE_WARNING = (
 )
 
 
-def obj_scene(obj: str, extra_mesh: str = "", features: str = '"deformation", "contact"', material: str = "") -> str:
+def obj_scene(obj: str, extra_mesh: str = "", features: str = '"deformation"', material: str = "") -> str:
     return (
         f'[scene]\nname = "obj"\nfeatures = [{features}]\n\n[solver]\ndt = 1e-3\n\n'
         f'[[object]]\nname = "body"\nmesh = {{ obj = "{obj}"{extra_mesh} }}\n\n'
@@ -298,7 +298,7 @@ def test_distinct_vertices_give_no_warning() -> None:
 @pytest.mark.parametrize("home", ["surface", "where_made"])
 def test_cut_new_node_home_is_accepted_with_cutting(tmp_path: Path, home: str) -> None:
     scene = tmp_path / "cut.toml"
-    scene.write_text(obj_scene(str(ROOT / "host" / "scenes" / "meshes" / "tetrahedron.obj"),
+    scene.write_text(obj_scene(str(ROOT / "host" / "scenes" / "meshes" / "tetrahedron.obj"), extra_mesh=", scale = 0.05",
                                features='"deformation", "contact", "cutting"',
                                material=f'cut_force_threshold = 2.0\ncut_new_node_home = "{home}"\n'))
     assert check_file(scene).objects == ["body"]

@@ -53,7 +53,8 @@ int main(int argc, char** argv) {
     const auto kind = opt.contact_kind == "node"   ? app::ContactKind::kNode
                       : opt.contact_kind == "edge" ? app::ContactKind::kEdge
                                                    : app::ContactKind::kFace;
-    const auto p = app::suggest_contact_point(scene, kind);
+    // The scene's own contact point (placed on its surface at load) where it has one, for the face kind.
+    const auto p = scene.contact_point && kind == app::ContactKind::kFace ? *scene.contact_point : app::suggest_contact_point(scene, kind);
     std::printf("%.6f,%.6f,%.6f\n", p.x, p.y, p.z);
     return 0;
   }

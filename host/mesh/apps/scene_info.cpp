@@ -20,9 +20,10 @@ using namespace hapticsim::mesh;
 
 namespace {
 
-void print_object(const SceneObject& o) {
+void print_object(const SceneObject& o, const MeshQuality& q) {
   const MeshStats s = compute_stats(o.mesh);
   std::printf("object '%s': %s\n", o.name.c_str(), o.source.c_str());
+  std::printf("  %s\n", format_quality(q).c_str());
   std::printf("  nodes %zu, edge springs %zu (half-springs %zu), faces %zu, boundary edges %zu in %zu loop(s), V-E+F %ld\n",
               s.nodes, s.edges, s.half_springs, s.faces, s.boundary_edges, s.boundary_loops, s.euler_characteristic);
   std::printf("  edge length min %.6g m, mean %.6g m, max %.6g m\n", s.edge_min, s.edge_mean, s.edge_max);
@@ -85,7 +86,13 @@ int main(int argc, char** argv) {
   std::printf("scene '%s' (%s): features [%s]\n", sc.name.c_str(), sc.file.c_str(), features.c_str());
   std::printf("solver: dt %.6g s, integrator %s, substeps %u, policy %s\n", sc.solver.dt, to_string(sc.solver.integrator),
               sc.solver.substeps, to_string(sc.solver.policy));
-  for (const SceneObject& o : sc.objects) print_object(o);
+  for (std::size_t i = 0; i < sc.objects.size(); ++i) print_object(sc.objects[i], sc.quality[i]);
+  std::printf("rest state: %zu home anchor(s) moved to hold the pre-tension (largest move %.3g m, largest net force at home "
+              "%.3g N)%s\n", sc.settle.nodes_moved, sc.settle.max_shift, sc.settle.max_force,
+              sc.settle.unsettled > 0 ? (", " + std::to_string(sc.settle.unsettled) + " node(s) without a home spring still pulled").c_str() : "");
+  if (sc.contact_point)
+    std::printf("contact point: %.6f,%.6f,%.6f (scene.contact_point, on the surface straight down)\n", sc.contact_point->x,
+                sc.contact_point->y, sc.contact_point->z);
   print_connectors(sc);
   for (const ToolSpec& t : sc.tools)
     std::printf("tool '%s': %s, technique %s, device %u\n", t.name.c_str(), t.kind.c_str(), t.technique.c_str(), t.device);

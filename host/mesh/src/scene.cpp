@@ -9,12 +9,15 @@
 #include <initializer_list>
 #include <limits>
 #include <optional>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
 #include "hapticsim/mesh/build.hpp"
 #include "hapticsim/mesh/generators.hpp"
 #include "hapticsim/mesh/obj_io.hpp"
+#include "hapticsim/mesh/physical.hpp"
+#include "hapticsim/mesh/quality.hpp"
 
 namespace hapticsim::mesh {
 
@@ -233,14 +236,56 @@ Material read_material(const TableReader& obj) {
   const TableReader r(obj.c(), as_table(obj, "material", n), obj.key_path("material"), line_of(n),
                       {"node_mass", "ks", "kd", "kr", "home_ks", "home_kd", "cut_force_threshold", "cut_hysteresis",
                        "cut_give", "cut_new_node_home", "friction", "spring_law", "spring_power", "return_scale",
-                       "half_edge_springs"});
+                       "half_edge_springs", "areal_density", "density", "thickness", "youngs_modulus", "poisson_ratio",
+                       "home_stiffness", "damping_ratio"});
   Material m;
-  m.node_mass = r.number("node_mass", 0, true, kMax, false, "a node mass > 0 kg");
-  m.ks = r.number("ks", 0, true, kMax, false, "an edge spring constant > 0 N/m");
-  m.kd = r.number("kd", 0, false, kMax, false, "an edge damping constant >= 0 N s/m");
+  // Each constant in its per-node / per-edge form or its physical form (physical.hpp), exactly one of them.
+  auto exclusive = [&](std::string_view a, std::string_view b) {
+    if (r.opt(a) != nullptr && r.opt(b) != nullptr)
+      r.fail(line_of(*r.opt(b)), b, std::string("cannot be given with ") + std::string(a) + "; expected one of " + std::string(a) + " or " +
+                                         std::string(b));
+  };
+  exclusive("node_mass", "areal_density");
+  exclusive("node_mass", "density");
+  exclusive("areal_density", "density");
+  exclusive("ks", "youngs_modulus");
+  exclusive("home_ks", "home_stiffness");
+  exclusive("kd", "damping_ratio");
+  exclusive("home_kd", "damping_ratio");
+  const bool needs_thickness = r.opt("density") != nullptr || r.opt("youngs_modulus") != nullptr;
+  if (const toml::node* t = r.opt("thickness")) {
+    if (!needs_thickness) r.fail(line_of(*t), "thickness", "is used only with density or youngs_modulus; expected one of them too");
+    m.thickness = r.number_of(*t, "thickness", 0, true, 1, false, "a thickness 0 < t <= 1 m");
+  } else if (needs_thickness) {
+    r.fail(r.line(), "thickness", "missing required key; expected a thickness 0 < t <= 1 m (density and youngs_modulus need it)");
+  }
+  if (const toml::node* q = r.opt("areal_density")) {
+    m.areal_density = r.number_of(*q, "areal_density", 0, true, kMax, false, "an areal density > 0 kg/m^2");
+  } else if (const toml::node* d = r.opt("density")) {
+    m.areal_density = m.thickness * r.number_of(*d, "density", 0, true, kMax, false, "a density > 0 kg/m^3");
+  } else {
+    m.node_mass = r.number("node_mass", 0, true, kMax, false, "a node mass > 0 kg (or areal_density, or density with thickness)");
+  }
+  if (const toml::node* e = r.opt("youngs_modulus")) {
+    m.youngs_modulus = r.number_of(*e, "youngs_modulus", 0, true, kMax, false, "a Young's modulus > 0 Pa");
+    m.poisson_ratio = r.number_or("poisson_ratio", 1.0 / 3.0, 0, false, 0.5, true, "a Poisson ratio 0 <= nu < 0.5");
+    m.ks = 1.0;  // replaced from the geometry (apply_physical_material)
+  } else {
+    if (const toml::node* p = r.opt("poisson_ratio")) r.fail(line_of(*p), "poisson_ratio", "is used only with youngs_modulus; expected it too");
+    m.ks = r.number("ks", 0, true, kMax, false, "an edge spring constant > 0 N/m (or youngs_modulus with thickness)");
+  }
+  if (const toml::node* z = r.opt("damping_ratio")) {
+    m.damping_ratio = r.number_of(*z, "damping_ratio", 0, false, 100, false, "a damping ratio 0 <= z <= 100 (1: critical)");
+  } else {
+    m.kd = r.number("kd", 0, false, kMax, false, "an edge damping constant >= 0 N s/m (or damping_ratio)");
+  }
   m.kr = r.number("kr", 0, true, 1, false, "a rest length factor 0 < kr <= 1 ([0042])");
-  m.home_ks = r.number("home_ks", 0, false, kMax, false, "a home spring constant >= 0 N/m");
-  m.home_kd = r.number("home_kd", 0, false, kMax, false, "a home damping constant >= 0 N s/m");
+  if (const toml::node* k = r.opt("home_stiffness")) {
+    m.home_stiffness = r.number_of(*k, "home_stiffness", 0, true, kMax, false, "a home stiffness > 0 N/m per m^2");
+  } else {
+    m.home_ks = r.number("home_ks", 0, false, kMax, false, "a home spring constant >= 0 N/m (or home_stiffness)");
+  }
+  if (m.damping_ratio < 0) m.home_kd = r.number("home_kd", 0, false, kMax, false, "a home damping constant >= 0 N s/m (or damping_ratio)");
   if (const toml::node* c = r.opt("cut_force_threshold")) {
     r.require_feature("cut_force_threshold", *c, "cutting");
     m.cut_force_threshold = r.number_of(*c, "cut_force_threshold", 0, true, kMax, false, "a cutting force threshold > 0 N");
@@ -299,6 +344,7 @@ void check_size(const TableReader& mesh_r, double nodes) {
 
 struct Built {
   std::vector<SceneObject> objects;
+  std::vector<MeshQuality> quality;  // one per object
   std::vector<ConnectorSpring> links;  // object indices relative to `objects`
 };
 
@@ -312,6 +358,160 @@ Mesh build_checked(const Ctx& c, unsigned line, const std::string& key_path, con
   }
 }
 
+// Where a mesh goes (host/scenes/README.md "Placing a mesh"): scaled (OBJ units and scale), its bounding box
+// centred on the origin (center = true), turned (up, then euler_deg about x, y, z, then axis_angle), then
+// translated. Applied node by node in that order (the Python checker does the same operations).
+struct Placement {
+  double scale = 1.0;
+  bool center = false;
+  int up = 2;  // 0: +x is up, 1: +y, 2: +z (no turn)
+  bool euler = false;
+  Vec3d euler_deg{};
+  bool axis_angle = false;
+  Vec3d axis{};
+  double angle_deg = 0;
+  Vec3d translate{};
+};
+
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
+Vec3d turn_about(int axis, double deg, const Vec3d& v) {
+  const double a = deg * kDegToRad, c = std::cos(a), sn = std::sin(a);
+  if (axis == 0) return {v.x, c * v.y - sn * v.z, sn * v.y + c * v.z};
+  if (axis == 1) return {c * v.x + sn * v.z, v.y, -sn * v.x + c * v.z};
+  return {c * v.x - sn * v.y, sn * v.x + c * v.y, v.z};
+}
+
+void place(const Placement& pl, std::vector<Vec3d>& nodes, const std::vector<Vec3d>* box_of = nullptr) {
+  for (Vec3d& v : nodes) v = v * pl.scale;
+  if (pl.center) {
+    const std::vector<Vec3d>& b = box_of != nullptr ? *box_of : nodes;
+    Vec3d lo{kMax, kMax, kMax}, hi{-kMax, -kMax, -kMax};
+    for (const Vec3d& v0 : b) {
+      const Vec3d v = box_of != nullptr ? v0 * pl.scale : v0;
+      lo = {std::min(lo.x, v.x), std::min(lo.y, v.y), std::min(lo.z, v.z)};
+      hi = {std::max(hi.x, v.x), std::max(hi.y, v.y), std::max(hi.z, v.z)};
+    }
+    const Vec3d mid{0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), 0.5 * (lo.z + hi.z)};
+    for (Vec3d& v : nodes) v = v - mid;
+  }
+  for (Vec3d& v : nodes) {
+    if (pl.up == 1) v = {v.x, -v.z, v.y};  // +y to +z: a quarter turn about x
+    if (pl.up == 0) v = {-v.z, v.y, v.x};  // +x to +z: a quarter turn about y
+    if (pl.euler) v = turn_about(2, pl.euler_deg.z, turn_about(1, pl.euler_deg.y, turn_about(0, pl.euler_deg.x, v)));
+    if (pl.axis_angle) {
+      const double a = pl.angle_deg * kDegToRad, c = std::cos(a), sn = std::sin(a);
+      v = v * c + cross(pl.axis, v) * sn + pl.axis * (dot(pl.axis, v) * (1.0 - c));
+    }
+    v += pl.translate;
+  }
+}
+
+// The keys every mesh source takes: translate, center, up, euler_deg, axis_angle.
+const std::vector<std::string> kPlacementKeys{"translate", "center", "up", "euler_deg", "axis_angle"};
+
+std::vector<std::string> with_placement(std::vector<std::string> keys) {
+  keys.insert(keys.end(), kPlacementKeys.begin(), kPlacementKeys.end());
+  return keys;
+}
+
+Placement read_placement(const TableReader& r) {
+  Placement pl;
+  if (const toml::node* tr = r.opt("translate")) pl.translate = r.vec3_of(*tr, "translate", false, "[x, y, z] in m");
+  if (const toml::node* c = r.opt("center")) {
+    if (!c->is_boolean()) r.fail(line_of(*c), "center", "value " + show(*c) + " is not true or false");
+    pl.center = c->as_boolean()->get();
+  }
+  if (r.opt("up") != nullptr) {
+    const std::string u = r.string("up", {"x", "y", "z"}, "the mesh's up axis");
+    pl.up = u == "x" ? 0 : u == "y" ? 1 : 2;
+  }
+  if (const toml::node* e = r.opt("euler_deg")) {
+    pl.euler = true;
+    pl.euler_deg = r.vec3_of(*e, "euler_deg", false, "[about x, about y, about z] in degrees");
+  }
+  if (const toml::node* n = r.opt("axis_angle")) {
+    const toml::array* a = n->as_array();
+    const std::string expected = "[axis x, axis y, axis z, angle in degrees]";
+    if (a == nullptr || a->size() != 4) r.fail(line_of(*n), "axis_angle", "value " + show(*n) + " is not an array of 4 numbers; expected " + expected);
+    double x[4]{};
+    for (std::size_t i = 0; i < 4; ++i)
+      x[i] = r.number_of(*a->get(i), "axis_angle[" + std::to_string(i) + "]", -kMax, false, kMax, false, expected);
+    const double len = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    if (!(len > 0)) r.fail(line_of(*n), "axis_angle", "the axis is zero; expected " + expected + " with a non-zero axis");
+    pl.axis_angle = true;
+    pl.axis = {x[0] / len, x[1] / len, x[2] / len};
+    pl.angle_deg = x[3];
+  }
+  return pl;
+}
+
+std::string g3(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
+// What the wire carries (protocol/spec/messages.yaml): tool points are i16 x 10 um (+-0.32767 m about the
+// workspace origin) and a patch's nodes are i16 x 10 um relative to its contact face's centre (the face and
+// its level-one ring: up to two edges away). A scene with a tool must fit both; an edge under the 10 um
+// resolution collapses its faces on the board.
+constexpr double kWireRange = 0.32767;
+constexpr double kWireResolution = 1e-5;
+
+void check_wire_range(const TableReader& r, unsigned line, const Mesh& m, std::string_view key) {
+  for (Index i = 0; i < m.node_count(); ++i) {
+    const Vec3d& v = m.home[i];
+    const double c[3] = {v.x, v.y, v.z};
+    for (int k = 0; k < 3; ++k)
+      if (std::abs(c[k]) > kWireRange)
+        r.fail(line, key, "node " + std::to_string(i) + " at (" + g3(v.x) + ", " + g3(v.y) + ", " + g3(v.z) + ") m: " + "xyz"[k] +
+                             " = " + g3(c[k]) + " m is outside the wire range +-0.32767 m of tool positions (tool_state.point, "
+                             "i16 x 10 um); expected every node within it (set units, scale, center or translate)");
+  }
+  for (Index e = 0; e < m.edge_count(); ++e) {
+    const Index a = m.hs_origin[2 * e], b = m.hs_origin[2 * e + 1];
+    const double l = norm(m.home[a] - m.home[b]);
+    if (l > 0.5 * kWireRange)
+      r.fail(line, key, "edge " + std::to_string(e) + " (nodes " + std::to_string(a) + ", " + std::to_string(b) + ") is " + g3(l) +
+                           " m long: a patch's nodes are sent relative to its face centre within +-0.32767 m (i16 x 10 um); "
+                           "expected edges up to 0.164 m (refine the mesh)");
+    if (l < kWireResolution)
+      r.fail(line, key, "edge " + std::to_string(e) + " (nodes " + std::to_string(a) + ", " + std::to_string(b) + ") is " + g3(l) +
+                           " m long, under the wire's 1e-05 m resolution (its faces collapse on the board); expected edges of "
+                           "at least 1e-05 m (merge the vertices)");
+  }
+}
+
+// Without units and scale, an OBJ larger than 1 m across is read in the unit that makes it closest to
+// 10 cm (dm, cm or mm), with a warning: metres would not fit the wire range.
+double inferred_unit(const std::vector<Vec3d>& nodes, const std::string& where) {
+  Vec3d lo{kMax, kMax, kMax}, hi{-kMax, -kMax, -kMax};
+  for (const Vec3d& v : nodes) {
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) continue;
+    lo = {std::min(lo.x, v.x), std::min(lo.y, v.y), std::min(lo.z, v.z)};
+    hi = {std::max(hi.x, v.x), std::max(hi.y, v.y), std::max(hi.z, v.z)};
+  }
+  const double d = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  if (!(d > 1.0)) return 1.0;
+  const char* names[3] = {"dm", "cm", "mm"};
+  const double units[3] = {0.1, 0.01, 0.001};
+  int best = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs(std::log10(d * units[k] / 0.1)) < std::abs(std::log10(d * units[best] / 0.1))) best = k;
+  std::fprintf(stderr,
+               "warning: %s: no units given and the OBJ is %s units across, too large for metres: read as %s (%s m across); "
+               "expected units = \"m\", \"dm\", \"cm\" or \"mm\" in the mesh table to say which\n",
+               where.c_str(), g3(d).c_str(), names[best], g3(d * units[best]).c_str());
+  return units[best];
+}
+
+MeshQuality report_quality(const Surface& s, const std::string& where) {
+  MeshQuality q = mesh_quality(s.nodes, s.faces);
+  for (const std::string& w : quality_warnings(q, where)) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  return q;
+}
+
 Built read_object_mesh(const TableReader& obj, const std::string& name, const Material& mat) {
   const toml::node& n = obj.req("mesh", "a mesh table {generator = ...} or {obj = \"file.obj\"}");
   const toml::table& t = as_table(obj, "mesh", n);
@@ -322,12 +522,17 @@ Built read_object_mesh(const TableReader& obj, const std::string& name, const Ma
   if (has_gen == has_obj) obj.fail(line_of(n), "mesh", "needs exactly one of generator or obj; expected {generator = \"disc\", ...} or {obj = \"file.obj\"}");
   Surface s;
   std::string source;
-  Vec3d translate{};
+  Placement pl;
   if (has_obj) {
-    const TableReader r(c, t, path, line_of(n), {"obj", "scale", "translate"});
+    const TableReader r(c, t, path, line_of(n), with_placement({"obj", "units", "scale"}));
     const std::string file = r.string("obj", {}, "an OBJ file path relative to the scene file");
-    const double scale = r.number_or("scale", 1.0, 0, true, kMax, false, "a scale factor > 0");
-    if (const toml::node* tr = r.opt("translate")) translate = r.vec3_of(*tr, "translate", false, "[x, y, z] in m");
+    pl = read_placement(r);
+    pl.scale = r.number_or("scale", 1.0, 0, true, kMax, false, "a scale factor > 0");
+    const bool has_units = r.opt("units") != nullptr;
+    if (has_units) {
+      const std::string u = r.string("units", {"m", "dm", "cm", "mm"}, "the OBJ's length unit");
+      pl.scale *= u == "dm" ? 0.1 : u == "cm" ? 0.01 : u == "mm" ? 0.001 : 1.0;
+    }
     const std::filesystem::path p = c.base / file;
     try {
       s = read_obj(p);
@@ -335,10 +540,15 @@ Built read_object_mesh(const TableReader& obj, const std::string& name, const Ma
     } catch (const MeshError& e) {
       r.fail(line_of(*t.get("obj")), "obj", std::string("cannot use the OBJ file: ") + e.what());
     }
-    for (Vec3d& v : s.nodes) v = v * scale;
-    for (Vec3d& v : s.nodes) v += translate;
+    if (!has_units && r.opt("scale") == nullptr) pl.scale = inferred_unit(s.nodes, where(c.file, line_of(n)) + ": " + path);
+    place(pl, s.nodes);
     source = std::string("obj ") + file;
-    b.objects.push_back({name, source, mat, build_checked(c, line_of(n), path, s, mat, name, p.string())});
+    Material m = mat;
+    physical_means(s, m);
+    b.objects.push_back({name, source, m, build_checked(c, line_of(n), path, s, m, name, p.string())});
+    apply_physical_material(b.objects.back().mesh, b.objects.back().material);
+    b.quality.push_back(report_quality(s, p.string() + ": object '" + name + "'"));
+    if (c.has("contact")) check_wire_range(r, line_of(n), b.objects.back().mesh, "");
     return b;
   }
   const toml::node& gn = *t.get("generator");
@@ -346,50 +556,57 @@ Built read_object_mesh(const TableReader& obj, const std::string& name, const Ma
   const std::string gen = gn.as_string()->get();
   try {
     if (gen == "grid") {
-      const TableReader r(c, t, path, line_of(n), {"generator", "nx", "ny", "width", "height", "translate"});
+      const TableReader r(c, t, path, line_of(n), with_placement({"generator", "nx", "ny", "width", "height"}));
       const auto nx = static_cast<unsigned>(r.integer("nx", 1, 4096, "cells along x, 1..4096"));
       const auto ny = static_cast<unsigned>(r.integer("ny", 1, 4096, "cells along y, 1..4096"));
       const double w = r.number("width", 0, true, kMax, false, "a width > 0 m");
       const double h = r.number("height", 0, true, kMax, false, "a height > 0 m");
-      if (const toml::node* tr = r.opt("translate")) translate = r.vec3_of(*tr, "translate", false, "[x, y, z] in m");
+      pl = read_placement(r);
       check_size(r, (nx + 1.0) * (ny + 1.0));
       s = make_grid(nx, ny, w, h);
       source = std::string("grid(nx=") + std::to_string(nx) + ", ny=" + std::to_string(ny) + ", width=" + fmt(w) + ", height=" + fmt(h) + ")";
     } else if (gen == "disc") {
-      const TableReader r(c, t, path, line_of(n), {"generator", "radius", "rings", "translate"});
+      const TableReader r(c, t, path, line_of(n), with_placement({"generator", "radius", "rings"}));
       const double radius = r.number("radius", 0, true, kMax, false, "a radius > 0 m");
       const auto rings = static_cast<unsigned>(r.integer("rings", 1, 1024, "rings 1..1024"));
-      if (const toml::node* tr = r.opt("translate")) translate = r.vec3_of(*tr, "translate", false, "[x, y, z] in m");
+      pl = read_placement(r);
       check_size(r, 1.0 + 3.0 * rings * (rings + 1.0));
       s = make_disc(radius, rings);
       source = std::string("disc(radius=") + fmt(radius) + ", rings=" + std::to_string(rings) + ")";
     } else if (gen == "icosphere") {
-      const TableReader r(c, t, path, line_of(n), {"generator", "radius", "subdivisions", "translate"});
+      const TableReader r(c, t, path, line_of(n), with_placement({"generator", "radius", "subdivisions"}));
       const double radius = r.number("radius", 0, true, kMax, false, "a radius > 0 m");
       const auto sub = static_cast<unsigned>(r.integer("subdivisions", 0, 7, "subdivisions 0..7"));
-      if (const toml::node* tr = r.opt("translate")) translate = r.vec3_of(*tr, "translate", false, "[x, y, z] in m");
+      pl = read_placement(r);
       check_size(r, 10.0 * std::pow(4.0, sub) + 2.0);
       s = make_icosphere(radius, sub);
       source = std::string("icosphere(radius=") + fmt(radius) + ", subdivisions=" + std::to_string(sub) + ")";
     } else if (gen == "layered_organ") {
       const TableReader r(c, t, path, line_of(n),
-                          {"generator", "radii", "inner_scale", "subdivisions", "translate", "connector_ks", "connector_kd", "connector_kr"});
+                          with_placement({"generator", "radii", "inner_scale", "subdivisions", "connector_ks", "connector_kd", "connector_kr"}));
       r.require_feature("generator", gn, "layers");
       const Vec3d radii = r.vec3_of(r.req("radii", "[a, b, c] semi-axes in m"), "radii", true, "semi-axes > 0 m");
       const double inner = r.number("inner_scale", 0, true, 1, true, "0 < inner_scale < 1");
       const auto sub = static_cast<unsigned>(r.integer("subdivisions", 0, 6, "subdivisions 0..6"));
-      if (const toml::node* tr = r.opt("translate")) translate = r.vec3_of(*tr, "translate", false, "[x, y, z] in m");
+      pl = read_placement(r);
       const double cks = r.number_or("connector_ks", mat.ks, 0, true, kMax, false, "a connecting spring constant > 0 N/m");
       const double ckd = r.number_or("connector_kd", mat.kd, 0, false, kMax, false, "a connecting damping constant >= 0 N s/m");
       const double ckr = r.number_or("connector_kr", mat.kr, 0, true, 1, false, "0 < connector_kr <= 1");
       check_size(r, 2.0 * (10.0 * std::pow(4.0, sub) + 2.0));
       LayeredOrgan o = make_layered_organ(radii, inner, sub);
-      for (Vec3d& v : o.outer.nodes) v += translate;
-      for (Vec3d& v : o.inner.nodes) v += translate;
+      const std::vector<Vec3d> outer_box = o.outer.nodes;  // center = true centres both on the outer surface
+      place(pl, o.outer.nodes, &outer_box);
+      place(pl, o.inner.nodes, &outer_box);
       const std::string src = std::string("layered_organ(radii=(") + fmt(radii.x) + ", " + fmt(radii.y) + ", " + fmt(radii.z) +
                               std::string("), inner_scale=") + fmt(inner) + ", subdivisions=" + std::to_string(sub) + ")";
-      b.objects.push_back({name + "/outer", src + " outer", mat, build_checked(c, line_of(n), path, o.outer, mat, name + "/outer", c.file)});
-      b.objects.push_back({name + "/inner", src + " inner", mat, build_checked(c, line_of(n), path, o.inner, mat, name + "/inner", c.file)});
+      for (const auto& [surface, suffix] : {std::pair{&o.outer, "/outer"}, std::pair{&o.inner, "/inner"}}) {
+        Material m = mat;
+        physical_means(*surface, m);
+        b.objects.push_back({name + suffix, src + " " + (suffix + 1), m, build_checked(c, line_of(n), path, *surface, m, name + suffix, c.file)});
+        apply_physical_material(b.objects.back().mesh, b.objects.back().material);
+        b.quality.push_back(mesh_quality(surface->nodes, surface->faces));
+        if (c.has("contact")) check_wire_range(obj, line_of(n), b.objects.back().mesh, "mesh");
+      }
       for (const auto& [a, i] : o.links)
         b.links.push_back({0, a, 1, i, ckr * norm(o.outer.nodes[a] - o.inner.nodes[i]), cks, ckd});
       return b;
@@ -399,8 +616,13 @@ Built read_object_mesh(const TableReader& obj, const std::string& name, const Ma
   } catch (const MeshError& e) {  // generator parameter checks beyond the schema ranges
     obj.fail(line_of(n), "mesh", std::string("bad generator parameters: ") + e.what());
   }
-  for (Vec3d& v : s.nodes) v += translate;
-  b.objects.push_back({name, source, mat, build_checked(c, line_of(n), path, s, mat, name, c.file)});
+  place(pl, s.nodes);
+  Material m = mat;
+  physical_means(s, m);
+  b.objects.push_back({name, source, m, build_checked(c, line_of(n), path, s, m, name, c.file)});
+  apply_physical_material(b.objects.back().mesh, b.objects.back().material);
+  b.quality.push_back(mesh_quality(s.nodes, s.faces));
+  if (c.has("contact")) check_wire_range(obj, line_of(n), b.objects.back().mesh, "mesh");
   return b;
 }
 
@@ -425,16 +647,46 @@ std::vector<ConnectorSpring> nearest_links(const Mesh& a, const Mesh& b, double 
   return out;
 }
 
+// The topmost point of any object's surface straight below (x, y): the ray along the scene's down (-z).
+Vec3d place_contact(const Scene& sc, const Vec3d& xy, unsigned line) {
+  double best = -kMax;
+  Vec3d lo{kMax, kMax, kMax}, hi{-kMax, -kMax, -kMax};
+  for (const SceneObject& o : sc.objects) {
+    const Mesh& m = o.mesh;
+    for (const Vec3d& v : m.home) {
+      lo = {std::min(lo.x, v.x), std::min(lo.y, v.y), std::min(lo.z, v.z)};
+      hi = {std::max(hi.x, v.x), std::max(hi.y, v.y), std::max(hi.z, v.z)};
+    }
+    for (const auto& fn : m.face_nodes) {
+      const Vec3d a = m.home[fn[0]], b = m.home[fn[1]], d = m.home[fn[2]];
+      // Barycentric coordinates of (x, y) in the face's projection on the xy plane.
+      const double det = (b.x - a.x) * (d.y - a.y) - (d.x - a.x) * (b.y - a.y);
+      if (det == 0) continue;
+      const double u = ((xy.x - a.x) * (d.y - a.y) - (d.x - a.x) * (xy.y - a.y)) / det;
+      const double w = ((b.x - a.x) * (xy.y - a.y) - (xy.x - a.x) * (b.y - a.y)) / det;
+      if (u < 0 || w < 0 || u + w > 1) continue;
+      best = std::max(best, a.z + u * (b.z - a.z) + w * (d.z - a.z));
+    }
+  }
+  if (best == -kMax)
+    throw SceneError(sc.file, line, "scene.contact_point",
+                     "value [" + g3(xy.x) + ", " + g3(xy.y) + "] is over no face of any object; expected a point over the surface (x " +
+                         g3(lo.x) + " .. " + g3(hi.x) + ", y " + g3(lo.y) + " .. " + g3(hi.y) + " m)");
+  return {xy.x, xy.y, best};
+}
+
 Scene parse_table(const toml::table& root_table, const std::string& file, const std::filesystem::path& base) {
   Ctx c{file, base, {}};
   Scene sc;
+  std::optional<Vec3d> contact_xy;
+  unsigned contact_line = 0;
   sc.file = file;
   const TableReader root(c, root_table, "", 1, {"scene", "solver", "object", "tool", "connector"});
 
   // [scene]
   {
     const toml::node& n = root.req("scene", "a [scene] table with name and features");
-    const TableReader r(c, as_table(root, "scene", n), "scene", line_of(n), {"name", "description", "features"});
+    const TableReader r(c, as_table(root, "scene", n), "scene", line_of(n), {"name", "description", "features", "contact_point"});
     sc.name = r.string("name", {}, "a non-empty scene name");
     (void)r.string_or("description", "-", {}, "a description");
     const toml::node& fn = r.req("features", std::string("an array of feature names: ") + join(known_features()));
@@ -448,6 +700,15 @@ Scene parse_table(const toml::table& root_table, const std::string& file, const 
       sc.features.push_back(f);
     }
     c.features = sc.features;
+    if (const toml::node* cp = r.opt("contact_point")) {
+      r.require_feature("contact_point", *cp, "contact");
+      const toml::array* a = cp->as_array();
+      if (a == nullptr || a->size() != 2)
+        r.fail(line_of(*cp), "contact_point", "value " + show(*cp) + " is not an array of 2 numbers; expected [x, y] in m");
+      contact_xy = {r.number_of(*a->get(0), "contact_point[0]", -kMax, false, kMax, false, "[x, y] in m"),
+                    r.number_of(*a->get(1), "contact_point[1]", -kMax, false, kMax, false, "[x, y] in m"), 0.0};
+      contact_line = line_of(*cp);
+    }
   }
 
   // [solver]
@@ -491,6 +752,7 @@ Scene parse_table(const toml::table& root_table, const std::string& file, const 
     Built b = read_object_mesh(r, name, mat);
     const auto first = static_cast<Index>(sc.objects.size());
     for (SceneObject& o : b.objects) sc.objects.push_back(std::move(o));
+    sc.quality.insert(sc.quality.end(), b.quality.begin(), b.quality.end());
     for (ConnectorSpring l : b.links) {
       l.object_a += first;
       l.object_b += first;
@@ -561,6 +823,9 @@ Scene parse_table(const toml::table& root_table, const std::string& file, const 
     // Only the layered organ generator can get here without a [[connector]]; it checks "layers" itself.
     throw SceneError(file, 1, "scene.features", "mesh-connecting springs need feature 'layers'");
   }
+  if (contact_xy) sc.contact_point = place_contact(sc, *contact_xy, contact_line);
+  // Last: the home configuration becomes the static equilibrium with the pre-tension in it (physical.hpp).
+  sc.settle = settle_pretension(sc);
   return sc;
 }
 

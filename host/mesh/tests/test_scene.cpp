@@ -85,9 +85,10 @@ TEST(Scenes, LayeredOrganHasTwoSurfacesAndOneSpringPerNode) {
   ASSERT_NE(outer, hm::kNone);
   ASSERT_NE(inner, hm::kNone);
   EXPECT_EQ(sc.connector_springs.size(), sc.objects[outer].mesh.node_count());
-  // Radial: the inner node is the outer node scaled by 0.7, and rest length = kr * distance.
+  // Radial: the inner node is the outer node scaled by 0.7, and rest length = kr * distance. (Positions: the
+  // geometry as generated; the home anchors hold the pre-tension, physical.hpp.)
   for (const hm::ConnectorSpring& c : sc.connector_springs) {
-    const hm::Vec3d a = sc.objects[c.object_a].mesh.home[c.node_a], b = sc.objects[c.object_b].mesh.home[c.node_b];
+    const hm::Vec3d a = sc.objects[c.object_a].mesh.position[c.node_a], b = sc.objects[c.object_b].mesh.position[c.node_b];
     EXPECT_NEAR(b.x, 0.7 * a.x, 1e-12);
     EXPECT_NEAR(c.rest_length, 1.0 * norm(a - b), 1e-12);
   }
@@ -98,9 +99,9 @@ TEST(Scenes, ConnectorNearestPairsEachNodeWithItsNearest) {
   ASSERT_EQ(sc.connector_springs.size(), 4u);  // one per tetrahedron node
   const hm::Mesh& core = sc.objects[sc.object_index("core")].mesh;
   for (const hm::ConnectorSpring& c : sc.connector_springs) {
-    const hm::Vec3d p = sc.objects[c.object_a].mesh.home[c.node_a];
-    const double chosen = norm(p - core.home[c.node_b]);
-    for (const hm::Vec3d& q : core.home) EXPECT_LE(chosen, norm(p - q) + 1e-15);
+    const hm::Vec3d p = sc.objects[c.object_a].mesh.position[c.node_a];
+    const double chosen = norm(p - core.position[c.node_b]);
+    for (const hm::Vec3d& q : core.position) EXPECT_LE(chosen, norm(p - q) + 1e-15);
     EXPECT_NEAR(c.rest_length, 0.9 * chosen, 1e-15);
   }
 }

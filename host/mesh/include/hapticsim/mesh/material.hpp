@@ -31,6 +31,16 @@ struct Material {
   // [0067]: the half-spring data model, each directed half-edge spring at ks/2 (the edge's two halves act on its
   // two ends, so a node feels half the full model's ks).
   bool half_edge_springs = false;
+
+  // Physical form (0 = not used; each replaces the per-node / per-edge constant above it when set, and
+  // apply_physical_material() fills the mesh from the triangles' geometry, so the feel does not depend on
+  // the resolution). Areal density is either given or density x thickness.
+  double areal_density = 0.0;   // kg/m^2: node mass = areal density x the node's area (a third of its faces')
+  double youngs_modulus = 0.0;  // Pa, with thickness and poisson_ratio: the membrane's edge springs
+  double poisson_ratio = 1.0 / 3.0;
+  double thickness = 0.0;       // m
+  double home_stiffness = 0.0;  // N/m per m^2 of surface: home_ks = this x the node's area
+  double damping_ratio = -1.0;  // >= 0: kd and home_kd as this share of each spring's critical damping
 };
 
 // Appends one kBadParameter issue per out-of-range (or NaN) field, naming it "material.<field>".

@@ -12,6 +12,9 @@
 
 #include "hapticsim/mesh/material.hpp"
 #include "hapticsim/mesh/mesh.hpp"
+#include "hapticsim/mesh/physical.hpp"
+#include "hapticsim/mesh/quality.hpp"
+#include <optional>
 
 namespace hapticsim::mesh {
 
@@ -69,6 +72,11 @@ struct Scene {
   std::vector<SceneObject> objects;
   std::vector<ToolSpec> tools;
   std::vector<ConnectorSpring> connector_springs;
+  std::vector<MeshQuality> quality;  // per object: its surface as loaded (quality.hpp)
+  // [scene] contact_point = [x, y]: the point of the surface the tools start at, found straight down (-z, the
+  // scene's down) from above; the topmost face of any object there.
+  std::optional<Vec3d> contact_point;
+  SettleReport settle;  // how the pre-tension was settled at load (physical.hpp)
 
   [[nodiscard]] bool has_feature(std::string_view f) const;
   // Index into objects, or kNone. O(objects).
