@@ -13,6 +13,8 @@ import time
 from pathlib import Path
 from typing import IO
 
+from hapticsim.vbus.uart_bridge import board_accepted_ids
+
 from .sensor_motion import DeviceTimeMotion, load_sensor_link
 
 REPO = Path(__file__).resolve().parents[2]
@@ -29,6 +31,8 @@ class DeviceUnderTest:
     patches_known = False     # patch download is known to be supported (else a silent board is a skip)
     # How much longer than nominal the host's waits may take (HostDriver.time_scale): only bounds a hang.
     time_scale = 1.0
+    # The identifiers the board's CAN acceptance filter lets in (None: every frame on the bus reaches it).
+    accepted_ids: frozenset[int] | None = None
 
     def start(self, bus_port: int, channel: str, log_dir: Path) -> None:
         raise NotImplementedError
@@ -203,6 +207,7 @@ class QemuDevice(SensorLinkDevice):
     # side and the bridge), and every frame crosses the UART bridge twice: on a loaded machine a reply takes
     # many times as long as on an idle one.
     time_scale = 3.0
+    accepted_ids = board_accepted_ids()   # the UART bridge plays the filter the STM32 image programs
 
     def __init__(self, start_point: tuple[float, float, float], loop_rate_hz: float = 10000.0) -> None:
         super().__init__(start_point, loop_rate_hz)
