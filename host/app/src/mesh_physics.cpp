@@ -113,6 +113,7 @@ void MeshPhysics::propagate(std::size_t o, std::span<const std::uint32_t> nodes,
     bp.prop->displace(scratch_, at);
   }
   (void)bp.prop->step();
+  note_moved(bp);
   const auto active = bp.prop->active_nodes();
   if (active.size() < peak_active_) return;
   peak_active_ = active.size();
@@ -251,13 +252,47 @@ void MeshPhysics::rebuild(std::size_t o, std::span<const std::uint32_t> displace
     }
     to_body(o, displaced);
     scratch_.insert(scratch_.end(), moving.begin(), moving.end());
-    bp.prop->restart(scratch_);
+    bp.prop->restart(scratch_, ch.nodes);
   } catch (const std::exception& e) {
     throw SessionError(scene_.file + ": object[" + std::to_string(o) + "] '" + scene_.objects[o].name + "': " + e.what());
   }
 }
 
+void MeshPhysics::note_moved(BodyPhysics& bp) {
+  if (bp.moved_flag.size() < bp.sys.node_count()) {
+    bp.moved_flag.resize(std::max(bp.sys.node_count(), 2 * bp.moved_flag.size()), 0);
+  }
+  for (const std::uint32_t n : bp.prop->touched_nodes()) {
+    if (bp.moved_flag[n] != 0) continue;
+    bp.moved_flag[n] = 1;
+    bp.moved.push_back(n);
+  }
+}
+
 void MeshPhysics::sync_mesh(std::size_t o) {
+  auto& m = scene_.objects[o].mesh;
+  BodyPhysics& bp = body(o);
+  const auto& sys = bp.sys;
+  const std::size_t n = std::min(m.node_count(), count_[o]);
+  const std::size_t base = offset_[o];
+  const bool vel = m.velocity.size() == m.node_count();
+  // The moved nodes of o copied and dropped from the list; those of the body's other objects kept.
+  std::size_t keep = 0;
+  for (const std::uint32_t b : bp.moved) {
+    if (b < base || b >= base + count_[o]) {
+      bp.moved[keep++] = b;
+      continue;
+    }
+    bp.moved_flag[b] = 0;
+    const std::size_t i = b - base;
+    if (i >= n) continue;
+    m.position[i] = sys.position[b];
+    if (vel) m.velocity[i] = sys.velocity[b];
+  }
+  bp.moved.resize(keep);
+}
+
+void MeshPhysics::sync_mesh_all(std::size_t o) {
   auto& m = scene_.objects[o].mesh;
   const auto& sys = body(o).sys;
   const std::size_t n = std::min(m.node_count(), count_[o]);
@@ -266,6 +301,7 @@ void MeshPhysics::sync_mesh(std::size_t o) {
   if (m.velocity.size() == m.node_count()) {
     for (std::size_t i = 0; i < n; ++i) m.velocity[i] = sys.velocity[base + i];
   }
+  sync_mesh(o);  // drops o's moved list
 }
 
 bool MeshPhysics::stale(std::size_t o) const { return scene_.objects[o].mesh.node_count() != count_[o]; }

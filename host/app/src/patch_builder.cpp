@@ -63,13 +63,23 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, mesh::Index contact_face, co
 }
 
 BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& region, const PatchSpec& spec) {
-  // local_ must be all -1 between builds; a capacity error part-way resets it here.
-  std::fill(local_.begin(), local_.end(), -1);
+  // local_ is all -1 between builds (the nodes this build sets are reset on every way out), so a build costs
+  // O(patch), not O(mesh).
+  struct Reset {
+    std::vector<std::int32_t>& local;
+    const contact::PatchRegion& region;  // the nodes this build sets: region.simulated and region.ring
+    ~Reset() {
+      for (const std::int32_t v : region.simulated)
+        if (static_cast<std::size_t>(v) < local.size()) local[static_cast<std::size_t>(v)] = -1;
+      for (const std::int32_t v : region.ring)
+        if (static_cast<std::size_t>(v) < local.size()) local[static_cast<std::size_t>(v)] = -1;
+    }
+  } reset{local_, region};
+  BuiltPatch out;
   const auto contact_face = static_cast<mesh::Index>(region.face);
   if (region.face < 0 || contact_face >= m.face_count()) {
     throw PatchError("contact face " + std::to_string(region.face) + ": expected a face index < " + std::to_string(m.face_count()));
   }
-  BuiltPatch out;
   auto& msg = out.msg;
   const auto& fn = m.face_nodes[contact_face];
   out.origin = (m.home[fn[0]] + m.home[fn[1]] + m.home[fn[2]]) * (1.0 / 3.0);
@@ -81,7 +91,7 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& 
   // Home springs travel in the node records ([0044]), not as springs, so the spring capacity is spent on edge
   // springs only.
   capacity("springs", region.springs.size(), msg.springs.size(), contact_face);
-  if (local_.size() < m.node_count()) local_.assign(m.node_count(), -1);
+  if (local_.size() < m.node_count()) local_.resize(std::max(m.node_count(), 2 * local_.size()), -1);
   const std::size_t n = out.board_nodes.size();
   for (std::size_t k = 0; k < n; ++k) local_[out.board_nodes[k]] = static_cast<std::int32_t>(k);
   for (std::size_t k = 0; k < out.ring_nodes.size(); ++k) local_[out.ring_nodes[k]] = static_cast<std::int32_t>(n + k);
@@ -158,9 +168,6 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& 
   msg.friction = static_cast<float>(spec.friction);
   msg.spring_power = static_cast<float>(spec.spring_power);
   msg.return_scale = static_cast<float>(spec.return_scale);
-  // Leave the workspace clean for the next build (no O(N) clear).
-  for (const mesh::Index v : out.board_nodes) local_[v] = -1;
-  for (const mesh::Index v : out.ring_nodes) local_[v] = -1;
   return out;
 }
 

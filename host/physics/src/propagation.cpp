@@ -69,6 +69,8 @@ Propagator::Propagator(SpringSystem& sys, PropagationConfig config)
       bound_c_ = b.damping_rate;
     }
     bound_dt_ = step_bound_at(integrator_, bound_omega_, bound_c_);
+    gersh_k_ = gershgorin_bound(sys_, false);
+    gersh_c_ = gershgorin_bound(sys_, true);
   }
 
   // Room for the nodes a cut appends (restart()), so that the first cuts do not copy every array.
@@ -109,6 +111,12 @@ bool Propagator::decide(std::uint32_t n, double disp, double force) const {
 
 void Propagator::touch(std::uint32_t n) {
   if (touched_flag_[n] != 0) return;
+  if (bulk_touch_) {
+    // displace() / activate(): restart_energy_reference() measures the whole region and saves its state next.
+    touched_flag_[n] = 1;
+    touched_.push_back(n);
+    return;
+  }
   // The node is not moving yet: what it adds to the watched region (its home spring, its kinetic
   // energy, its springs to untouched nodes) was constant until now, so it moves into the reference.
   double e = 0.5 * sys_.mass[n] * core::norm_squared(sys_.velocity[n]) +
@@ -128,8 +136,12 @@ void Propagator::touch(std::uint32_t n) {
 
 void Propagator::add_next(std::uint32_t n, std::uint32_t lvl) {
   if (held_flag_[n] != 0) return;
-  if (lvl < level_[n]) level_[n] = lvl;
-  if (level_[n] > rule(n).max_level) return;  // beyond the cap: never evaluated, never moved
+  const std::uint32_t cap = rule(n).max_level;
+  if (lvl < level_[n]) {
+    if (level_[n] == kNoLevelCap && lvl > cap) levelled_.push_back(n);  // a level on a node never touched
+    level_[n] = lvl;
+  }
+  if (level_[n] > cap) return;  // beyond the cap: never evaluated, never moved
   if (in_next_[n] == 0) {
     in_next_[n] = 1;
     next_.push_back(n);
@@ -202,11 +214,7 @@ void Propagator::displace(std::span<const std::uint32_t> nodes, std::span<const 
       throw PhysicsError("displace: positions[" + std::to_string(k) + "] is not finite: expected finite coordinates");
     }
   }
-  for (const std::uint32_t t : touched_) {
-    level_[t] = kNoLevelCap;
-    touched_flag_[t] = 0;
-  }
-  touched_.clear();
+  forget_region();
   for (const std::uint32_t h : held_) held_flag_[h] = 0;
   std::vector<std::uint32_t> old_held;
   old_held.swap(held_);
@@ -219,6 +227,7 @@ void Propagator::displace(std::span<const std::uint32_t> nodes, std::span<const 
     held_flag_[x] = 1;
     level_[x] = 0;
   }
+  bulk_touch_ = true;
   for (const std::uint32_t x : held_) touch(x);
 
   next_.clear();
@@ -237,6 +246,7 @@ void Propagator::displace(std::span<const std::uint32_t> nodes, std::span<const 
     }
     for (const std::uint32_t i : next_) in_next_[i] = 0;
   }
+  bulk_touch_ = false;
   active_.swap(next_);
   restart_energy_reference();
   stats_.complete = active_.empty();
@@ -272,11 +282,8 @@ void Propagator::activate(std::span<const std::uint32_t> nodes) {
                          ": expected a node index < " + std::to_string(n));
     }
   }
-  for (const std::uint32_t t : touched_) {
-    level_[t] = kNoLevelCap;
-    touched_flag_[t] = 0;
-  }
-  touched_.clear();
+  forget_region();
+  bulk_touch_ = true;
   for (const std::uint32_t h : held_) touch(h);
   next_.clear();
   if (config_.mode == PropagationMode::kFullMesh) {
@@ -289,32 +296,25 @@ void Propagator::activate(std::span<const std::uint32_t> nodes) {
     for (const std::uint32_t a : nodes) add_next(a, 0);
     for (const std::uint32_t i : next_) in_next_[i] = 0;
   }
+  bulk_touch_ = false;
   active_.swap(next_);
   restart_energy_reference();
   stats_.complete = active_.empty();
   stats_.active_nodes = active_.size();
 }
 
-void Propagator::restart(std::span<const std::uint32_t> nodes) {
+void Propagator::restart(std::span<const std::uint32_t> nodes, std::span<const std::uint32_t> changed) {
   const std::size_t n = sys_.node_count();
   if (!config_.node_group.empty() && config_.node_group.size() != n) {
     bad_config("node_group has " + std::to_string(config_.node_group.size()) + " entries after a topology change: expected " +
                std::to_string(n));
-  }
-  // A node beyond a level cap gets a level without being touched: those are neighbours of touched nodes.
-  for (const std::uint32_t t : touched_) {
-    level_[t] = kNoLevelCap;
-    touched_flag_[t] = 0;
-    for (std::uint32_t k = sys_.adj_begin[t]; k < sys_.adj_end[t]; ++k) {
-      if (sys_.adj_node[k] < level_.size()) level_[sys_.adj_node[k]] = kNoLevelCap;
-    }
   }
   for (const std::uint32_t a : active_) level_[a] = kNoLevelCap;
   for (const std::uint32_t h : held_) {
     held_flag_[h] = 0;
     level_[h] = kNoLevelCap;
   }
-  touched_.clear();
+  forget_region();
   active_.clear();
   held_.clear();
   level_.resize(n, kNoLevelCap);
@@ -326,7 +326,41 @@ void Propagator::restart(std::span<const std::uint32_t> nodes) {
   integrator_ = config_.integrator;
   damping_ = default_damping(integrator_);
   stats_ = {};
+  if (is_explicit(integrator_) && config_.energy_check_interval > 0 && !changed.empty()) {
+    // The rows of the changed nodes and of their neighbours (whose rows hold the changed springs and masses).
+    bound_rows_.clear();
+    for (const std::uint32_t c : changed) {
+      if (c >= n) continue;
+      bound_rows_.push_back(c);
+      for (std::uint32_t k = sys_.adj_begin[c]; k < sys_.adj_end[c]; ++k) bound_rows_.push_back(sys_.adj_node[k]);
+    }
+    const double gk = gershgorin_rows(sys_, bound_rows_, false), gc = gershgorin_rows(sys_, bound_rows_, true);
+    bool raised = false;
+    if (gk > gersh_k_) {
+      bound_omega_ *= gersh_k_ > 0.0 ? std::sqrt(gk / gersh_k_) : 1.0;
+      bound_omega_ = std::max(bound_omega_, gersh_k_ > 0.0 ? 0.0 : std::sqrt(gk));
+      gersh_k_ = gk;
+      raised = true;
+    }
+    if (gc > gersh_c_) {
+      bound_c_ = gersh_c_ > 0.0 ? bound_c_ * gc / gersh_c_ : std::max(bound_c_, gc);
+      gersh_c_ = gc;
+      raised = true;
+    }
+    if (raised) bound_dt_ = step_bound_at(integrator_, bound_omega_, bound_c_);
+  }
   activate(nodes);
+}
+
+void Propagator::forget_region() {
+  for (const std::uint32_t t : touched_) {
+    level_[t] = kNoLevelCap;
+    touched_flag_[t] = 0;
+  }
+  for (const std::uint32_t v : levelled_)
+    if (v < level_.size()) level_[v] = kNoLevelCap;
+  touched_.clear();
+  levelled_.clear();
 }
 
 bool Propagator::step() {

@@ -22,38 +22,47 @@ struct Linearised {
   std::vector<double> inv_sqrt_m;
 };
 
+double tangent(const SpringSystem& s, double ks, double e, double ref_ext) {
+  return s.law == ForceLaw::kPower ? ks * s.power * std::pow(std::max(std::fabs(e), ref_ext), s.power - 1.0) : ks;
+}
+
+// A zero-rest Hooke home spring is k_s in every direction; the power law's tangent bounds its transverse part.
+double home_tangent(const SpringSystem& s, std::size_t i, double ref_ext) {
+  return tangent(s, s.home_ks[i], core::norm(s.position[i] - s.home[i]), ref_ext);
+}
+
+SpringLin linearise_spring(const SpringSystem& s, std::size_t k, double ref_ext) {
+  SpringLin sl;
+  const Vec3d d = s.position[s.spring_j[k]] - s.position[s.spring_i[k]];
+  const double len = core::norm(d);
+  sl.kd = s.kd[k];
+  if (!(len > 1e-12 * std::max(1.0, s.rest[k]))) {
+    // No direction: bound it by the axial stiffness in every direction.
+    sl.u = Vec3d{1.0, 0.0, 0.0};
+    sl.ka = sl.kt = tangent(s, s.ks[k], s.rest[k], ref_ext);
+    return sl;
+  }
+  sl.u = d * (1.0 / len);
+  const double e = len - s.rest[k];
+  sl.ka = tangent(s, s.ks[k], e, ref_ext);
+  const double f = s.law == ForceLaw::kPower ? s.ks[k] * e * std::pow(std::fabs(e), s.power - 1.0) : s.ks[k] * e;
+  sl.kt = std::max(0.0, f / len);  // geometric stiffness, clamped as the implicit solver does
+  return sl;
+}
+
 Linearised linearise(const SpringSystem& s, double ref_ext) {
   Linearised l;
   const std::size_t n = s.node_count();
-  const bool power = s.law == ForceLaw::kPower;
-  const auto tangent = [&](double ks, double e) { return power ? ks * s.power * std::pow(std::max(std::fabs(e), ref_ext), s.power - 1.0) : ks; };
   l.home_k.assign(n, 0.0);
   l.home_c.assign(n, 0.0);
   l.inv_sqrt_m.assign(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
-    // A zero-rest Hooke spring is k_s in every direction; the power law's tangent bounds its transverse part.
-    l.home_k[i] = tangent(s.home_ks[i], core::norm(s.position[i] - s.home[i]));
+    l.home_k[i] = home_tangent(s, i, ref_ext);
     l.home_c[i] = s.home_kd[i];
     l.inv_sqrt_m[i] = 1.0 / std::sqrt(s.mass[i]);
   }
   l.spring.assign(s.spring_count(), SpringLin{});
-  for (std::size_t k = 0; k < s.spring_count(); ++k) {
-    const Vec3d d = s.position[s.spring_j[k]] - s.position[s.spring_i[k]];
-    const double len = core::norm(d);
-    SpringLin& sl = l.spring[k];
-    sl.kd = s.kd[k];
-    if (!(len > 1e-12 * std::max(1.0, s.rest[k]))) {
-      // No direction: bound it by the axial stiffness in every direction.
-      sl.u = Vec3d{1.0, 0.0, 0.0};
-      sl.ka = sl.kt = tangent(s.ks[k], s.rest[k]);
-      continue;
-    }
-    sl.u = d * (1.0 / len);
-    const double e = len - s.rest[k];
-    sl.ka = tangent(s.ks[k], e);
-    const double f = power ? s.ks[k] * e * std::pow(std::fabs(e), s.power - 1.0) : s.ks[k] * e;
-    sl.kt = std::max(0.0, f / len);  // geometric stiffness, clamped as the implicit solver does
-  }
+  for (std::size_t k = 0; k < s.spring_count(); ++k) l.spring[k] = linearise_spring(s, k, ref_ext);
   return l;
 }
 
@@ -137,6 +146,31 @@ double gershgorin(const SpringSystem& s, const Linearised& l, bool damping) {
   for (std::size_t i = 0; i < n; ++i) g = std::max(g, diag[i] * l.inv_sqrt_m[i] * l.inv_sqrt_m[i] + off[i]);
   return g;
 }
+
+}  // namespace
+
+double gershgorin_rows(const SpringSystem& s, std::span<const std::uint32_t> nodes, bool damping, double reference_extension) {
+  double g = 0.0;
+  for (const std::uint32_t i : nodes) {
+    if (i >= s.node_count()) continue;
+    const double inv_i = 1.0 / std::sqrt(s.mass[i]);
+    double diag = damping ? s.home_kd[i] : home_tangent(s, i, reference_extension), off = 0.0;
+    for (std::uint32_t a = s.adj_begin[i]; a < s.adj_end[i]; ++a) {
+      const SpringLin sl = linearise_spring(s, s.adj_spring[a], reference_extension);
+      const double b = damping ? sl.kd : std::max(sl.ka, sl.kt);
+      diag += b;
+      off += b * inv_i / std::sqrt(s.mass[s.adj_node[a]]);
+    }
+    g = std::max(g, diag * inv_i * inv_i + off);
+  }
+  return g;
+}
+
+double gershgorin_bound(const SpringSystem& s, bool damping, double reference_extension) {
+  return gershgorin(s, linearise(s, reference_extension), damping);
+}
+
+namespace {
 
 std::string num(double v) {
   std::ostringstream os;

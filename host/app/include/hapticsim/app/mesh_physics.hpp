@@ -25,6 +25,9 @@ struct BodyPhysics {
   std::vector<std::size_t> offset;
   physics::SpringSystem sys;
   std::unique_ptr<physics::Propagator> prop;
+  // The body's nodes propagate() may have moved since the mesh last got them (sync_mesh), each once.
+  std::vector<std::uint32_t> moved;
+  std::vector<std::uint8_t> moved_flag;  // per body node (grown on demand)
 };
 
 // The scene's solver.policy applied to `config` against the engine's explicit step bound on the whole
@@ -96,8 +99,14 @@ class MeshPhysics {
   void rebuild_full(std::size_t o, std::span<const std::uint32_t> displaced);
   // What the last rebuild of object o changed (everything after rebuild_full or at construction).
   [[nodiscard]] const TopologyChange& last_change(std::size_t o) const { return change_[o]; }
-  // The physics positions and velocities into object o's mesh.
+  // The physics positions and velocities into object o's mesh: of the nodes propagate() moved since the last
+  // sync_mesh(o) (the propagator's touched region of every step, so a node it only evaluated is copied too);
+  // every other node already holds the same in both (the physics was built or rebuilt from the mesh, or synced).
+  // O(nodes moved since), never O(mesh) unless that many moved. Whoever moves the body's nodes other than
+  // through propagate() (not this class's callers) must sync_mesh_all().
   void sync_mesh(std::size_t o);
+  // Every node of object o copied. O(object nodes).
+  void sync_mesh_all(std::size_t o);
   // The mesh no longer has the node count the physics was built with.
   [[nodiscard]] bool stale(std::size_t o) const;
 
@@ -105,6 +114,7 @@ class MeshPhysics {
   void build(std::size_t body, std::vector<std::size_t> objects);
   void to_body(std::size_t o, std::span<const std::uint32_t> nodes);
   bool sync_node(BodyPhysics& bp, const mesh::Mesh& m, std::uint32_t v);
+  void note_moved(BodyPhysics& bp);
 
   mesh::Scene& scene_;
   physics::PropagationConfig config_;

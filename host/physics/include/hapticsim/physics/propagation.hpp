@@ -118,12 +118,16 @@ class Propagator {
 
   // The system changed in place (a cut: nodes appended, springs added or retired; the same SpringSystem):
   // the propagator is as a new one on the changed system after activate(nodes): per-node scratch grown to
-  // the node count, held set, active set, levels, guard state and stats dropped, the configured integrator
-  // again. The explicit step bound of the guard is kept (the cut's new springs and masses are the mesh's own
-  // constants). The caller keeps inv_mass of new nodes current. O(touched + active + nodes), no O(N) work
-  // beyond the amortised growth of the scratch. Throws PhysicsError as activate() and for a node_group
-  // configuration (one entry per node) that no longer fits.
-  void restart(std::span<const std::uint32_t> nodes);
+  // the node count, held set, active set, levels (those of nodes beyond a level cap included), guard state and
+  // stats dropped, the configured integrator again. The explicit step bound of the guard is kept unless the
+  // edit made a stiffer spot than the system had: when the largest block Gershgorin row of `changed` (the
+  // nodes whose springs, masses or home springs the edit changed, the new ones among them) and of their
+  // neighbours exceeds the largest row the bound was set against, w and c are raised by that ratio (w by its
+  // square root), so a cut's light or stiff new nodes tighten the guard's envelope. The caller keeps inv_mass
+  // of new nodes current.
+  // O(touched + active + changed x degree), no O(N) work beyond the amortised growth of the scratch. Throws
+  // PhysicsError as activate() and for a node_group configuration (one entry per node) that no longer fits.
+  void restart(std::span<const std::uint32_t> nodes, std::span<const std::uint32_t> changed = {});
 
   // One host step: `substeps` iterations of loop 301. Returns true while propagation continues.
   bool step();
@@ -143,12 +147,15 @@ class Propagator {
   [[nodiscard]] std::span<const std::uint32_t> touched_nodes() const { return touched_; }
   // Level of connectedness to X of node n as found by the propagation (kNoLevelCap if not reached).
   [[nodiscard]] std::uint32_t level(std::uint32_t n) const { return level_[n]; }
+  // The explicit step bound the energy guard checks against (s; +inf when no explicit guard runs).
+  [[nodiscard]] double step_bound() const { return bound_dt_; }
   void reset_stats() { stats_ = {}; }
 
  private:
   const ContinueRule& rule(std::uint32_t n) const;
   bool decide(std::uint32_t n, double disp, double force) const;
   void touch(std::uint32_t n);
+  void forget_region();  // every touched node untouched, every level found dropped
   void add_next(std::uint32_t n, std::uint32_t from_level);
   [[nodiscard]] double discrete_correction(double h) const;  // L - H of the touched region
   [[nodiscard]] double energy_ratio(double h) const;
@@ -170,11 +177,15 @@ class Propagator {
   std::vector<std::uint32_t> level_;   // per node
   std::vector<std::uint8_t> held_flag_, in_next_, touched_flag_, mark_;
   std::vector<std::uint32_t> held_, active_, next_, touched_, free_, moved_;
+  std::vector<std::uint32_t> levelled_;    // untouched nodes given a level (beyond a cap): reset with the region
+  std::vector<std::uint32_t> bound_rows_;  // restart(): the rows of the changed nodes
+  bool bulk_touch_ = false;  // displace() / activate(): touch() only marks, the region is measured after
   std::vector<Vec3d> force_, cand_x_, cand_v_, full_force_;  // local to free_ (full_force_ per node)
   double energy_ref_ = 0.0;  // L at the last reference (plus what newly touched nodes brought)
   std::uint64_t since_check_ = 0;
   bool ref_needs_correction_ = false;  // energy_ref_ holds H; L - H of the saved state is added at the first check
   double bound_omega_ = 0.0, bound_c_ = 0.0, bound_dt_ = std::numeric_limits<double>::infinity();
+  double gersh_k_ = 0.0, gersh_c_ = 0.0;  // the largest Gershgorin rows (w^2, c) the bound was set against
   // The last good state of the touched region (positions, p(n-1), velocities) and the active set.
   std::vector<std::uint32_t> good_nodes_, good_active_;
   std::vector<Vec3d> good_x_, good_p_, good_v_;

@@ -34,6 +34,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -72,6 +73,15 @@ double step_bound_at(Integrator integrator, double omega, double damping_rate);
 // The explicit step bound of `sys` for `integrator`. O(iterations (N + E)), O(N + E) memory.
 // Implicit Euler is unconditionally stable: dt_max = +inf without iterating.
 StepBound explicit_step_bound(const SpringSystem& sys, Integrator integrator, const StepBoundOptions& options = {});
+
+// The block Gershgorin row bounds over the rows of `nodes` only (explicit_step_bound caps its estimate by
+// their maximum over every node), the largest of them: w^2 (rad^2/s^2) of M^-1/2 K M^-1/2, or with `damping`
+// c (1/s) of M^-1/2 C M^-1/2, linearised at the current positions. For a local edit's changed rows.
+// O(nodes x degree).
+double gershgorin_rows(const SpringSystem& sys, std::span<const std::uint32_t> nodes, bool damping,
+                       double reference_extension = 1e-3);
+// The same over every row: the Gershgorin cap of explicit_step_bound (w^2, or c with `damping`). O(N + E).
+double gershgorin_bound(const SpringSystem& sys, bool damping, double reference_extension = 1e-3);
 
 // The smallest ratio L / H (discrete energy over energy) of any state of a stable linear run at step
 // h, for the run-time guard: H <= L / ratio. Symplectic Euler: 1 - h c/4 - sqrt((h c/2)^2 + (h w)^2)/2;
