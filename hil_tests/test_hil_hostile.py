@@ -14,49 +14,21 @@ from __future__ import annotations
 import copy
 import math
 import time
-import tomllib
 from collections.abc import Iterable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
 from hapticsim import protocol as P
+from hapticsim.protocol.hostile import Frames, refused, reject_vectors, vector_frames
 
 from .bench import UP, Bench, contact_centre
 from .host_driver import HostDriver, bits_f32
 
-VECTORS = Path(__file__).resolve().parents[1] / "protocol" / "vectors" / "vectors.toml"
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 LIMIT_N = float(P.REGISTERS[int(P.Register.FORCE_LIMIT)][5])  # the bench resets every register to its default
 UNKNOWN_IDS = (0x001, 0x0FF, 0x123, 0x3FF, 0x500, 0x7F0, 0x7FF)
-Frames = list[tuple[int, bytes]]
-
-
-# ---- the reference: what the spec's codec refuses ------------------------------------------------------
-def refused(frames: Frames, profile: str = "fd") -> int:
-    """How many of these frames the reference codec refuses, fed in order to a fresh reassembler (duplicates
-    are not refusals: CAN retransmits)."""
-    r = P.Reassembler(profile)
-    n = 0
-    for can_id, data in frames:
-        try:
-            r.feed(can_id, data, 0.0)
-        except P.CodecError:
-            n += 1
-    return n
-
-
-def reject_vectors(direction: str, profile: str = "fd") -> list[dict[str, Any]]:
-    """protocol/vectors/vectors.toml's [[reject]] tables of messages going in `direction` (h2b, b2h)."""
-    with VECTORS.open("rb") as f:
-        table = tomllib.load(f)["reject"]
-    return [v for v in table if v["profile"] == profile and P.MESSAGES_BY_NAME[v["message"]].DIR == direction]
-
-
-def vector_frames(v: dict[str, Any]) -> Frames:
-    return [(int(i, 16), bytes.fromhex(d)) for i, d in (s.split("#") for s in v["frames"])]
 
 
 # ---- the board's side -----------------------------------------------------------------------------------
@@ -182,7 +154,7 @@ def test_out_of_spec_values_from_the_reject_vectors_are_counted_and_not_applied(
         fs = vector_frames(v)
         if v["message"] == "ring_update":
             # The running patch's id: the board would apply it if it took the out-of-spec field.
-            fs = [(i, pid.to_bytes(2, "little") + d[2:]) for i, d in fs]
+            fs = [(i, bytes([pid]) + d[1:]) for i, d in fs]
         frames += fs
     expect_counted(armed, frames, at_least=len(vs))
     assert running_patch(h, time.monotonic()) == pid   # the bad patch_download did not replace the patch
@@ -241,10 +213,10 @@ def test_in_contact_stale_and_out_of_spec_rings_leave_the_force_unchanged(armed:
     pid = armed.patch_msg.patch_id  # type: ignore[union-attr]
     t0 = time.monotonic()
     # A stale ring (a patch the board does not run) with the largest legal deltas: ignored, not an error.
-    stale = P.encode(P.RingUpdate(patch_id=(pid + 40) & 0xFFFF, seq=1, first_node=0, scale=12,
+    stale = P.encode(P.RingUpdate(patch_id=(pid + 40) & 0xFF, seq=1, first_node=0, scale=12,
                                   nodes=[P.NodeDelta(d=(127, 127, 127))] * 8), "fd", 0)
     assert refused(stale) == 0
-    bad = [(i, pid.to_bytes(2, "little") + d[2:]) for v in reject_vectors("h2b") if v["message"] == "ring_update"
+    bad = [(i, bytes([pid]) + d[1:]) for v in reject_vectors("h2b") if v["message"] == "ring_update"
            for i, d in vector_frames(v)]
     before = board_counters(h)
     for _ in range(20):
