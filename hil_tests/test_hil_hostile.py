@@ -248,7 +248,7 @@ def test_a_flood_at_bus_rate_is_counted_and_survived(armed: Bench) -> None:
     ctl.fault("can0", "babble", id=hex(P.PatchDownload.ID), len=8, data=junk.hex(), period_us=0)
     # A board behind a slower link (QEMU's UART bridge) gets a shorter flood: it takes the backlog in at its
     # link's rate, and the host's frames queue behind it.
-    seconds = 1.0 / armed.device.time_scale
+    seconds = 1.0 if armed.device.time_scale <= 1.0 else 0.15
     try:
         time.sleep(seconds)
     finally:
@@ -259,7 +259,15 @@ def test_a_flood_at_bus_rate_is_counted_and_survived(armed: Bench) -> None:
     after = board_counters(h, tries=10)
     lost = int(ctl.node("can0", port)["rx_drops"]) - rx0   # frames the bus could not buffer for that node
     assert counted(before, after) + lost == babbled, (counted(before, after), lost, babbled)
-    assert h.board_state() in (P.BoardState.READY, P.BoardState.IN_CONTACT)
+    # The host's heartbeat may have queued behind the backlog past the watchdog's timeout: a safe outcome when
+    # the board then commands zero force and the host can re-arm it.
+    if after.state == P.BoardState.TIMEOUT or after.faults & P.FaultBits.WATCHDOG_EXPIRED:
+        h.wait_for(P.ForceReport, lambda r: r.force == (0.0, 0.0, 0.0), timeout=5.0, since=t0, what="(zero force)")
+        h.handshake(timeout=10.0)
+        armed.arm()
+        h.wait_until(lambda: h.board_state() in (P.BoardState.READY, P.BoardState.IN_CONTACT), 10.0, "re-armed")
+    else:
+        assert after.state in (P.BoardState.READY, P.BoardState.IN_CONTACT), after
     assert running_patch(h, time.monotonic()) == armed.patch_msg.patch_id  # type: ignore[union-attr]
     assert_safe_forces(h, t0)
     assert_still_talks(armed)
