@@ -84,7 +84,7 @@ def finish(p: subprocess.Popen[str], timeout: float = 60.0) -> tuple[int, str, s
 
 @pytest.mark.parametrize("scene_name,scenario", [
     ("default.toml", "cut"), ("grid.toml", "press-slide"), ("layered_organ.toml", "press"),
-    ("tetrahedron.toml", "press")])
+    ("tetrahedron.toml", "press"), ("organ_cm.toml", "press-slide")])
 def test_host_against_emulator_on_every_example_scene(vbus: VbusServer, tmp_path: Path, scene_name: str,
                                                       scenario: str) -> None:
     scene = SCENES / scene_name
