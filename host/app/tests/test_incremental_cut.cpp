@@ -202,6 +202,36 @@ void run(stress::Shape shape, std::uint32_t seed, int strokes) {
 
 }  // namespace
 
+// sync_mesh before a cut step copies the nodes the propagation moved, not the mesh: a node it never reached
+// keeps what the mesh holds (here a value no physics state has), every moved node gets the physics state;
+// sync_mesh_all copies every node.
+TEST(IncrementalCut, SyncMeshCopiesOnlyTheNodesPropagationMoved) {
+  mesh::Scene scene = scene_of(stress::make_shape(stress::Shape::kGrid));
+  mesh::Mesh& m = scene.objects[0].mesh;
+  app::MeshPhysics phys(scene, config());
+  const std::uint32_t pressed = 0;
+  const mesh::Vec3d at = m.home[pressed] + mesh::Vec3d{0, 0, -1e-3};
+  for (int k = 0; k < 3; ++k) phys.propagate(0, std::span(&pressed, 1), std::span(&at, 1));
+  const auto pos = phys.positions(0);
+  std::uint32_t far = 0;
+  for (std::uint32_t v = 0; v < m.node_count(); ++v)
+    if (core::norm(m.home[v] - m.home[pressed]) > core::norm(m.home[far] - m.home[pressed])) far = v;
+  ASSERT_EQ(pos[far], m.position[far]) << "the propagation reached the far node";
+  const mesh::Vec3d mark{1.5, 2.5, 3.5};
+  m.position[far] = mark;
+  phys.sync_mesh(0);
+  std::size_t moved = 0;
+  for (std::uint32_t v = 0; v < m.node_count(); ++v) {
+    if (v == far) continue;
+    EXPECT_EQ(m.position[v], pos[v]) << "node " << v;
+    moved += pos[v] == m.home[v] ? 0 : 1;
+  }
+  EXPECT_GT(moved, 3u);
+  EXPECT_EQ(m.position[far], mark);
+  phys.sync_mesh_all(0);
+  EXPECT_EQ(m.position[far], pos[far]);
+}
+
 TEST(IncrementalCut, DiscAfterRandomStrokesEqualsAFullRebuild) { run(stress::Shape::kDisc, 7, 24); }
 
 TEST(IncrementalCut, GridAfterRandomStrokesEqualsAFullRebuild) { run(stress::Shape::kGrid, 11, 24); }

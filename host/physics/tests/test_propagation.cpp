@@ -277,3 +277,48 @@ TEST(Propagation, TouchedNodesCoverEveryMovedNode) {
   EXPECT_GT(moved, 10u);
   EXPECT_LT(prop.touched_nodes().size(), s.node_count() / 4);
 }
+
+// A level cap gives levels to nodes just beyond it without touching them. A restart after a topology edit (a
+// cut retiring the springs that reached such a node) drops those levels too: the restarted propagator is as a
+// new one, whose levels are all unset.
+TEST(Propagation, RestartDropsLevelsBeyondTheCapReachedThroughRetiredSprings) {
+  hp::SpringSystem s = hp::testing::grid_system(25, 25);
+  const std::uint32_t c = hp::testing::centre(25, 25);
+  const auto bfs = hp::testing::bfs_levels(s, {c});
+  hp::PropagationConfig cfg = base_config();
+  cfg.groups[0].max_level = 3;
+  cfg.groups[0].min_displacement = 1e-12;
+  hp::Propagator prop(s, cfg);
+  poke(prop, s, c, 1e-3);
+  int steps = 0;
+  while (prop.step() && steps < 20000) ++steps;
+  std::uint32_t beyond = 0;
+  while (beyond < s.node_count() && (bfs[beyond] != 4 || prop.level(beyond) != 4)) ++beyond;
+  ASSERT_LT(beyond, s.node_count()) << "no node beyond the cap got a level";
+  while (s.degree(beyond) > 0) hp::retire_spring(s, s.adj_spring[s.adj_begin[beyond]]);
+  prop.restart({});
+  for (std::uint32_t n = 0; n < s.node_count(); ++n) EXPECT_EQ(prop.level(n), hp::kNoLevelCap) << "node " << n;
+}
+
+// The guard's step bound after a topology edit: kept when the edit makes no stiffer spot than the system had,
+// tightened when a new node is lighter and stiffer than any before (a cut's sliver).
+TEST(Propagation, RestartTightensTheStepBoundOnlyForAStifferSpot) {
+  hp::SpringSystem s = hp::testing::grid_system(9, 9);
+  const std::uint32_t c = hp::testing::centre(9, 9);
+  hp::Propagator prop(s, base_config());
+  const double bound = prop.step_bound();
+  ASSERT_TRUE(std::isfinite(bound));
+  const std::uint32_t same[] = {c};
+  prop.restart({}, same);
+  EXPECT_EQ(prop.step_bound(), bound);
+  hp::add_nodes(s, 1);
+  const auto v = static_cast<std::uint32_t>(s.node_count() - 1);
+  s.home[v] = s.position[v] = s.prev_position[v] = s.home[c] + Vec3d{2e-4, 0, 0};
+  s.mass[v] = s.mass[c] / 50;
+  s.inv_mass[v] = 1.0 / s.mass[v];
+  s.home_ks[v] = s.home_ks[c];
+  (void)hp::add_spring(s, c, v, s.ks[s.adj_spring[s.adj_begin[c]]], 0.0, 2e-4);
+  const std::uint32_t changed[] = {c, v};
+  prop.restart({}, changed);
+  EXPECT_LT(prop.step_bound(), 0.9 * bound);
+}
