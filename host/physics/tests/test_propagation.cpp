@@ -27,6 +27,19 @@ void poke(hp::Propagator& prop, const hp::SpringSystem& s, std::uint32_t node, d
   prop.displace(x, p);
 }
 
+// A poke at the grid's centre with a level cap of 3, run until block 380 ends it.
+hp::PropagationConfig capped_config() {
+  hp::PropagationConfig cfg = base_config();
+  cfg.groups[0].max_level = 3;
+  cfg.groups[0].min_displacement = 1e-12;
+  return cfg;
+}
+
+void run_to_completion(hp::Propagator& prop) {
+  int steps = 0;
+  while (prop.step() && steps < 20000) ++steps;
+}
+
 }  // namespace
 
 TEST(Propagation, FirstIterationMovesExactlyYThenOneLevelPerIteration) {
@@ -54,13 +67,9 @@ TEST(Propagation, StopsExactlyAtTheLevelCap) {
   hp::SpringSystem s = hp::testing::grid_system(25, 25);
   const std::uint32_t c = hp::testing::centre(25, 25);
   const auto bfs = hp::testing::bfs_levels(s, {c});
-  hp::PropagationConfig cfg = base_config();
-  cfg.groups[0].max_level = 3;
-  cfg.groups[0].min_displacement = 1e-12;
-  hp::Propagator prop(s, cfg);
+  hp::Propagator prop(s, capped_config());
   poke(prop, s, c, 1e-3);
-  int steps = 0;
-  while (prop.step() && steps < 20000) ++steps;
+  run_to_completion(prop);
   EXPECT_TRUE(prop.stats().complete);
   bool some_level3_moved = false;
   for (std::uint32_t n = 0; n < s.node_count(); ++n) {
@@ -285,13 +294,9 @@ TEST(Propagation, RestartDropsLevelsBeyondTheCapReachedThroughRetiredSprings) {
   hp::SpringSystem s = hp::testing::grid_system(25, 25);
   const std::uint32_t c = hp::testing::centre(25, 25);
   const auto bfs = hp::testing::bfs_levels(s, {c});
-  hp::PropagationConfig cfg = base_config();
-  cfg.groups[0].max_level = 3;
-  cfg.groups[0].min_displacement = 1e-12;
-  hp::Propagator prop(s, cfg);
+  hp::Propagator prop(s, capped_config());
   poke(prop, s, c, 1e-3);
-  int steps = 0;
-  while (prop.step() && steps < 20000) ++steps;
+  run_to_completion(prop);
   std::uint32_t beyond = 0;
   while (beyond < s.node_count() && (bfs[beyond] != 4 || prop.level(beyond) != 4)) ++beyond;
   ASSERT_LT(beyond, s.node_count()) << "no node beyond the cap got a level";
