@@ -138,7 +138,9 @@ struct HostSession::Impl final : BoardListener {
     st.propagation_peak_nodes = physics.peak_active_nodes();
     st.propagation_peak_level = physics.peak_level();
     if (patches.maybe_send_ring(t) && last_state_frame_ns > 0) {
-      st.latency_ms.add(static_cast<double>(ht::wall_clock_ns() - last_state_frame_ns) * 1e-6);
+      const double ms = static_cast<double>(ht::wall_clock_ns() - last_state_frame_ns) * 1e-6;
+      st.latency_ms.add(ms);
+      if (cuts.active(patches.object())) st.latency_cutting_ms.add(ms);
     }
     meter.step(ps.tick, t, patches, physics.positions(patches.object()), tool_point, tool_axis, tool_in_contact);
   }

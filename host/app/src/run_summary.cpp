@@ -39,6 +39,7 @@ std::string summary_text(const RunStats& s) {
                 "rates: board loop %.0f Hz (tool-sample ticks), state stream %.0f Hz, host propagation %.0f steps/s (%.1f us/step, "
                 "at most %zu nodes moving, to level %u)\n"
                 "latency tool sample -> ring update: p50 %.2f ms, p99 %.2f ms (%zu samples)\n"
+                "latency tool sample -> ring update while cutting: p50 %.2f ms, p99 %.2f ms (%zu samples)\n"
                 "bus load: %.1f %% (measured: the union of the bus time of the frames on the bus over %.1f s; %llu rx + %llu tx frames)\n"
                 "force error |F_board - F_ref|: p50 %.4f N, p99 %.4f N; normal component p50 %.4f N, p99 %.4f N "
                 "(|F_ref| p50 %.4f N, |F_board| p50 %.4f N; %zu samples, %llu while cutting/saturated and %llu unaligned left out)\n"
@@ -55,7 +56,8 @@ std::string summary_text(const RunStats& s) {
                 "deferred for transmit room, %llu frames the bus dropped%s%s\n",
                 s.wall_s, s.identity.c_str(), s.enabled.c_str(), loop, stream, static_cast<double>(s.propagation_steps) / w,
                 s.propagation_steps ? s.prop_time_s / static_cast<double>(s.propagation_steps) * 1e6 : 0.0,
-                s.propagation_peak_nodes, static_cast<unsigned>(s.propagation_peak_level), s.latency_ms.percentile(50), s.latency_ms.percentile(99), s.latency_ms.size(), 100.0 * bus_load(s), s.bus_span_s,
+                s.propagation_peak_nodes, static_cast<unsigned>(s.propagation_peak_level), s.latency_ms.percentile(50), s.latency_ms.percentile(99), s.latency_ms.size(),
+                s.latency_cutting_ms.percentile(50), s.latency_cutting_ms.percentile(99), s.latency_cutting_ms.size(), 100.0 * bus_load(s), s.bus_span_s,
                 static_cast<unsigned long long>(s.frames_rx), static_cast<unsigned long long>(s.frames_tx),
                 s.force_err_n.percentile(50), s.force_err_n.percentile(99), s.force_normal_err_n.percentile(50),
                 s.force_normal_err_n.percentile(99), s.force_ref_n.percentile(50), s.force_board_n.percentile(50),
@@ -102,7 +104,10 @@ std::string summary_json(const RunStats& s) {
   o << "{\"wall_s\": " << s.wall_s << ", \"technique\": \"" << json_escape(s.technique) << "\"" << ", \"board_loop_hz\": " << loop << ", \"state_stream_hz\": " << stream
     << ", \"propagation_hz\": " << static_cast<double>(s.propagation_steps) / w
     << ", \"latency_p50_ms\": " << s.latency_ms.percentile(50) << ", \"latency_p99_ms\": " << s.latency_ms.percentile(99)
-    << ", \"latency_samples\": " << s.latency_ms.size() << ", \"bus_load\": " << bus_load(s)
+    << ", \"latency_samples\": " << s.latency_ms.size()
+    << ", \"latency_cutting_p50_ms\": " << s.latency_cutting_ms.percentile(50)
+    << ", \"latency_cutting_p99_ms\": " << s.latency_cutting_ms.percentile(99)
+    << ", \"latency_cutting_samples\": " << s.latency_cutting_ms.size() << ", \"bus_load\": " << bus_load(s)
     << ", \"force_error_p50_n\": " << s.force_err_n.percentile(50) << ", \"force_error_p99_n\": " << s.force_err_n.percentile(99)
     << ", \"force_reference_p50_n\": " << s.force_ref_n.percentile(50) << ", \"force_samples\": " << s.force_err_n.size()
     << ", \"force_board_p50_n\": " << s.force_board_n.percentile(50)

@@ -69,6 +69,7 @@ struct RunStats {
   std::size_t propagation_peak_nodes = 0;   // the most nodes moving after one host step
   std::uint32_t propagation_peak_level = 0;  // the deepest level of connectedness among them
   Samples latency_ms;                   // tool sample (bus time of the patch-state frame) -> ring update sent
+  Samples latency_cutting_ms;           // the same, of the samples taken while a cut is active (CutDriver::active)
   // Force error (host_session.cpp reference_step): the board's force report against the full-mesh
   // reference at the same board tick, same technique, held nodes and weights, workspace frame, N.
   Samples force_err_n;                  // |F_board - F_ref| (vectors)
