@@ -64,9 +64,9 @@ class Run:
         return s
 
 
-def start_emulator(v: VbusServer, scenario: str, point: str, seconds: float) -> subprocess.Popen[str]:
+def start_emulator(v: VbusServer, scenario: str, point: str, seconds: float, *extra: str) -> subprocess.Popen[str]:
     return subprocess.Popen([sys.executable, "-m", "hapticsim.emulator", "--bus", url(v), "--scenario", scenario,
-                             f"--contact-point={point}", "--duration", str(seconds), "--no-status"],
+                             f"--contact-point={point}", "--duration", str(seconds), "--no-status", *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

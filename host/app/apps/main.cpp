@@ -1,6 +1,7 @@
 // hapticsim: the host simulator. Loads a scene, connects to the actuator board over CAN (the virtual
 // bus or SocketCAN), checks its capabilities and runs the session (host_session.hpp). Exit codes:
 // 0 done, 1 refused or failed at run time (message on stderr), 2 bad command line or bad scene.
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -12,6 +13,8 @@
 #include "hapticsim/app/host_session.hpp"
 #include "hapticsim/dds/state_publisher.hpp"
 #include "hapticsim/mesh/scene.hpp"
+#include "protocol/spec_messages.hpp"
+#include "protocol/transport.hpp"
 #include "transport/socketcan.hpp"
 #include "transport/socketcand_client.hpp"
 
@@ -67,8 +70,14 @@ int main(int argc, char** argv) {
     cfg.host = addr.host;
     cfg.port = static_cast<std::uint16_t>(addr.port);
     cfg.channel = addr.channel;
-    // Flow control: at most this many own frames in flight, a quarter of the virtual bus's default node queue.
-    cfg.confirm_window = 256;
+    // Flow control: at most this many own frames in flight, a quarter of the virtual bus's default node queue of
+    // 1024 frames, or more where the profile's largest message (a full patch_download: about 630 classic frames)
+    // needs it: a message goes out whole or not at all, so one larger than the window could never be sent.
+    const auto prof = opt.profile == "fd" ? protocol::Profile::kFd : protocol::Profile::kClassic;
+    const std::size_t per = protocol::frame_capacity(prof) - protocol::kMultiFrameHeader;
+    const std::size_t largest = (protocol::kMultiFrameStartExtra + protocol::max_payload_size(protocol::PatchDownload::kId) +
+                                 protocol::kMultiFrameCrc + per - 1) / per;
+    cfg.confirm_window = std::max<std::size_t>(256, largest + 64);
     auto c = std::make_unique<transport::SocketcandClient>(cfg);
     if (!c->wait_ready(std::chrono::seconds(app::kBusConnectTimeoutS))) {
       if (c->refused()) {

@@ -185,8 +185,11 @@ void BoardLink::dispatch(const ht::CanFrame& f, BoardListener& listener) {
       id == hp::TimeSyncRequest::kId || id == hp::Command::kId) {
     return;
   }
+  // A transfer's timeout runs in the frames' bus time: frames that arrived in time and were read late, after a
+  // long host step, are not a timed-out transfer.
+  const std::int64_t at_ns = f.timestamp_ns > 0 ? f.timestamp_ns : ht::wall_clock_ns();
   const auto r = rx_.feed(id, std::span<const std::uint8_t>(f.data.data(), f.len),
-                          static_cast<std::uint64_t>(clock_.now() * 1e6));
+                          static_cast<std::uint64_t>(at_ns / 1000));
   if (r.error != hp::Error::kOk) {
     if (r.error != hp::Error::kDuplicate) ++st_.decode_errors;
     return;

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <deque>
+#include <thread>
 #include <vector>
 
 #include "hapticsim/app/board_link.hpp"
@@ -40,8 +41,9 @@ class ScriptedBus final : public ht::Transport {
 };
 
 struct Quiet final : app::BoardListener {
+  int tool_states = 0;
   void on_identified() override {}
-  void on_tool_state(const hp::ToolState&, std::int64_t) override {}
+  void on_tool_state(const hp::ToolState&, std::int64_t) override { ++tool_states; }
   void on_patch_state(const hp::PatchState&, std::int64_t) override {}
   void on_force_report(const hp::ForceReport&) override {}
   void on_contact_event(const hp::ContactEvent&) override {}
@@ -103,4 +105,37 @@ TEST(BoardLink, BusLoadIsAMeasuredFractionNeverAboveOne) {
   const auto at = s.find("\"bus_load\": ");
   ASSERT_NE(at, std::string::npos);
   EXPECT_LE(std::stod(s.substr(at + 12)), 1.0);
+}
+
+// A transfer's frames that reached the bus in time are one message even when the host reads them in two batches
+// with a long step between: the reassembly timeout runs in the frames' bus time, not the host's reading time.
+TEST(BoardLink, ATransferReadAcrossALongHostStepIsNotTimedOut) {
+  ScriptedBus bus;
+  app::SessionClock clock;
+  app::RunStats st;
+  app::BoardLink link(bus, hp::Profile::kClassic, app::Requirements{}, "scene.toml", "test", 5.0, clock, st);
+  Quiet quiet;
+  hp::ToolState ts{};
+  ts.point = {0.01f, 0.02f, 0.0f};
+  ts.axis = {0.0f, 0.0f, 1.0f};
+  std::vector<ht::CanFrame> frames;
+  std::uint8_t tid = 3;
+  const std::int64_t t0 = ht::wall_clock_ns();
+  (void)hp::send(ts, hp::Profile::kClassic, tid, [&](const hp::Frame& f) {
+    ht::CanFrame c{};
+    c.id = f.id;
+    c.len = f.len;
+    for (std::size_t i = 0; i < f.len; ++i) c.data[i] = f.data[i];
+    c.timestamp_ns = t0 + static_cast<std::int64_t>(frames.size()) * 150'000;  // back to back on a 1 Mbit/s bus
+    frames.push_back(c);
+  });
+  ASSERT_GT(frames.size(), 2u);  // classic frames: the tool state is a multi-frame transfer
+  const std::size_t half = frames.size() / 2;
+  for (std::size_t i = 0; i < half; ++i) bus.inbox.push_back(frames[i]);
+  link.receive(std::chrono::microseconds(0), quiet);
+  std::this_thread::sleep_for(std::chrono::milliseconds(120));  // a host step longer than the 50 ms timeout
+  for (std::size_t i = half; i < frames.size(); ++i) bus.inbox.push_back(frames[i]);
+  link.receive(std::chrono::microseconds(0), quiet);
+  EXPECT_EQ(st.decode_errors, 0u);
+  EXPECT_EQ(quiet.tool_states, 1);
 }
