@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from statistics import fmean, median
 
-MEM_REL = 0.03
-MEM_ABS_KIB = 4096.0
+MEM_REL = 0.01
+MEM_ABS_KIB = 1024.0
 LAT_FACTOR = 1.5
 LAT_ABS_MS = 0.5
 RATE_REL = 0.30
