@@ -71,10 +71,16 @@ def assert_safe_forces(h: HostDriver, since: float) -> list[P.ForceReport]:
 
 
 def assert_still_talks(bench: Bench) -> None:
+    """Alive, answering, and its log (where the device keeps one) without a traceback or a sanitizer report."""
     h = bench.host
     h.handshake(timeout=10.0)
     assert h.read_register(P.Register.FORCE_LIMIT).status == P.RegisterStatus.OK
     assert bench.device.alive()
+    log = getattr(bench.device, "log_path", None)
+    if log is not None and log.is_file():
+        text = log.read_text(errors="replace")
+        for bad in ("Traceback", "runtime error:", "Sanitizer", "terminate called"):
+            assert bad not in text, f"{log}: {bad!r} in the device log"
 
 
 def reaching(bench: Bench, frames: Frames) -> Frames:
