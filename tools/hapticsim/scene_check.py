@@ -1315,7 +1315,8 @@ def check_text(text: str, file: str, base: str | Path, warnings: list[str] | Non
         for k, v in enumerate(cp):
             sc.number_of(v, f"contact_point[{k}]", -DBL_MAX, False, DBL_MAX, False, "[x, y] in m")
 
-    so = root.sub("solver", ("dt", "integrator", "substeps", "policy", "min_displacement", "min_force", "max_level"),
+    so = root.sub("solver", ("dt", "integrator", "substeps", "policy", "min_displacement", "min_force", "max_level",
+                             "settle_pretension"),
                   "a [solver] table with dt")
     so.number("dt", 0, True, 1.0, False, "a time step 0 < dt <= 1 s")
     so.string_or("integrator", "symplectic_euler", INTEGRATORS, "an integrator")
@@ -1324,6 +1325,8 @@ def check_text(text: str, file: str, base: str | Path, warnings: list[str] | Non
     so.number_or("min_displacement", 1e-7, 0, False, 1.0, False, "a displacement threshold 0 <= d <= 1 m")
     so.number_or("min_force", -1.0, 0, False, 1e6, False, "a force threshold 0 <= F <= 1e6 N")
     so.integer_or("max_level", 0, 1, 1000000, "a level cap 1..1000000")
+    if "settle_pretension" in so.data and not isinstance(so.data["settle_pretension"], bool):
+        so.fail("settle_pretension", f'value {_show(so.data["settle_pretension"])} is not true or false')
 
     objects = _table_array(root, "object")
     if not objects:

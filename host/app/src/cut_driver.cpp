@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <string>
 #include <array>
 
 namespace hapticsim::app {
@@ -56,7 +57,7 @@ bool CutDriver::begin(std::size_t o, mesh::Index face, const mesh::Vec3d& tool_p
     return false;
   }
   last_point_ = tool_point;
-  samples_not_cutting_ = 0;
+  not_cutting_since_ = -1;
   transitions_at_begin_ = st_.cut_transitions;
   ++st_.cuts_started;
   char buf[160];
@@ -72,9 +73,18 @@ bool CutDriver::begin(std::size_t o, mesh::Index face, const mesh::Vec3d& tool_p
 bool CutDriver::advance(std::size_t o, bool board_cutting, const mesh::Vec3d& tool_point, double t) {
   if (!active(o)) return false;
   if (board_cutting || t - last_download_ < kRestartGrace) {
-    samples_not_cutting_ = 0;
-  } else if (++samples_not_cutting_ >= 50) {
-    return end(o, "the board stopped reporting cutting");
+    not_cutting_since_ = -1;
+  } else {
+    // The board's flag is off without its cut_stop (that came right after a download, or not at all): nothing is
+    // cut meanwhile, and the stroke goes on where the tool is when the flag returns. It ends once the flag has
+    // stayed off for kStopGrace or the tool has moved kStopReach from where it went off.
+    if (not_cutting_since_ < 0) {
+      not_cutting_since_ = t;
+      not_cutting_at_ = tool_point;
+    }
+    if (t - not_cutting_since_ >= kStopGrace || core::norm(tool_point - not_cutting_at_) > kStopReach)
+      return end(o, "the board stopped reporting cutting");
+    return false;
   }
   if (core::norm(tool_point - last_point_) < 2e-4) return false;
   last_point_ = tool_point;
@@ -93,9 +103,14 @@ bool CutDriver::advance(std::size_t o, bool board_cutting, const mesh::Vec3d& to
   changed_in_cut_ = changed_in_cut_ || c;
   if (cut_[o]->phase() == cutting::Phase::kOffMesh) {
     count_made();
-    char buf[160];
-    std::snprintf(buf, sizeof buf, "cut left the mesh at (%+.4f, %+.4f, %+.4f) m (an open boundary or an earlier cut)",
-                  tool_point.x, tool_point.y, tool_point.z);
+    const auto tr = cut_[o]->transitions();
+    const cutting::Transition last = tr.empty() ? cutting::Transition{} : tr.back();
+    char buf[240];
+    std::snprintf(buf, sizeof buf,
+                  "cut left the mesh at (%+.4f, %+.4f, %+.4f) m through %s %s (an open boundary or an earlier cut; "
+                  "the face left: Fig. %s)",
+                  last.point.x, last.point.y, last.point.z, last.through_node ? "node" : "an edge at",
+                  last.through_node ? std::to_string(last.crossing_node).c_str() : "", cutting::to_string(last.left));
     log(buf);
   }
   return c;

@@ -164,7 +164,8 @@ mesh::Vec3d suggest_contact_point(const mesh::Scene& scene, ContactKind kind) {
   if (scene.objects.empty()) return {};
   const mesh::Mesh& m = scene.objects.front().mesh;
   mesh::Vec3d c{};
-  for (const auto& p : m.home) c = c + p;
+  // On the loaded surface (the positions at load: settled pre-tension moves the home anchors off it).
+  for (const auto& p : m.position) c = c + p;
   c = c * (1.0 / static_cast<double>(std::max<std::size_t>(1, m.node_count())));
   // The up-facing face whose centre is nearest the centroid in x, y, offset so the tool does not start
   // exactly on a vertex or an edge.
@@ -173,7 +174,7 @@ mesh::Vec3d suggest_contact_point(const mesh::Scene& scene, ContactKind kind) {
   mesh::Vec3d node = c, edge = c;
   for (mesh::Index f = 0; f < m.face_count(); ++f) {
     const auto& fn = m.face_nodes[f];
-    const mesh::Vec3d a = m.home[fn[0]], b = m.home[fn[1]], d = m.home[fn[2]];
+    const mesh::Vec3d a = m.position[fn[0]], b = m.position[fn[1]], d = m.position[fn[2]];
     const mesh::Vec3d n = core::face_normal(a, b, d);
     if (n.z <= 0.5 * std::sqrt(core::dot(n, n))) continue;
     // Weights away from a tie between corners: on the example meshes the nearest node (block 610) is a by a

@@ -81,7 +81,7 @@ TEST(SceneContact, FindsTheFaceBelowTheToolOnlyWithinReachAndApproach) {
 }
 
 TEST(SceneContact, SuggestedPointIsOnAnUpFacingSurfaceOfEveryExampleScene) {
-  for (const char* name : {"default.toml", "grid.toml", "layered_organ.toml", "tetrahedron.toml"}) {
+  for (const char* name : {"default.toml", "grid.toml", "layered_organ.toml", "tetrahedron.toml", "organ_cm.toml"}) {
     const auto scene = mesh::load_scene(scene_path(name));
     auto pos = positions_of(scene);
     app::SceneContact search;
@@ -90,15 +90,15 @@ TEST(SceneContact, SuggestedPointIsOnAnUpFacingSurfaceOfEveryExampleScene) {
     const auto hit = search.find(p + mesh::Vec3d{0, 0, 0.002}, {0, 0, 1}, 0.02, 0.006);
     ASSERT_TRUE(hit.hit) << name;
     EXPECT_NEAR(hit.t, -0.002, 1e-6) << name;
-    // On a node: a mesh node's home; mid-edge: halfway between two nodes of one face, on the surface too.
+    // On a node: a mesh node's loaded position; mid-edge: halfway between two nodes of one face, on the surface too.
     const auto n = app::suggest_contact_point(scene, app::ContactKind::kNode);
     const auto& m = scene.objects[0].mesh;
-    EXPECT_TRUE(std::any_of(m.home.begin(), m.home.end(), [&](const mesh::Vec3d& h) { return core::norm(h - n) == 0.0; }))
+    EXPECT_TRUE(std::any_of(m.position.begin(), m.position.end(), [&](const mesh::Vec3d& h) { return core::norm(h - n) == 0.0; }))
         << name;
     const auto e = app::suggest_contact_point(scene, app::ContactKind::kEdge);
     EXPECT_TRUE(std::any_of(m.face_nodes.begin(), m.face_nodes.end(), [&](const auto& f) {
       for (std::size_t k = 0; k < 3; ++k) {
-        if (core::norm((m.home[f[k]] + m.home[f[(k + 1) % 3]]) * 0.5 - e) == 0.0) return true;
+        if (core::norm((m.position[f[k]] + m.position[f[(k + 1) % 3]]) * 0.5 - e) == 0.0) return true;
       }
       return false;
     })) << name;
@@ -109,7 +109,7 @@ TEST(SceneContact, SuggestedPointIsOnAnUpFacingSurfaceOfEveryExampleScene) {
 // motions over every example scene, also after the nodes moved (within the drift bound) since the last refit.
 TEST(SceneContact, BroadPhaseEqualsBruteForceOnEveryExampleSceneWithMotionAndDrift) {
   std::mt19937 rng(1234);
-  for (const char* name : {"default.toml", "grid.toml", "layered_organ.toml", "tetrahedron.toml"}) {
+  for (const char* name : {"default.toml", "grid.toml", "layered_organ.toml", "tetrahedron.toml", "organ_cm.toml"}) {
     const auto scene = mesh::load_scene(scene_path(name));
     auto pos = positions_of(scene);
     mesh::Vec3d lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};

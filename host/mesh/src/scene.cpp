@@ -714,7 +714,8 @@ Scene parse_table(const toml::table& root_table, const std::string& file, const 
   // [solver]
   {
     const toml::node& n = root.req("solver", "a [solver] table with dt");
-    const TableReader r(c, as_table(root, "solver", n), "solver", line_of(n), {"dt", "integrator", "substeps", "policy", "min_displacement", "min_force", "max_level"});
+    const TableReader r(c, as_table(root, "solver", n), "solver", line_of(n), {"dt", "integrator", "substeps", "policy", "min_displacement", "min_force", "max_level",
+                                                                                 "settle_pretension"});
     sc.solver.dt = r.number("dt", 0, true, 1.0, false, "a time step 0 < dt <= 1 s");
     const std::string integ = r.string_or("integrator", "symplectic_euler", {"eq3", "symplectic_euler", "velocity_verlet", "implicit_euler"}, "an integrator");
     sc.solver.integrator = integ == "eq3"               ? Integrator::kPatentEq3
@@ -729,6 +730,10 @@ Scene parse_table(const toml::table& root_table, const std::string& file, const 
     sc.solver.min_displacement = r.number_or("min_displacement", 1e-7, 0, false, 1.0, false, "a displacement threshold 0 <= d <= 1 m");
     sc.solver.min_force = r.number_or("min_force", -1.0, 0, false, 1e6, false, "a force threshold 0 <= F <= 1e6 N");
     sc.solver.max_level = static_cast<unsigned>(r.integer_or("max_level", 0, 1, 1000000, "a level cap 1..1000000"));
+    if (const toml::node* st = r.opt("settle_pretension")) {
+      if (!st->is_boolean()) r.fail(line_of(*st), "settle_pretension", "value " + show(*st) + " is not true or false");
+      sc.solver.settle_pretension = st->as_boolean()->get();
+    }
   }
 
   // [[object]]
@@ -825,7 +830,7 @@ Scene parse_table(const toml::table& root_table, const std::string& file, const 
   }
   if (contact_xy) sc.contact_point = place_contact(sc, *contact_xy, contact_line);
   // Last: the home configuration becomes the static equilibrium with the pre-tension in it (physical.hpp).
-  sc.settle = settle_pretension(sc);
+  if (sc.solver.settle_pretension) sc.settle = settle_pretension(sc);
   return sc;
 }
 

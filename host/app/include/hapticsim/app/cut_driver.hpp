@@ -2,9 +2,10 @@
 // cuttable object (a material with a cut threshold) when the driven tool cuts; nothing otherwise.
 //   begin():   the board's cut_start (or face_transition) on the face under its tool point;
 //   advance(): every tool sample that moved 0.2 mm while the board reports cutting (shorter steps are merged
-//              with the next: the same cut path with fewer mesh syncs); 50 samples in a row without the
-//              board's cutting flag end the cut (a re-downloaded patch restarts the board's cut decision, so
-//              a few such samples are normal right after one);
+//              with the next: the same cut path with fewer mesh syncs); while the board's cutting flag is off
+//              (without its cut_stop) nothing is cut, and kStopGrace of it or kStopReach of tool motion ends the
+//              cut (a re-downloaded patch restarts the board's cut decision, so a moment without the flag is
+//              normal right after one, and the stroke goes on when it returns);
 //   end():     contact lost, or the board's cut_stop (stop()).
 // A patch download restarts the board's cut decision ([0112]: its threshold crossing is per patch), so for a grace
 // time after each download the board's cut_stop and its missing cutting flag do not end the cut, and a cut_start
@@ -45,6 +46,8 @@ class CutDriver {
   void note_download(double t) { last_download_ = t; }
 
   static constexpr double kRestartGrace = 0.15;  // s after a download in which the board's cut decision restarts
+  static constexpr double kStopGrace = 1.0;      // s without the board's cutting flag that end the stroke
+  static constexpr double kStopReach = 3e-3;     // m the tool moves without the board's cutting flag: the same
 
   // Measures the incision into the run's statistics (RunStats::cut_lips ...): at the end of the run.
   void measure_incision();
@@ -68,7 +71,8 @@ class CutDriver {
   std::vector<std::vector<std::array<mesh::Vec3d, 3>>> home_surface_;  // each cuttable object's home faces, uncut
   std::uint64_t transitions_at_begin_ = 0;
   mesh::Vec3d last_point_{};
-  int samples_not_cutting_ = 0;
+  double not_cutting_since_ = -1;  // when the board's cutting flag went off in the running cut (-1: it is on)
+  mesh::Vec3d not_cutting_at_{};   // the tool point then
   bool changed_in_cut_ = false;  // the running cut changed the topology: its end is published again
   double last_download_ = -1e9;
   double last_end_ = -1e9;  // when the board's cut_stop last ended a cut

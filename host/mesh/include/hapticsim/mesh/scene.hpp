@@ -38,6 +38,9 @@ struct SolverSettings {
   double min_displacement = 1e-7;
   double min_force = -1.0;
   unsigned max_level = 0;
+  // The pre-tension is settled at load (home anchors moved so the loaded geometry is the static equilibrium,
+  // physical.hpp). Off: the homes stay the loaded geometry and a pre-tensioned surface contracts until held.
+  bool settle_pretension = true;
 };
 
 struct ToolSpec {
