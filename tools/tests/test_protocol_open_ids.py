@@ -68,10 +68,11 @@ def test_full_patch_with_home_springs_fits_the_capacity() -> None:
     msg = p.PatchDownload(features=p.FeatureBits.CUTTING | p.FeatureBits.FRICTION, cut_threshold=1.5, friction=0.25,
                           nodes=nodes, springs=springs, faces=faces, ring=ring)
     payload, _ = p.encode_payload(msg)
-    # 28-byte nodes (pos, home, mass, home k_s, home k_d, host id), 7-byte faces (nodes, host id), 21 fixed bytes
-    # + the optional fields (cut threshold u16, cut hysteresis and give u8, friction u16).
+    # 28-byte nodes (pos, home, mass, home k_s, home k_d, host id), 7-byte faces (nodes, host id), 25 fixed bytes
+    # (with the spring law's exponent and the return half-springs' scale, u16 each) + the optional fields (cut
+    # threshold u16, cut hysteresis and give u8, friction u16).
     assert p.PatchNode.SIZE == 28 and p.PatchFace.SIZE == 7
-    assert len(payload) == p.PatchDownload.MAX_SIZE == 28 * 32 + 12 * 128 + 7 * 64 + 7 * 32 + 21 + 6
+    assert len(payload) == p.PatchDownload.MAX_SIZE == 28 * 32 + 12 * 128 + 7 * 64 + 7 * 32 + 25 + 6
     r = p.Reassembler("fd")
     frames = p.encode(msg, "fd")
     out = [r.feed(i, d, 0.0) for i, d in frames]
