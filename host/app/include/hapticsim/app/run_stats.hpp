@@ -2,30 +2,53 @@
 #pragma once
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
 namespace hapticsim::app {
 
-// Samples kept in a vector reserved up front; percentile() sorts a copy (only for the summary).
+// A figure's samples for the summary's percentiles: a fixed reservoir (Vitter's algorithm R) whose storage is
+// allocated and written at construction, so a run of any length keeps the same memory (flat by design, no page
+// first touched mid-run) and the percentiles describe the whole run, not only its first `capacity` samples.
+// max() and size() are exact over every sample; percentile() sorts a copy (only for the summary).
 class Samples {
  public:
-  explicit Samples(std::size_t reserve = 1 << 16) { v_.reserve(reserve); }
+  explicit Samples(std::size_t capacity = 1 << 16)
+      : v_(capacity, std::numeric_limits<double>::quiet_NaN()) {}  // a non-zero fill really writes every page
   void add(double x) {
-    if (v_.size() < v_.capacity()) v_.push_back(x);  // a bounded record: no reallocation in the loop
+    max_ = seen_ == 0 ? x : std::max(max_, x);
+    if (seen_ < v_.size()) {
+      v_[seen_] = x;
+    } else {
+      const std::uint64_t j = next_random() % (seen_ + 1);  // keep x with probability capacity / (seen + 1)
+      if (j < v_.size()) v_[j] = x;
+    }
+    ++seen_;
   }
-  [[nodiscard]] std::size_t size() const { return v_.size(); }
+  [[nodiscard]] std::size_t size() const { return seen_; }  // samples taken
+  [[nodiscard]] std::size_t kept() const { return std::min<std::size_t>(seen_, v_.size()); }
   [[nodiscard]] double percentile(double p) const {
-    if (v_.empty()) return 0;
-    std::vector<double> s = v_;
-    const auto k = static_cast<std::size_t>(p / 100.0 * static_cast<double>(s.size() - 1) + 0.5);
+    const std::size_t n = kept();
+    if (n == 0) return 0;
+    std::vector<double> s(v_.begin(), v_.begin() + static_cast<std::ptrdiff_t>(n));
+    const auto k = static_cast<std::size_t>(p / 100.0 * static_cast<double>(n - 1) + 0.5);
     std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(k), s.end());
     return s[k];
   }
-  [[nodiscard]] double max() const { return v_.empty() ? 0 : *std::max_element(v_.begin(), v_.end()); }
+  [[nodiscard]] double max() const { return seen_ == 0 ? 0 : max_; }
 
  private:
+  std::uint64_t next_random() {  // splitmix64: a fixed seed, so a run's summary is reproducible
+    std::uint64_t z = (rng_ += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+  }
   std::vector<double> v_;
+  std::size_t seen_ = 0;
+  double max_ = 0;
+  std::uint64_t rng_ = 0x5EED;
 };
 
 struct RunStats {
@@ -79,6 +102,17 @@ struct RunStats {
   std::uint64_t force_unaligned = 0;    // force reports whose tick's patch state never completed
   std::uint64_t force_skipped = 0;      // reports while cutting (scaled by the cut's give) or saturated
   Samples handoff_step_n;               // |force after - before| at each hand-off (N)
+  // Stability (physics stability.hpp): the start-up decision the host runs (the scene's solver.policy applied
+  // against the explicit step bound) and the run-time guard's events in the host's propagation (each rolled
+  // back to the last good state before the step's positions reached the patch, the ring or the mesh).
+  std::string integrator;                     // the decided one
+  int substeps = 1;                           // the decided ones
+  double step_bound_s = 0;                    // the explicit bound the guard checks against (+inf: implicit)
+  std::uint64_t guard_non_finite = 0;         // steps with a non-finite position or velocity
+  std::uint64_t guard_energy_growth = 0;      // energy checks a stable step cannot fail
+  std::uint64_t guard_out_of_bounds = 0;      // steps that moved a node outside the scene's bounds
+  bool guard_switched_to_implicit = false;
+  std::string guard_last_event;
   std::string identity;
   std::string enabled;
   std::string technique;  // the driven tool's (sticky_node, shrink_face, push_face; empty without tools)
