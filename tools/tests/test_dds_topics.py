@@ -60,6 +60,12 @@ def test_python_binding_reads_every_published_topic() -> None:
         assert force.normal == pytest.approx(-200.0 * tool.point.z, rel=1e-5, abs=1e-7)
         assert tool.in_contact and tool.contact_face == 4
 
+    patch = logs["hapticsim_board_patch"].samples
+    assert len(patch) == 1, "the board patch is transient-local like the topology"
+    assert (patch[0].patch_id, patch[0].contact_face, patch[0].revision) == (7, 4, 1)
+    assert list(patch[0].faces) == [4, 5, 1, 7]
+    assert list(patch[0].nodes) == [5, 6, 9, 10, 1, 2] and list(patch[0].ring_nodes) == [0, 3, 4, 8, 13, 14]
+
     status = logs["hapticsim_device_status"].samples
     assert status and status[-1].identity == "synthetic" and status[-1].link_up
     assert "published" in out

@@ -92,6 +92,21 @@ void StateFeed::cut(const hp::CutEvent& ce, double t, std::uint32_t object, std:
   dds_->publish_cut(s);
 }
 
+void StateFeed::patch(const BuiltPatch& p, std::size_t object, double t) {
+  if (dds_ == nullptr) return;
+  dds::BoardPatchSample s;
+  s.tool_id = 0;
+  s.sim_time_ns = ns(t);
+  s.patch_id = p.msg.patch_id;
+  s.object_id = static_cast<std::uint32_t>(object);
+  s.revision = revision_;
+  s.contact_face = p.msg.contact_face < p.faces.size() ? static_cast<std::int32_t>(p.faces[p.msg.contact_face]) : -1;
+  s.faces = p.faces;  // mesh::Index is the IDL's uint32
+  s.nodes = p.board_nodes;
+  s.ring_nodes = p.ring_nodes;
+  dds_->publish_patch(s);
+}
+
 void StateFeed::periodic(double t, MeshPhysics& physics, const DeviceStatus& device) {
   if (dds_ == nullptr) return;
   if (t - last_positions_ >= 1.0 / 60.0) {

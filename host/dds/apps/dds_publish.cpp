@@ -80,6 +80,18 @@ int main(int argc, char** argv) {
   contact.kind = hapticsim_dds_CONTACT_START;
   contact.face = 4;
   pub->publish_contact(contact);
+  // The board's patch around contact face 4 (nodes 5, 6, 9 and their neighbours; the ring beyond them).
+  const std::vector<uint32_t> patch_faces{4, 5, 1, 7};
+  const std::vector<uint32_t> patch_nodes{5, 6, 9, 10, 1, 2};
+  const std::vector<uint32_t> patch_ring{0, 3, 4, 8, 13, 14};
+  hapticsim::dds::BoardPatchSample patch;
+  patch.patch_id = 7;
+  patch.revision = 1;
+  patch.contact_face = 4;
+  patch.faces = patch_faces;
+  patch.nodes = patch_nodes;
+  patch.ring_nodes = patch_ring;
+  pub->publish_patch(patch);
 
   const auto period = std::chrono::duration<double>(1.0 / rate);
   const int frames = static_cast<int>(seconds * rate);

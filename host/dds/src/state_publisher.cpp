@@ -70,6 +70,7 @@ std::unique_ptr<StatePublisher> StatePublisher::create(const PublisherOptions& o
       {options.events, &hapticsim_dds_ContactEvent_desc, kTopicContactEvent, Kind::kEvent, &p->w_contact_},
       {options.events, &hapticsim_dds_CutEvent_desc, kTopicCutEvent, Kind::kEvent, &p->w_cut_},
       {options.device, &hapticsim_dds_DeviceStatus_desc, kTopicDeviceStatus, Kind::kStream, &p->w_device_},
+      {options.mesh, &hapticsim_dds_BoardPatch_desc, kTopicBoardPatch, Kind::kTopology, &p->w_patch_},
   };
   for (const Spec& s : specs) {
     if (!s.enabled) continue;
@@ -138,6 +139,32 @@ bool StatePublisher::publish_contact(const hapticsim_dds_ContactEvent& sample) {
 }
 bool StatePublisher::publish_cut(const hapticsim_dds_CutEvent& sample) {
   return w_cut_ > 0 && dds_write(w_cut_, &sample) == DDS_RETCODE_OK;
+}
+
+namespace {
+// A sequence over the caller's array: the C binding's buffer type is non-const; the writer only reads it.
+dds_sequence_uint32 view(std::span<const uint32_t> v) {
+  dds_sequence_uint32 s{};
+  s._maximum = s._length = static_cast<uint32_t>(v.size());
+  s._buffer = const_cast<uint32_t*>(v.data());
+  s._release = false;
+  return s;
+}
+}  // namespace
+
+bool StatePublisher::publish_patch(const BoardPatchSample& p) {
+  if (w_patch_ <= 0) return false;
+  hapticsim_dds_BoardPatch s{};
+  s.tool_id = p.tool_id;
+  s.sim_time_ns = p.sim_time_ns;
+  s.patch_id = p.patch_id;
+  s.object_id = p.object_id;
+  s.revision = p.revision;
+  s.contact_face = p.contact_face;
+  s.faces = view(p.faces);
+  s.nodes = view(p.nodes);
+  s.ring_nodes = view(p.ring_nodes);
+  return dds_write(w_patch_, &s) == DDS_RETCODE_OK;
 }
 
 bool StatePublisher::publish_device(uint8_t device_id, uint64_t sim_time_ns, const std::string& identity,

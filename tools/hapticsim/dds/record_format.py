@@ -14,6 +14,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, TextIO
 
+import numpy as np
+
 
 def to_plain(value: Any) -> Any:
     """An IDL sample (dataclass) as plain JSON-able data."""
@@ -21,6 +23,8 @@ def to_plain(value: Any) -> Any:
         return {f.name: to_plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, enum.Enum):
         return value.name
+    if isinstance(value, np.ndarray):  # the numeric sequences (topics.numeric_sequences)
+        return value.tolist()
     if isinstance(value, (list, tuple)):
         return [to_plain(v) for v in value]
     return value

@@ -1,6 +1,8 @@
 // What the running host tells viewers and recorders over Cyclone DDS (host/dds, topics in protocol/dds/): the
 // topology of every object (at start and after each topology change), node positions at 60 Hz, the tool at
-// up to 100 Hz, every force report, contact and cut event, and the device status at 2 Hz. Without a publisher
+// up to 100 Hz, every force report, contact and cut event, the patch at every download (what the board holds:
+// its nodes and ring as mesh indices, so a viewer draws the board's patch, not one rebuilt from the topology)
+// and the device status at 2 Hz. Without a publisher
 // (a scene without viewers) every call returns at once.
 #pragma once
 #include <cstdint>
@@ -8,6 +10,7 @@
 #include <vector>
 
 #include "hapticsim/app/mesh_physics.hpp"
+#include "hapticsim/app/patch_builder.hpp"
 #include "protocol/spec_messages.hpp"
 
 namespace hapticsim::dds {
@@ -36,6 +39,8 @@ class StateFeed {
                const mesh::Vec3d& point);
   void cut(const protocol::CutEvent& ce, double t, std::uint32_t object, std::int32_t face, const mesh::Vec3d& point);
   void periodic(double t, MeshPhysics& physics, const DeviceStatus& device);
+  // The patch just downloaded to the board for the driven tool (tool 0), on `object` of the current topology.
+  void patch(const BuiltPatch& p, std::size_t object, double t);
 
  private:
   dds::StatePublisher* dds_;

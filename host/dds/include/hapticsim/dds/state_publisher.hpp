@@ -1,10 +1,11 @@
 // Publishes the simulator's state on Cyclone DDS: mesh topology (on change), mesh positions (display rate),
-// tool state, force, contact and cut events, device status. Topic types: protocol/dds/hapticsim_topics.idl.
+// tool state, force, contact and cut events, device status, the board's current patch. Topic types: protocol/dds/hapticsim_topics.idl.
 //
 // Configuration: the loopback-only XML compiled in from host/dds/config/cyclonedds-loopback.xml unless the
 // caller passes another configuration (XML text or file://URI), e.g. the documented lab-network one.
 // QoS: topology reliable + transient-local keep-last 1 (a late viewer still gets it); positions best effort
-// keep-last 1 (only the newest frame matters); events reliable keep-last 64; tool, force and status best effort.
+// keep-last 1 (only the newest frame matters); events reliable keep-last 64; tool, force and status best effort;
+// the board patch as the topology (a late viewer still gets the current one).
 //
 // Cost: each publish_* call serialises one sample (O(size)); no allocation by this class after creation other
 // than Cyclone's own serialisation buffers.
@@ -37,6 +38,18 @@ inline constexpr const char* kTopicForce = "hapticsim_force";
 inline constexpr const char* kTopicContactEvent = "hapticsim_contact_event";
 inline constexpr const char* kTopicCutEvent = "hapticsim_cut_event";
 inline constexpr const char* kTopicDeviceStatus = "hapticsim_device_status";
+inline constexpr const char* kTopicBoardPatch = "hapticsim_board_patch";
+
+// The board's patch as mesh indices (BoardPatch in the IDL).
+struct BoardPatchSample {
+  uint8_t tool_id = 0;
+  uint64_t sim_time_ns = 0;
+  uint8_t patch_id = 0;
+  uint32_t object_id = 0;
+  uint32_t revision = 0;
+  int32_t contact_face = -1;
+  std::span<const uint32_t> faces, nodes, ring_nodes;
+};
 
 class StatePublisher {
  public:
@@ -56,6 +69,7 @@ class StatePublisher {
   bool publish_force(const hapticsim_dds_ForceState& sample);
   bool publish_contact(const hapticsim_dds_ContactEvent& sample);
   bool publish_cut(const hapticsim_dds_CutEvent& sample);
+  bool publish_patch(const BoardPatchSample& sample);  // topic enabled with `mesh`
   bool publish_device(uint8_t device_id, uint64_t sim_time_ns, const std::string& identity, uint8_t state,
                       uint32_t faults, float loop_hz, float stream_hz, float bus_load, bool link_up);
 
@@ -66,7 +80,7 @@ class StatePublisher {
  private:
   StatePublisher() = default;
   int32_t participant_ = 0;
-  int32_t w_topology_ = 0, w_positions_ = 0, w_tool_ = 0, w_force_ = 0, w_contact_ = 0, w_cut_ = 0, w_device_ = 0;
+  int32_t w_topology_ = 0, w_positions_ = 0, w_tool_ = 0, w_force_ = 0, w_contact_ = 0, w_cut_ = 0, w_device_ = 0, w_patch_ = 0;
 };
 
 }  // namespace hapticsim::dds
