@@ -71,6 +71,7 @@ struct HostSession::Impl final : BoardListener {
     patches.on_download([this](DownloadKind k, std::uint8_t id) {
       meter.on_download(k, id);
       cuts.note_download(clock.now());
+      feed.patch(patches.patch(), patches.object(), clock.now());
     });
     if (opt.force_report_rate > 0) {
       link.write_at_handshake(hp::Register::kForceReportRate, static_cast<std::uint32_t>(opt.force_report_rate));
