@@ -136,8 +136,29 @@ SpringSystem scene_spring_system(const mesh::Scene& scene) {
   return body_spring_system(scene, all);
 }
 
+Bounds scene_bounds(const mesh::Scene& scene) {
+  Vec3d lo{}, hi{};
+  bool any = false;
+  auto grow = [&](const Vec3d& p) {
+    if (!core::is_finite(p)) return;
+    lo = any ? Vec3d{std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)} : p;
+    hi = any ? Vec3d{std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)} : p;
+    any = true;
+  };
+  for (const mesh::SceneObject& o : scene.objects) {
+    for (const Vec3d& p : o.mesh.home) grow(p);
+    for (const Vec3d& p : o.mesh.position) grow(p);
+  }
+  if (!any) return Bounds{};
+  const Vec3d ext = hi - lo;
+  const double margin = std::max({ext.x, ext.y, ext.z, kMinBoundsMargin});
+  const Vec3d m{margin, margin, margin};
+  return Bounds{lo - m, hi + m};
+}
+
 PropagationConfig scene_propagation_config(const mesh::Scene& scene) {
   PropagationConfig pc;
+  pc.bounds = scene_bounds(scene);
   pc.integrator = static_cast<Integrator>(static_cast<int>(scene.solver.integrator));
   pc.dt = scene.solver.dt;
   pc.substeps = static_cast<int>(scene.solver.substeps);

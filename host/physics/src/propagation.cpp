@@ -58,6 +58,13 @@ Propagator::Propagator(SpringSystem& sys, PropagationConfig config)
     bad_config("bound_omega = " + num(config_.bound_omega) + ", bound_damping_rate = " + num(config_.bound_damping_rate) +
                ": expected finite values >= 0 (0: computed here)");
   }
+  {
+    const Bounds& b = config_.bounds;
+    if (!(b.lo.x <= b.hi.x && b.lo.y <= b.hi.y && b.lo.z <= b.hi.z)) {
+      bad_config("bounds (" + num(b.lo.x) + ", " + num(b.lo.y) + ", " + num(b.lo.z) + ") .. (" + num(b.hi.x) + ", " + num(b.hi.y) +
+                 ", " + num(b.hi.z) + "): expected lo <= hi in every coordinate");
+    }
+  }
   for (std::size_t i = 0; i < n; ++i) sys_.inv_mass[i] = 1.0 / sys_.mass[i];
   if (is_explicit(integrator_) && config_.energy_check_interval > 0) {
     if (config_.bound_omega > 0.0) {
@@ -473,13 +480,7 @@ bool Propagator::iterate_active(double h) {
       sys_.velocity[n] = Vec3d{};
     }
   }
-  bool finite = true;
-  for (const std::uint32_t n : moved_) {
-    finite = finite && core::is_finite(sys_.position[n]) && core::is_finite(sys_.velocity[n]);
-  }
-  if (!finite) {
-    ++stats_.non_finite_events;
-    rollback("non-finite position or velocity");
+  if (check_step(moved_)) {
     moved_.clear();
     return true;  // continues from the restored state
   }
@@ -533,6 +534,29 @@ bool Propagator::iterate_active(double h) {
     stats_.active_nodes = 0;
   }
   return !stats_.complete;
+}
+
+// Every iteration, over the nodes it moved: a non-finite position or velocity, or a position outside the
+// configured bounds, is a step that exploded; the region goes back to its last good state (whatever the guard
+// policy: nothing exploded is ever left in the system). O(moved).
+bool Propagator::check_step(std::span<const std::uint32_t> moved) {
+  for (const std::uint32_t n : moved) {
+    const Vec3d& x = sys_.position[n];
+    if (!core::is_finite(x) || !core::is_finite(sys_.velocity[n])) {
+      ++stats_.non_finite_events;
+      rollback("non-finite position or velocity at node " + std::to_string(n));
+      return true;
+    }
+    if (!config_.bounds.contains(x)) {
+      ++stats_.out_of_bounds_events;
+      const Bounds& b = config_.bounds;
+      rollback("node " + std::to_string(n) + " at (" + num(x.x) + ", " + num(x.y) + ", " + num(x.z) + ") m left the bounds (" +
+               num(b.lo.x) + ", " + num(b.lo.y) + ", " + num(b.lo.z) + ") .. (" + num(b.hi.x) + ", " + num(b.hi.y) + ", " +
+               num(b.hi.z) + ") m: the run exploded");
+      return true;
+    }
+  }
+  return false;
 }
 
 // Energy growth without input is the signature of an unstable step (propagation.hpp, "Run-time
@@ -605,13 +629,7 @@ bool Propagator::iterate_full(double h) {
     all_forces(sys_, h, damping_, full_force_);
     for (const std::uint32_t n : free_) sys_.velocity[n] += full_force_[n] * (0.5 * h * sys_.inv_mass[n]);
   }
-  bool finite = true;
-  for (const std::uint32_t n : free_) finite = finite && core::is_finite(sys_.position[n]) && core::is_finite(sys_.velocity[n]);
-  if (!finite) {
-    ++stats_.non_finite_events;
-    rollback("non-finite position or velocity");
-    return true;
-  }
+  if (check_step(free_)) return true;
   stats_.moved_last = any ? free_.size() : 0;
   stats_.active_nodes = free_.size();
   stats_.peak_active_nodes = std::max(stats_.peak_active_nodes, free_.size());

@@ -262,6 +262,58 @@ std::string StepBound::describe() const {
   return s;
 }
 
+bool diverges(const SpringSystem& sys, Integrator integrator, double h, const DivergenceProbe& probe) {
+  // Two copies, the system as it is and the same perturbed: their difference follows the dynamics
+  // linearised along the run (what the bound describes), whether or not the start is an equilibrium (a
+  // pre-tensioned scene that is not settled moves by itself).
+  SpringSystem a = sys, b = sys;
+  std::mt19937 rng(probe.seed);
+  std::normal_distribution<double> g(0.0, probe.perturbation);
+  std::vector<std::uint32_t> all(sys.node_count());
+  for (std::size_t i = 0; i < sys.node_count(); ++i) {
+    a.velocity[i] = b.velocity[i] = Vec3d{};
+    a.prev_position[i] = a.position[i];
+    b.position[i] = a.position[i] + Vec3d{g(rng), g(rng), g(rng)};
+    b.prev_position[i] = b.position[i];
+    all[i] = static_cast<std::uint32_t>(i);
+  }
+  const auto spread = [&] {
+    double d = 0.0;
+    for (std::size_t i = 0; i < a.node_count(); ++i) d += core::norm_squared(b.position[i] - a.position[i]);
+    return d;
+  };
+  const double d0 = spread();
+  PropagationConfig cfg;
+  cfg.integrator = integrator;
+  cfg.dt = h;
+  cfg.mode = PropagationMode::kFullMesh;
+  cfg.groups[0].min_displacement = -1.0;
+  cfg.groups[0].min_force = -1.0;
+  cfg.energy_check_interval = 0;
+  cfg.guard = GuardAction::kRecordOnly;
+  Propagator pa(a, cfg), pb(b, cfg);
+  pa.activate(all);
+  pb.activate(all);
+  for (int i = 0; i < probe.steps; ++i) {
+    pa.step();
+    pb.step();
+    // The squared spread grows like the energy of the difference.
+    if (!(spread() < probe.growth * d0) || pa.stats().non_finite_events + pb.stats().non_finite_events > 0) return true;
+  }
+  return false;
+}
+
+double measured_divergence_step(const SpringSystem& sys, Integrator integrator, double lo, double hi, const DivergenceProbe& probe) {
+  if (!(lo > 0.0 && hi > lo)) throw PhysicsError("measured_divergence_step: bracket [" + num(lo) + ", " + num(hi) + "] s: expected 0 < lo < hi");
+  if (diverges(sys, integrator, lo, probe)) throw PhysicsError("measured_divergence_step: diverges already at lo = " + num(lo) + " s");
+  if (!diverges(sys, integrator, hi, probe)) throw PhysicsError("measured_divergence_step: still stable at hi = " + num(hi) + " s");
+  while (hi - lo > probe.rel_tol * lo) {
+    const double mid = 0.5 * (lo + hi);
+    (diverges(sys, integrator, mid, probe) ? hi : lo) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 StabilityPolicy parse_stability_policy(std::string_view text, std::string_view where) {
   for (const StabilityPolicy p : {StabilityPolicy::kSubstep, StabilityPolicy::kSwitchIntegrator, StabilityPolicy::kRefuse}) {
     if (text == to_string(p)) return p;

@@ -91,34 +91,9 @@ PokeRun poke(hp::SpringSystem& s, const hp::PropagationConfig& cfg, std::uint32_
   return r;
 }
 
-// Whether `steps` unguarded steps of h from the perturbed state blow the energy up by 1e6.
-bool diverges(const hp::SpringSystem& s0, hp::Integrator integ, double h, int steps) {
-  hp::SpringSystem s = s0;
-  perturb(s, 1e-9);
-  const double e0 = total_energy(s);
-  hp::PropagationConfig cfg = free_motion(integ, h);
-  cfg.energy_check_interval = 0;
-  cfg.guard = hp::GuardAction::kRecordOnly;
-  hp::Propagator prop(s, cfg);
-  prop.activate(all_nodes(s));
-  for (int i = 0; i < steps; ++i) {
-    prop.step();
-    const double e = total_energy(s);
-    if (!(e < 1e6 * e0) || prop.stats().non_finite_events > 0) return true;
-  }
-  return false;
-}
-
-// The measured divergence threshold as a multiple of the bound (bisection to 0.2 %).
-double measured_threshold(const hp::SpringSystem& s, hp::Integrator integ, double dt_max, int steps = 4000) {
-  double lo = 0.5, hi = 2.0;
-  EXPECT_FALSE(diverges(s, integ, lo * dt_max, steps));
-  EXPECT_TRUE(diverges(s, integ, hi * dt_max, steps));
-  while (hi - lo > 2e-3) {
-    const double mid = 0.5 * (lo + hi);
-    (diverges(s, integ, mid * dt_max, steps) ? hi : lo) = mid;
-  }
-  return 0.5 * (lo + hi);
+// The measured divergence threshold as a multiple of the bound (the library's bisection).
+double measured_threshold(const hp::SpringSystem& s, hp::Integrator integ, double dt_max) {
+  return hp::measured_divergence_step(s, integ, 0.5 * dt_max, 2.0 * dt_max) / dt_max;
 }
 
 }  // namespace
@@ -140,10 +115,37 @@ hp::Material material(double m, double ks, double home_ks, double beta) {
   return mat;
 }
 
+// Edge and home dampers as a scene gives them (not proportional to the stiffness: the modes couple).
+hp::Material scene_material(double m, double ks, double kd, double home_ks, double home_kd) {
+  hp::Material mat;
+  mat.node_mass = m;
+  mat.edge_ks = ks;
+  mat.edge_kd = kd;
+  mat.home_ks = home_ks;
+  mat.home_kd = home_kd;
+  return mat;
+}
+
+// The default scene's disc (radius 5 cm) at `rings` rings with a scene material.
+hp::SpringSystem scene_disc(int rings, const hp::Material& mat) {
+  const hp::TriangleMesh m = hp::make_disc(0.05, 0.05 / rings);
+  return hp::build_spring_system(m.positions, m.triangles, mat);
+}
+
 namespace {
 
 std::vector<MeshCase> mesh_cases() {
   return {
+      // The organ cases of the scenes: the default disc's material with nodes of 2e-4 kg (the light-node
+      // scene), with 5000 N/m edge springs, and on a finer mesh (node mass scaled with the area). Their
+      // dampers are not proportional to the springs and overdamp the top mode, where the bound is only
+      // sufficient (stability.hpp): it is allowed a little more room.
+      {"light_node_2e_4kg", [] { return scene_disc(12, scene_material(2e-4, 50.0, 0.1, 10.0, 0.05)); },
+       hp::Integrator::kSymplecticEuler, 1.09},
+      {"stiff_5000N_per_m", [] { return scene_disc(12, scene_material(1e-3, 5000.0, 0.1, 10.0, 0.05)); },
+       hp::Integrator::kSymplecticEuler, 1.06},
+      {"fine_mesh_18_rings", [] { return scene_disc(18, scene_material(1e-3 * (12.0 / 18.0) * (12.0 / 18.0), 50.0, 0.1, 10.0, 0.05)); },
+       hp::Integrator::kSymplecticEuler, 1.09},
       {"stiff_undamped", [] { return hp::testing::grid_system(10, 10, material(1e-4, 1e5, 1e3, 0.0)); },
        hp::Integrator::kSymplecticEuler, 1.06},
       // Light nodes, top-mode damping ratio about 0.3.
@@ -418,6 +420,52 @@ TEST(EnergyGuard, FarAboveTheBoundIsCaughtAndNeverReturnsNaN) {
   EXPECT_NE(r.stats.last_event.find("beyond the explicit bound"), std::string::npos) << r.stats.last_event;
   EXPECT_TRUE(all_finite(s));
   EXPECT_LE(r.emax, r.e0 * 1.01);
+}
+
+// An explosion between two energy checks (here no energy check at all) is caught by the bounds: every
+// iteration rolls back a step that moved a node outside them, so after any step every position is inside;
+// without the bounds the same run leaves the box.
+TEST(EnergyGuard, AnExplosionNeverLeavesTheBounds) {
+  const hp::SpringSystem s0 = hp::testing::grid_system(11, 11, material(1e-4, 100.0, 20.0, 0.0));
+  const hp::StepBound b = hp::explicit_step_bound(s0, hp::Integrator::kSymplecticEuler);
+  hp::Bounds box;  // the 1 cm grid's box grown by 1 cm on every side
+  box.lo = Vec3d{-0.01, -0.01, -0.01};
+  box.hi = Vec3d{0.02, 0.02, 0.01};
+  for (const hp::PropagationMode mode : {hp::PropagationMode::kActiveSet, hp::PropagationMode::kFullMesh}) {
+    for (const bool bounded : {false, true}) {
+      hp::SpringSystem s = s0;
+      hp::PropagationConfig cfg;
+      cfg.dt = 1.5 * b.dt_max;
+      cfg.mode = mode;
+      cfg.groups[0].min_displacement = 1e-12;
+      cfg.energy_check_interval = 0;
+      if (bounded) cfg.bounds = box;
+      hp::Propagator prop(s, cfg);
+      const std::uint32_t x[] = {hp::testing::centre(11, 11)};
+      const Vec3d p[] = {s.home[x[0]] + Vec3d{0, 0, -1e-3}};
+      prop.displace(x, p);
+      bool left = false;
+      for (int i = 0; i < 400 && !left; ++i) {
+        prop.step();
+        for (std::size_t n = 0; n < s.node_count(); ++n) left = left || !box.contains(s.position[n]);
+      }
+      if (!bounded) {
+        EXPECT_TRUE(left) << "unbounded, the run leaves the box";
+        continue;
+      }
+      EXPECT_FALSE(left) << prop.stats().last_event;
+      EXPECT_GT(prop.stats().out_of_bounds_events, 0);
+      EXPECT_TRUE(prop.stats().switched_to_implicit);
+      EXPECT_NE(prop.stats().last_event.find("left the bounds"), std::string::npos) << prop.stats().last_event;
+      EXPECT_TRUE(all_finite(s));
+    }
+  }
+  hp::PropagationConfig bad;
+  bad.bounds.lo = Vec3d{1, 0, 0};
+  bad.bounds.hi = Vec3d{0, 1, 1};
+  hp::SpringSystem s = s0;
+  EXPECT_NE(message_of([&] { hp::Propagator p(s, bad); }).find("propagation config: bounds (1, 0, 0) .. (0, 1, 1): expected lo <= hi"),
+            std::string::npos);
 }
 
 TEST(EnergyGuard, NonFiniteStepIsRolledBack) {

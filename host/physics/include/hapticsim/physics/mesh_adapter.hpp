@@ -36,8 +36,14 @@ SpringSystem body_spring_system(const mesh::Scene& scene, std::span<const std::s
 // Connectors only add stiffness, so its bound also holds for each body and object alone.
 SpringSystem scene_spring_system(const mesh::Scene& scene);
 
-// The scene's solver settings (dt, substeps, integrator, block 360's thresholds and level cap) as a
-// propagation configuration, and its policy.
+// Where the scene's nodes may go while it runs: the box of every node's home and position at load, grown on
+// every side by its largest extent (at least kMinBoundsMargin). No press or cut carries tissue that far,
+// while an exploding run gets there within a few steps: the propagation's run-time bounds guard. O(N).
+inline constexpr double kMinBoundsMargin = 0.01;  // m
+Bounds scene_bounds(const mesh::Scene& scene);
+
+// The scene's solver settings (dt, substeps, integrator, block 360's thresholds and level cap) and its
+// bounds as a propagation configuration, and its policy.
 PropagationConfig scene_propagation_config(const mesh::Scene& scene);
 StabilityPolicy scene_stability_policy(const mesh::Scene& scene);
 

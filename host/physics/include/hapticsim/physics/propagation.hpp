@@ -28,7 +28,10 @@
 // more than energy_tolerance over its reference, and the plain energy H must stay below
 // L_ref (1 + tolerance) / r, r = energy_ratio_floor at the step (the largest H a stable run with that
 // L can reach, so a stable run's wobble never trips it). A step beyond the explicit bound has no such
-// envelope: it is checked every iteration against H <= L_ref. Every passing check
+// envelope: it is checked every iteration against H <= L_ref. A run that explodes between two energy
+// checks is caught by the bounds: every iteration, whatever the check interval, a moved node outside
+// the configured box (the scene's bounds) rolls the step back like a non-finite one, so no position
+// the propagator leaves behind lies outside it. Every passing check
 // (and every displace / release / activate) records the touched region's state; on a violation the
 // region is rolled back to that last good state, and the engine switches to implicit Euler (or only
 // records it, by configuration). Nothing it returns is NaN or Inf.
@@ -56,9 +59,19 @@ struct ContinueRule {
 
 enum class PropagationMode : std::uint8_t { kActiveSet = 0, kFullMesh = 1 };
 
+// An axis-aligned box (m). The default holds every finite position.
+struct Bounds {
+  Vec3d lo{-std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(), -std::numeric_limits<double>::max()};
+  Vec3d hi{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(), std::numeric_limits<double>::max()};
+  // False for NaN coordinates too.
+  [[nodiscard]] bool contains(const Vec3d& p) const {
+    return p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y && p.z >= lo.z && p.z <= hi.z;
+  }
+};
+
 enum class GuardAction : std::uint8_t {
   kSwitchToImplicit = 0,  // roll back, zero velocities, continue with implicit Euler
-  kRecordOnly = 1,        // roll back non-finite steps, but only count energy growth
+  kRecordOnly = 1,        // roll back non-finite and out-of-bounds steps, but only count energy growth
 };
 
 struct PropagationConfig {
@@ -82,6 +95,9 @@ struct PropagationConfig {
   // construction (O(N + E) times a few hundred) when an explicit integrator is checked.
   double bound_omega = 0.0;
   double bound_damping_rate = 0.0;
+  // Where a free node may go (the scene's bounds, scene_bounds()): a step that moves one outside is an
+  // exploding run, rolled back every iteration (and switched by `guard`), before the energy check sees it.
+  Bounds bounds;
 };
 
 struct PropagationStats {
@@ -95,6 +111,7 @@ struct PropagationStats {
   bool complete = false;                 // block 380 YES
   int non_finite_events = 0;
   int energy_growth_events = 0;
+  int out_of_bounds_events = 0;          // steps that moved a node outside config.bounds (rolled back)
   bool switched_to_implicit = false;
   std::string last_event;                // human-readable description of the last guard event
 };
@@ -163,6 +180,7 @@ class Propagator {
   void save_good_state();
   void save_good_node(std::uint32_t n);
   bool check_energy_growth(double h);  // true when it rolled back
+  bool check_step(std::span<const std::uint32_t> moved);  // non-finite or outside the bounds: rolled back, true
   void rollback(std::string why);
   bool iterate_full(double h);
   bool iterate_active(double h);

@@ -88,6 +88,24 @@ double gershgorin_bound(const SpringSystem& sys, bool damping, double reference_
 // velocity Verlet: 1 - (h w / 2)^2; 1 for the others. <= 0 when h is beyond the bound. O(1).
 double energy_ratio_floor(Integrator integrator, double omega, double damping_rate, double h);
 
+// The measured limit the bound is checked against (tests, the physics report's stability table): the system
+// run as given, whole mesh, no thresholds and no guard, from rest at its current positions, beside a copy
+// whose nodes are all moved by a Gaussian perturbation (every mode excited, small enough for the springs
+// to act linearly); it diverges when the copies' squared distance grows by `growth`.
+struct DivergenceProbe {
+  int steps = 4000;            // a run that has not grown by `growth` after this many steps is stable
+  double perturbation = 1e-9;  // m, per coordinate
+  double growth = 1e6;         // factor on the squared distance (like the difference's energy) that counts as divergence
+  double rel_tol = 1e-3;       // bisection stops when (hi - lo) <= rel_tol * lo
+  unsigned seed = 7;
+};
+// Whether that run diverges at step h. O(steps (N + E)).
+bool diverges(const SpringSystem& sys, Integrator integrator, double h, const DivergenceProbe& probe = {});
+// The step where it starts to diverge, by bisection on [lo, hi]; throws PhysicsError when lo diverges or
+// hi does not (the limit is not in the bracket). O(log(hi / lo / rel_tol) steps (N + E)).
+double measured_divergence_step(const SpringSystem& sys, Integrator integrator, double lo, double hi,
+                                const DivergenceProbe& probe = {});
+
 enum class StabilityPolicy : std::uint8_t {
   kSubstep = 0,           // raise substeps until dt/substeps is within the bound (up to max_substeps), else switch
   kSwitchIntegrator = 1,  // use implicit Euler
