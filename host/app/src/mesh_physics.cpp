@@ -217,6 +217,8 @@ void MeshPhysics::rebuild(std::size_t o, std::span<const std::uint32_t> displace
   // The walk: the seeds and their neighbours (old springs and new edges) always, further out only from a node
   // that differed. queue_ holds (node, depth 0 for a seed).
   queue_.clear();
+  scratch_.clear();  // each visit collects its old neighbours here; what to_body() or an earlier rebuild left is not
+                     // a neighbour (it would pull every moving node into the walk)
   auto push = [&](std::uint32_t v, std::uint32_t seed) {
     if (v >= new_n || visit_[v] == epoch_) return;
     visit_[v] = epoch_;
@@ -250,6 +252,7 @@ void MeshPhysics::rebuild(std::size_t o, std::span<const std::uint32_t> displace
                                     ": expected a finite mass > 0");
       }
     }
+    ch.visited = queue_.size() / 2;
     to_body(o, displaced);
     scratch_.insert(scratch_.end(), moving.begin(), moving.end());
     bp.prop->restart(scratch_, ch.nodes);

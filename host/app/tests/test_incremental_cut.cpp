@@ -232,6 +232,39 @@ TEST(IncrementalCut, SyncMeshCopiesOnlyTheNodesPropagationMoved) {
   EXPECT_EQ(m.position[far], pos[far]);
 }
 
+// A rebuild compares with the mesh only the cut's nodes and their neighbours, however many nodes still move: the
+// nodes the previous rebuild restarted moving are not walked again.
+TEST(IncrementalCut, ARebuildWalksTheCutNotTheMovingNodes) {
+  const auto grid = mesh::make_grid(30, 30, 0.09, 0.09);
+  mesh::Material mat;
+  mat.kr = 0.9;
+  mesh::Scene scene = scene_of(mesh::build_mesh(grid.nodes, grid.faces, mat));
+  mesh::Mesh& m = scene.objects[0].mesh;
+  app::MeshPhysics phys(scene, config());
+  const std::uint32_t pressed = 0;
+  const mesh::Vec3d at = m.home[pressed] + mesh::Vec3d{0, 0, -1e-3};
+  for (int k = 0; k < 60; ++k) phys.propagate(0, std::span(&pressed, 1), std::span(&at, 1));
+  const std::size_t moving = phys.body(0).prop->active_nodes().size();
+  ASSERT_GT(moving, m.node_count() / 2) << "the press should leave most of the grid moving";
+  cutting::CutSession s(m);
+  const auto f = static_cast<mesh::Index>(m.face_count() / 2);
+  const auto& c = m.face_nodes[f];
+  const mesh::Vec3d from = (m.home[c[0]] + m.home[c[1]] + m.home[c[2]]) * (1.0 / 3);
+  phys.sync_mesh(0);
+  s.begin(f, from);
+  std::size_t rebuilds = 0;
+  for (int k = 1; k <= 40; ++k) {
+    phys.sync_mesh(0);
+    if (s.advance(from + mesh::Vec3d{0.0021 * k, 0.0007 * k, 0}) == 0) continue;
+    const std::vector<std::uint32_t> displaced(s.displaced_nodes().begin(), s.displaced_nodes().end());
+    phys.rebuild(0, displaced);
+    ++rebuilds;
+    EXPECT_LT(phys.last_change(0).visited, 80u) << "transition " << rebuilds << " walked " << phys.last_change(0).visited
+                                                << " nodes with " << moving << " moving";
+  }
+  EXPECT_GE(rebuilds, 3u);
+}
+
 TEST(IncrementalCut, DiscAfterRandomStrokesEqualsAFullRebuild) { run(stress::Shape::kDisc, 7, 24); }
 
 TEST(IncrementalCut, GridAfterRandomStrokesEqualsAFullRebuild) { run(stress::Shape::kGrid, 11, 24); }

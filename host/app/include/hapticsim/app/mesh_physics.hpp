@@ -49,6 +49,7 @@ struct BodyPhysics {
 struct TopologyChange {
   bool everything = true;
   std::vector<mesh::Index> nodes;
+  std::size_t visited = 0;  // nodes rebuild()'s walk compared with the mesh (its cost, O(changed x degree))
 };
 
 struct ConnectorLoad {
