@@ -40,8 +40,12 @@ class Trace:
 
 class ClosedLoop:
     def __init__(self, board: BoardFn, hand: ScriptedHand, mechanism: CartesianMechanism, dt: float = 1e-3,
-                 substeps: int = 10) -> None:
+                 substeps: int = 10, record: bool = True) -> None:
+        """record=False keeps no trace (a run of any length holds the same memory); last_measured is the tick's
+        encoder reading either way."""
         self.board = board
+        self.record = record
+        self.last_measured = mechanism.measured_position()
         self.hand = hand
         self.mech = mechanism
         self.dt = dt
@@ -52,6 +56,7 @@ class ClosedLoop:
 
     def step(self) -> None:
         x_meas = self.mech.measured_position()
+        self.last_measured = x_meas
         self.force = np.asarray(self.board(x_meas), dtype=np.float64)
         h = self.dt / self.substeps
         fh = np.zeros(3)
@@ -74,6 +79,8 @@ class ClosedLoop:
                     for i in range(3)]
             mech.step(motor, fh_l, h)
             self.t += h
+        if not self.record:
+            return
         fh = np.array(fh_l)
         tr = self.trace
         tr.t.append(self.t)

@@ -57,7 +57,8 @@ class Emulator:
             mechanism = MechanismParams(origin_m=trajectory.position(0.0))
         self.mech = CartesianMechanism(mechanism, x0=trajectory.position(0.0))
         self.hand = ScriptedHand(trajectory, impedance)
-        self.closed = ClosedLoop(self._board_fn, self.hand, self.mech, self.dt, substeps)
+        # At run time only the log keeps history: the closed loop records no trace.
+        self.closed = ClosedLoop(self._board_fn, self.hand, self.mech, self.dt, substeps, record=False)
         self.t = 0.0
         self.log_file = log_file
         self._in_contact = False
@@ -66,8 +67,10 @@ class Emulator:
             log_file.write(LOG_COLUMNS + "\n")
 
     def _board_fn(self, tool_point: np.ndarray) -> np.ndarray:
-        # A live hand (live_hand.LiveTrajectory) carries the instrument's buttons (bit 0: the jaws closed).
-        r = self.device.tick(tool_point, int(getattr(self.trajectory, "buttons", 0)))
+        # A live hand (live_hand.LiveTrajectory) carries the instrument's buttons (bit 0: the jaws closed) and
+        # its jaw opening angle.
+        r = self.device.tick(tool_point, int(getattr(self.trajectory, "buttons", 0)),
+                             float(getattr(self.trajectory, "jaw", 0.0)))
         self._in_contact = r.in_contact
         self._face = self.device.loop.face if (self.device.loop is not None and r.in_contact) else -1
         return r.force.astype(np.float64)
@@ -79,10 +82,7 @@ class Emulator:
         if self.tool == "hand":
             self.closed.step()
             self.t = self.closed.t
-            pos, meas = self.mech.position(), self.closed.trace.measured[-1]
-            # The closed loop keeps a full trace for tests; at run time only the log keeps history.
-            if len(self.closed.trace.t) > 4096:
-                self.closed.trace = type(self.closed.trace)()
+            pos, meas = self.mech.position(), self.closed.last_measured
         else:
             self.t += self.dt
             pos = meas = self.trajectory.position(self.t)

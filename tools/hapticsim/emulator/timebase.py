@@ -41,7 +41,7 @@ class VirtualClock:
 @dataclass
 class JitterStats:
     """Lateness of each tick's start against its deadline, kept in a preallocated array (no per-tick
-    allocation); `missed`: ticks that started a whole period or more late (they ran in a later slot);
+    allocation; written at construction, so its pages are not first touched one by one during the run); `missed`: ticks that started a whole period or more late (they ran in a later slot);
     `skipped`: deadlines given up when the loop re-anchored after a stall."""
     keep: int = 100_000
     ticks: int = 0
@@ -51,7 +51,7 @@ class JitterStats:
 
     def __post_init__(self) -> None:
         if self.late_ns.size == 0:
-            self.late_ns = np.zeros(self.keep, dtype=np.int64)
+            self.late_ns = np.full(self.keep, -1, dtype=np.int64)  # np.zeros maps pages it has not touched
 
     def record(self, late_ns: int, period_ns: int) -> None:
         if self.ticks < self.keep:

@@ -48,6 +48,8 @@ class VirtualBusFd(can.BusABC):
             raise can.CanInitializationError(f"virtual bus {host}:{port}: {exc}") from exc
         self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._reader = ElementReader()
+        self._rx_buf = bytearray(65536)
+        self._rx_view = memoryview(self._rx_buf)
         self._elements: deque[str] = deque()
         self._messages: deque[can.Message] = deque()
         self._closed = False
@@ -78,10 +80,12 @@ class VirtualBusFd(can.BusABC):
         ready, _, _ = select.select([self._sock], [], [], timeout)
         if not ready:
             return False
-        data = self._sock.recv(65536)
-        if not data:
+        # Into one buffer for the node's life: a fresh 64 KiB object per read, shrunk to what came, leaves holes
+        # the C heap fills with small objects, so a long run's heap creeps up read after read.
+        n = self._sock.recv_into(self._rx_buf)
+        if n == 0:
             raise can.CanOperationError(f"{self.channel_info}: the server closed the connection")
-        self._reader.feed(data)
+        self._reader.feed(self._rx_view[:n])
         self._elements.extend(self._reader.elements())
         return True
 

@@ -22,7 +22,7 @@ class ElementReader:
         self._max = max_element
         self.discarded = 0
 
-    def feed(self, data: bytes) -> None:
+    def feed(self, data: bytes | bytearray | memoryview) -> None:
         self._buf += data
 
     def elements(self) -> list[str]:
