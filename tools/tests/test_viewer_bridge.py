@@ -13,11 +13,13 @@ import numpy as np
 import pytest
 from websockets.asyncio.client import ClientConnection, connect
 
+from hapticsim import protocol as P
 from hapticsim.dds.topics import TOPIC_FORCE, TOPIC_MESH_POSITIONS, TOPIC_MESH_TOPOLOGY
+from hapticsim.emulator.device import Device, DeviceConfig
 from hapticsim.emulator.hand import Trajectory
-from hapticsim.emulator.live_hand import LiveTrajectory
+from hapticsim.emulator.live_hand import JAW_MAX_RAD, LiveTrajectory
 from hapticsim.viewer import wire
-from hapticsim.viewer.bridge import Bridge, BridgeThread, HandLink, Workspace
+from hapticsim.viewer.bridge import ACK_WINDOW, Bridge, BridgeThread, HandLink, Workspace
 from hapticsim.viewer.scene import Scene
 from hapticsim.viewer.synthetic import PressRun
 
@@ -45,7 +47,8 @@ def test_cut_edges_are_the_open_edges_the_first_topology_did_not_have() -> None:
 @pytest.mark.parametrize("raw, why", [
     ("not json", "not JSON"), ("[1, 2]", "expected a JSON object"), ('{"type": "nope"}', "field 'type'"),
     ('{"type": "hand", "p": [0, 0]}', "field 'p'"), ('{"type": "hand", "p": [0, 0, NaN]}', "finite"),
-    ('{"type": "hand", "p": [0, 0, 1e9]}', "field 'p'"), ('{"type": "hand", "p": [0, 0, 0], "jaw": 2}', "'jaw'"),
+    ('{"type": "hand", "p": [0, 0, 1e9]}', "field 'p'"), ('{"type": "hand", "p": [0, 0, 0], "jaw": 20}', "'jaw'"),
+    ('{"type": "hand", "p": [0, 0, 0], "jaw": "closed"}', "'jaw'"),
     ('{"type": "replay", "op": "seek", "t": "x"}', "field 't'"), ('{"type": "drive", "token": 5}', "'token'"),
     (b"\x00\x01", "binary"), ("x" * 5000, "at most"),
 ])
@@ -78,7 +81,7 @@ def live() -> Iterator[tuple[Scene, BridgeThread, Udp]]:
     run = PressRun(side_nodes=11)
     scene.apply(TOPIC_MESH_TOPOLOGY, run.topology(), 0.0)
     udp = Udp()
-    hand = HandLink(udp.port, Workspace((0.0, 0.0, 0.01), 0.02, max_speed=1e3), max_hz=1e4)
+    hand = HandLink(udp.port, Workspace((0.0, 0.0, 0.01), 0.02, max_speed=1e3, max_jaw_rate=1e5), max_hz=1e4)
     bt = BridgeThread(Bridge(scene=scene, token=TOKEN, hand=hand, fps=60.0))
     yield scene, bt, udp
     bt.stop()
@@ -141,6 +144,38 @@ def test_a_page_that_disconnects_leaves_the_others_served(live: tuple[Scene, Bri
                     break
                 await asyncio.sleep(0.05)
             assert bt.call(lambda: len(bt.bridge.clients)) == 1
+    asyncio.run(go())
+
+
+def test_a_page_that_acknowledges_has_at_most_the_window_of_frames_in_flight(
+        live: tuple[Scene, BridgeThread, Udp]) -> None:
+    """Once a page acknowledges drawn frames, the bridge sends it no more than ACK_WINDOW positions ahead of
+    its acknowledgements (the rest wait in the one-frame mailbox, replaced by newer ones), and each ack lets
+    the next one go."""
+    scene, bt, _ = live
+    run = PressRun(side_nodes=11)
+
+    async def positions_within(ws: ClientConnection, seconds: float) -> int:
+        n, end = 0, time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0:
+            feed(scene, run, 0.2 + 0.5 * left)  # a new sample every turn: the mailbox always has a frame
+            try:
+                m = await asyncio.wait_for(ws.recv(), timeout=min(left, 0.02))
+            except asyncio.TimeoutError:
+                continue
+            n += isinstance(m, bytes) and m[0] == wire.KIND_POSITIONS
+        return n
+
+    async def go() -> None:
+        async with connect(url(bt), close_timeout=0.2) as ws:
+            await recv_until(ws, lambda m: isinstance(m, dict) and m["type"] == "hello")
+            assert await positions_within(ws, 0.5) > ACK_WINDOW  # no acks yet: no window
+            await ws.send(json.dumps({"type": "ack", "n": 64}))
+            assert await positions_within(ws, 1.0) == ACK_WINDOW  # then the window, however long we wait
+            await ws.send(json.dumps({"type": "ack", "n": 1}))
+            assert await positions_within(ws, 0.5) == 1
+            client = [c for c in bt.bridge.clients.values()][0]
+            assert client.frames_dropped > 10 and client.in_flight == ACK_WINDOW
     asyncio.run(go())
 
 
@@ -250,15 +285,61 @@ def test_the_emulators_live_hand_clamps_and_limits_speed() -> None:
     script = Trajectory.start_at([0.0, 0.0, 0.01]).move([0.0, 0.0, -0.01], 1.0)
     live = LiveTrajectory(script, rx, np.array([0.0, 0.0, 0.01]), 0.05, max_speed=0.1, wait=True)
     assert live.position(0.5) == pytest.approx([0.0, 0.0, 0.01])  # waits at the start
-    tx.sendto(b'{"p": [1.0, 0.0, 0.01], "jaw": 1}', rx.getsockname())
+    assert live.jaw == 0.0  # no jaw angle before a target (as a tool without jaws)
+    tx.sendto(b'{"p": [1.0, 0.0, 0.01], "jaw": 7}', rx.getsockname())
     tx.sendto(b'{"p": [NaN, 0, 0]}', rx.getsockname())
     tx.sendto(b"garbage", rx.getsockname())
     time.sleep(0.05)
     live.position(0.501)
-    assert live.live and live.rejected == 2 and live.buttons & 1
+    assert live.live and live.rejected == 2
+    assert live.jaw == pytest.approx(JAW_MAX_RAD - 0.001 * live.max_jaw_speed)  # from open, at the jaw speed
+    assert not live.buttons & 1  # not yet half closed
     p = live.position(0.601)
     assert p[0] == pytest.approx(0.01, abs=1e-4)  # 0.1 m/s for 0.1 s toward the clamped goal
+    assert live.jaw == pytest.approx(JAW_MAX_RAD - 0.101 * live.max_jaw_speed)
     assert live.position(5.0)[0] == pytest.approx(0.05)  # the goal clamped to the box
+    assert live.jaw == 0.0 and live.buttons & 1  # the closing fraction 7 clamped to 1: fully closed
+    rx.close()
+    tx.close()
+
+
+def test_the_jaw_is_clamped_and_rate_limited() -> None:
+    udp = Udp()
+    link = HandLink(udp.port, Workspace((0.0, 0.0, 0.0), 0.05, max_jaw_rate=4.0), max_hz=100.0)
+    p = [0.0, 0.0, 0.0]
+    link.send(p, 5.0, 0, now=10.0)   # clamped to 1, and from open by at most 4/s over the 10 ms interval
+    assert link.last_jaw == pytest.approx(0.04)
+    link.send(p, 1.0, 0, now=10.1)
+    assert link.last_jaw == pytest.approx(0.44)
+    link.send(p, 0.5, 0, now=10.2)   # within reach: taken as it is
+    assert link.last_jaw == pytest.approx(0.5)
+    link.send(p, -3.0, 0, now=12.0)  # clamped to 0
+    assert link.last_jaw == 0.0
+    time.sleep(0.05)
+    assert [m["jaw"] for m in udp.received()] == pytest.approx([0.04, 0.44, 0.5, 0.0])
+    link.close()
+    udp.sock.close()
+
+
+def test_the_live_jaw_reaches_the_boards_tool_state() -> None:
+    """The closing fraction a page sends becomes the jaw angle of the emulated board's tool state ([0014]'s
+    grasper), the field the host publishes on DDS and the page draws the jaws with."""
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.bind(("127.0.0.1", 0))
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    live = LiveTrajectory(Trajectory.start_at([0.0, 0.0, 0.01]), rx, np.array([0.0, 0.0, 0.01]), 0.05)
+    device = Device(DeviceConfig())
+    angles = []
+    for k, closing in enumerate((0.0, 0.5, 1.0)):
+        tx.sendto(json.dumps({"p": [0.0, 0.0, 0.01], "jaw": closing}).encode(), rx.getsockname())
+        time.sleep(0.02)
+        for i in range(1000):
+            t = k + i * 1e-3
+            device.tick(live.position(t), live.buttons, live.jaw)
+        states = [m for m in device.take_outbox() if isinstance(m, P.ToolState)]
+        assert states, "the device streams its tool state"
+        angles.append(states[-1].jaw)
+    assert angles == pytest.approx([JAW_MAX_RAD, JAW_MAX_RAD / 2, 0.0], abs=2e-4)  # the field's LSB is 1e-4 rad
     rx.close()
     tx.close()
 

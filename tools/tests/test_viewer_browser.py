@@ -6,6 +6,7 @@ the ones committed under tools/hapticsim/viewer/docs/ (HAPTICSIM_UPDATE_SCREENSH
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import random
 import subprocess
@@ -133,7 +134,7 @@ def test_live_press_moves_the_mesh_and_the_force_bar(browser: Any) -> None:
             page.wait("hv.dispHistory.length > 0 && hv.dispHistory[hv.dispHistory.length - 1] < 5e-4")
             disp = page.js("hv.dispHistory")
             bars = page.js("hv.barHistory")
-            assert page.js("hv.frames") > 20
+            assert page.js("hv.frames") >= 3  # at rest, at the deepest, after: as many more as it draws
             peak = int(np.argmax(disp))
             assert disp[peak] > 0.004 and min(disp[:peak + 1]) < 5e-4 and disp[-1] < 5e-4
             bpeak = int(np.argmax(bars))
@@ -152,7 +153,8 @@ def test_replay_seeks_to_an_event_and_matches_the_screenshot(browser: Any, tmp_p
     from hapticsim.viewer.replay import Recording
 
     rec = tmp_path / "run.jsonl"
-    write_recording(rec, PressRun(side_nodes=31), 2.0)
+    run = PressRun(side_nodes=31, second_tool=True)
+    write_recording(rec, run, 2.0)
     with BridgeThread(Bridge(recording=Recording(rec), fps=60.0)) as bt:
         page = Page(browser, f"http://127.0.0.1:{bt.port}/")
         try:
@@ -163,6 +165,15 @@ def test_replay_seeks_to_an_event_and_matches_the_screenshot(browser: Any, tmp_p
             page.wait(f"hv.replay && !hv.replay.playing && Math.abs(hv.replay.t - {cut['t']}) < 1e-6")
             page.wait("hv.lastState && hv.lastState.forces.length && hv.lastState.forces[0].bar > 2")
             page.wait("hv.maxDisplacement() > 0.005")
+            # The board's patch as recorded (its faces and ring as the host downloaded them, not rebuilt from
+            # the topology), the contact face under tool 0, and both tools with a force bar each.
+            page.wait("hv.patchShown !== null")
+            assert page.js("hv.patchShown") == {"tool": 0, "patch_id": 1, "faces": len(run.patch_faces),
+                                                "nodes": len(run.patch_nodes), "ring": len(run.ring_nodes)}
+            assert page.js("hv.overlays()") == [{"id": 0, "patch": 3 * len(run.patch_faces), "face": 3,
+                                                 "ring": len(run.ring_nodes)}]
+            assert page.js("hv.toolIds()") == [0, 1]
+            assert page.js("document.querySelectorAll('#bars .bar').length") == 2
             page.page.wait_for_timeout(300)
             assert page.errors == []
             compare_screenshot(page.page.screenshot(), "replay.png")
@@ -170,9 +181,25 @@ def test_replay_seeks_to_an_event_and_matches_the_screenshot(browser: Any, tmp_p
             page.close()
 
 
-def test_the_virtual_instrument_moves_the_emulated_tool_into_contact(browser: Any, tmp_path: Path) -> None:
+@contextlib.contextmanager
+def driving_page(browser: Any, tmp_path: Path, hand: HandLink) -> Iterator[Page]:
+    """A page that drives `hand` (the token granted) over a short replay, closed afterwards."""
     from hapticsim.viewer.replay import Recording
 
+    rec = tmp_path / "run.jsonl"
+    write_recording(rec, PressRun(side_nodes=11), 0.5)
+    with BridgeThread(Bridge(recording=Recording(rec), token="tok", hand=hand, fps=60.0)) as bt:
+        page = Page(browser, f"http://127.0.0.1:{bt.port}/#token=tok")
+        try:
+            page.wait("hv.connected && hv.mode === 'replay'")
+            page.page.click("#drive")
+            page.wait("hv.driving")
+            yield page
+        finally:
+            page.close()
+
+
+def test_the_virtual_instrument_moves_the_emulated_tool_into_contact(browser: Any, tmp_path: Path) -> None:
     log = tmp_path / "emulator.csv"
     emu = subprocess.Popen([sys.executable, "-m", "hapticsim.emulator", "--bus", "virtual://viewer-test",
                             "--self-host", "--scenario", "press", "--contact-point=0,0,0", "--live-hand", "0",
@@ -183,28 +210,18 @@ def test_the_virtual_instrument_moves_the_emulated_tool_into_contact(browser: An
         line = emu.stderr.readline()
         assert "live hand targets on udp 127.0.0.1:" in line, line
         port = int(line.rsplit(":", 1)[1])
-        rec = tmp_path / "run.jsonl"
-        write_recording(rec, PressRun(side_nodes=11), 0.5)
-        hand = HandLink(port, Workspace((0.0, 0.0, 0.01), 0.05))
-        with BridgeThread(Bridge(recording=Recording(rec), token="tok", hand=hand, fps=60.0)) as bt:
-            page = Page(browser, f"http://127.0.0.1:{bt.port}/#token=tok")
-            try:
-                page.wait("hv.connected && hv.mode === 'replay'")
-                page.page.click("#drive")
-                page.wait("hv.driving")
-                page.page.keyboard.press("p")  # press: 3 mm into the surface
-                page.page.wait_for_timeout(600)
-                m = page.page.mouse
-                m.move(480, 300)
-                m.down()
-                for k in range(1, 41):
-                    m.move(480 + 3 * k, 300)  # 12 cm of screen at 0.1 mm per pixel: 12 mm to the right
-                    page.page.wait_for_timeout(20)
-                m.up()
-                page.page.wait_for_timeout(800)
-                assert page.errors == []
-            finally:
-                page.close()
+        with driving_page(browser, tmp_path, HandLink(port, Workspace((0.0, 0.0, 0.01), 0.05))) as page:
+            page.page.keyboard.press("p")  # press: 3 mm into the surface
+            page.page.wait_for_timeout(600)
+            m = page.page.mouse
+            m.move(480, 300)
+            m.down()
+            for k in range(1, 41):
+                m.move(480 + 3 * k, 300)  # 12 cm of screen at 0.1 mm per pixel: 12 mm to the right
+                page.page.wait_for_timeout(20)
+            m.up()
+            page.page.wait_for_timeout(800)
+            assert page.errors == []
     finally:
         emu.terminate()
         emu.wait(10)
@@ -214,3 +231,56 @@ def test_the_virtual_instrument_moves_the_emulated_tool_into_contact(browser: An
     assert moved > 0.005, moved
     assert rows["in_contact"].max() == 1
     assert rows["pos_z"].min() < 0.0  # pressed into the patch the host stub put under the point
+
+
+def test_the_jaws_close_and_open_continuously_from_the_page(browser: Any, tmp_path: Path) -> None:
+    """Held G closes the grasper's jaws gradually, held F opens them, Shift + wheel steps them: the bridge
+    sends the emulator's live hand a jaw (closing fraction) that passes through values between open and
+    closed, monotonically and within 0..1."""
+    import json
+    import socket
+
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.bind(("127.0.0.1", 0))
+    rx.settimeout(0.05)
+    ws = Workspace((0.0, 0.0, 0.01), 0.05, max_jaw_rate=4.0)
+    hand = HandLink(int(rx.getsockname()[1]), ws)
+
+    def jaws() -> list[float]:
+        out = []
+        while True:
+            try:
+                out.append(float(json.loads(rx.recv(4096))["jaw"]))
+            except (TimeoutError, socket.timeout):
+                return out
+
+    try:
+        with driving_page(browser, tmp_path, hand) as page:
+            jaws()
+            kb = page.page.keyboard
+            kb.down("g")
+            page.wait("hv.target.jaw >= 1", timeout=20.0)
+            kb.up("g")
+            page.page.wait_for_timeout(300)
+            closing = jaws()
+            kb.down("f")
+            page.wait("hv.target.jaw <= 0", timeout=20.0)
+            kb.up("f")
+            page.page.wait_for_timeout(300)
+            opening = jaws()
+            page.page.mouse.move(480, 300)
+            kb.down("Shift")
+            for _ in range(3):
+                page.page.mouse.wheel(0, -100)  # up: close by a tenth a notch
+                page.page.wait_for_timeout(100)
+            kb.up("Shift")
+            page.wait("Math.abs(hv.target.jaw - 0.3) < 1e-6")
+            assert "jaw 30 % closed" in page.js("document.getElementById('jaw').textContent")
+            assert page.errors == []
+    finally:
+        rx.close()
+    assert closing[-1] == pytest.approx(1.0) and opening[-1] == pytest.approx(0.0)
+    between = [j for j in closing if 0.05 < j < 0.95]
+    assert len(set(between)) >= 3, closing  # continuous, not a button
+    assert closing == sorted(closing) and opening == sorted(opening, reverse=True)
+    assert all(0.0 <= j <= 1.0 for j in closing + opening)

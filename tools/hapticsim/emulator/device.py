@@ -438,7 +438,8 @@ class Device:
         self.loop.set_ring(idx, self.ring_home[first:first + count] + d)
 
     # ---- the fast loop ----------------------------------------------------------------------------
-    def tick(self, tool_point: npt.ArrayLike, buttons: int = 0) -> TickResult:
+    def tick(self, tool_point: npt.ArrayLike, buttons: int = 0, jaw: float = 0.0) -> TickResult:
+        """jaw: the instrument's jaw opening angle (rad, 0 without jaws), reported in the tool state."""
         self.tick_count += 1
         self.tool_point = np.asarray(tool_point, dtype=np.float64)
         if self.pending is not None:
@@ -477,7 +478,7 @@ class Device:
                                    or self.sm.state == State.TIMEOUT or self.sm.state == State.IDLE else 0.0)
             force = res.force
         self.last_force, self.last_requested, self.last_normal = force, requested, fn
-        self._streams(buttons, in_contact)
+        self._streams(buttons, in_contact, jaw)
         if self.steps_remaining > 0:
             self.steps_remaining -= 1
             if self.steps_remaining == 0 and self._step_reply is not None:
@@ -518,7 +519,7 @@ class Device:
         period = max(1, int(round(self.cfg.loop_rate_hz / rate_hz)))
         return self.tick_count % period == 0
 
-    def _streams(self, buttons: int, in_contact: bool) -> None:
+    def _streams(self, buttons: int, in_contact: bool, jaw: float = 0.0) -> None:
         flags = P.ToolFlags(buttons & 0x0F)
         if in_contact:
             flags |= P.ToolFlags.IN_CONTACT
@@ -526,11 +527,11 @@ class Device:
             flags |= P.ToolFlags.CUTTING
         if self._due(self.regs["tool_state_rate"]):
             if self.fast_streams:
-                self._send(tool_state_frame(0, int(flags), self.tick_count, self.tool_point, self.cfg.tool_axis))
+                self._send(tool_state_frame(0, int(flags), self.tick_count, self.tool_point, self.cfg.tool_axis, jaw))
             else:
                 self._send(P.ToolState(tool=0, flags=flags, tick=self.tick_count & 0xFFFFFFFF,
                                        point=tuple(float(v) for v in self.tool_point),
-                                       axis=tuple(float(v) for v in self.cfg.tool_axis), jaw=0.0))
+                                       axis=tuple(float(v) for v in self.cfg.tool_axis), jaw=float(jaw)))
         if self._due(self.regs["force_report_rate"]):
             # What the motors are commanded (the hand feels) and, beside it, what the technique asked for.
             normal = commanded_normal(self.last_force, self.last_requested, self.last_normal)

@@ -9,7 +9,10 @@ from then on its position is the newest target, so the hand's impedance, the mec
 the loop and what moves is still the emulated device over the protocol. Every target is checked here too
 (the bridge already checks): non-finite or malformed datagrams are dropped and counted, positions are clamped
 to the mechanism's travel, and the followed point moves toward the target at most `max_speed` m/s, so a
-sender can never make the hand jump.
+sender can never make the hand jump. The jaws likewise: the jaw angle (`jaw`, rad, what the tool state reports
+in its `jaw` field; 0 before the first target, as for a tool without jaws) follows the target's closing
+fraction at most `max_jaw_speed` rad/s from fully open, JAW_MAX_RAD; button bit 0 is set while the jaws are
+more than half closed.
 """
 from __future__ import annotations
 
@@ -34,7 +37,7 @@ class LiveTrajectory(Trajectory):
     """The script until a live target arrives, then the newest target reached at a bounded speed."""
 
     def __init__(self, script: Trajectory, sock: socket.socket, centre: Vec, half_width: float,
-                 max_speed: float = 0.25, wait: bool = False) -> None:
+                 max_speed: float = 0.25, wait: bool = False, max_jaw_speed: float = 4 * JAW_MAX_RAD) -> None:
         super().__init__(script.segments, script.tremor_amplitude_m, script.tremor_hz, script.jerks)
         self.script = script
         self.sock = sock
@@ -46,7 +49,10 @@ class LiveTrajectory(Trajectory):
         self.live = False
         self.goal = np.zeros(3)
         self.point = np.zeros(3)
-        self.jaw = 0.0           # rad, the jaw angle the targets ask for
+        self.max_jaw_speed = max_jaw_speed
+        self.jaw = 0.0           # rad, the jaw opening angle followed (reported in the tool state)
+        self.jaw_goal = JAW_MAX_RAD  # rad, the angle the newest target asks for
+        self.target_buttons = 0  # the button bits of the newest target
         self.buttons = 0         # the tool flags' button bits; bit 0 is set while the jaws are closed
         self.received = 0
         self.rejected = 0
@@ -78,10 +84,11 @@ class LiveTrajectory(Trajectory):
         self.received += 1
         self.goal = np.clip(p, self.lo, self.hi)
         closing = min(max(jaw, 0.0), 1.0)
-        self.jaw = JAW_MAX_RAD * (1.0 - closing)
-        self.buttons = (buttons & 0x0F) | (1 if closing >= 0.5 else 0)
+        self.jaw_goal = JAW_MAX_RAD * (1.0 - closing)
+        self.target_buttons = buttons & 0x0F
         if not self.live:
             self.live = True
+            self.jaw = JAW_MAX_RAD
             t = self._t if math.isfinite(self._t) and not self.wait else 0.0
             self.point = np.clip(self.script.position(t), self.lo, self.hi)
 
@@ -96,6 +103,9 @@ class LiveTrajectory(Trajectory):
             dist = float(np.linalg.norm(step))
             reach = self.max_speed * dt
             self.point = self.goal.copy() if dist <= reach else self.point + step * (reach / dist)
+            turn = self.max_jaw_speed * dt
+            self.jaw = min(max(self.jaw_goal, self.jaw - turn), self.jaw + turn)
+            self.buttons = self.target_buttons | (1 if self.jaw <= 0.5 * JAW_MAX_RAD else 0)
 
     def position(self, t: float) -> Vec:
         self._advance(t)

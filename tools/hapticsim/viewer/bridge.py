@@ -7,7 +7,9 @@ Every page has its own sender task and a mailbox of one frame: a display-rate ti
 once and puts them in every mailbox, replacing a frame the page has not taken yet (counted as dropped). So a
 page that falls behind or stops reading gets fewer frames and costs the source nothing: the DDS side never waits
 for a page and no page's backlog grows beyond one frame, its pending topology (newest wins) and a bounded list
-of events.
+of events. A page that acknowledges what it has drawn ({"type": "ack"}) gets at most ACK_WINDOW positions
+messages per object ahead of its acknowledgements, so frames wait in the mailbox (where a newer one replaces
+them) rather than in the socket buffers (where they would only add latency).
 
 Driving: a page that sends {"type": "drive", "token": ...} with the run's token becomes the one driver; its
 hand targets are checked, clamped to the workspace box, limited in rate and in speed, and sent to the emulator
@@ -43,7 +45,9 @@ from .replay import Recording
 from .scene import Scene, Snapshot
 
 log = logging.getLogger("hapticsim.viewer")
+ACK_WINDOW = 2  # positions messages per object a page that acknowledges may have unacknowledged
 
+POSITION_KINDS = (wire.KIND_POSITIONS, wire.KIND_POSITIONS_RAW)
 WEB_DIR = Path(__file__).resolve().parent / "web"
 THREE_VERSION = "0.187.0"  # tools/setup installs exactly this one
 
@@ -63,10 +67,12 @@ def three_missing() -> str | None:
 
 @dataclass
 class Workspace:
-    """The box hand targets are clamped to (m), and how fast the target may move (m/s)."""
+    """The box hand targets are clamped to (m), how fast the target may move (m/s), and how fast the jaws may
+    close or open (closing fraction per second: 4 closes them fully in a quarter of a second)."""
     centre: tuple[float, float, float] = (0.0, 0.0, 0.0)
     half: float = 0.05
     max_speed: float = 0.25
+    max_jaw_rate: float = 4.0
 
     def clamp(self, p: list[float]) -> list[float]:
         return [min(max(v, c - self.half), c + self.half) for v, c in zip(p, self.centre)]
@@ -76,7 +82,8 @@ class HandLink:
     """Sends checked hand targets to the emulator's live-hand socket (loopback UDP: a gone emulator costs nothing).
 
     Targets beyond `max_hz` per second are dropped (counted); a target further from the last one sent than
-    max_speed allows for the time elapsed is pulled back onto that sphere."""
+    max_speed allows for the time elapsed is pulled back onto that sphere. The jaw (closing fraction) is
+    clamped to 0..1 and moves from the last one sent by at most max_jaw_rate per second."""
 
     def __init__(self, port: int, workspace: Workspace, max_hz: float = 120.0) -> None:
         self.addr = ("127.0.0.1", port)
@@ -86,6 +93,7 @@ class HandLink:
         self.sock.bind(("127.0.0.1", 0))  # loopback only: an unbound sender would bind the wildcard address
         self.sock.setblocking(False)
         self.last: list[float] | None = None
+        self.last_jaw = 0.0
         self.last_t = 0.0
         self.sent = 0
         self.dropped = 0
@@ -97,15 +105,19 @@ class HandLink:
             self.dropped += 1
             return None
         q = self.ws.clamp(p)
+        j = min(max(jaw, 0.0), 1.0)
+        dt = self.min_interval if self.last is None else max(now - self.last_t, self.min_interval)
         if self.last is not None:
             d = [a - b for a, b in zip(q, self.last)]
             dist = math.sqrt(sum(v * v for v in d))
-            reach = self.ws.max_speed * max(now - self.last_t, self.min_interval)
+            reach = self.ws.max_speed * dt
             if dist > reach:
                 q = [b + v * reach / dist for b, v in zip(self.last, d)]
-        self.last, self.last_t = q, now
+        jaw_step = self.ws.max_jaw_rate * dt  # from open (0) before the first target
+        j = min(max(j, self.last_jaw - jaw_step), self.last_jaw + jaw_step)
+        self.last, self.last_jaw, self.last_t = q, j, now
         try:
-            self.sock.sendto(json.dumps({"p": q, "jaw": jaw, "buttons": buttons}).encode(), self.addr)
+            self.sock.sendto(json.dumps({"p": q, "jaw": j, "buttons": buttons}).encode(), self.addr)
         except OSError as exc:  # nothing listening yet, or a full buffer: the next target follows
             log.debug("hand target not sent: %s", exc)
         self.sent += 1
@@ -132,6 +144,8 @@ class Client:
     bad_messages: int = 0
     latency_ms: float | None = None
     page_frames: int = 0
+    acks: bool = False     # the page acknowledges drawn positions: flow control on (see the module comment)
+    in_flight: int = 0     # positions messages sent and not acknowledged yet
     # replay cursor (replay mode only)
     t: float = 0.0
     playing: bool = True
@@ -158,7 +172,8 @@ class Bridge:
         self.token = token
         self.hand = hand
         self.fps = fps
-        self.encode = wire.encode_positions if quantise else wire.encode_positions_raw
+        self.quantise = quantise
+        self._encoders: dict[int, wire.PositionEncoder] = {}  # per object: its scratch fits its node count
         self.clients: dict[int, Client] = {}
         self.driver: Client | None = None
         self._next_id = 0
@@ -251,14 +266,20 @@ class Bridge:
                     await c.ws.send(c.topology.pop(oid))
                 while c.events:
                     await c.ws.send(c.events.popleft())
-                frame, c.frame = c.frame, None
-                if frame is not None:
-                    for part in frame:
-                        if isinstance(part, bytes) and part[0] in (wire.KIND_POSITIONS, wire.KIND_POSITIONS_RAW):
-                            # The send time is stamped as the frame leaves, after any wait for the page.
-                            part = part[:32] + np.float64(time.time() * 1e3).tobytes() + part[40:]
-                        await c.ws.send(part)
-                    c.frames_sent += 1
+                frame = c.frame
+                if frame is None:
+                    continue
+                parts = sum(1 for p in frame if isinstance(p, bytes) and p[0] in POSITION_KINDS)
+                if c.acks and parts and c.in_flight >= ACK_WINDOW * parts:
+                    continue  # held in the mailbox until the page acknowledges (wakes the sender)
+                c.frame = None
+                c.in_flight += parts
+                for part in frame:
+                    if isinstance(part, bytes) and part[0] in POSITION_KINDS:
+                        # The send time is stamped as the frame leaves, after any wait for the page.
+                        part = part[:32] + np.float64(time.time() * 1e3).tobytes() + part[40:]
+                    await c.ws.send(part)
+                c.frames_sent += 1
         except (ConnectionClosed, asyncio.CancelledError):
             pass
 
@@ -318,6 +339,10 @@ class Bridge:
             c.post_control(wire.text("replay", t=c.t, playing=c.playing, speed=c.speed))
         elif kind == "stats":
             c.latency_ms, c.page_frames = msg["latency_ms"], msg["frames"]
+        elif kind == "ack":
+            c.acks = True
+            c.in_flight = max(0, c.in_flight - msg["n"])
+            c.wake.set()
 
     # ---- the display-rate tick ----------------------------------------------------------------------
     async def _tick_loop(self) -> None:
@@ -354,6 +379,15 @@ class Bridge:
                     c.t = min(c.t + period * c.speed, self.recording.duration)
                 self._post(c, self.recording.snapshot(c.t, c.event_seq), {})
 
+    def encode(self, oid: int, revision: int, sim_time_s: float, stamp_ms: float,
+               xyz: np.ndarray) -> bytes:  # type: ignore[type-arg]
+        if not self.quantise:
+            return wire.encode_positions_raw(oid, revision, sim_time_s, stamp_ms, 0.0, xyz)
+        enc = self._encoders.get(oid)
+        if enc is None:
+            enc = self._encoders[oid] = wire.PositionEncoder()
+        return enc.encode(oid, revision, sim_time_s, stamp_ms, 0.0, xyz)
+
     def _post(self, c: Client, snap: Snapshot, cache: dict[tuple[int, int], bytes]) -> None:
         for oid, topo in snap.topology.items():
             if c.sent_topology.get(oid) != topo.seq:
@@ -373,7 +407,7 @@ class Bridge:
             key = (oid, pos.seq)
             if key not in cache:
                 t0 = time.perf_counter()
-                cache[key] = self.encode(oid, pos.revision, pos.sim_time_s, pos.stamp_ms, 0.0, pos.xyz)
+                cache[key] = self.encode(oid, pos.revision, pos.sim_time_s, pos.stamp_ms, pos.xyz)
                 self.encode_s += time.perf_counter() - t0
                 self.encoded_frames += 1
             frame.append(cache[key])

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from hapticsim.dds.record_format import read_records
-from hapticsim.dds.topics import (TOPIC_CONTACT_EVENT, TOPIC_CUT_EVENT, TOPIC_DEVICE_STATUS, TOPIC_FORCE,
+from hapticsim.dds.topics import (TOPIC_BOARD_PATCH, TOPIC_CONTACT_EVENT, TOPIC_CUT_EVENT, TOPIC_DEVICE_STATUS, TOPIC_FORCE,
                                   TOPIC_MESH_POSITIONS, TOPIC_MESH_TOPOLOGY, TOPIC_TOOL_STATE, TOPICS)
 
 from .scene import Scene, Snapshot
@@ -30,7 +30,7 @@ class Stream:
 
 
 _KEYS = {TOPIC_MESH_TOPOLOGY: "object_id", TOPIC_MESH_POSITIONS: "object_id", TOPIC_TOOL_STATE: "tool_id",
-         TOPIC_FORCE: "tool_id", TOPIC_DEVICE_STATUS: "device_id"}
+         TOPIC_FORCE: "tool_id", TOPIC_DEVICE_STATUS: "device_id", TOPIC_BOARD_PATCH: "tool_id"}
 
 
 class Recording:
@@ -70,6 +70,8 @@ class Recording:
                 value = scratch.tools[key]
             elif topic == TOPIC_FORCE:
                 value = scratch.forces[key]
+            elif topic == TOPIC_BOARD_PATCH:
+                value = scratch.patches[key]
             else:
                 value = scratch.device
             st = self.streams.setdefault((topic, key), Stream())
@@ -95,6 +97,8 @@ class Recording:
                 snap.tools[key] = v
             elif topic == TOPIC_FORCE:
                 snap.forces[key] = v
+            elif topic == TOPIC_BOARD_PATCH:
+                snap.patches[key] = v
             else:
                 snap.device = v
         snap.sim_time_s = float(self.sim_times.at(t) or 0.0)

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hapticsim.dds.record_format import to_plain
-from hapticsim.dds.topics import (TOPIC_CONTACT_EVENT, TOPIC_CUT_EVENT, TOPIC_DEVICE_STATUS, TOPIC_FORCE,
+from hapticsim.dds.topics import (TOPIC_BOARD_PATCH, TOPIC_CONTACT_EVENT, TOPIC_CUT_EVENT, TOPIC_DEVICE_STATUS, TOPIC_FORCE,
                                   TOPIC_MESH_POSITIONS, TOPIC_MESH_TOPOLOGY, TOPIC_TOOL_STATE)
 
 from . import wire
@@ -65,11 +65,13 @@ class Snapshot:
     device: dict[str, Any] | None
     sim_time_s: float
     events: list[tuple[int, dict[str, Any]]]
+    patches: dict[int, dict[str, Any]] = field(default_factory=dict)
 
     def state_message(self, extra: dict[str, Any]) -> str:
         """The display-rate JSON message: tools, forces, device status and the caller's rates."""
         return wire.text("state", sim_time_s=self.sim_time_s, tools=list(self.tools.values()),
-                         forces=list(self.forces.values()), device=self.device, **extra)
+                         forces=list(self.forces.values()), patches=list(self.patches.values()), device=self.device,
+                         **extra)
 
 
 @dataclass
@@ -79,6 +81,7 @@ class Scene:
     tools: dict[int, dict[str, Any]] = field(default_factory=dict)
     forces: dict[int, dict[str, Any]] = field(default_factory=dict)
     device: dict[str, Any] | None = None
+    patches: dict[int, dict[str, Any]] = field(default_factory=dict)
     events: list[tuple[int, dict[str, Any]]] = field(default_factory=list)
     first_open: dict[int, npt.NDArray[np.int64]] = field(default_factory=dict)
     seq: int = 0
@@ -126,6 +129,15 @@ class Scene:
                            "faults": int(_get(s, "faults")), "loop_hz": float(_get(s, "loop_hz")),
                            "stream_hz": float(_get(s, "stream_hz")), "bus_load": float(_get(s, "bus_load")),
                            "link_up": bool(_get(s, "link_up"))}
+        elif topic == TOPIC_BOARD_PATCH:
+            # The patch the host downloaded to the board, as mesh ids of topology `revision`: drawn as it is,
+            # never rebuilt from the topology.
+            tid = int(_get(s, "tool_id"))
+            ids = lambda name: [int(v) for v in _get(s, name)]  # noqa: E731
+            self.patches[tid] = {"tool": tid, "patch_id": int(_get(s, "patch_id")),
+                                 "object": int(_get(s, "object_id")), "revision": int(_get(s, "revision")),
+                                 "face": int(_get(s, "contact_face")), "faces": ids("faces"),
+                                 "nodes": ids("nodes"), "ring": ids("ring_nodes"), "seq": self._next()}
         elif topic in (TOPIC_CONTACT_EVENT, TOPIC_CUT_EVENT):
             plain = s if isinstance(s, dict) else to_plain(s)
             ev = {"topic": "contact" if topic == TOPIC_CONTACT_EVENT else "cut", "kind": _enum_name(plain["kind"]),
@@ -140,4 +152,4 @@ class Scene:
             evs = [e for e in self.events[-MAX_EVENTS:] if e[0] > events_after] if (
                 self.events and self.events[-1][0] > events_after) else []
             return Snapshot(dict(self.topology), dict(self.positions), dict(self.tools), dict(self.forces),
-                            self.device, self.sim_time_s, evs)
+                            self.device, self.sim_time_s, evs, dict(self.patches))

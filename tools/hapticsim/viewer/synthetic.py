@@ -14,13 +14,13 @@ import numpy as np
 import numpy.typing as npt
 
 from hapticsim.dds.record_format import write_record
-from hapticsim.dds.topics import (TOPIC_CONTACT_EVENT, TOPIC_CUT_EVENT, TOPIC_DEVICE_STATUS, TOPIC_FORCE,
+from hapticsim.dds.topics import (TOPIC_BOARD_PATCH, TOPIC_CONTACT_EVENT, TOPIC_CUT_EVENT, TOPIC_DEVICE_STATUS, TOPIC_FORCE,
                                   TOPIC_MESH_POSITIONS, TOPIC_MESH_TOPOLOGY, TOPIC_TOOL_STATE)
 
 
 class PressRun:
     def __init__(self, side_nodes: int = 21, size_m: float = 0.08, depth_m: float = 0.006, press_s: float = 1.0,
-                 start_s: float = 0.2, stiffness: float = 400.0) -> None:
+                 start_s: float = 0.2, stiffness: float = 400.0, second_tool: bool = False) -> None:
         n = side_nodes
         xs = np.linspace(-size_m / 2, size_m / 2, n)
         gx, gy = np.meshgrid(xs, xs)
@@ -32,11 +32,20 @@ class PressRun:
                 tri += [a, a + 1, a + n + 1, a, a + n + 1, a + n]
         self.triangles = np.array(tri, dtype=np.uint32)
         self.depth, self.press_s, self.start_s, self.k = depth_m, press_s, start_s, stiffness
+        self.second_tool = second_tool  # a second tool (id 1) held still above the mesh, its force zero
         self.sigma = size_m / 10
         self.centre = np.array([size_m * 0.05, size_m * 0.05, 0.0])
         # the face under the tool: the one whose centroid is nearest the centre
         cent = self.home[self.triangles.reshape(-1, 3)].mean(axis=1)
         self.face = int(np.argmin(np.linalg.norm(cent[:, :2] - self.centre[:2], axis=1)))
+        # The board's patch as a host would download it: the faces touching the contact face's nodes, their
+        # nodes, and the ring of nodes one face further out.
+        tri3 = self.triangles.reshape(-1, 3)
+        touching = np.isin(tri3, tri3[self.face]).any(axis=1)
+        self.patch_faces = [self.face] + [int(f) for f in np.flatnonzero(touching) if f != self.face]
+        self.patch_nodes = np.unique(tri3[self.patch_faces]).tolist()
+        beyond = np.unique(tri3[np.isin(tri3, self.patch_nodes).any(axis=1)])
+        self.ring_nodes = beyond[~np.isin(beyond, self.patch_nodes)].tolist()
 
     @property
     def node_count(self) -> int:
@@ -71,10 +80,21 @@ class PressRun:
             (TOPIC_TOOL_STATE, {"tool_id": 0, "sim_time_ns": ns, "point": vec(tip), "axis": vec([0, 0, 1]),
                                 "jaw": 0.0, "in_contact": contact, "contact_face": self.face if contact else -1}),
             (TOPIC_FORCE, {"tool_id": 0, "sim_time_ns": ns, "force": vec([0, 0, f]), "normal": f, "bar": f}),
+            *([(TOPIC_BOARD_PATCH, self.patch_sample(ns))] if contact else []),
+            *([(TOPIC_TOOL_STATE, {"tool_id": 1, "sim_time_ns": ns, "point": vec([-0.02, -0.02, 0.01]),
+                                   "axis": vec([0.3, 0.3, 0.9]), "jaw": 0.0, "in_contact": False,
+                                   "contact_face": -1}),
+               (TOPIC_FORCE, {"tool_id": 1, "sim_time_ns": ns, "force": vec([0, 0, 0]), "normal": 0.0, "bar": 0.0})]
+              if self.second_tool else []),
             (TOPIC_DEVICE_STATUS, {"device_id": 0, "sim_time_ns": ns, "identity": "synthetic", "state": 3,
                                    "faults": 0, "loop_hz": 1000.0, "stream_hz": 100.0, "bus_load": 0.2,
                                    "link_up": True}),
         ]
+
+    def patch_sample(self, ns: int) -> dict[str, Any]:
+        return {"tool_id": 0, "sim_time_ns": ns, "patch_id": 1, "object_id": 0, "revision": 0,
+                "contact_face": self.face, "faces": self.patch_faces, "nodes": self.patch_nodes,
+                "ring_nodes": self.ring_nodes}
 
     def events(self) -> list[tuple[float, str, dict[str, Any]]]:
         """(t, topic, sample): contact at the start of the press, a cut at its middle, lost at its end."""

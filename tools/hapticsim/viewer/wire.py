@@ -6,9 +6,11 @@ Binary messages (little-endian), one per WebSocket message, first byte the kind:
       u8 kind, u8[3] 0, u32 object_id, u32 revision, u32 node_count,
       f64 sim_time_s, f64 stamp_ms (wall clock, ms since the epoch, when the bridge took the DDS sample),
       f64 sent_ms (wall clock when the bridge sent it), f32[3] lo, f32[3] step,
-      u16[node_count*3] q: coordinate c of node i = lo[c] + step[c] * q[3 i + c]
-    Quantised on the frame's own bounding box: 65535 steps across it (a 10 cm mesh: 1.5 um), a third of
-    the float32 size, decoded in the page with one multiply-add per coordinate.
+      u16[3][node_count] q, planar (every x, then every y, then every z):
+      coordinate c of node i = lo[c] + step[c] * q[c * node_count + i]
+    Quantised on the frame's own bounding box: 65535 steps across it (a 10 cm mesh: 1.5 um), half the
+    float32 size, decoded in the page with one multiply-add per coordinate. Planar because the bridge then
+    quantises each coordinate as one contiguous run (a few vectorised passes, no per-node Python work).
 
   kind 2, topology (on change only), 32-byte header then the arrays:
       u8 kind, u8[3] 0, u32 object_id, u32 revision, u32 node_count, u32 face_count, u32 cut_edge_count,
@@ -18,7 +20,8 @@ Binary messages (little-endian), one per WebSocket message, first byte the kind:
 
 Text messages are JSON objects with a "type": hello, state (tools, forces, device status, rates at display
 rate), event (contact and cut events as they arrive), drive (the answer to a drive request), replay (the
-replay cursor), error (the answer to a bad message). A page sends JSON objects too; `check_page_message`
+replay cursor), error (the answer to a bad message). A page sends JSON objects too (drive, release, hand,
+replay, stats, and ack: {"type": "ack", "n": k} once it has drawn k positions messages); `check_page_message`
 returns the checked message or raises `BadMessage` with the one-line reason the page is told.
 """
 from __future__ import annotations
@@ -42,23 +45,46 @@ assert POSITIONS_HEADER.size == 64 and TOPOLOGY_HEADER.size == 32
 MAX_PAGE_MESSAGE = 4096  # bytes: a page sends only small control messages
 
 
+class PositionEncoder:
+    """Kind-1 messages; keeps its scratch arrays between frames (no per-frame allocation beyond the message)."""
+
+    def __init__(self) -> None:
+        self._f = np.zeros((3, 0), dtype=np.float32)
+        self._q = np.zeros((3, 0), dtype=np.uint16)
+
+    def encode(self, object_id: int, revision: int, sim_time_s: float, stamp_ms: float, sent_ms: float,
+               xyz: npt.NDArray[np.float32]) -> bytes:
+        """xyz: (n, 3) or (3 n,) float32 positions -> a kind-1 message."""
+        pts = np.asarray(xyz, dtype=np.float32).reshape(-1, 3)
+        n = pts.shape[0]
+        if self._f.shape[1] != n:
+            self._f = np.empty((3, n), dtype=np.float32)
+            self._q = np.empty((3, n), dtype=np.uint16)
+        f, q = self._f, self._q
+        if n == 0:
+            lo = step = np.zeros(3, dtype=np.float32)
+        else:
+            np.copyto(f, pts.T)  # one transposing copy: every later pass runs over contiguous rows
+            lo = f.min(axis=1)
+            span = f.max(axis=1) - lo
+            live = span > 0
+            step = np.where(live, span / np.float32(65535), np.float32(1)).astype(np.float32)
+            inv = np.where(live, np.float32(1) / step, np.float32(0)).astype(np.float32)
+            np.subtract(f, lo[:, None], out=f)
+            np.multiply(f, inv[:, None], out=f)
+            # Round half up (the cast truncates). No clip: x - min >= 0 exactly, and span * (1 / step) stays
+            # within float32 rounding of 65535, so every value lies in [0.5, 65536).
+            np.add(f, np.float32(0.5), out=f)
+            np.copyto(q, f, casting="unsafe")
+        head = POSITIONS_HEADER.pack(KIND_POSITIONS, object_id, revision, n, sim_time_s, stamp_ms, sent_ms,
+                                     *lo.tolist(), *step.tolist())
+        return head + q.tobytes()
+
+
 def encode_positions(object_id: int, revision: int, sim_time_s: float, stamp_ms: float, sent_ms: float,
                      xyz: npt.NDArray[np.float32]) -> bytes:
-    """xyz: (n, 3) float32 positions -> a kind-1 message."""
-    pts = np.asarray(xyz, dtype=np.float32).reshape(-1, 3)
-    n = pts.shape[0]
-    if n == 0:
-        lo = np.zeros(3, dtype=np.float32)
-        step = np.zeros(3, dtype=np.float32)
-        q = np.zeros(0, dtype=np.uint16)
-    else:
-        lo = pts.min(axis=0)
-        span = pts.max(axis=0) - lo
-        step = np.where(span > 0, span / 65535.0, 1.0).astype(np.float32)
-        q = np.rint((pts - lo) / step).clip(0, 65535).astype(np.uint16)
-    head = POSITIONS_HEADER.pack(KIND_POSITIONS, object_id, revision, n, sim_time_s, stamp_ms, sent_ms,
-                                 *lo.tolist(), *step.tolist())
-    return head + q.tobytes()
+    """xyz: (n, 3) float32 positions -> a kind-1 message (a PositionEncoder for one frame)."""
+    return PositionEncoder().encode(object_id, revision, sim_time_s, stamp_ms, sent_ms, xyz)
 
 
 def encode_positions_raw(object_id: int, revision: int, sim_time_s: float, stamp_ms: float, sent_ms: float,
@@ -85,7 +111,7 @@ def decode_positions(data: bytes) -> Positions:
         raise ValueError(f"not a positions message (kind {kind})")
     lo = np.array(rest[:3], dtype=np.float32)
     step = np.array(rest[3:], dtype=np.float32)
-    q = np.frombuffer(data, dtype=np.uint16, count=3 * n, offset=POSITIONS_HEADER.size).reshape(n, 3)
+    q = np.frombuffer(data, dtype=np.uint16, count=3 * n, offset=POSITIONS_HEADER.size).reshape(3, n).T
     return Positions(oid, rev, t, stamp, sent, lo + step * q.astype(np.float32))
 
 
@@ -131,7 +157,7 @@ class BadMessage(ValueError):
     """A page's message that is not one the bridge accepts; str() is the reason the page is told."""
 
 
-PAGE_TYPES = ("drive", "release", "hand", "replay", "stats")
+PAGE_TYPES = ("drive", "release", "hand", "replay", "stats", "ack")
 REPLAY_OPS = ("play", "pause", "seek", "speed")
 
 
@@ -170,7 +196,8 @@ def check_page_message(raw: str | bytes) -> dict[str, Any]:
         if not isinstance(p, list) or len(p) != 3:
             raise BadMessage(f"field 'p': {str(p)[:40]}: expected [x, y, z] in metres")
         out["p"] = [_number({"p": v}, "p", -10.0, 10.0) for v in p]
-        out["jaw"] = _number(msg, "jaw", 0.0, 1.0, 0.0)
+        # The jaws' closing fraction: any finite number in a sane range is taken, HandLink clamps it to 0..1.
+        out["jaw"] = _number(msg, "jaw", -10.0, 10.0, 0.0)
         out["buttons"] = int(_number(msg, "buttons", 0, 15, 0))
     elif kind == "replay":
         op = msg.get("op")
@@ -181,6 +208,8 @@ def check_page_message(raw: str | bytes) -> dict[str, Any]:
             out["t"] = _number(msg, "t", 0.0, 1e7)
         elif op == "speed":
             out["speed"] = _number(msg, "speed", 0.01, 100.0)
+    elif kind == "ack":
+        out["n"] = int(_number(msg, "n", 1, 64, 1))
     elif kind == "stats":
         out["latency_ms"] = _number(msg, "latency_ms", 0.0, 1e6)
         out["frames"] = int(_number(msg, "frames", 0, 1e12))

@@ -8,7 +8,19 @@ const KIND_POSITIONS = 1, KIND_TOPOLOGY = 2, KIND_POSITIONS_RAW = 3;
 const $ = (id) => document.getElementById(id);
 
 // ---- three.js scene --------------------------------------------------------------------------------------
-const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+// Software GL (SwiftShader, llvmpipe: headless browsers, machines without a GPU) rasterises on the CPU, where
+// multisampling multiplies the cost of every frame: it is off there, on a GPU it is on.
+function softwareGL() {
+  const gl = document.createElement('canvas').getContext('webgl2');
+  if (!gl) return false;
+  const info = gl.getExtension('WEBGL_debug_renderer_info');
+  const name = info ? String(gl.getParameter(info.UNMASKED_RENDERER_WEBGL)) : '';
+  const lose = gl.getExtension('WEBGL_lose_context');
+  if (lose) lose.loseContext();
+  return /swiftshader|llvmpipe|softpipe|software/i.test(name);
+}
+const software = softwareGL();
+const renderer = new THREE.WebGLRenderer({ antialias: !software, preserveDrawingBuffer: true });
 renderer.setPixelRatio(1);
 $('view').appendChild(renderer.domElement);
 const scene = new THREE.Scene();
@@ -36,7 +48,11 @@ resize();
 const hv = {
   mode: null, connected: false, frames: 0, renders: 0, topologies: 0, errors: [], events: [], marks: [],
   lastState: null, latencies: [], samples: [], barHistory: [], dispHistory: [], driving: false, replay: null,
-  trackDisplacement: true,
+  trackDisplacement: true, softwareGL: software,
+  // Per-frame costs for the benchmark: decoding positions into the BufferAttribute, and the render call
+  // (which uploads the attribute when it changed).
+  perf: { decodeMs: 0, decoded: 0, renderMs: 0, rendered: 0 },
+  patchShown: null,  // {tool, patch_id, faces, nodes, ring}: the board patch drawn now
   maxDisplacement() {
     let m = 0;
     for (const o of objects.values()) {
@@ -51,12 +67,16 @@ const hv = {
     return Math.sqrt(m);
   },
 };
+hv.overlays = () => [...objects.entries()].map(([id, o]) => ({
+  id, patch: o.patch.geometry.index.count, face: o.face.geometry.index.count, ring: o.ring.geometry.index.count }));
+hv.toolIds = () => [...tools.keys()].sort();
 window.hv = hv;
 
 // ---- meshes ------------------------------------------------------------------------------------------------
 const objects = new Map();  // object_id -> {mesh, pos, home, tri, adj, overlays, revision}
-const matSurface = new THREE.MeshStandardMaterial({ color: 0xd98f86, roughness: 0.7, side: THREE.DoubleSide,
-                                                    flatShading: true });
+// Lambert shading with flat (per-face, derivative) normals: no normals to recompute when the nodes move, and
+// a fraction of the physically based material's per-pixel cost.
+const matSurface = new THREE.MeshLambertMaterial({ color: 0xd98f86, side: THREE.DoubleSide, flatShading: true });
 const matPatch = new THREE.MeshBasicMaterial({ color: 0xffb74d, transparent: true, opacity: 0.55,
                                                side: THREE.DoubleSide, polygonOffset: true, polygonOffsetFactor: -1 });
 const matFace = new THREE.MeshBasicMaterial({ color: 0x42a5f5, side: THREE.DoubleSide, polygonOffset: true,
@@ -86,27 +106,41 @@ function onTopology(buf) {
   const group = new THREE.Group();
   const mesh = new THREE.Mesh(geo, matSurface);
   group.add(mesh);
-  const wire = new THREE.LineSegments(new THREE.WireframeGeometry(geo), matWire);
-  wire.visible = nf < 20000;
-  group.add(wire);
   const over = (index, make) => {
+    // Every overlay shares the mesh's position attribute: one upload per frame moves them all.
     const g = new THREE.BufferGeometry();
     g.setAttribute('position', pos);
     g.setIndex(new THREE.BufferAttribute(index, 1));
     const obj = make(g);
+    obj.frustumCulled = false;  // no per-frame bounding sphere over every node
     group.add(obj);
     return obj;
   };
+  mesh.frustumCulled = false;
+  const wire = nf < 8000 ? over(edgeIndex(tri), (g) => new THREE.LineSegments(g, matWire)) : null;
   const patch = over(new Uint32Array(0), (g) => new THREE.Mesh(g, matPatch));
   const face = over(new Uint32Array(0), (g) => new THREE.Mesh(g, matFace));
   const ring = over(new Uint32Array(0), (g) => new THREE.Points(g, matRing));
   const cut = over(cuts, (g) => new THREE.LineSegments(g, matCut));
   scene.add(group);
-  o = { group, mesh, wire, pos, home, tri, n, adj: null, patch, face, ring, cut, revision: rev, shownFace: -2,
-        cutEdges: nc };
+  o = { group, mesh, wire, pos, home, tri, n, patch, face, ring, cut, revision: rev, shownFace: -2,
+        shownPatch: undefined, cutEdges: nc };
   objects.set(oid, o);
   hv.topologies++;
   if (hv.topologies === 1 && home) frameCamera(home);
+}
+
+function edgeIndex(tri) {
+  // Each edge once (node pairs), for the wireframe that deforms with the mesh.
+  const seen = new Set(), out = [];
+  for (let f = 0; f < tri.length; f += 3) {
+    for (let k = 0; k < 3; k++) {
+      const a = tri[f + k], b = tri[f + (k + 1) % 3];
+      const key = a < b ? a * 4294967296 + b : b * 4294967296 + a;
+      if (!seen.has(key)) { seen.add(key); out.push(a, b); }
+    }
+  }
+  return new Uint32Array(out);
 }
 
 function frameCamera(home) {
@@ -117,75 +151,63 @@ function frameCamera(home) {
   controls.update();
 }
 
-function adjacency(o) {
-  // node -> neighbour nodes (CSR), from the triangles: the level-n rings of the patch ([0040]).
-  const n = o.n, t = o.tri, deg = new Uint32Array(n + 1);
-  for (let i = 0; i < t.length; i++) deg[t[i] + 1] += 2;
-  for (let i = 0; i < n; i++) deg[i + 1] += deg[i];
-  const nb = new Uint32Array(deg[n]), fill = deg.slice(0, n);
-  for (let f = 0; f < t.length; f += 3) {
-    for (let k = 0; k < 3; k++) {
-      const a = t[f + k];
-      nb[fill[a]++] = t[f + (k + 1) % 3];
-      nb[fill[a]++] = t[f + (k + 2) % 3];
-    }
-  }
-  o.adj = { start: deg, nb };
-}
-
-function showPatch(o, faceIdx) {
-  // The board's patch: the contact face and its level-one nodes; its ring: the next level of nodes.
+function showFace(o, faceIdx) {
+  // The contact face under the driven tool (the board's contact face).
   if (o.shownFace === faceIdx) return;
   o.shownFace = faceIdx;
-  if (faceIdx < 0 || 3 * faceIdx + 2 >= o.tri.length) {
-    for (const ov of [o.patch, o.face, o.ring]) ov.geometry.setIndex(new THREE.BufferAttribute(new Uint32Array(0), 1));
-    return;
+  const t = o.tri;
+  const idx = faceIdx >= 0 && 3 * faceIdx + 2 < t.length ? t.slice(3 * faceIdx, 3 * faceIdx + 3) : new Uint32Array(0);
+  o.face.geometry.setIndex(new THREE.BufferAttribute(idx, 1));
+}
+
+function showPatch(o, p) {
+  // The board's patch as the host downloaded it (DDS topic hapticsim_board_patch): its faces and its ring
+  // nodes, as mesh indices of the topology revision they name. Nothing is inferred from the topology.
+  const key = p && p.revision === o.revision ? `${p.tool}/${p.seq}` : null;
+  if (o.shownPatch === key) return;
+  o.shownPatch = key;
+  const t = o.tri, nf = t.length / 3;
+  const faces = [];
+  let ring = [];
+  if (key !== null) {
+    for (const f of p.faces) if (f < nf) faces.push(t[3 * f], t[3 * f + 1], t[3 * f + 2]);
+    ring = p.ring.filter((v) => v < o.n);
+    hv.patchShown = { tool: p.tool, patch_id: p.patch_id, faces: p.faces.length, nodes: p.nodes.length, ring: ring.length };
   }
-  if (!o.adj) adjacency(o);
-  const { start, nb } = o.adj, t = o.tri;
-  const level = new Map();
-  const faceNodes = [t[3 * faceIdx], t[3 * faceIdx + 1], t[3 * faceIdx + 2]];
-  for (const v of faceNodes) level.set(v, 0);
-  for (let l = 0; l < 2; l++) {
-    for (const [v, lv] of [...level]) {
-      if (lv !== l) continue;
-      for (let j = start[v]; j < start[v + 1]; j++) if (!level.has(nb[j])) level.set(nb[j], l + 1);
-    }
-  }
-  const pf = [];
-  for (let f = 0; f < t.length; f += 3) {
-    const a = level.get(t[f]), b = level.get(t[f + 1]), c = level.get(t[f + 2]);
-    if (a !== undefined && b !== undefined && c !== undefined && a <= 1 && b <= 1 && c <= 1) pf.push(t[f], t[f + 1], t[f + 2]);
-  }
-  const ringNodes = [...level].filter(([, lv]) => lv === 2).map(([v]) => v);
-  o.patch.geometry.setIndex(new THREE.BufferAttribute(new Uint32Array(pf), 1));
-  o.face.geometry.setIndex(new THREE.BufferAttribute(new Uint32Array(faceNodes), 1));
-  o.ring.geometry.setIndex(new THREE.BufferAttribute(new Uint32Array(ringNodes), 1));
+  o.patch.geometry.setIndex(new THREE.BufferAttribute(new Uint32Array(faces), 1));
+  o.ring.geometry.setIndex(new THREE.BufferAttribute(new Uint32Array(ring), 1));
 }
 
 let pendingStamp = null;
+let unacked = 0;  // positions messages decoded and not yet acknowledged (acknowledged once drawn)
 function onPositions(buf, raw) {
   const dv = new DataView(buf);
   const oid = dv.getUint32(4, true), n = dv.getUint32(12, true);
   const simT = dv.getFloat64(16, true), stamp = dv.getFloat64(24, true), sent = dv.getFloat64(32, true);
   const o = objects.get(oid);
   hv.frames++;
-  if (!o || o.n !== n) return;
+  if (!o || o.n !== n) { send({ type: 'ack', n: 1 }); return; }  // not drawn, but taken: the bridge may send on
+  unacked++;
+  const t0 = performance.now();
   const a = o.pos.array;
   if (raw) {
     a.set(new Float32Array(buf, 64, 3 * n));
   } else {
-    const lo = [dv.getFloat32(40, true), dv.getFloat32(44, true), dv.getFloat32(48, true)];
-    const st = [dv.getFloat32(52, true), dv.getFloat32(56, true), dv.getFloat32(60, true)];
-    const q = new Uint16Array(buf, 64, 3 * n);
-    for (let i = 0; i < 3 * n; i += 3) {
-      a[i] = lo[0] + st[0] * q[i];
-      a[i + 1] = lo[1] + st[1] * q[i + 1];
-      a[i + 2] = lo[2] + st[2] * q[i + 2];
+    // Planar u16 (wire.py): coordinate c of node i is lo[c] + step[c] * q[c n + i]; written in place into
+    // the attribute's array (no allocation per frame).
+    const qx = new Uint16Array(buf, 64, n), qy = new Uint16Array(buf, 64 + 2 * n, n);
+    const qz = new Uint16Array(buf, 64 + 4 * n, n);
+    const lx = dv.getFloat32(40, true), ly = dv.getFloat32(44, true), lz = dv.getFloat32(48, true);
+    const sx = dv.getFloat32(52, true), sy = dv.getFloat32(56, true), sz = dv.getFloat32(60, true);
+    for (let i = 0, j = 0; i < n; i++, j += 3) {
+      a[j] = lx + sx * qx[i];
+      a[j + 1] = ly + sy * qy[i];
+      a[j + 2] = lz + sz * qz[i];
     }
   }
   o.pos.needsUpdate = true;
-  o.mesh.geometry.computeBoundingSphere();
+  hv.perf.decodeMs += performance.now() - t0;
+  hv.perf.decoded++;
   pendingStamp = { stamp, sent, simT };
 }
 
@@ -283,9 +305,12 @@ function onEvent(ev) {
 
 function onState(st) {
   hv.lastState = st;
-  for (const t of st.tools) {
-    showTool(t);
-    for (const o of objects.values()) showPatch(o, t.in_contact ? t.face : -1);
+  for (const t of st.tools) showTool(t);
+  const driven = st.tools.find((t) => t.id === 0);
+  const patch = (st.patches || []).find((p) => p.tool === 0);
+  for (const [oid, o] of objects) {
+    showFace(o, driven && driven.in_contact && (!patch || patch.object === oid) ? driven.face : -1);
+    showPatch(o, patch && patch.object === oid ? patch : null);
   }
   for (const f of st.forces) showBar(f);
   hv.barHistory.push(st.forces.length ? Math.max(...st.forces.map((f) => f.bar)) : 0);
@@ -352,6 +377,23 @@ function moveTarget(dx, dy, dz) {
 }
 function surfaceZ() { return workspace ? workspace.centre[2] - 0.01 : 0; }
 function setDepth(z) { target.p[2] = z; clampTarget(); target.dirty = true; }
+// The grasper's jaws: a closing fraction 0 (open) .. 1 (closed), continuous. Held G closes and held F opens
+// at JAW_RATE per second, Shift + wheel steps it, a gamepad's left trigger sets it. The bridge clamps it and
+// limits its rate again; the emulator turns it into the jaw angle of its tool state.
+const JAW_RATE = 1.5;
+function setJaw(v) {
+  const j = Math.min(1, Math.max(0, v));
+  if (j !== target.jaw) { target.jaw = j; target.dirty = true; }
+  $('jaw').textContent = `jaw ${(100 * target.jaw).toFixed(0)} % closed`;
+}
+const held = new Set();
+window.addEventListener('keyup', (e) => held.delete(e.key));
+window.addEventListener('blur', () => held.clear());
+function stepJaw(dt) {
+  if (held.has('g')) setJaw(target.jaw + JAW_RATE * dt);
+  if (held.has('f')) setJaw(target.jaw - JAW_RATE * dt);
+}
+hv.target = target;
 function startDriving() {
   if (!token) return;
   send({ type: 'drive', token });
@@ -376,7 +418,8 @@ renderer.domElement.addEventListener('pointerup', () => { dragging = null; });
 renderer.domElement.addEventListener('wheel', (e) => {
   if (!hv.driving) return;
   e.preventDefault();
-  moveTarget(0, 0, -Math.sign(e.deltaY) * 0.0005);
+  if (e.shiftKey) setJaw(target.jaw - Math.sign(e.deltaY || e.deltaX) * 0.1);
+  else moveTarget(0, 0, -Math.sign(e.deltaY) * 0.0005);
 }, { passive: false });
 window.addEventListener('keydown', (e) => {
   if (!hv.driving) return;
@@ -386,11 +429,12 @@ window.addEventListener('keydown', (e) => {
     ArrowUp: () => moveTarget(0, s, 0), ArrowDown: () => moveTarget(0, -s, 0),
     q: () => moveTarget(0, 0, s), e: () => moveTarget(0, 0, -s),
     p: () => setDepth(surfaceZ() - 0.003), c: () => setDepth(surfaceZ() - 0.008), l: () => setDepth(surfaceZ() + 0.01),
-    g: () => { target.jaw = target.jaw > 0.5 ? 0 : 1; target.dirty = true; },
   };
+  if (e.key === 'g' || e.key === 'f') { held.add(e.key); e.preventDefault(); return; }
   const f = keys[e.key];
   if (f) { f(); e.preventDefault(); }
 });
+let lastLt = 0;
 function pollGamepad(dt) {
   if (!hv.driving || !navigator.getGamepads) return;
   for (const gp of navigator.getGamepads()) {
@@ -399,8 +443,9 @@ function pollGamepad(dt) {
     const v = 0.03 * dt;  // m/s at full deflection
     const ax = dead(gp.axes[0] || 0), ay = dead(gp.axes[1] || 0), az = dead(gp.axes[3] || 0);
     if (ax || ay || az) moveTarget(ax * v, -ay * v, -az * v);
-    const jaw = gp.buttons[0] && gp.buttons[0].pressed ? 1 : 0;
-    if (jaw !== target.jaw) { target.jaw = jaw; target.dirty = true; }
+    const lt = gp.buttons[6] ? gp.buttons[6].value : 0;  // analog left trigger: how far the jaws close
+    if (lt > 0.02 || lastLt > 0.02) setJaw(lt);  // the trigger sets the jaw while pressed and on release
+    lastLt = lt;
     const rt = gp.buttons[7] ? gp.buttons[7].value : 0;
     if (rt > 0.05) setDepth(surfaceZ() - 0.008 * rt);
     break;
@@ -467,10 +512,14 @@ function frame(now) {
   const dt = Math.min(0.1, (now - lastT) / 1000);
   lastT = now;
   pollGamepad(dt);
+  if (hv.driving) stepJaw(dt);
   sendTarget(now);
   if (hv.driving) { ghost.position.set(...target.p); }
   controls.update();
+  const r0 = performance.now();
   renderer.render(scene, camera);
+  if (pendingStamp) { hv.perf.renderMs += performance.now() - r0; hv.perf.rendered++; }
+  if (unacked > 0) { send({ type: 'ack', n: Math.min(64, unacked) }); unacked = 0; }
   hv.renders++;
   if (pendingStamp) {
     if (pendingStamp.stamp > 0) {
