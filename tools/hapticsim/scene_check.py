@@ -1200,6 +1200,58 @@ def _check_wire_range(r: "_Table", nodes: Sequence[Vec], q: MeshQuality, line: i
                    "faces collapse on the board); expected edges of at least 1e-05 m (merge the vertices)", line=line)
 
 
+def inner_layer(nodes: Sequence[Vec], faces: Sequence[tuple[int, int, int]], depth: float) -> tuple[list[Vec], int | None]:
+    """The C++ make_inner_layer: every node moved `depth` inwards along its area-weighted normal; and the first face
+    the move folds over (its normal against the outer face's), or None."""
+    def sub(a: Vec, b: Vec) -> Vec:
+        return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+    def cross(a: Vec, b: Vec) -> Vec:
+        return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+    normal = [(0.0, 0.0, 0.0)] * len(nodes)
+    for f in faces:
+        n = cross(sub(nodes[f[1]], nodes[f[0]]), sub(nodes[f[2]], nodes[f[0]]))
+        for v in f:
+            normal[v] = (normal[v][0] + n[0], normal[v][1] + n[1], normal[v][2] + n[2])
+    inner = []
+    for p, n in zip(nodes, normal):
+        length = math.sqrt(n[0] ** 2 + n[1] ** 2 + n[2] ** 2)
+        k = depth / length if length > 0 else 0.0
+        inner.append((p[0] - n[0] * k, p[1] - n[1] * k, p[2] - n[2] * k))
+    for i, f in enumerate(faces):
+        no = cross(sub(nodes[f[1]], nodes[f[0]]), sub(nodes[f[2]], nodes[f[0]]))
+        ni = cross(sub(inner[f[1]], inner[f[0]]), sub(inner[f[2]], inner[f[0]]))
+        if not no[0] * ni[0] + no[1] * ni[1] + no[2] * ni[2] > 0:
+            return inner, i
+    return inner, None
+
+
+def _inner_layer(r: _Table, name: str, mat: dict[str, float], nodes: list[Vec], faces: list[tuple[int, int, int]],
+                 q: MeshQuality, p: str, line: int) -> list[str]:
+    """inner_depth on an OBJ mesh, as the C++ loader: objects <name>/outer and <name>/inner."""
+    r.require_feature("inner_depth", "layers")
+    depth = r.number("inner_depth", 0, True, DBL_MAX, False, "an inner layer depth > 0 m")
+    r.number_or("connector_ks", mat["ks"], 0, True, DBL_MAX, False, "a connecting spring constant > 0 N/m")
+    r.number_or("connector_kd", mat["kd"], 0, False, DBL_MAX, False, "a connecting damping constant >= 0 N s/m")
+    r.number_or("connector_kr", mat["kr"], 0, True, 1, False, "0 < connector_kr <= 1")
+    if q.boundary_loops != 0:
+        r.fail("inner_depth", f"the surface has {q.boundary_loops} open boundary loop(s); expected a closed surface for "
+               "an inner layer")
+    inner, folded = inner_layer(nodes, faces, depth)
+    if folded is not None:
+        r.fail("inner_depth", f"generator.inner_depth = {depth:f}: bad parameter; expected a depth that keeps every "
+               f"inner face the right way round (face {folded} folds over: the surface is thinner than about twice the "
+               "depth there or too sharply curved)")
+    r.ctx.warnings.extend(quality_warnings(q, f"{p}: object '{name}/outer'"))
+    for suffix, surface in (("/outer", nodes), ("/inner", inner)):
+        sq = q if suffix == "/outer" else mesh_quality(surface, faces)
+        r.ctx.quality.append((name + suffix, sq))
+        if "contact" in r.ctx.features:
+            _check_wire_range(r, surface, sq, line)
+    return [name + "/outer", name + "/inner"]
+
+
 def _mesh(obj: _Table, name: str, mat: dict[str, float]) -> list[str]:
     """Checks the mesh table; returns the object names it creates."""
     t = obj.req("mesh", 'a mesh table {generator = ...} or {obj = "file.obj"}')
@@ -1210,7 +1262,8 @@ def _mesh(obj: _Table, name: str, mat: dict[str, float]) -> list[str]:
     if ("generator" in t) == ("obj" in t):
         obj.fail("mesh", 'needs exactly one of generator or obj; expected {generator = "disc", ...} or {obj = "file.obj"}')
     if "obj" in t:
-        r = _Table(obj.ctx, t, path, line, ("obj", "units", "scale") + PLACEMENT_KEYS)
+        r = _Table(obj.ctx, t, path, line, ("obj", "units", "scale", "inner_depth", "connector_ks", "connector_kd",
+                                            "connector_kr") + PLACEMENT_KEYS)
         file = r.string("obj", (), "an OBJ file path relative to the scene file")
         pl = _read_placement(r)
         pl.scale = r.number_or("scale", 1.0, 0, True, DBL_MAX, False, "a scale factor > 0")
@@ -1233,6 +1286,11 @@ def _mesh(obj: _Table, name: str, mat: dict[str, float]) -> list[str]:
         except MeshError as e:
             obj.fail("mesh", f"invalid mesh: {e}", line=line)
         q = mesh_quality(nodes, faces)
+        if "inner_depth" in t:
+            return _inner_layer(r, name, mat, nodes, faces, q, p, line)
+        for k in ("connector_ks", "connector_kd", "connector_kr"):
+            if k in t:
+                r.fail(k, f"is only used with inner_depth; expected inner_depth with it or no {k}")
         obj.ctx.warnings.extend(quality_warnings(q, f"{p}: object '{name}'"))
         obj.ctx.quality.append((name, q))
         if "contact" in obj.ctx.features:

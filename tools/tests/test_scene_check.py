@@ -397,3 +397,26 @@ def test_python_and_cpp_agree_on_bad_meshes(tmp_path: Path, capsys: pytest.Captu
     if exe is None:
         pytest.skip("compared the verdicts of the Python checker only: hapticsim-scene-info is not built "
                     "(set HAPTICSIM_BUILD_DIR or build the host preset)")
+
+
+def test_obj_inner_layer_makes_two_layers_joined_per_node_in_both_checkers(tmp_path: Path) -> None:
+    # inner_depth on a closed OBJ organ: <name>/outer and <name>/inner, one connecting spring per node.
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "organ_cm.obj").write_text((ROOT / "host/scenes/meshes/organ_cm.obj").read_text())
+    text = (ROOT / "host/scenes/organ_cm.toml").read_text()
+    text = text.replace('features = ["deformation", "contact", "haptics"]',
+                        'features = ["deformation", "contact", "layers", "haptics"]')
+    text = text.replace('obj = "meshes/organ_cm.obj"', 'obj = "meshes/organ_cm.obj"\ninner_depth = 0.01\nconnector_ks = 20.0')
+    scene = tmp_path / "layered.toml"
+    scene.write_text(text)
+    s = check_file(scene)
+    assert s.objects == ["organ/outer", "organ/inner"]
+    inner = dict(s.quality)["organ/inner"]
+    assert inner.boundary_loops == 0 and inner.genus == 0 and inner.nodes == dict(s.quality)["organ/outer"].nodes
+    exe = scene_info()
+    if exe is None:
+        pytest.skip("hapticsim-scene-info is not built (set HAPTICSIM_BUILD_DIR or build the host preset)")
+    r = run_cpp(exe, scene)
+    assert r.returncode == 0, r.stderr
+    assert "object 'organ/outer'" in r.stdout and "object 'organ/inner'" in r.stdout
+    assert f"mesh-connecting springs 'organ/outer' <-> 'organ/inner': {inner.nodes}," in r.stdout, r.stdout

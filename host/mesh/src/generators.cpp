@@ -143,4 +143,34 @@ LayeredOrgan make_layered_organ(const Vec3d& radii, double inner_scale, unsigned
   return o;
 }
 
+LayeredOrgan make_inner_layer(const Surface& outer, double depth) {
+  require(depth > 0 && std::isfinite(depth), "inner_depth", num(depth), "a depth > 0 m");
+  LayeredOrgan o;
+  o.outer = outer;
+  o.inner = outer;
+  std::vector<Vec3d> normal(outer.nodes.size(), Vec3d{});
+  for (const Triangle& t : outer.faces) {
+    const Vec3d n = cross(outer.nodes[t[1]] - outer.nodes[t[0]], outer.nodes[t[2]] - outer.nodes[t[0]]);  // 2 x area
+    for (const Index v : t) normal[v] += n;
+  }
+  for (std::size_t i = 0; i < outer.nodes.size(); ++i) {
+    const double len = norm(normal[i]);
+    if (len > 0) o.inner.nodes[i] = outer.nodes[i] - normal[i] * (depth / len);
+  }
+  for (std::size_t f = 0; f < outer.faces.size(); ++f) {
+    const Triangle& t = outer.faces[f];
+    const auto& a = o.outer.nodes;
+    const auto& b = o.inner.nodes;
+    const Vec3d no = cross(a[t[1]] - a[t[0]], a[t[2]] - a[t[0]]), ni = cross(b[t[1]] - b[t[0]], b[t[2]] - b[t[0]]);
+    if (!(dot(no, ni) > 0)) {
+      const std::string why = "a depth that keeps every inner face the right way round (face " + std::to_string(f) +
+                              " folds over: the surface is thinner than about twice the depth there or too sharply curved)";
+      require(false, "inner_depth", num(depth), why.c_str());
+    }
+  }
+  o.links.reserve(outer.nodes.size());
+  for (std::size_t i = 0; i < outer.nodes.size(); ++i) o.links.emplace_back(static_cast<Index>(i), static_cast<Index>(i));
+  return o;
+}
+
 }  // namespace hapticsim::mesh

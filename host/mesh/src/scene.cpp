@@ -512,6 +512,22 @@ MeshQuality report_quality(const Surface& s, const std::string& where) {
   return q;
 }
 
+// The two layers of a layered object ([0130] fourth bullet): "<name>/outer" and "<name>/inner" with their
+// materials, quality and wire-range checks, and one connecting spring per link (rest = kr x home distance).
+void add_layers(Built& b, const Ctx& c, const TableReader& obj, unsigned line, const std::string& path, const std::string& name,
+                const Material& mat, const LayeredOrgan& o, const std::string& src, const std::string& file, double cks,
+                double ckd, double ckr) {
+  for (const auto& [surface, suffix] : {std::pair{&o.outer, "/outer"}, std::pair{&o.inner, "/inner"}}) {
+    Material m = mat;
+    physical_means(*surface, m);
+    b.objects.push_back({name + suffix, src + " " + (suffix + 1), m, build_checked(c, line, path, *surface, m, name + suffix, file)});
+    apply_physical_material(b.objects.back().mesh, b.objects.back().material);
+    b.quality.push_back(mesh_quality(surface->nodes, surface->faces));
+    if (c.has("contact")) check_wire_range(obj, line, b.objects.back().mesh, "mesh");
+  }
+  for (const auto& [a, i] : o.links) b.links.push_back({0, a, 1, i, ckr * norm(o.outer.nodes[a] - o.inner.nodes[i]), cks, ckd});
+}
+
 Built read_object_mesh(const TableReader& obj, const std::string& name, const Material& mat) {
   const toml::node& n = obj.req("mesh", "a mesh table {generator = ...} or {obj = \"file.obj\"}");
   const toml::table& t = as_table(obj, "mesh", n);
@@ -524,7 +540,8 @@ Built read_object_mesh(const TableReader& obj, const std::string& name, const Ma
   std::string source;
   Placement pl;
   if (has_obj) {
-    const TableReader r(c, t, path, line_of(n), with_placement({"obj", "units", "scale"}));
+    const TableReader r(c, t, path, line_of(n),
+                        with_placement({"obj", "units", "scale", "inner_depth", "connector_ks", "connector_kd", "connector_kr"}));
     const std::string file = r.string("obj", {}, "an OBJ file path relative to the scene file");
     pl = read_placement(r);
     pl.scale = r.number_or("scale", 1.0, 0, true, kMax, false, "a scale factor > 0");
@@ -543,6 +560,29 @@ Built read_object_mesh(const TableReader& obj, const std::string& name, const Ma
     if (!has_units && r.opt("scale") == nullptr) pl.scale = inferred_unit(s.nodes, where(c.file, line_of(n)) + ": " + path);
     place(pl, s.nodes);
     source = std::string("obj ") + file;
+    if (const toml::node* id = r.opt("inner_depth")) {
+      // A closed organ with an inner layer: the surface moved inwards, joined to it by one spring per node.
+      r.require_feature("inner_depth", *id, "layers");
+      const double depth = r.number("inner_depth", 0, true, kMax, false, "an inner layer depth > 0 m");
+      const double cks = r.number_or("connector_ks", mat.ks, 0, true, kMax, false, "a connecting spring constant > 0 N/m");
+      const double ckd = r.number_or("connector_kd", mat.kd, 0, false, kMax, false, "a connecting damping constant >= 0 N s/m");
+      const double ckr = r.number_or("connector_kr", mat.kr, 0, true, 1, false, "0 < connector_kr <= 1");
+      const MeshQuality q = mesh_quality(s.nodes, s.faces);
+      if (q.boundary_loops != 0)
+        r.fail(line_of(*id), "inner_depth", "the surface has " + std::to_string(q.boundary_loops) +
+                                                " open boundary loop(s); expected a closed surface for an inner layer");
+      LayeredOrgan o;
+      try {
+        o = make_inner_layer(s, depth);
+      } catch (const MeshError& e) {
+        r.fail(line_of(*id), "inner_depth", e.what());
+      }
+      (void)report_quality(s, p.string() + ": object '" + name + "/outer'");
+      add_layers(b, c, r, line_of(n), path, name, mat, o, source + " inner_depth=" + fmt(depth), p.string(), cks, ckd, ckr);
+      return b;
+    }
+    for (const char* k : {"connector_ks", "connector_kd", "connector_kr"})
+      if (const toml::node* x = r.opt(k)) r.fail(line_of(*x), k, "is only used with inner_depth; expected inner_depth with it or no " + std::string(k));
     Material m = mat;
     physical_means(s, m);
     b.objects.push_back({name, source, m, build_checked(c, line_of(n), path, s, m, name, p.string())});
@@ -599,16 +639,7 @@ Built read_object_mesh(const TableReader& obj, const std::string& name, const Ma
       place(pl, o.inner.nodes, &outer_box);
       const std::string src = std::string("layered_organ(radii=(") + fmt(radii.x) + ", " + fmt(radii.y) + ", " + fmt(radii.z) +
                               std::string("), inner_scale=") + fmt(inner) + ", subdivisions=" + std::to_string(sub) + ")";
-      for (const auto& [surface, suffix] : {std::pair{&o.outer, "/outer"}, std::pair{&o.inner, "/inner"}}) {
-        Material m = mat;
-        physical_means(*surface, m);
-        b.objects.push_back({name + suffix, src + " " + (suffix + 1), m, build_checked(c, line_of(n), path, *surface, m, name + suffix, c.file)});
-        apply_physical_material(b.objects.back().mesh, b.objects.back().material);
-        b.quality.push_back(mesh_quality(surface->nodes, surface->faces));
-        if (c.has("contact")) check_wire_range(obj, line_of(n), b.objects.back().mesh, "mesh");
-      }
-      for (const auto& [a, i] : o.links)
-        b.links.push_back({0, a, 1, i, ckr * norm(o.outer.nodes[a] - o.inner.nodes[i]), cks, ckd});
+      add_layers(b, c, obj, line_of(n), path, name, mat, o, src, c.file, cks, ckd, ckr);
       return b;
     } else {
       obj.fail(line_of(gn), "mesh.generator", std::string("value ") + show(gn) + " is not allowed; expected one of grid, disc, icosphere, layered_organ");

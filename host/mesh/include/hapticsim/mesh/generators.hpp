@@ -39,4 +39,11 @@ struct LayeredOrgan {
 };
 [[nodiscard]] LayeredOrgan make_layered_organ(const Vec3d& radii, double inner_scale, unsigned subdivisions);
 
+// The same two layers for any closed surface (an organ read from an OBJ, [0130] fourth bullet): the inner
+// surface is the outer one with every node moved `depth` m inwards along its area-weighted normal, same
+// topology and orientation, one connecting pair per node. Throws MeshError (kBadParameter,
+// "inner_depth") when depth is not > 0 or when it folds an inner face over (its normal turns against its
+// outer face's: the organ is thinner than about twice the depth there), naming the face.
+[[nodiscard]] LayeredOrgan make_inner_layer(const Surface& outer, double depth);
+
 }  // namespace hapticsim::mesh
