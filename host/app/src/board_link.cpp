@@ -17,24 +17,21 @@ BoardLink::BoardLink(ht::Transport& bus, hp::Profile profile, const Requirements
                      std::string bus_name, double handshake_timeout_s, const SessionClock& clock, RunStats& st)
     : bus_(bus), profile_(profile), req_(req), scene_file_(std::move(scene_file)), bus_name_(std::move(bus_name)),
       handshake_timeout_s_(handshake_timeout_s), clock_(clock), st_(st), rx_(profile, 50000) {
-  frames_.reserve(256);
+  // The profile's largest message (a full patch download), so a send never allocates.
+  const std::size_t per = hp::frame_capacity(profile) - hp::kMultiFrameHeader;
+  const std::size_t most = (hp::kMultiFrameStartExtra + hp::PatchDownload::kMaxSize + hp::kMultiFrameCrc + per - 1) / per;
+  frames_.reserve(most);
+  tx_.reserve(most);
 }
 
 void BoardLink::log(const std::string& line) { std::cerr << "hapticsim: " << line << "\n"; }
 
-bool BoardLink::send_frame(const hp::Frame& f) {
-  ht::CanFrame c{};
-  c.id = f.id;
-  c.len = f.len;
-  c.flags = f.fd ? static_cast<std::uint8_t>(ht::kFlagFd | ht::kFlagBrs) : std::uint8_t{0};
-  for (std::size_t i = 0; i < f.len; ++i) c.data[i] = f.data[i];
-  if (bus_.send(c) != ht::Status::kOk) return false;
+void BoardLink::sent_frame(const hp::Frame& f) {
   ++st_.frames_tx;
   st_.bytes_tx += f.len;
   st_.bus_time_s += frame_bus_time_s(f.len, f.fd);
   // A transport that echoes our frames times them on the bus; otherwise the frame is taken as sent now.
   if (!bus_.confirms_own()) note_bus(ht::wall_clock_ns(), frame_bus_time_s(f.len, f.fd));
-  return true;
 }
 
 bool BoardLink::send_whole(std::uint8_t& tid, std::uint8_t tid_before) {
@@ -44,10 +41,19 @@ bool BoardLink::send_whole(std::uint8_t& tid, std::uint8_t tid_before) {
     tid = tid_before;
     return false;
   }
+  // One write for the whole message: its frames reach the bus together (Transport::send_many).
+  tx_.clear();
   for (const protocol::Frame& f : frames_) {
-    if (!send_frame(f)) return false;  // the link went down mid-message
+    ht::CanFrame c{};
+    c.id = f.id;
+    c.len = f.len;
+    c.flags = f.fd ? static_cast<std::uint8_t>(ht::kFlagFd | ht::kFlagBrs) : std::uint8_t{0};
+    for (std::size_t i = 0; i < f.len; ++i) c.data[i] = f.data[i];
+    tx_.push_back(c);
   }
-  return true;
+  const std::size_t sent = bus_.send_many(tx_);
+  for (std::size_t i = 0; i < sent; ++i) sent_frame(frames_[i]);
+  return sent == frames_.size();  // fewer: the link went down mid-message
 }
 
 void BoardLink::note_bus(std::int64_t end_ns, double duration_s) {
@@ -105,10 +111,34 @@ void BoardLink::send_command(hp::CommandOp op) {
   }
 }
 
-void BoardLink::start_handshake(double t) {
+void BoardLink::start_handshake(double t, Cause cause) {
   identified_ = false;
+  cause_ = cause;
   handshake_started_ = t;
   send_identity_request();
+}
+
+void BoardLink::count_handshake() {
+  if (st_.handshakes++ == 0) return;  // the run's first
+  switch (cause_) {
+    case Cause::kFault:
+      ++st_.rehandshakes_fault;
+      st_.rehandshake_fault_bits = static_cast<std::uint16_t>(st_.rehandshake_fault_bits | rehandshake_bits_);
+      break;
+    case Cause::kReidentified: ++st_.rehandshakes_reidentified; break;
+    case Cause::kReconnect: ++st_.rehandshakes_reconnect; break;
+    case Cause::kSilent: ++st_.rehandshakes_silent; break;
+    case Cause::kFirst: ++st_.rehandshakes_reconnect; break;  // a first handshake redone: the link came back
+  }
+}
+
+// The identity of the board already driven, again, shortly after it was accepted or after this host asked for it:
+// a frame the bus delivered twice, or the board's answer to an earlier identity_request of the same handshake.
+bool BoardLink::repeated_identity(const hp::Identity& id) const {
+  constexpr double kRepeatWindowS = 0.5;
+  const double now = clock_.now();
+  return identified_ && id == identity_ &&
+         (now - identity_at_ <= kRepeatWindowS || now - last_identity_request_ <= kRepeatWindowS);
 }
 
 void BoardLink::service(double t) {
@@ -118,7 +148,7 @@ void BoardLink::service(double t) {
       ++st_.reconnects;
       log("bus link back: handshake again");
     }
-    start_handshake(t);
+    start_handshake(t, st_.handshakes > 0 ? Cause::kReconnect : Cause::kFirst);
   }
   if (!up && link_was_ready_) log("bus link lost: waiting for the transport to reconnect");
   link_was_ready_ = up;
@@ -134,11 +164,11 @@ void BoardLink::service(double t) {
   if (t - last_heartbeat_ > 0.1) send_heartbeat(hp::HostState::kRunning);
   if (rehandshake_at_ >= 0 && t >= rehandshake_at_) {
     rehandshake_at_ = -1;
-    start_handshake(t);
+    start_handshake(t, Cause::kFault);
   } else if (t - last_board_frame_ > 1.0 && st_.frames_rx > 0) {
     log("board silent for 1 s: handshake again");
     last_board_frame_ = t;
-    start_handshake(t);
+    start_handshake(t, Cause::kSilent);
   }
 }
 
@@ -223,6 +253,10 @@ void BoardLink::handle(const M& msg, const ht::CanFrame& f, BoardListener& liste
 }
 
 void BoardLink::on_identity(const hp::Identity& id, BoardListener& listener) {
+  if (repeated_identity(id)) {
+    ++st_.identity_repeats;
+    return;
+  }
   char buf[160];
   std::snprintf(buf, sizeof buf, "protocol %u.%u firmware 0x%04X serial %08X loop %u Hz features %s",
                 static_cast<unsigned>(id.version_major), static_cast<unsigned>(id.version_minor),
@@ -246,6 +280,7 @@ void BoardLink::on_identity(const hp::Identity& id, BoardListener& listener) {
       send_command(hp::CommandOp::kDisarm);
       // The handshake starts again now: its timeout counts from here, not from the run's first handshake.
       handshake_started_ = clock_.now();
+      cause_ = Cause::kReidentified;
     }
     identified_ = false;
     return;
@@ -254,10 +289,13 @@ void BoardLink::on_identity(const hp::Identity& id, BoardListener& listener) {
     // An identity while identified: the board rebooted or re-identified. It holds no patch and must be set up again.
     ++st_.reidentifications;
     log("board re-identified mid-run: handshake again");
+    cause_ = Cause::kReidentified;
   }
   if (!identified_ || st_.handshakes == 0) log("device: " + st_.identity);
   identified_ = true;
-  ++st_.handshakes;
+  identity_ = id;
+  identity_at_ = clock_.now();
+  count_handshake();
   // The board runs the driven tool's technique ([0087]-[0101]): its register, written before the host's
   // heartbeat and the arm command (a board that drives its motors refuses it: see on_register_reply).
   technique_retries_ = 0;
@@ -297,6 +335,8 @@ void BoardLink::write_technique() {
   hp::RegisterWrite w{};
   w.reg = hp::Register::kTechnique;
   w.seq = reg_seq_++;
+  technique_seq_ = w.seq;
+  technique_pending_ = true;
   w.value = static_cast<std::uint32_t>(req_.technique);
   send(w);
 }
@@ -311,7 +351,12 @@ void BoardLink::on_register_reply(const hp::RegisterReply& r) {
     }
     return;
   }
-  if (r.status == hp::RegisterStatus::kOk && r.value == static_cast<std::uint32_t>(req_.technique)) {
+  // Only the first reply to the latest write counts: one to an earlier write, or repeated by the bus, is stale.
+  if (!technique_pending_ || r.seq != technique_seq_) return;
+  technique_pending_ = false;
+  if (r.value == static_cast<std::uint32_t>(req_.technique)) {
+    // The value in effect is the technique asked for: the board renders it (an armed board that already ran it
+    // answers wrong_state with that value; nothing needs to change).
     ++st_.register_writes_ok;
     return;
   }
@@ -347,6 +392,7 @@ void BoardLink::on_fault_bits(std::uint16_t faults) {
     std::snprintf(buf, sizeof buf, "board fault 0x%04X: re-handshake in 0.5 s to clear it", static_cast<unsigned>(faults));
     log(buf);
     rehandshake_at_ = clock_.now() + 0.5;
+    rehandshake_bits_ = faults;
   }
   board_faults_ = faults;
 }

@@ -78,6 +78,10 @@ std::string summary_text(const RunStats& s) {
                 static_cast<unsigned long long>(s.tx_refused_by_bus), s.error.empty() ? "" : "; ended early: ",
                 s.error.c_str());
   o << b;
+  std::snprintf(b, sizeof b, "handshakes after the first: %llu after board faults (bits 0x%04X), %llu re-identifications, %llu reconnects, %llu silent board; %llu repeated identities ignored\n",
+                static_cast<unsigned long long>(s.rehandshakes_fault), static_cast<unsigned>(s.rehandshake_fault_bits), static_cast<unsigned long long>(s.rehandshakes_reidentified),
+                static_cast<unsigned long long>(s.rehandshakes_reconnect), static_cast<unsigned long long>(s.rehandshakes_silent), static_cast<unsigned long long>(s.identity_repeats));
+  o << b;
   if (s.cut_new_nodes > 0) {
     std::snprintf(b, sizeof b,
                   "incision at the end: %zu lip pairs, gap mean %.2f mm, max %.2f mm; %zu new nodes rest %.3f mm "
@@ -131,6 +135,8 @@ std::string summary_json(const RunStats& s) {
     << ", \"reconnects\": " << s.reconnects << ", \"decode_errors\": " << s.decode_errors
     << ", \"frames_rx\": " << s.frames_rx << ", \"frames_tx\": " << s.frames_tx
     << ", \"reidentifications\": " << s.reidentifications << ", \"unsolicited_replies\": " << s.unsolicited_replies
+    << ", \"rehandshakes_fault\": " << s.rehandshakes_fault << ", \"rehandshake_fault_bits\": " << s.rehandshake_fault_bits << ", \"rehandshakes_reidentified\": " << s.rehandshakes_reidentified
+    << ", \"rehandshakes_reconnect\": " << s.rehandshakes_reconnect << ", \"rehandshakes_silent\": " << s.rehandshakes_silent << ", \"identity_repeats\": " << s.identity_repeats
     << ", \"downloads_deferred\": " << s.downloads_deferred << ", \"tx_deferred\": " << s.tx_deferred
     << ", \"tx_refused_by_bus\": " << s.tx_refused_by_bus << ", \"error\": \"" << json_escape(s.error) << "\"}";
   return o.str();

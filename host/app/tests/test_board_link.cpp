@@ -1,6 +1,7 @@
 // BoardLink flow control and bus load, against a scripted transport.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <deque>
 #include <thread>
 #include <vector>
@@ -57,7 +58,114 @@ hp::RingUpdate ring(std::uint8_t count) {
   return u;
 }
 
+// Queues `m`, encoded as the board sends it, `copies` times (a duplicated frame: the bus's duplicate fault).
+template <typename Msg>
+void deliver(ScriptedBus& bus, const Msg& m, int copies = 1) {
+  for (int k = 0; k < copies; ++k) {
+    std::uint8_t tid = 0;
+    (void)hp::send(m, hp::Profile::kFd, tid, [&](const hp::Frame& f) {
+      ht::CanFrame c{};
+      c.id = f.id;
+      c.len = f.len;
+      c.flags = ht::kFlagFd | ht::kFlagBrs;
+      for (std::size_t i = 0; i < f.len; ++i) c.data[i] = f.data[i];
+      c.timestamp_ns = ht::wall_clock_ns();
+      bus.inbox.push_back(c);
+    });
+  }
+}
+
+hp::Identity board_identity() {
+  hp::Identity id{};
+  id.version_major = hp::kProtocolVersionMajor;
+  id.version_minor = hp::kProtocolVersionMinor;
+  id.features = hp::feature_bits::kPushFace;
+  id.loop_rate = 1000;
+  id.serial = 0xE1A70001u;
+  return id;
+}
+
+std::size_t sent_with_id(const ScriptedBus& bus, std::uint32_t id) {
+  return static_cast<std::size_t>(std::count_if(bus.sent.begin(), bus.sent.end(), [&](const ht::CanFrame& f) { return f.id == id; }));
+}
+
+// The host's last technique write, as the board would answer it.
+hp::RegisterReply technique_reply(const ScriptedBus& bus, hp::RegisterStatus status, std::uint32_t value) {
+  hp::RegisterReply r{};
+  for (const ht::CanFrame& f : bus.sent) {
+    if (f.id == hp::RegisterWrite::kId) r.seq = f.data[1];  // register_write: reg u8, seq u8, value u32
+  }
+  r.reg = hp::Register::kTechnique;
+  r.status = status;
+  r.value = value;
+  return r;
+}
+
 }  // namespace
+
+// The bus's duplicate fault delivers the board's identity twice: one handshake, no re-identification, one technique
+// write (a second handshake would write it again to an armed board, which refuses it).
+TEST(BoardLink, ADuplicatedIdentityIsNotAReboot) {
+  ScriptedBus bus;
+  app::SessionClock clock;
+  app::RunStats st;
+  app::BoardLink link(bus, hp::Profile::kFd, app::Requirements{}, "scene.toml", "test", 5.0, clock, st);
+  Quiet quiet;
+  link.service(clock.now());  // the handshake's identity_request
+  deliver(bus, board_identity(), 2);
+  link.receive(std::chrono::microseconds(0), quiet);
+  EXPECT_TRUE(link.identified());
+  EXPECT_EQ(st.handshakes, 1u);
+  EXPECT_EQ(st.reidentifications, 0u);
+  EXPECT_EQ(st.identity_repeats, 1u);
+  EXPECT_EQ(sent_with_id(bus, hp::RegisterWrite::kId), 1u);
+}
+
+// Each handshake after the first is counted under its cause: here a board fault (the watchdog bit), cleared by a
+// re-handshake 0.5 s later.
+TEST(BoardLink, AHandshakeAfterAFaultIsCountedUnderItsCause) {
+  ScriptedBus bus;
+  app::SessionClock clock;
+  app::RunStats st;
+  app::BoardLink link(bus, hp::Profile::kFd, app::Requirements{}, "scene.toml", "test", 5.0, clock, st);
+  Quiet quiet;
+  link.service(clock.now());
+  deliver(bus, board_identity());
+  link.receive(std::chrono::microseconds(0), quiet);
+  hp::HeartbeatBoard hb{};
+  hb.state = hp::BoardState::kTimeout;
+  hb.faults = hp::fault_bits::kWatchdogExpired;
+  deliver(bus, hb);
+  link.receive(std::chrono::microseconds(0), quiet);
+  link.service(clock.now() + 0.6);  // past the 0.5 s: the re-handshake's identity_request
+  deliver(bus, board_identity());
+  link.receive(std::chrono::microseconds(0), quiet);
+  EXPECT_EQ(st.handshakes, 2u);
+  EXPECT_EQ(st.rehandshakes_fault, 1u);
+  EXPECT_EQ(st.rehandshake_fault_bits, hp::fault_bits::kWatchdogExpired);
+  EXPECT_EQ(st.rehandshakes_reidentified + st.rehandshakes_reconnect + st.rehandshakes_silent, 0u);
+  EXPECT_NE(app::summary_text(st).find("1 after board faults (bits 0x0001)"), std::string::npos);
+}
+
+// A board that already runs the scene's technique answers a write while armed with wrong_state and that value in
+// effect: not a refusal, and a reply repeated by the bus is not counted again (four of them ended the run before).
+TEST(BoardLink, ATechniqueReplyCarryingTheTechniqueInEffectIsNotARefusal) {
+  ScriptedBus bus;
+  app::SessionClock clock;
+  app::RunStats st;
+  app::Requirements req{};
+  req.technique = core::Technique::kPushFace;
+  app::BoardLink link(bus, hp::Profile::kFd, req, "scene.toml", "test", 5.0, clock, st);
+  Quiet quiet;
+  link.service(clock.now());
+  deliver(bus, board_identity());
+  link.receive(std::chrono::microseconds(0), quiet);
+  const std::size_t writes = sent_with_id(bus, hp::RegisterWrite::kId);
+  deliver(bus, technique_reply(bus, hp::RegisterStatus::kWrongState, static_cast<std::uint32_t>(req.technique)), 4);
+  EXPECT_NO_THROW(link.receive(std::chrono::microseconds(0), quiet));
+  EXPECT_EQ(st.register_writes_ok, 1u);
+  EXPECT_EQ(sent_with_id(bus, hp::RegisterWrite::kId), writes);  // nothing to retry
+}
 
 // A multi-frame message goes out whole or not at all: with room for fewer frames than it needs, none is sent.
 TEST(BoardLink, AMessageGoesOutWholeOrNotAtAll) {

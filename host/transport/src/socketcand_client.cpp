@@ -313,9 +313,8 @@ void SocketcandClient::service() {
   if (confirming_) expire_in_flight(now);
 }
 
-Status SocketcandClient::send(const CanFrame& frame) {
+Status SocketcandClient::append(const CanFrame& frame) {
   if (!frame_problem(frame).empty() || frame.rtr()) return Status::kInvalid;
-  service();
   if (phase_ != Phase::kReady) return Status::kNotConnected;
   if (out_.size() - out_pos_ > cfg_.tx_buffer_bytes) return Status::kWouldBlock;
   if (confirming_ && in_flight_.size() >= cfg_.confirm_window) return Status::kWouldBlock;
@@ -326,9 +325,24 @@ Status SocketcandClient::send(const CanFrame& frame) {
     f.flags = static_cast<std::uint8_t>(f.flags & (kFlagExtended | kFlagFd | kFlagBrs));  // as the echo carries it
     in_flight_.push(f);
   }
-  flush();
   ++stats_.sent;
   return Status::kOk;
+}
+
+Status SocketcandClient::send(const CanFrame& frame) {
+  if (!frame_problem(frame).empty() || frame.rtr()) return Status::kInvalid;
+  service();
+  const Status st = append(frame);
+  if (st == Status::kOk) flush();
+  return st;
+}
+
+std::size_t SocketcandClient::send_many(std::span<const CanFrame> frames) {
+  service();
+  std::size_t n = 0;
+  while (n < frames.size() && append(frames[n]) == Status::kOk) ++n;
+  if (n > 0) flush();
+  return n;
 }
 
 std::size_t SocketcandClient::receive(std::span<CanFrame> out) {

@@ -43,6 +43,8 @@ class SocketcandClient final : public Transport {
   ~SocketcandClient() override;
 
   Status send(const CanFrame& frame) override;
+  // One service pass, every frame appended, one socket write (see Transport::send_many).
+  std::size_t send_many(std::span<const CanFrame> frames) override;
   std::size_t receive(std::span<CanFrame> out) override;
   void poll(std::chrono::nanoseconds timeout) override;
   [[nodiscard]] LinkState state() const override;
@@ -69,6 +71,7 @@ class SocketcandClient final : public Transport {
  private:
   enum class Phase : std::uint8_t { kIdle, kConnecting, kAwaitHi, kAwaitOpen, kAwaitRaw, kReady };
   void service();
+  Status append(const CanFrame& frame);  // checks and appends one frame's element, no write
   void start_connect(std::int64_t now);
   void check_connect();
   void read_input();

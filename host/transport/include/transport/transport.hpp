@@ -57,6 +57,14 @@ class Transport {
   virtual ~Transport() = default;
 
   virtual Status send(const CanFrame& frame) = 0;
+  // Sends `frames` in order, as one write where the transport can, so the frames of one transfer reach the bus
+  // together: a sender descheduled or busy between two of them cannot space them out beyond the receiver's
+  // reassembly timeout. Returns how many were taken (it stops at the first refused frame).
+  virtual std::size_t send_many(std::span<const CanFrame> frames) {
+    std::size_t n = 0;
+    while (n < frames.size() && send(frames[n]) == Status::kOk) ++n;
+    return n;
+  }
   virtual std::size_t receive(std::span<CanFrame> out) = 0;
   virtual void poll(std::chrono::nanoseconds timeout) = 0;
   [[nodiscard]] virtual LinkState state() const = 0;

@@ -10,6 +10,11 @@
 //   - a board fault starts the handshake again after 0.5 s; so do a reconnect and a board silent for 1 s;
 //   - an identity mid-run (a reboot) is a new handshake; one that lacks what the scene needs disarms the board and
 //     the run goes on waiting for a board that can run it (only the run's first board ends the run);
+//   - the same identity again within 0.5 s of the last one or of the last identity_request (the bus duplicated the
+//     frame, or the board answered an earlier request of this handshake) is a repeat, not a reboot: ignored;
+//   - each handshake after the first is counted under its cause (RunStats::rehandshakes_*);
+//   - the technique write succeeds when the reply to the latest write carries the requested technique as the value
+//     in effect (whatever its status); replies to earlier writes (repeated or late frames) are ignored;
 //   - a command reply whose sequence number is not among the last commands sent is counted as unsolicited.
 // Link messages are handled here; the application's (tool and patch state, force report, contact and cut
 // events) go to a BoardListener. A handler that throws is counted and its message dropped: the run goes on.
@@ -90,14 +95,17 @@ class BoardLink {
   [[nodiscard]] double bus_load() const;
 
  private:
-  bool send_frame(const protocol::Frame& f);
+  void sent_frame(const protocol::Frame& f);  // counts a frame the transport took
   bool send_whole(std::uint8_t& tid, std::uint8_t tid_before);
   void note_bus(std::int64_t end_ns, double duration_s);
   void encode_failed(unsigned id, protocol::Error e);
   void dispatch(const transport::CanFrame& f, BoardListener& listener);
   template <typename M>
   void handle(const M& msg, const transport::CanFrame& f, BoardListener& listener);
-  void start_handshake(double t);
+  enum class Cause : std::uint8_t { kFirst, kFault, kReidentified, kReconnect, kSilent };
+  void start_handshake(double t, Cause cause);
+  void count_handshake();
+  [[nodiscard]] bool repeated_identity(const protocol::Identity& id) const;
   void send_identity_request();
   void send_heartbeat(protocol::HostState s);
   void send_command(protocol::CommandOp op);
@@ -119,6 +127,7 @@ class BoardLink {
   protocol::Reassembler<4, protocol::PatchDownload::kMaxSize> rx_;
   std::uint8_t tid_download_ = 0, tid_other_ = 0;
   std::vector<protocol::Frame> frames_;  // the message being sent, encoded (reserved once)
+  std::vector<transport::CanFrame> tx_;  // the same as transport frames, handed over in one send_many
   std::int64_t load_start_ns_ = 0, load_covered_ns_ = 0;  // the bus-load union: its start and how far it reaches
   std::string refusal_;  // set while decoding (the codec's visitor is noexcept), thrown by receive()
 
@@ -129,6 +138,12 @@ class BoardLink {
   double last_board_frame_ = 0;
   double last_heartbeat_ = -1e9;
   double rehandshake_at_ = -1;
+  Cause cause_ = Cause::kFirst;           // why the handshake under way started
+  std::uint16_t rehandshake_bits_ = 0;    // the fault bits that scheduled rehandshake_at_
+  protocol::Identity identity_{};         // the board identified last
+  double identity_at_ = -1e9;             // when it was accepted (host clock)
+  std::uint8_t technique_seq_ = 0;        // the seq of the latest technique write
+  bool technique_pending_ = false;        // and its reply not yet read
   std::uint8_t hb_seq_ = 0;
   static constexpr std::uint8_t kCommandsInFlight = 16;  // replies to the last 16 commands are ours
   std::uint8_t cmd_seq_ = 0;

@@ -61,6 +61,14 @@ struct RunStats {
   std::uint64_t arm_commands = 0, command_refusals = 0, other_tool_states = 0, handler_errors = 0;
   std::uint64_t register_writes_ok = 0;  // technique register writes the board confirmed
   std::uint64_t reidentifications = 0;   // identities from a board already identified (reboots)
+  // Why each handshake after the first happened (their sum is handshakes - 1 once the first completed): a board
+  // fault (re-handshake to clear it; rehandshake_fault_bits ORs the bits), a re-identification (reboot, another
+  // board), the transport reconnecting, the board silent for 1 s.
+  std::uint64_t rehandshakes_fault = 0, rehandshakes_reidentified = 0, rehandshakes_reconnect = 0,
+                rehandshakes_silent = 0;
+  std::uint16_t rehandshake_fault_bits = 0;
+  std::uint64_t identity_repeats = 0;  // the current board's identity again within 0.5 s (a duplicated frame, a
+                                       // late answer to this handshake's requests): not a reboot, ignored
   std::uint64_t unsolicited_replies = 0;  // command replies to no command of this host
   std::uint64_t downloads_deferred = 0;   // patch downloads held back by the download rate limit
   std::uint64_t tx_deferred = 0;          // messages not sent because the transport had no room for all their frames
