@@ -141,13 +141,7 @@ def all_finite_numbers(obj: object) -> bool:
     return True
 
 
-@pytest.mark.parametrize("profile", [
-    "fd",
-    pytest.param("classic", marks=pytest.mark.xfail(
-        reason="classic profile under this suite's flood: the host's many-frame ring and patch transfers reach the bus "
-               "farther apart than the transfer timeout on a loaded 2-core machine (broken transfers at the watcher, "
-               "some runs without a patch in contact); not yet separated from a host defect", strict=False)),
-])
+@pytest.mark.parametrize("profile", ["fd", "classic"])
 def test_a_hostile_board_never_breaks_the_host(vbus: VbusServer, tmp_path: Path, profile: str) -> None:
     w = Watcher(vbus, profile)
     emu = start_emulator(vbus, "press-slide", contact_point(SCENE), 40, "--profile", profile)

@@ -216,3 +216,30 @@ def test_the_first_board_refused_ends_the_run_with_its_records(vbus: VbusServer,
     assert run.rc == 1, run.err
     s = run.assert_records()
     assert "refusing to run" in str(s["error"]) and "lacks feature(s)" in str(s["error"]), s
+
+
+@pytest.mark.parametrize("profile", ["fd", "classic"])
+def test_a_duplicated_identity_is_not_a_reboot(vbus: VbusServer, hostile: Hostile, tmp_path: Path, profile: str) -> None:
+    # The bus delivers every identity frame twice (its duplicate fault, filtered to the identity's id): one
+    # handshake, no re-identification, nothing refused, the run drives the board to its end.
+    from hapticsim.vbus.control import VbusControl
+
+    with VbusControl(port=vbus.port) as ctl:
+        ctl.fault("can0", "filter", id=P.Identity.ID, mask=0x7FF)
+        ctl.fault("can0", "duplicate", p=1.0)
+        emu = start_emulator(vbus, "press-slide", contact_point(SCENE), 30, "--profile", profile)
+        run = Run(vbus, tmp_path, 6, "--handshake-timeout", "10", "--profile", profile)
+        try:
+            run.finish()
+        finally:
+            stop(emu)
+        duplicated = int(ctl.stats("can0")["duplicated"])
+    assert run.rc == 0, run.err
+    s = run.assert_records()
+    assert duplicated >= 1, s
+    assert s["error"] == "", s["error"]
+    assert int(s["handshakes"]) == 1 and int(s["reidentifications"]) == 0, run.err  # type: ignore[call-overload]
+    if profile == "fd":  # (classic: the repeated parts are dropped by reassembly before any identity is decoded)
+        assert int(s["identity_repeats"]) >= 1, run.err  # type: ignore[call-overload]
+    assert int(s["command_refusals"]) == 0 and "board refused" not in run.err, run.err  # type: ignore[call-overload]
+    assert int(s["downloads"]) >= 1, s  # type: ignore[call-overload]

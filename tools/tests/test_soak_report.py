@@ -34,3 +34,14 @@ def test_a_leak_a_climbing_latency_and_a_stalled_counter_are_not_flat(tmp_path: 
     assert "All flat: **no**" in md and "| host_rss_kib |" in md and "+host_rings" in md
     plot(s, tmp_path / "soak.png")
     assert (tmp_path / "soak.png").stat().st_size > 0
+
+
+def test_a_handshake_without_a_cause_fails_the_soak() -> None:
+    from hapticsim.soak.runner import handshake_causes, handshakes_explained
+
+    named = {"handshakes": 18, "rehandshakes_fault": 16, "rehandshakes_reidentified": 1, "rehandshake_fault_bits": 1}
+    assert handshakes_explained(named)
+    assert "16 after a board fault" in handshake_causes(named) and "watchdog_expired" in handshake_causes(named)
+    unnamed = {"handshakes": 18, "rehandshakes_fault": 16}  # one handshake the host cannot account for
+    assert not handshakes_explained(unnamed)
+    assert "has a cause: **no**" in handshake_causes(unnamed)

@@ -187,6 +187,27 @@ def percentile(v: list[float], q: float) -> float:
     return s[min(len(s) - 1, max(0, int(math.ceil(q / 100.0 * len(s))) - 1))]
 
 
+CAUSES = {"rehandshakes_fault": "after a board fault", "rehandshakes_reidentified": "after a re-identification",
+          "rehandshakes_reconnect": "after a reconnect", "rehandshakes_silent": "after a silent board"}
+
+
+def handshakes_explained(summary: dict[str, object]) -> bool:
+    """Every handshake after the first has a cause the host's summary names."""
+    n = int(summary.get("handshakes", 0))  # type: ignore[call-overload]
+    return n == 0 or sum(int(summary.get(k, 0)) for k in CAUSES) == n - 1  # type: ignore[call-overload]
+
+
+def handshake_causes(summary: dict[str, object]) -> str:
+    """The report's line: the handshakes after the first by cause, the fault bits by name."""
+    bits = int(summary.get("rehandshake_fault_bits", 0))  # type: ignore[call-overload]
+    names = ", ".join(f.name.lower() for f in P.FaultBits if f.value and bits & f.value) or "none"
+    n = int(summary.get("handshakes", 0))  # type: ignore[call-overload]
+    parts = ", ".join(f"{int(summary.get(k, 0))} {v}" for k, v in CAUSES.items())  # type: ignore[call-overload]
+    return (f"Handshakes: {n}, the first and {parts} (fault bits: {names}); "
+            f"{int(summary.get('identity_repeats', 0))} repeated identities ignored; "  # type: ignore[call-overload]
+            f"every handshake after the first has a cause: {'yes' if handshakes_explained(summary) else '**no**'}.")
+
+
 def build_parser() -> argparse.ArgumentParser:
     doc = __doc__ or ""
     ap = cliargs.Parser(prog="hapticsim.soak", description=doc.split("\n\n")[0], epilog=doc.split("\n\n", 1)[1],
@@ -356,10 +377,15 @@ def main(argv: list[str] | None = None) -> int:
               f"the force: every force_report's commanded |F| against the board's limit {FORCE_LIMIT_N:g} N.",
               f"Exit: host {host_rc}, emulator {emu_rc}; host summary: " + (
                   ", ".join(f"{k} {summary.get(k)}" for k in (
-                      "latency_p50_ms", "latency_p99_ms", "latency_samples", "handshakes", "reconnects",
-                      "reidentifications", "decode_errors", "downloads", "downloads_deferred", "tx_deferred",
+                      "latency_p50_ms", "latency_p99_ms", "latency_samples", "handshakes", "rehandshakes_fault",
+                      "rehandshakes_reidentified", "rehandshakes_reconnect", "rehandshakes_silent", "identity_repeats",
+                      "reconnects", "reidentifications", "decode_errors", "downloads", "downloads_deferred", "tx_deferred",
                       "tx_refused_by_bus", "faults", "cuts_made", "faces_start", "faces_end"))
                   if summary is not None else "none")]
+    if summary is not None:
+        header.append(handshake_causes(summary))
+        if not handshakes_explained(summary):
+            failures.append("a handshake after the first has no cause in the host's summary")
     last = samples[-1].counters if samples else {}
     if last.get("listener_nonfinite_forces", 0) or last.get("listener_over_limit", 0):
         failures.append("a force_report was non-finite or over the limit")
