@@ -62,27 +62,87 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, mesh::Index contact_face, co
   return build(m, region, spec);
 }
 
-BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& region, const PatchSpec& spec) {
+const contact::PatchRegion& PatchBuilder::fit(const mesh::Mesh& m, const contact::PatchRegion& region,
+                                              const mesh::Vec3d& centre, BuiltPatch& out) {
+  folded_.clear();
+  const protocol::PatchDownload& cap = out.msg;
+  if (region.simulated.size() <= cap.nodes.size() && region.ring.size() <= cap.ring.size() &&
+      region.springs.size() <= cap.springs.size()) {
+    return region;
+  }
+  contact::PatchRegion& t = trimmed_;
+  t.face = region.face;
+  t.simulated.assign(region.simulated.begin(), region.simulated.end());
+  auto far = [&](std::int32_t v) { return core::norm(m.position[static_cast<std::size_t>(v)] - centre); };
+  auto in = [](const std::vector<std::int32_t>& set, std::int32_t v) {
+    return std::find(set.begin(), set.end(), v) != set.end();
+  };
+  // Board nodes: the contact face's corners (simulated[0..2]) always; then the level-one nodes nearest it.
+  while (t.simulated.size() > cap.nodes.size()) {
+    t.simulated.erase(std::max_element(t.simulated.begin() + 3, t.simulated.end(),
+                                       [&](std::int32_t a, std::int32_t b) { return far(a) < far(b); }));
+    ++out.held_level_one;
+  }
+  // The springs with a board end (that end first) and the ring: their other ends, in the region's order.
+  t.springs.clear();
+  t.ring.clear();
+  for (contact::RegionSpring sp : region.springs) {
+    const bool a = in(t.simulated, sp.a), b = in(t.simulated, sp.b);
+    if (!a && !b) continue;
+    if (!a) std::swap(sp.a, sp.b);
+    t.springs.push_back(sp);
+    if (!(a && b) && !in(t.ring, sp.b)) t.ring.push_back(sp.b);
+  }
+  // Ring nodes with the fewest springs into the patch go first (the least pull lost), the farthest among equals.
+  auto links = [&](std::int32_t r) {
+    return std::count_if(t.springs.begin(), t.springs.end(), [&](const contact::RegionSpring& sp) { return sp.b == r; });
+  };
+  while (t.ring.size() > cap.ring.size() || t.springs.size() > cap.springs.size()) {
+    const auto it = std::min_element(t.ring.begin(), t.ring.end(), [&](std::int32_t a, std::int32_t b) {
+      const auto la = links(a), lb = links(b);
+      return la != lb ? la < lb : far(a) > far(b);
+    });
+    const std::int32_t r = *it;
+    t.ring.erase(it);
+    for (const contact::RegionSpring& sp : t.springs)
+      if (sp.b == r) folded_.push_back(sp);
+    std::erase_if(t.springs, [&](const contact::RegionSpring& sp) { return sp.b == r; });
+    ++out.dropped_ring;
+  }
+  t.faces.clear();
+  for (const std::int32_t f : region.faces) {
+    bool all = true;
+    for (const mesh::Index v : m.face_nodes[static_cast<std::size_t>(f)]) {
+      const auto vi = static_cast<std::int32_t>(v);
+      all = all && (in(t.simulated, vi) || in(t.ring, vi));
+    }
+    if (all) t.faces.push_back(f);
+  }
+  return t;
+}
+
+BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& full, const PatchSpec& spec) {
   // local_ is all -1 between builds (the nodes this build sets are reset on every way out), so a build costs
   // O(patch), not O(mesh).
   struct Reset {
     std::vector<std::int32_t>& local;
-    const contact::PatchRegion& region;  // the nodes this build sets: region.simulated and region.ring
+    const contact::PatchRegion& region;  // the nodes this build sets: a subset of full.simulated and full.ring
     ~Reset() {
       for (const std::int32_t v : region.simulated)
         if (static_cast<std::size_t>(v) < local.size()) local[static_cast<std::size_t>(v)] = -1;
       for (const std::int32_t v : region.ring)
         if (static_cast<std::size_t>(v) < local.size()) local[static_cast<std::size_t>(v)] = -1;
     }
-  } reset{local_, region};
+  } reset{local_, full};
   BuiltPatch out;
-  const auto contact_face = static_cast<mesh::Index>(region.face);
-  if (region.face < 0 || contact_face >= m.face_count()) {
-    throw PatchError("contact face " + std::to_string(region.face) + ": expected a face index < " + std::to_string(m.face_count()));
+  const auto contact_face = static_cast<mesh::Index>(full.face);
+  if (full.face < 0 || contact_face >= m.face_count()) {
+    throw PatchError("contact face " + std::to_string(full.face) + ": expected a face index < " + std::to_string(m.face_count()));
   }
   auto& msg = out.msg;
   const auto& fn = m.face_nodes[contact_face];
   out.origin = (m.home[fn[0]] + m.home[fn[1]] + m.home[fn[2]]) * (1.0 / 3.0);
+  const contact::PatchRegion& region = fit(m, full, out.origin, out);
   // Levels 0 and 1 of the contact face's nodes are what the board simulates ([0052], DESIGN.md).
   out.board_nodes.assign(region.simulated.begin(), region.simulated.end());
   capacity("nodes", out.board_nodes.size(), msg.nodes.size(), contact_face);
@@ -99,13 +159,35 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& 
   msg.patch_id = spec.patch_id;
   msg.features = spec.features;
   msg.origin = {static_cast<float>(out.origin.x), static_cast<float>(out.origin.y), static_cast<float>(out.origin.z)};
+  // Per-node home spring constants ([0044]: each node may have its own), as the scene set them.
+  home_ks_.resize(n);
+  home_kd_.resize(n);
+  out.homes.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const mesh::Index v = out.board_nodes[k];
-    // Per-node home spring constants ([0044]: each node may have its own), as the scene set them.
-    const double ks = m.home_ks[v] + (v < spec.connector_ks.size() ? spec.connector_ks[v] : 0.0);
-    const double kd = m.home_kd[v] + (v < spec.connector_kd.size() ? spec.connector_kd[v] : 0.0);
-    msg.nodes[k] = {rel(m.position[v], out.origin), rel(m.home[v], out.origin), static_cast<float>(m.mass[v]),
-                    static_cast<float>(ks), static_cast<float>(kd), wire_id(v, "node")};
+    home_ks_[k] = m.home_ks[v] + (v < spec.connector_ks.size() ? spec.connector_ks[v] : 0.0);
+    home_kd_[k] = m.home_kd[v] + (v < spec.connector_kd.size() ? spec.connector_kd[v] : 0.0);
+    out.homes[k] = m.home[v];
+  }
+  // A dropped spring (a, r) stretched to |d| > L pulls a towards r with ks (|d| - L) = k |d|, k = ks (1 - L / |d|):
+  // a zero-rest spring of k anchored at r's position has that force at the current positions and the real
+  // spring's stiffness across it (out of the surface, where a press moves a); added to the home spring as one
+  // spring of home_ks + k to the weighted mean of the anchors. A slack or compressed spring is dropped.
+  for (const contact::RegionSpring& sp : folded_) {
+    const auto k = static_cast<std::size_t>(local_[static_cast<std::size_t>(sp.a)]);
+    const auto e = static_cast<std::size_t>(sp.edge);
+    const mesh::Vec3d xr = m.position[static_cast<std::size_t>(sp.b)];
+    const double len = core::norm(xr - m.position[static_cast<std::size_t>(sp.a)]);
+    if (!(len > m.rest_length[e]) || !(m.ks[e] > 0)) continue;
+    const double ks = m.ks[e] * (1.0 - m.rest_length[e] / len);
+    out.homes[k] = (out.homes[k] * home_ks_[k] + xr * ks) * (1.0 / (home_ks_[k] + ks));
+    home_ks_[k] += ks;
+    home_kd_[k] += m.kd[e] * (ks / m.ks[e]);
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    const mesh::Index v = out.board_nodes[k];
+    msg.nodes[k] = {rel(m.position[v], out.origin), rel(out.homes[k], out.origin), static_cast<float>(m.mass[v]),
+                    static_cast<float>(home_ks_[k]), static_cast<float>(home_kd_[k]), wire_id(v, "node")};
   }
   msg.node_count = static_cast<std::uint8_t>(n);
   std::size_t s = 0;
@@ -122,7 +204,7 @@ BuiltPatch PatchBuilder::build(const mesh::Mesh& m, const contact::PatchRegion& 
   // its twin's home. Such a face cannot carry contact anyway: leave it out (not the contact face).
   auto wire_home = [&](mesh::Index v) {
     const auto k = static_cast<std::size_t>(local_[v]);
-    return k < n ? on_wire(m.home[v], out.origin) : on_wire(m.position[v], out.origin);
+    return k < n ? on_wire(out.homes[k], out.origin) : on_wire(m.position[v], out.origin);
   };
   auto flat = [&](mesh::Index f) {
     const auto& t = m.face_nodes[f];

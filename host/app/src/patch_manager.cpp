@@ -114,6 +114,13 @@ bool PatchManager::download(std::size_t object, mesh::Index face, DownloadKind k
     return false;
   }
   last_error_.clear();
+  if (bp.held_level_one + bp.dropped_ring > 0) {
+    const std::string note = "patch for face " + std::to_string(face) + " trimmed to the protocol's capacities: " +
+                             std::to_string(bp.held_level_one) + " level-one node(s) held, " +
+                             std::to_string(bp.dropped_ring) + " ring node(s) dropped (springs folded into home springs)";
+    if (last_note_ != note) std::cerr << "hapticsim: " << note << "\n";
+    last_note_ = note;
+  }
   if (have_) physics_.release(object_);
   patch_ = std::move(bp);
   object_ = object;
@@ -150,7 +157,6 @@ void PatchManager::resend() {
 bool PatchManager::on_patch_state(const hp::PatchState& ps) {
   if (!have_ || ps.patch_id != patch_.msg.patch_id) return false;  // stale: a patch before the hand-off
   const std::size_t n = patch_.board_nodes.size();
-  const auto& m = scene_.objects[object_].mesh;
   for (std::size_t i = 0; i < ps.count; ++i) {
     const std::size_t k = ps.first_node + i;
     if (k >= n) {
@@ -158,7 +164,7 @@ bool PatchManager::on_patch_state(const hp::PatchState& ps) {
       return false;
     }
     const auto d = hp::unpack_node_delta(ps.nodes[i], ps.scale);
-    const auto& home = m.home[patch_.board_nodes[k]];
+    const auto& home = patch_.homes[k];  // as sent: the board's displacements are relative to it
     displaced_[k] = {home.x + static_cast<double>(d[0]), home.y + static_cast<double>(d[1]),
                      home.z + static_cast<double>(d[2])};
     st_.peak_patch_displacement_m = std::max(st_.peak_patch_displacement_m, core::norm(displaced_[k] - home));

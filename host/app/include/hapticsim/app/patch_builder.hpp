@@ -43,20 +43,42 @@ struct BuiltPatch {
   std::vector<mesh::Index> board_nodes;  // patch node k -> mesh node
   std::vector<mesh::Index> ring_nodes;   // ring entry k -> mesh node
   std::vector<mesh::Index> faces;        // patch face k -> mesh face
+  // Patch node k's home as sent (absolute, m): the mesh's, or moved by the springs folded into it. The
+  // board's patch_state displacements are relative to it.
+  std::vector<mesh::Vec3d> homes;
   mesh::Vec3d origin{};
+  // A region beyond the protocol's capacities, trimmed to fit: level-one nodes farthest from the contact
+  // face held where the host says (sent as ring nodes), and level-two ring nodes dropped (their springs
+  // folded into the home springs of the patch nodes they pulled on).
+  std::size_t held_level_one = 0;
+  std::size_t dropped_ring = 0;
 };
 
 class PatchBuilder {
  public:
-  // Throws PatchError naming the face, the capacity and the count when the patch does not fit the
-  // protocol's capacities (32 nodes, 128 springs, 64 faces, 32 ring nodes). O(patch), allocation
-  // only while the work vectors grow.
+  // Every contact face gets a patch within the protocol's capacities (32 nodes, 128 springs, 64 faces, 32
+  // ring nodes; a high-valence node or a cut's fan exceeds them): beyond 32 nodes the level-one nodes farthest
+  // from the contact face are held (sent as ring nodes, the held boundary moves inward); beyond 32 ring nodes
+  // or 128 springs the ring nodes with the fewest springs into the patch are dropped, each dropped spring
+  // (a, r) folded into a's home spring as a zero-rest spring anchored at r's position, of the stiffness the
+  // spring has across its line (ks (1 - L / |d|): its exact force at the current positions, its stiffness out of
+  // the surface; Hooke's linearisation under the power law). The contact face's corners are never held and their springs never
+  // folded, so its home normal ([0095]) is the mesh's. Throws PatchError for a bad face or a contact face of
+  // zero area on the wire. O(patch) when it fits, O(patch^2) when trimmed; allocation only while the work
+  // vectors grow.
   BuiltPatch build(const mesh::Mesh& m, const contact::PatchRegion& region, const PatchSpec& spec);
   // The same with the region selected here (O(N + E) set-up per call: for tests and one-off builds).
   BuiltPatch build(const mesh::Mesh& m, mesh::Index contact_face, const PatchSpec& spec);
 
  private:
+  // The region cut to the capacities (or `region` itself when it fits).
+  const contact::PatchRegion& fit(const mesh::Mesh& m, const contact::PatchRegion& region, const mesh::Vec3d& centre,
+                                  BuiltPatch& out);
+
   std::vector<mesh::Index> faces_scratch_;
+  contact::PatchRegion trimmed_;
+  std::vector<contact::RegionSpring> folded_;  // the dropped springs: a patch node, the dropped ring node
+  std::vector<double> home_ks_, home_kd_;      // per patch node, folded springs included
   std::vector<std::int32_t> local_;  // mesh node -> patch index (board k, ring n + k), -1 elsewhere
 };
 

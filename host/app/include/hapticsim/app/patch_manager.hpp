@@ -91,6 +91,7 @@ class PatchManager {
   contact::PatchRegion region_;
   PatchBuilder builder_;
   std::string last_error_;
+  std::string last_note_;  // the last trimmed patch's note (logged once while it repeats)
 
   bool have_ = false;
   BuiltPatch patch_;
