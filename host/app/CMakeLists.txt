@@ -33,13 +33,15 @@ add_executable(hapticsim_app_tests
   tests/test_incremental_cut.cpp
   tests/test_board_link.cpp
   tests/test_run_stats.cpp
+  tests/test_closed_organ.cpp
 )
 target_link_libraries(hapticsim_app_tests PRIVATE hapticsim_app hapticsim_warnings GTest::gtest_main)
 hapticsim_test_build(hapticsim_app_tests OWN_PCH
   GROUP tests/test_options.cpp tests/test_capabilities.cpp tests/test_patch_builder.cpp
   GROUP tests/test_scene_contact.cpp tests/test_host_session.cpp tests/test_run_summary.cpp tests/test_mesh_physics.cpp
   tests/test_board_link.cpp tests/test_run_stats.cpp
-  GROUP tests/test_incremental_cut.cpp)
+  GROUP tests/test_incremental_cut.cpp
+  GROUP tests/test_closed_organ.cpp)
 gtest_discover_tests(hapticsim_app_tests DISCOVERY_TIMEOUT 60)
 
 # Benchmarks are never run by ctest (project rule); a tiny harness that prints a table.
