@@ -39,9 +39,10 @@ def test_the_same_press_is_felt_at_every_resolution(tmp_path: Path) -> None:
 
 def test_the_bench_prints_its_table_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     png = tmp_path / "res.png"
-    assert bench.main(["--subdivisions", "1", "2", "--png", str(png)]) == 0
+    assert bench.main(["--subdivisions", "1", "2", "--per-node", "--png", str(png)]) == 0
     out = capsys.readouterr().out
-    assert "largest difference against the finest" in out and " / finest" in out
+    assert "physical: largest difference against the finest" in out and " / finest" in out
+    assert "per-node: largest difference against the finest" in out
     assert png.is_file() and png.stat().st_size > 1000
 
 
@@ -51,3 +52,15 @@ def test_bad_arguments_are_one_line_errors(capsys: pytest.CaptureFixture[str]) -
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["organ_resolution_bench: --depth -1.0: expected a depth > 0 (m)",
                    "organ_resolution_bench: --subdivisions 9: expected 0..6"]
+
+
+def test_the_per_node_form_takes_the_physical_forms_means() -> None:
+    scene = (bench.ROOT / "host" / "scenes" / "organ_cm.toml").read_text()
+    info = ("  mass 0.2 kg (0.00036893 kg per node), bbox ...\n"
+            "  material ks 52.5454 N/m, kd 0.0192229 N s/m, kr 0.95, home ks 11.0679 N/m, home kd 0.0127801 N s/m, cut 0 N\n")
+    text = bench.per_node_scene(scene, info)
+    assert "youngs_modulus" not in text and "areal_density" not in text
+    for line in ("node_mass = 0.00036893", "ks = 52.5454", "kd = 0.0192229", "kr = 0.95", "home_ks = 11.0679",
+                 "home_kd = 0.0127801"):
+        assert line in text.splitlines(), line
+    assert "[[tool]]" in text
