@@ -36,6 +36,9 @@ if(TARGET hapticsim_mesh)
   add_executable(hapticsim-scene-info ${_mesh_src}/apps/scene_info.cpp)
   target_link_libraries(hapticsim-scene-info PRIVATE hapticsim_physics hapticsim_cli hapticsim_mesh hapticsim_warnings)
   set_target_properties(hapticsim-scene-info PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${_mesh_bin})
+  # The bound against the measured divergence step on scenes, with the old per-node sum bound (not run by ctest).
+  add_executable(hapticsim-stability-table apps/stability_table.cpp)
+  target_link_libraries(hapticsim-stability-table PRIVATE hapticsim_physics hapticsim_cli hapticsim_mesh hapticsim_warnings)
 endif()
 
 add_executable(hapticsim-physics-report apps/physics_report.cpp)

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <limits>
 #include <string>
 
 #include "hapticsim/app/board_link.hpp"
@@ -82,6 +83,38 @@ struct HostSession::Impl final : BoardListener {
 
   static void log(const std::string& line) { std::cerr << "hapticsim: " << line << "\n"; }
 
+  // ---- the run-time stability guard ----
+  // The propagator checks every step (physics propagation.hpp, "Run-time guards") and rolls a blown-up one
+  // back to the last good state before it returns, so what the patch, the ring and the mesh read is never
+  // non-finite nor outside the scene's bounds; the host counts and logs what the guard caught.
+  struct GuardCount {
+    int non_finite = 0, energy = 0, bounds = 0;
+  };
+  static constexpr std::uint64_t kGuardLogLines = 10;  // then only counted (the summary has them all)
+  GuardCount guard_count(std::size_t o) {
+    const physics::PropagationStats& ps = physics.body(o).prop->stats();
+    return {ps.non_finite_events, ps.energy_growth_events, ps.out_of_bounds_events};
+  }
+  void note_guard(std::size_t o, const GuardCount& before) {
+    const GuardCount now = guard_count(o);
+    const auto grew = [](int a, int b) { return static_cast<std::uint64_t>(std::max(0, a - b)); };
+    const std::uint64_t nf = grew(now.non_finite, before.non_finite), eg = grew(now.energy, before.energy),
+                        ob = grew(now.bounds, before.bounds);
+    if (nf + eg + ob == 0) return;
+    const std::uint64_t seen = st.guard_non_finite + st.guard_energy_growth + st.guard_out_of_bounds;
+    st.guard_non_finite += nf;
+    st.guard_energy_growth += eg;
+    st.guard_out_of_bounds += ob;
+    const physics::PropagationStats& ps = physics.body(o).prop->stats();
+    st.guard_switched_to_implicit = st.guard_switched_to_implicit || ps.switched_to_implicit;
+    st.guard_last_event = ps.last_event;
+    if (seen < kGuardLogLines) {
+      log("unstable: stability guard in object '" + scene.objects[o].name + "' at propagation step " +
+          std::to_string(st.propagation_steps + 1) + ": " + ps.last_event +
+          (seen + 1 == kGuardLogLines ? " (further guard events only counted)" : ""));
+    }
+  }
+
   // ---- the board's messages ----
   void on_identified() override { patches.resend(); }
 
@@ -133,7 +166,9 @@ struct HostSession::Impl final : BoardListener {
     // Block 310: the patch node positions are the originally displaced nodes X; one host step of loop 301
     // carries the displacement outward level by level (method 300, Fig. 6).
     const auto p0 = SessionClock::Clock::now();
+    const GuardCount before = guard_count(patches.object());
     physics.propagate(patches.object(), patches.displaced_ids(), patches.displaced());
+    note_guard(patches.object(), before);
     st.prop_time_s += SessionClock::seconds_since(p0);
     ++st.propagation_steps;
     st.propagation_peak_nodes = physics.peak_active_nodes();
@@ -325,6 +360,10 @@ HostSession::HostSession(mesh::Scene scene, Options options, transport::Transpor
     }
   }
   if (!im.scene.tools.empty()) im.st.technique = im.scene.tools[im.req.tool].technique;
+  im.st.integrator = std::string(physics::to_string(im.physics.config().integrator));
+  im.st.substeps = im.physics.config().substeps;
+  im.st.step_bound_s = im.physics.body_count() > 0 ? im.physics.body(0).prop->step_bound()
+                                                   : std::numeric_limits<double>::infinity();
 }
 
 HostSession::~HostSession() = default;

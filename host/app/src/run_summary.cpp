@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
@@ -24,6 +25,33 @@ std::string json_escape(const std::string& in) {
 
 // The measured busy fraction of the bus (never above 1: a union of frame times over the span it covers).
 double bus_load(const RunStats& s) { return s.bus_span_s > 0 ? std::clamp(s.bus_busy_s / s.bus_span_s, 0.0, 1.0) : 0.0; }
+
+// A number for JSON: null where it is not finite (an implicit run has no explicit bound).
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream o;
+  o.precision(17);
+  o << v;
+  return o.str();
+}
+
+std::uint64_t guard_events(const RunStats& s) { return s.guard_non_finite + s.guard_energy_growth + s.guard_out_of_bounds; }
+
+// The start-up decision and what the run-time guard caught (or that it caught nothing: the run stayed stable).
+std::string stability_line(const RunStats& s) {
+  char b[512];
+  std::snprintf(b, sizeof b, "stability: %s, %d substep(s), explicit step bound %s; ", s.integrator.c_str(), s.substeps,
+                std::isfinite(s.step_bound_s) ? (std::to_string(s.step_bound_s) + " s").c_str() : "none (implicit)");
+  std::string line = b;
+  if (guard_events(s) == 0) return line + "run-time guard: no event (no step blew up)";
+  std::snprintf(b, sizeof b,
+                "UNSTABLE: run-time guard caught %llu blown-up step(s) (%llu non-finite, %llu energy growth, %llu outside the "
+                "scene's bounds), each rolled back to the last good state before any patch or ring used it%s; last: ",
+                static_cast<unsigned long long>(guard_events(s)), static_cast<unsigned long long>(s.guard_non_finite),
+                static_cast<unsigned long long>(s.guard_energy_growth), static_cast<unsigned long long>(s.guard_out_of_bounds),
+                s.guard_switched_to_implicit ? ", then switched to implicit_euler" : "");
+  return line + b + s.guard_last_event;
+}
 
 }  // namespace
 
@@ -82,6 +110,7 @@ std::string summary_text(const RunStats& s) {
                 static_cast<unsigned long long>(s.rehandshakes_fault), static_cast<unsigned>(s.rehandshake_fault_bits), static_cast<unsigned long long>(s.rehandshakes_reidentified),
                 static_cast<unsigned long long>(s.rehandshakes_reconnect), static_cast<unsigned long long>(s.rehandshakes_silent), static_cast<unsigned long long>(s.identity_repeats));
   o << b;
+  o << stability_line(s) << "\n";
   if (s.cut_new_nodes > 0) {
     std::snprintf(b, sizeof b,
                   "incision at the end: %zu lip pairs, gap mean %.2f mm, max %.2f mm; %zu new nodes rest %.3f mm "
@@ -138,7 +167,12 @@ std::string summary_json(const RunStats& s) {
     << ", \"rehandshakes_fault\": " << s.rehandshakes_fault << ", \"rehandshake_fault_bits\": " << s.rehandshake_fault_bits << ", \"rehandshakes_reidentified\": " << s.rehandshakes_reidentified
     << ", \"rehandshakes_reconnect\": " << s.rehandshakes_reconnect << ", \"rehandshakes_silent\": " << s.rehandshakes_silent << ", \"identity_repeats\": " << s.identity_repeats
     << ", \"downloads_deferred\": " << s.downloads_deferred << ", \"tx_deferred\": " << s.tx_deferred
-    << ", \"tx_refused_by_bus\": " << s.tx_refused_by_bus << ", \"error\": \"" << json_escape(s.error) << "\"}";
+    << ", \"tx_refused_by_bus\": " << s.tx_refused_by_bus << ", \"integrator\": \"" << json_escape(s.integrator)
+    << "\", \"substeps\": " << s.substeps << ", \"step_bound_s\": " << json_number(s.step_bound_s)
+    << ", \"guard_events\": " << guard_events(s) << ", \"guard_non_finite\": " << s.guard_non_finite
+    << ", \"guard_energy_growth\": " << s.guard_energy_growth << ", \"guard_out_of_bounds\": " << s.guard_out_of_bounds
+    << ", \"guard_switched_to_implicit\": " << (s.guard_switched_to_implicit ? "true" : "false")
+    << ", \"guard_last_event\": \"" << json_escape(s.guard_last_event) << "\"" << ", \"error\": \"" << json_escape(s.error) << "\"}";
   return o.str();
 }
 

@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <thread>
 
 #include "hapticsim/app/host_session.hpp"
+#include "hapticsim/physics/mesh_adapter.hpp"
 #include "protocol/node_stream.hpp"
 #include "protocol/reassembler.hpp"
 #include "protocol/transport.hpp"
@@ -89,6 +91,9 @@ class FakeBoard {
         } else if constexpr (std::is_same_v<M, hp::RingUpdate>) {
           last_ring = msg;
           ++rings;
+          for (std::size_t k = 0; k < msg.count; ++k) {
+            for (const float c : hp::unpack_node_delta(msg.nodes[k], msg.scale)) max_ring_delta = std::max(max_ring_delta, std::fabs(c));
+          }
         } else if constexpr (std::is_same_v<M, hp::HeartbeatHost>) {
           ++heartbeats;
         } else if constexpr (std::is_same_v<M, hp::RegisterWrite>) {
@@ -139,6 +144,25 @@ class FakeBoard {
     send(ce);
   }
 
+  // Services until the host's first heartbeat, then sends tool samples `z` m above the surface (not in
+  // contact) until the patch arrives; returns the last tick sent.
+  std::uint32_t approach(float z) {
+    for (int i = 0; i < 2000 && heartbeats == 0; ++i) service();
+    std::uint32_t tick = 0;
+    for (int i = 0; i < 2000 && heartbeats > 0 && downloads == 0; ++i) {
+      tool(++tick, z, false);
+      service();
+    }
+    return tick;
+  }
+
+  // One tick in contact: the tool `depth` m down and every patch node with it.
+  void press(std::uint32_t tick, float depth, int seq) {
+    tool(tick, -depth, true);
+    patch_state(depth, static_cast<std::uint8_t>(seq));
+    service();
+  }
+
   // All patch nodes pressed down by `depth` (m), in slices of 19.
   void patch_state(float depth, std::uint8_t seq) {
     for (std::uint8_t first = 0; first < patch.node_count; first = static_cast<std::uint8_t>(first + 19)) {
@@ -162,6 +186,7 @@ class FakeBoard {
   int identity_requests = 0, downloads = 0, rings = 0, heartbeats = 0, arms = 0, arms_with_patch = 0, flat_faces = 0;
   hp::PatchDownload patch{};
   hp::RingUpdate last_ring{};
+  float max_ring_delta = 0;  // m: the largest coordinate of any ring node's displacement received (NaN sticks)
 
  private:
   std::unique_ptr<transport::LoopbackEndpoint> ep_;
@@ -262,19 +287,10 @@ TEST(HostSession, CutEventsChangeTheTopologyAndThePatchIsSentAgain) {
   std::atomic<bool> stop{false};
   app::RunStats st;
   std::thread host([&] { st = session.run(stop); });
-  for (int i = 0; i < 2000 && board.heartbeats == 0; ++i) board.service();
+  std::uint32_t tick = board.approach(0.002f);
   ASSERT_GT(board.heartbeats, 0);
-  std::uint32_t tick = 0;
-  for (int i = 0; i < 2000 && board.downloads == 0; ++i) {
-    board.tool(++tick, 0.002f, false);
-    board.service();
-  }
   ASSERT_EQ(board.downloads, 1);
-  for (int i = 0; i < 50; ++i) {
-    board.tool(++tick, -0.001f, true);
-    board.patch_state(0.001f, static_cast<std::uint8_t>(i));
-    board.service();
-  }
+  for (int i = 0; i < 50; ++i) board.press(++tick, 0.001f, i);
   const int before_cut = board.downloads;
   board.cut(hp::CutKind::kCutStart, 0.0012f, -0.001f);
   board.service();
@@ -433,4 +449,43 @@ TEST(HostSession, NoBoardIsAClearTimeout) {
   const std::string error = run_until_it_ends(bus, board, "grid.toml", 20000);
   EXPECT_NE(error.find("no identity reply"), std::string::npos) << error;
   EXPECT_GE(board.identity_requests, 2);  // it asked again while waiting
+}
+
+// A scene within the explicit bound at rest (undamped, dt at 0.99 of it, so the policy keeps it) and a press
+// of five edge lengths at once: the stretched springs stiffen the mesh beyond the bound and the run blows up.
+// The host's guard catches it (counted, logged, in the summary) and rolls it back, so every ring it sends
+// stays a press: finite and within the scene's bounds.
+TEST(HostSession, ABlowUpInTheRunIsCaughtAndNoRingCarriesIt) {
+  mesh::Scene scene = mesh::load_scene(scene_path("default.toml"));
+  for (auto& o : scene.objects) {
+    std::fill(o.mesh.kd.begin(), o.mesh.kd.end(), 0.0);
+    std::fill(o.mesh.home_kd.begin(), o.mesh.home_kd.end(), 0.0);
+  }
+  const double dt_max = physics::scene_stability(scene, physics::scene_propagation_config(scene)).bound.dt_max;
+  scene.solver.dt = 0.99 * dt_max;
+  scene.solver.substeps = 1;
+  const physics::Bounds box = physics::scene_bounds(scene);
+  transport::LoopbackBus bus;
+  auto host_ep = bus.connect(8192);
+  FakeBoard board(bus, hp::feature_bits::kAll);
+  app::HostSession session(std::move(scene), options(600), *host_ep, nullptr);
+  std::atomic<bool> stop{false};
+  app::RunStats st;
+  std::thread host([&] { st = session.run(stop); });
+  std::uint32_t tick = board.approach(0.002f);
+  ASSERT_EQ(board.downloads, 1) << "handshake and patch download first (heartbeats " << board.heartbeats << ")";
+  const auto give_up = std::chrono::steady_clock::now() + 180s;  // generous: no timing is asserted
+  for (int i = 0; (i < 400 || board.rings < 20) && std::chrono::steady_clock::now() < give_up; ++i) board.press(++tick, 0.02f, i);
+  stop = true;
+  host.join();
+  EXPECT_GT(st.guard_non_finite + st.guard_energy_growth + st.guard_out_of_bounds, 0u) << "the press did not blow the run up";
+  EXPECT_TRUE(st.guard_switched_to_implicit);
+  EXPECT_NE(st.guard_last_event.find("rolled back to the last good state"), std::string::npos) << st.guard_last_event;
+  EXPECT_NE(app::summary_text(st).find("UNSTABLE: run-time guard caught"), std::string::npos);
+  EXPECT_NE(app::summary_json(st).find("\"guard_switched_to_implicit\": true"), std::string::npos);
+  ASSERT_GE(board.rings, 20);
+  // Every ring displacement finite and no larger than the scene's bounds allow (the press is 2 cm).
+  EXPECT_TRUE(std::isfinite(board.max_ring_delta));
+  EXPECT_LT(board.max_ring_delta, box.hi.x - box.lo.x);
+  EXPECT_EQ(st.handler_errors, 0u);
 }

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <vector>
 
+#include "hapticsim/physics/energy.hpp"
+
 namespace hapticsim::physics {
 namespace {
 
@@ -263,26 +265,22 @@ std::string StepBound::describe() const {
 }
 
 bool diverges(const SpringSystem& sys, Integrator integrator, double h, const DivergenceProbe& probe) {
-  // Two copies, the system as it is and the same perturbed: their difference follows the dynamics
-  // linearised along the run (what the bound describes), whether or not the start is an equilibrium (a
-  // pre-tensioned scene that is not settled moves by itself).
-  SpringSystem a = sys, b = sys;
+  // The total energy, not the perturbation's alone: a start that is not an equilibrium (a pre-tensioned scene
+  // that is not settled) moves by itself, and two nearby runs of it drift apart without any instability. An
+  // unstable mode grows geometrically and passes any factor within the steps; a stable run stays within the
+  // integrator's envelope of its start.
+  SpringSystem s = sys;
   std::mt19937 rng(probe.seed);
   std::normal_distribution<double> g(0.0, probe.perturbation);
-  std::vector<std::uint32_t> all(sys.node_count());
-  for (std::size_t i = 0; i < sys.node_count(); ++i) {
-    a.velocity[i] = b.velocity[i] = Vec3d{};
-    a.prev_position[i] = a.position[i];
-    b.position[i] = a.position[i] + Vec3d{g(rng), g(rng), g(rng)};
-    b.prev_position[i] = b.position[i];
+  std::vector<std::uint32_t> all(s.node_count());
+  for (std::size_t i = 0; i < s.node_count(); ++i) {
+    s.position[i] += Vec3d{g(rng), g(rng), g(rng)};
+    s.prev_position[i] = s.position[i];
+    s.velocity[i] = Vec3d{};
     all[i] = static_cast<std::uint32_t>(i);
   }
-  const auto spread = [&] {
-    double d = 0.0;
-    for (std::size_t i = 0; i < a.node_count(); ++i) d += core::norm_squared(b.position[i] - a.position[i]);
-    return d;
-  };
-  const double d0 = spread();
+  const auto energy = [&] { return potential_energy(s) + kinetic_energy(s); };
+  const double e0 = energy();
   PropagationConfig cfg;
   cfg.integrator = integrator;
   cfg.dt = h;
@@ -291,14 +289,11 @@ bool diverges(const SpringSystem& sys, Integrator integrator, double h, const Di
   cfg.groups[0].min_force = -1.0;
   cfg.energy_check_interval = 0;
   cfg.guard = GuardAction::kRecordOnly;
-  Propagator pa(a, cfg), pb(b, cfg);
-  pa.activate(all);
-  pb.activate(all);
+  Propagator prop(s, cfg);
+  prop.activate(all);
   for (int i = 0; i < probe.steps; ++i) {
-    pa.step();
-    pb.step();
-    // The squared spread grows like the energy of the difference.
-    if (!(spread() < probe.growth * d0) || pa.stats().non_finite_events + pb.stats().non_finite_events > 0) return true;
+    prop.step();
+    if (!(energy() <= probe.growth * e0) || prop.stats().non_finite_events > 0) return true;
   }
   return false;
 }

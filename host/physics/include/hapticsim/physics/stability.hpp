@@ -88,14 +88,14 @@ double gershgorin_bound(const SpringSystem& sys, bool damping, double reference_
 // velocity Verlet: 1 - (h w / 2)^2; 1 for the others. <= 0 when h is beyond the bound. O(1).
 double energy_ratio_floor(Integrator integrator, double omega, double damping_rate, double h);
 
-// The measured limit the bound is checked against (tests, the physics report's stability table): the system
-// run as given, whole mesh, no thresholds and no guard, from rest at its current positions, beside a copy
-// whose nodes are all moved by a Gaussian perturbation (every mode excited, small enough for the springs
-// to act linearly); it diverges when the copies' squared distance grows by `growth`.
+// The measured limit the bound is checked against (tests, hapticsim-stability-table): the system run as given,
+// whole mesh, no thresholds and no guard, from rest at its current positions moved by a Gaussian perturbation
+// (every mode excited, small enough for the springs to act linearly); it diverges when its energy grows by
+// `growth` or anything turns non-finite.
 struct DivergenceProbe {
   int steps = 4000;            // a run that has not grown by `growth` after this many steps is stable
   double perturbation = 1e-9;  // m, per coordinate
-  double growth = 1e6;         // factor on the squared distance (like the difference's energy) that counts as divergence
+  double growth = 1e6;         // energy factor that counts as divergence
   double rel_tol = 1e-3;       // bisection stops when (hi - lo) <= rel_tol * lo
   unsigned seed = 7;
 };
