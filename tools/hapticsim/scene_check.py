@@ -1246,6 +1246,8 @@ def _inner_layer(r: _Table, name: str, mat: dict[str, float], nodes: list[Vec], 
     r.ctx.warnings.extend(quality_warnings(q, f"{p}: object '{name}/outer'"))
     for suffix, surface in (("/outer", nodes), ("/inner", inner)):
         sq = q if suffix == "/outer" else mesh_quality(surface, faces)
+        if suffix == "/inner":  # the offset can shrink triangles where the surface curves inwards
+            r.ctx.warnings.extend(quality_warnings(sq, f"{p}: object '{name}/inner'"))
         r.ctx.quality.append((name + suffix, sq))
         if "contact" in r.ctx.features:
             _check_wire_range(r, surface, sq, line)

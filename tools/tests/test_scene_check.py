@@ -409,8 +409,12 @@ def test_obj_inner_layer_makes_two_layers_joined_per_node_in_both_checkers(tmp_p
     text = text.replace('obj = "meshes/organ_cm.obj"', 'obj = "meshes/organ_cm.obj"\ninner_depth = 0.01\nconnector_ks = 20.0')
     scene = tmp_path / "layered.toml"
     scene.write_text(text)
-    s = check_file(scene)
+    warnings: list[str] = []
+    s = scene_check.check_text(scene.read_text(), str(scene), tmp_path, warnings)
     assert s.objects == ["organ/outer", "organ/inner"]
+    # The 1 cm offset squeezes triangles in the organ's dent: warned about on the inner layer, not the outer one.
+    assert [w for w in warnings if "organ/inner" in w and "10 degrees" in w], warnings
+    assert not [w for w in warnings if "organ/outer" in w], warnings
     inner = dict(s.quality)["organ/inner"]
     assert inner.boundary_loops == 0 and inner.genus == 0 and inner.nodes == dict(s.quality)["organ/outer"].nodes
     exe = scene_info()
@@ -419,4 +423,5 @@ def test_obj_inner_layer_makes_two_layers_joined_per_node_in_both_checkers(tmp_p
     r = run_cpp(exe, scene)
     assert r.returncode == 0, r.stderr
     assert "object 'organ/outer'" in r.stdout and "object 'organ/inner'" in r.stdout
+    assert "object 'organ/inner'" in r.stderr and "10 degrees" in r.stderr, r.stderr
     assert f"mesh-connecting springs 'organ/outer' <-> 'organ/inner': {inner.nodes}," in r.stdout, r.stdout

@@ -579,6 +579,9 @@ Built read_object_mesh(const TableReader& obj, const std::string& name, const Ma
       }
       (void)report_quality(s, p.string() + ": object '" + name + "/outer'");
       add_layers(b, c, r, line_of(n), path, name, mat, o, source + " inner_depth=" + fmt(depth), p.string(), cks, ckd, ckr);
+      // The offset can shrink triangles where the surface curves inwards: the inner layer's quality is warned about too.
+      for (const std::string& w : quality_warnings(b.quality.back(), p.string() + ": object '" + name + "/inner'"))
+        std::fprintf(stderr, "warning: %s\n", w.c_str());
       return b;
     }
     for (const char* k : {"connector_ks", "connector_kd", "connector_kr"})
