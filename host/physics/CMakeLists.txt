@@ -39,6 +39,9 @@ if(TARGET hapticsim_mesh)
   # The bound against the measured divergence step on scenes, with the old per-node sum bound (not run by ctest).
   add_executable(hapticsim-stability-table apps/stability_table.cpp)
   target_link_libraries(hapticsim-stability-table PRIVATE hapticsim_physics hapticsim_cli hapticsim_mesh hapticsim_warnings)
+  # A scene run offline with pinned and prescribed nodes, against its converged static equilibrium.
+  add_executable(hapticsim-solve apps/solve.cpp)
+  target_link_libraries(hapticsim-solve PRIVATE hapticsim_physics hapticsim_cli hapticsim_mesh hapticsim_warnings)
 endif()
 
 add_executable(hapticsim-physics-report apps/physics_report.cpp)
