@@ -5,6 +5,7 @@ add_library(hapticsim_cutting STATIC
   src/decision.cpp
   src/local_remesh.cpp
   src/session.cpp
+  src/path_distance.cpp
 )
 target_include_directories(hapticsim_cutting PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hapticsim_cutting PUBLIC hapticsim_mesh hapticsim_core PRIVATE hapticsim_warnings)

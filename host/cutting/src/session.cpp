@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
+#include <utility>
 #include <stdexcept>
 #include <string>
 
@@ -41,6 +43,50 @@ double min_corner_sine(const Vec3d& p0, const Vec3d& p1, const Vec3d& p2) {
     worst = std::fmin(worst, l > 0 ? norm(cross(e1, e2)) / l : 0.0);
   }
   return worst;
+}
+
+// The fan of polygon `poly` (points in order) from apex a: its triangles (a, k, k+1).
+double fan_quality(std::span<const Vec3d> poly, std::size_t apex) {
+  const std::size_t n = poly.size();
+  double worst = 1;
+  for (std::size_t k = 1; k + 1 < n; ++k)
+    worst = std::fmin(worst, min_corner_sine(poly[apex], poly[(apex + k) % n], poly[(apex + k + 1) % n]));
+  return worst;
+}
+
+// The apex whose fan has the largest smallest corner sine (the first one on a tie), and that sine.
+std::pair<std::size_t, double> best_apex(std::span<const Vec3d> poly) {
+  std::size_t apex = 0;
+  double best = -1;
+  for (std::size_t a = 0; a < poly.size(); ++a) {
+    const double worst = fan_quality(poly, a);
+    if (worst > best * (1 + 1e-9) + 1e-12) {
+      best = worst;
+      apex = a;
+    }
+  }
+  return {apex, poly.size() < 3 ? 1.0 : best};
+}
+
+// A new node at barycentric b0 that would leave a face around it with a corner sine under `want` (the tool near a
+// corner or an edge of its face) moves toward the face's centroid by the least step (tenths of the way) that does
+// not, or to the best point on that way: the cut bends a little there instead of leaving a sliver. `quality(b)` is
+// the smallest corner sine of the faces around the node at b. The tip and the start node share it.
+template <class Quality>
+std::array<double, 3> toward_centroid(const std::array<double, 3>& b0, double want, Quality&& quality) {
+  std::array<double, 3> best = b0;
+  double best_q = quality(b0);
+  for (int k = 1; k <= 10 && best_q < want; ++k) {
+    const double l = 0.1 * k;
+    std::array<double, 3> b{};
+    for (std::size_t i = 0; i < 3; ++i) b[i] = (1 - l) * b0[i] + l / 3.0;
+    const double q = quality(b);
+    if (q > best_q) {
+      best_q = q;
+      best = b;
+    }
+  }
+  return best;
 }
 
 // Projection onto the triangle's closed region, then every coordinate raised to at least `margin`.
@@ -173,6 +219,7 @@ void CutSession::put(Index v, const Vec3d& pos, const Vec3d& home) {
 }
 
 void CutSession::note_point(const Vec3d& p) {
+  path_.push_back(p);
   if (have_point_) stats_.length += norm(p - last_point_);
   last_point_ = p;
   have_point_ = true;
@@ -195,25 +242,11 @@ void CutSession::place_tip(const Bary& bary) {
   // The tip is re-created where the tool is ([0119]: D at the current tool location). Where that would make a
   // face around it thinner than min_angle (the tool near a corner or an edge of the face), it moves toward the
   // face's centroid by the least step that does not: the cut bends a little there instead of leaving a sliver.
+  b = toward_centroid(b, want_sine(), [&](const Bary& x) {
+    put(d, interpolate(m_.position, c, x), interpolate(m_.home, c, x));
+    return tip_quality();
+  });
   put(d, interpolate(m_.position, c, b), interpolate(m_.home, c, b));
-  const double want = std::sin(cfg_.min_angle_deg * 3.14159265358979323846 / 180.0);
-  if (tip_quality() < want) {
-    const Bary b0 = b;
-    Bary best = b;
-    double best_q = tip_quality();
-    for (int k = 1; k <= 10 && best_q < want; ++k) {
-      const double l = 0.1 * k;
-      for (std::size_t i = 0; i < 3; ++i) b[i] = (1 - l) * b0[i] + l / 3.0;
-      put(d, interpolate(m_.position, c, b), interpolate(m_.home, c, b));
-      const double q = tip_quality();
-      if (q > best_q) {
-        best_q = q;
-        best = b;
-      }
-    }
-    b = best;
-    put(d, interpolate(m_.position, c, b), interpolate(m_.home, c, b));
-  }
   refresh_rest_lengths(m_, d, mat_.kr);
   if (!contains(displaced_, d)) displaced_.push_back(d);
 }
@@ -338,13 +371,38 @@ bool CutSession::step_exit(const Vec3d& x, Exit& ex) {
       return false;
     }
   }
-  ex = Exit{};
-  ex.pos = interpolate(m_.position, c, eb);
-  ex.home = interpolate(m_.home, c, eb);
-  ex.dir = p0 * (xb[0] - l[0]) + p1 * (xb[1] - l[1]) + p2 * (xb[2] - l[2]);
+  const Vec3d dir = p0 * (xb[0] - l[0]) + p1 * (xb[1] - l[1]) + p2 * (xb[2] - l[2]);
+  ex = exit_at(k, node, corner, s, at_entry_point, interpolate(m_.position, c, eb), interpolate(m_.home, c, eb), dir);
+  // Where leaving through the edge would leave a face of the cut thinner than min_angle (the tool crosses
+  // the edge at a shallow angle, or close to a node or to the entry point), it leaves through the end of the edge
+  // that leaves the fattest faces instead: the crossing snaps to that node, the cut follows the edge a little.
+  const double want = want_sine();
+  if (!ex.node && exit_quality(ex) < want) {
+    double best_q = exit_quality(ex);
+    for (const int cn : {i0, j0}) {
+      if (cutting && entry_ == Entry::kNode && cn == 0 && !moved_in_) continue;  // not back through the entry node
+      const Vec3d np = m_.position[c[static_cast<std::size_t>(cn)]], nh = m_.home[c[static_cast<std::size_t>(cn)]];
+      const Exit alt = exit_at(k, true, cn, s, false, np, nh, dir);
+      const double qa = exit_quality(alt);
+      if (qa > best_q * (1 + 1e-9) + 1e-12) {
+        best_q = qa;
+        ex = alt;
+      }
+    }
+  }
+  return true;
+}
+
+CutSession::Exit CutSession::exit_at(int k, bool node, int corner, double s, bool at_entry_point, const Vec3d& pos,
+                                     const Vec3d& home, const Vec3d& dir) const {
+  Exit ex;
+  ex.pos = pos;
+  ex.home = home;
+  ex.dir = dir;
+  const bool cutting = phase_ == Phase::kCutting;
   if (!cutting) {
     ex.node = node;
-    ex.ring_index = node ? corner : i0;
+    ex.ring_index = node ? corner : (k + 1) % 3;
     ex.s = s;
   } else if (entry_ == Entry::kEdge) {
     static constexpr int kCornerToRing[3] = {4, 2, 3};
@@ -376,7 +434,57 @@ bool CutSession::step_exit(const Vec3d& x, Exit& ex) {
       ex.s = s;
     }
   }
-  return true;
+  return ex;
+}
+
+double CutSession::want_sine() const { return std::sin(cfg_.min_angle_deg * 3.14159265358979323846 / 180.0); }
+
+CutSession::Bary CutSession::start_point(const Exit& ex, int ri, double* quality) {
+  const auto corners = frame();
+  start_geo_.assign({geo(ring_[0]), geo(ring_[1]), geo(ring_[2])});
+  if (!ex.node) start_geo_.insert(start_geo_.begin() + ri + 1, cfg_.home_on_surface ? ex.home : ex.pos);
+  const auto fan_at = [&](const Bary& b) {
+    const Vec3d p = interpolate(cfg_.home_on_surface ? m_.home : m_.position, corners, b);
+    double worst = 1;
+    for (std::size_t k = 0; k < start_geo_.size(); ++k)
+      worst = std::fmin(worst, min_corner_sine(p, start_geo_[k], start_geo_[(k + 1) % start_geo_.size()]));
+    return worst;
+  };
+  const Bary b = toward_centroid(start_bary_, want_sine(), fan_at);
+  if (quality != nullptr) *quality = fan_at(b);
+  return b;
+}
+
+double CutSession::exit_quality(const Exit& ex) {
+  if (phase_ == Phase::kStartFace) {
+    double q = 1;
+    (void)start_point(ex, ex.ring_index, &q);
+    return q;
+  }
+  // The left face's pieces as transition() cuts them (Figs. 19A-19H), each fanned from its best apex.
+  const Vec3d qg = cfg_.home_on_surface ? ex.home : ex.pos;
+  const std::size_t n = ring_.size() - 1, uri = static_cast<std::size_t>(ex.ring_index);
+  const bool edge_entry = entry_ == Entry::kEdge;
+  double worst = 1;
+  auto piece = [&](std::initializer_list<Vec3d> head, std::size_t from, std::size_t to, bool q_last) {
+    poly_geo_.assign(head);
+    for (std::size_t i = from; i <= to && i <= n; ++i) poly_geo_.push_back(geo(ring_[i]));
+    if (q_last) poly_geo_.push_back(qg);
+    worst = std::fmin(worst, best_apex(poly_geo_).second);
+  };
+  if (!ex.node) {
+    if (edge_entry && (uri == 1 || uri == n - 1)) {  // 19D
+      piece({}, 0, uri, true);
+      piece({geo(ring_[0]), qg}, uri + 1, n, false);
+    } else {  // 19A, 19E, 19G
+      piece({qg}, 1, uri, false);
+      piece({qg}, uri + 1, n, false);
+    }
+  } else if (uri != 1 && uri != n) {  // 19B, 19C, 19F (19H and 19D through the entry point change nothing)
+    piece({geo(ring_[uri])}, 1, uri - 1, false);
+    piece({geo(ring_[uri])}, uri + 1, n, false);
+  }
+  return worst;
 }
 
 void CutSession::begin(Index face, const Vec3d& point) {
@@ -389,6 +497,7 @@ void CutSession::begin(Index face, const Vec3d& point) {
   displaced_.clear();
   moved_faces_.clear();
   have_point_ = false;
+  path_.clear();
   const auto c = m_.face_nodes[face];
   Bary b{};
   if (!barycentric(geo(c[0]), geo(c[1]), geo(c[2]), point, b))
@@ -537,17 +646,9 @@ void CutSession::transition(const Exit& ex) {
   auto fan = [&](std::span<const Index> poly) {
     const std::size_t n = poly.size();
     if (n < 3) return;
-    std::size_t apex = 0;
-    double best = -1;
-    for (std::size_t a = 0; a < n; ++a) {
-      double worst = 1;
-      for (std::size_t k = 1; k + 1 < n; ++k)
-        worst = std::fmin(worst, min_corner_sine(geo(poly[a]), geo(poly[(a + k) % n]), geo(poly[(a + k + 1) % n])));
-      if (worst > best * (1 + 1e-9) + 1e-12) {
-        best = worst;
-        apex = a;
-      }
-    }
+    poly_geo_.clear();
+    for (const Index v : poly) poly_geo_.push_back(geo(v));
+    const std::size_t apex = best_apex(poly_geo_).first;
     for (std::size_t k = 1; k + 1 < n; ++k) {
       tris_.push_back({poly[apex], poly[(apex + k) % n], poly[(apex + k + 1) % n]});
       mats_.push_back(mat_);
@@ -558,29 +659,10 @@ void CutSession::transition(const Exit& ex) {
     // Fig. 18A / 18B: the start-cut face becomes a fan around D at the start point ([0114]-[0116]). Where the
     // start point would make a thin fan face (near a corner or an edge), D moves toward the face's centroid by
     // the least step that keeps every fan face at min_angle, as a tip does.
-    std::vector<Vec3d> fan_geo{geo(ring_[0]), geo(ring_[1]), geo(ring_[2])};
-    if (!ex.node) fan_geo.insert(fan_geo.begin() + ri + 1, cfg_.home_on_surface ? ex.home : ex.pos);
-    const auto fan_quality = [&](const Bary& b) {
-      const Vec3d p = interpolate(cfg_.home_on_surface ? m_.home : m_.position, corners, b);
-      double worst = 1;
-      for (std::size_t k = 0; k < fan_geo.size(); ++k)
-        worst = std::fmin(worst, min_corner_sine(p, fan_geo[k], fan_geo[(k + 1) % fan_geo.size()]));
-      return worst;
-    };
-    const double want = std::sin(cfg_.min_angle_deg * 3.14159265358979323846 / 180.0);
-    Bary sb = start_bary_;
-    double best_q = fan_quality(sb);
-    for (int k = 1; k <= 10 && best_q < want; ++k) {
-      Bary b{};
-      for (std::size_t i = 0; i < 3; ++i) b[i] = (1 - 0.1 * k) * start_bary_[i] + 0.1 * k / 3.0;
-      const double qb = fan_quality(b);
-      if (qb > best_q) {
-        best_q = qb;
-        sb = b;
-      }
-    }
+    const Bary sb = start_point(ex, ri, nullptr);
     const Index d0 = make_node(interpolate(m_.position, corners, sb), interpolate(m_.home, corners, sb), corners);
     displaced_.push_back(d0);
+    if (!path_.empty()) path_.front() = geo(d0);  // the cut starts where the start node went
     poly_.assign(ring_.begin(), ring_.end());
     if (!ex.node) {
       q = make_node(ex.pos, ex.home, corners);
@@ -607,6 +689,7 @@ void CutSession::transition(const Exit& ex) {
     if (!ex.node) {
       const bool keep = edge_entry && (uri == 1 || uri == n - 1);
       if (keep) {  // 19D: out through the ingress edge; D stays where the tool turned
+        note_point(geo(d));
         q = make_node(ex.pos, ex.home, corners);
         poly_.assign(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(uri) + 1);
         poly_.push_back(q);
@@ -631,6 +714,7 @@ void CutSession::transition(const Exit& ex) {
       q = ring_[uri];
       const bool keep = uri == 1 || uri == n;
       if (keep) {  // 19H (or 19D through the entry point itself): the face stays as assumed
+        note_point(geo(d));
         remove_.clear();
         left = edge_entry ? Figure::k19D : Figure::k19H;
       } else {  // 19B, 19C, 19F: the tip merges into the exit node; D is free for the next face

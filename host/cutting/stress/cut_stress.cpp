@@ -3,11 +3,13 @@
 // seed it ran, the strokes and transitions per surface, the invariant failures, the smallest corner angle the
 // cuts left and the faces by smallest angle before and after a stroke; exits 1 on any failure (with the first
 // failure's stroke, step and report).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "hapticsim/cli.hpp"
 #include "random_strokes.hpp"
@@ -47,8 +49,9 @@ int main(int argc, char** argv) {
   const Shape shapes[] = {Shape::kDisc, Shape::kGrid, Shape::kSphere, Shape::kLayeredOrgan, Shape::kObjOrgan};
   constexpr double kDeg = 180.0 / 3.14159265358979323846;
   std::printf("cut stress: %d strokes, seed %u\n", strokes, static_cast<unsigned>(seed));
-  std::printf("| surface | strokes | face transitions | invariant failures | min angle, one cut (deg) | min angle, cut again (deg) |\n");
-  std::printf("|---|---|---|---|---|---|\n");
+  std::printf("| surface | strokes | face transitions | invariant failures | min angle, one cut (deg) | min angle, cut again (deg) "
+              "| cut to tool path, Hausdorff max (mean edges) | p99 | strokes measured |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
   AngleHistogram before, after;
   int failures = 0, total = 0;
   unsigned long long transitions = 0;
@@ -56,9 +59,13 @@ int main(int argc, char** argv) {
   for (std::size_t k = 0; k < std::size(shapes); ++k) {
     const int n = strokes / 5 + (static_cast<int>(k) < strokes % 5 ? 1 : 0);
     const StrokeReport r = run_strokes(shapes[k], n, seed + static_cast<std::uint32_t>(k));
-    std::printf("| %s | %d | %llu | %d | %.2f | %.3f |\n", to_string(shapes[k]), r.strokes,
+    std::vector<double> hd = r.hausdorff;
+    std::sort(hd.begin(), hd.end());
+    const double hmax = hd.empty() ? 0.0 : hd.back();
+    const double h99 = hd.empty() ? 0.0 : hd[static_cast<std::size_t>(0.99 * static_cast<double>(hd.size() - 1) + 0.5)];
+    std::printf("| %s | %d | %llu | %d | %.2f | %.3f | %.3f | %.3f | %zu |\n", to_string(shapes[k]), r.strokes,
                 static_cast<unsigned long long>(r.transitions), r.failures, std::asin(r.min_sine_one_cut) * kDeg,
-                std::asin(r.min_sine_any) * kDeg);
+                std::asin(r.min_sine_any) * kDeg, hmax, h99, hd.size());
     std::fflush(stdout);
     failures += r.failures;
     total += r.strokes;

@@ -11,9 +11,11 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
+#include "hapticsim/cutting/path_distance.hpp"
 #include "hapticsim/cutting/session.hpp"
 #include "hapticsim/mesh/build.hpp"
 #include "hapticsim/mesh/generators.hpp"
@@ -137,7 +139,16 @@ class Walker {
     return on_surface(from + d * (len / std::fmax(norm(d), 1e-12)));
   }
 
+  // The tool's straight move a -> b projected on the surface, points at most `spacing` apart, appended to `path`.
+  void project_move(const Vec3d& a, const Vec3d& b, double spacing, std::vector<Vec3d>& path) const {
+    const auto n = static_cast<int>(std::ceil(norm(b - a) / spacing));
+    if (path.empty()) path.push_back(on_surface(a));
+    for (int k = 1; k <= n; ++k) path.push_back(on_surface(a + (b - a) * (static_cast<double>(k) / n)));
+  }
+
  private:
+
+  // The point of the shape's surface nearest p along its projection (flat: z = 0; sphere and ellipsoids radially).
   Vec3d on_surface(Vec3d p) const {
     switch (shape_) {
       case Shape::kSphere: return p * (0.05 / norm(p));
@@ -164,6 +175,9 @@ struct StrokeReport {
   std::string first_failure;    // where and what
   AngleHistogram before;        // the uncut meshes' faces
   AngleHistogram after_one;     // the faces of each mesh after its first stroke
+  // Per stroke that ended inside the mesh: the Hausdorff distance between its cut polyline (homes) and the tool's
+  // path projected on the surface, in mean edge lengths of the uncut mesh.
+  std::vector<double> hausdorff;
 };
 
 // Runs `strokes` random strokes on `shape` from `seed`; stops at the first invariant failure or exception.
@@ -179,6 +193,9 @@ inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
     CutSession s(m);
     const Index f = w.pick(m.face_count());
     Vec3d tool = w.start(m, f), before = tool;
+    const double edge = mean_home_edge_length(m);
+    std::vector<Vec3d> tool_path;
+    w.project_move(tool, tool, 0.02 * edge, tool_path);
     std::string where = std::string(to_string(shape)) + " stroke " + std::to_string(p) + " seed " + std::to_string(seed);
     try {
       s.begin(f, tool);
@@ -188,13 +205,17 @@ inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
         const Vec3d to = w.next(m, tool, before);
         before = tool;
         tool = to;
+        w.project_move(before, tool, 0.02 * edge, tool_path);
         out.transitions += s.advance(tool);
         rep = invariant_report(m);
         if (!rep.empty()) where += " step " + std::to_string(k);
       }
       if (rep.empty()) {
+        const bool inside = s.active();
         s.end();
         rep = invariant_report(m);
+        if (inside && s.path().size() > 1)
+          out.hausdorff.push_back(hausdorff_distance(s.path(), tool_path, 0.02 * edge) / edge);
       }
       if (!rep.empty()) {
         ++out.failures;

@@ -111,6 +111,10 @@ class CutSession {
   [[nodiscard]] std::span<const Index> current_faces() const { return region_; }
   [[nodiscard]] Index tip() const { return phase_ == Phase::kCutting ? ring_[0] : kNone; }
   [[nodiscard]] const CutStats& stats() const { return stats_; }
+  // The cut polyline of the running or last cut, in the geometry it follows (homes, see
+  // CutConfig::home_on_surface): the start node, every crossing, every turning point that stays a node (19D, 19H)
+  // and the end point, in order; the points the cut's new edges join.
+  [[nodiscard]] std::span<const Vec3d> path() const { return path_; }
   [[nodiscard]] const CutConfig& config() const { return cfg_; }
 
  private:
@@ -124,8 +128,20 @@ class CutSession {
     Vec3d dir{};   // direction of travel, in the geometry the cut follows
   };
 
+  using Bary = std::array<double, 3>;
+
   [[nodiscard]] std::array<Index, 3> frame() const;
   bool step_exit(const Vec3d& tool, Exit& ex);
+  // The exit through edge k of frame() (or its node `corner`), at parameter s along it, in ring terms.
+  [[nodiscard]] Exit exit_at(int k, bool node, int corner, double s, bool at_entry_point, const Vec3d& pos,
+                             const Vec3d& home, const Vec3d& dir) const;
+  // The smallest corner sine of the faces the left face is cut into by exit `ex` (start face: the fan around the
+  // start node where start_point() puts it).
+  [[nodiscard]] double exit_quality(const Exit& ex);
+  // Where the start node goes when the tool leaves the start face by `ex` (ring position ri): the start point, or
+  // toward the centroid when its fan would have a corner under min_angle; `quality` gets the fan's smallest sine.
+  [[nodiscard]] Bary start_point(const Exit& ex, int ri, double* quality);
+  [[nodiscard]] double want_sine() const;
   void transition(const Exit& ex);
   void place_tip(const std::array<double, 3>& bary);
   // The smallest corner sine of the faces around the tip (the current face's region).
@@ -168,6 +184,8 @@ class CutSession {
   std::vector<Index> remove_;
   std::vector<Index> poly_;
   std::vector<Index> bnd_;
+  std::vector<Vec3d> path_;
+  std::vector<Vec3d> poly_geo_, start_geo_;  // polygon points for the fan and start-node quality
   CutStats stats_;
 };
 
