@@ -12,8 +12,8 @@ from hapticsim.vbus.server_process import repo_root
 
 ROOT = repo_root()
 SOLVE = ROOT / "build" / "host" / "host" / "physics" / "hapticsim-solve"
-GRID = ROOT / "host" / "scenes" / "grid.toml"  # 24 x 16 nodes, boundary of 76 nodes
-CENTRE = 8 * 24 + 12
+GRID = ROOT / "host" / "scenes" / "grid.toml"  # 24 x 16 cells: 25 x 17 nodes, row by row
+CENTRE = 8 * 25 + 12
 
 pytestmark = [pytest.mark.skipif(not SOLVE.exists(), reason="hapticsim-solve not built"), pytest.mark.timeout(120)]
 
@@ -27,8 +27,11 @@ def rows(path: Path) -> list[dict[str, float]]:
         return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
 
 
-@pytest.mark.parametrize("mode", ["active", "full"])
-def test_a_pinned_membrane_poke_converges_to_the_static_equilibrium(tmp_path: Path, mode: str) -> None:
+# Method 300 stops where block 360's displacement threshold freezes every node (the scene's 1e-7 m per step);
+# the whole mesh keeps relaxing.
+@pytest.mark.parametrize("mode,reduction", [("active", 0.2), ("full", 0.02)])
+def test_a_pinned_membrane_poke_converges_to_the_static_equilibrium(tmp_path: Path, mode: str,
+                                                                      reduction: float) -> None:
     out = tmp_path / "state.csv"
     r = solve(str(GRID), "--pin", "boundary", "--poke", f"{CENTRE},0,0,-0.002", "--seconds", "1", "--mode", mode,
               "--out", str(out))
@@ -41,18 +44,21 @@ def test_a_pinned_membrane_poke_converges_to_the_static_equilibrium(tmp_path: Pa
     assert list(s[0]) == ["t_s", "wall_s", "rms_error_m", "max_error_m", "moving_nodes"]
     assert s[-1]["t_s"] == pytest.approx(1.0, abs=1e-3)
     assert all(b["wall_s"] >= a["wall_s"] for a, b in zip(s, s[1:]))
-    # The run relaxes toward the reference: the RMS error over the free nodes falls by an order of magnitude.
-    assert s[-1]["rms_error_m"] < 0.1 * s[0]["rms_error_m"], (s[0], s[-1])
+    # The run relaxes toward the reference: the RMS error over the free nodes falls.
+    assert s[-1]["rms_error_m"] < reduction * s[0]["rms_error_m"], (s[0], s[-1])
 
 
 def test_pins_and_displacements_from_csv_files(tmp_path: Path) -> None:
     pins = tmp_path / "pins.csv"
-    pins.write_text("node\n" + "".join(f"{i}\n" for i in range(24)))  # the first row of the grid
+    pins.write_text("node\n" + "".join(f"{i}\n" for i in range(25)))  # the first row of the grid
     moves = tmp_path / "moves.csv"
-    moves.write_text("node,dx,dy,dz\n# the far row lifted 1 mm\n" + "".join(f"{15 * 24 + i},0,0,0.001\n" for i in range(24)))
+    moves.write_text("node,dx,dy,dz\n# the far row lifted 1 mm\n" + "".join(f"{16 * 25 + i},0,0,0.001\n" for i in range(25)))
     r = solve(str(GRID), "--pin", str(pins), "--displace", str(moves), "--seconds", "0.2", "--mode", "full")
     assert r.returncode == 0, r.stderr
-    assert "425 nodes, 24 pinned, 24 prescribed (largest 0.001 m)" in r.stdout, r.stdout
+    assert "425 nodes, 25 pinned, 25 prescribed (largest 0.001 m)" in r.stdout, r.stdout
+    # A pinned node that is also prescribed counts as prescribed.
+    r = solve(str(GRID), "--pin", "boundary", "--poke", "0,0,0,0.001", "--seconds", "0.01")
+    assert r.returncode == 0 and "79 pinned, 1 prescribed" in r.stdout, r.stdout
 
 
 @pytest.mark.parametrize("args,expected", [

@@ -204,12 +204,13 @@ int main(int argc, char** argv) {
       hold(held, v, sys.position[v]);
     }
   }
-  const std::size_t pinned = held.nodes.size();
   double scale = 0.0;
+  std::vector<std::uint8_t> prescribed(n, 0);  // a prescribed node that is also pinned is prescribed
   auto prescribe = [&](const std::vector<double>& r, const std::string& where) {
     const std::uint32_t v = node_index(r[0], n, where);
     const Vec3d dv{r[1], r[2], r[3]};
     hold(held, v, sys.position[v] + dv);
+    prescribed[v] = 1;
     scale = std::max(scale, hapticsim::core::norm(dv));
   };
   if (!displace.empty())
@@ -222,6 +223,8 @@ int main(int argc, char** argv) {
   if (!(scale > 0.0)) hapticsim::cli::usage_error(kProg, "nothing prescribed: give --poke or --displace with a non-zero displacement");
   std::fprintf(stderr, "%s: stability: %s\n", kProg, d.message.c_str());
   if (d.action == hp::StabilityAction::kRefused) return 3;
+  const auto n_prescribed = static_cast<std::size_t>(std::count(prescribed.begin(), prescribed.end(), 1));
+  const std::size_t pinned = held.nodes.size() - n_prescribed;
 
   // The reference: the static equilibrium with the same held nodes, from the state at load.
   const auto r0 = std::chrono::steady_clock::now();
@@ -265,7 +268,7 @@ int main(int argc, char** argv) {
   }
   const hp::PropagationStats& st = prop.stats();
   std::printf("scene %s: %zu nodes, %zu pinned, %zu prescribed (largest %.4g m); %s, %s x %d substeps of %.4g s\n", sc.file.c_str(), n,
-              pinned, held.nodes.size() - pinned, scale, mode == "full" ? "whole mesh" : "method 300 (active set)",
+              pinned, n_prescribed, scale, mode == "full" ? "whole mesh" : "method 300 (active set)",
               std::string(hp::to_string(cfg.integrator)).c_str(), cfg.substeps, cfg.dt / cfg.substeps);
   std::printf("reference: static equilibrium in %d Newton iterations (residual %.3g N, %.3f s)\n", ref.iterations, ref.residual, ref_s);
   std::printf("ran %.4g s simulated in %lld steps, %.4f s wall; RMS error over free nodes %.4g m at the start, %.4g m at the end (max %.4g m)\n",
