@@ -1,5 +1,6 @@
 // hapticsim-cut-stress: random cut strokes with the mesh invariants checked after every face transition, on the
-// disc, a grid, a closed icosphere, the layered organ's outer surface and an organ read from an OBJ file. Prints the
+// disc, a grid, a closed icosphere, the layered organ's outer surface, an organ written to and read from an OBJ file
+// and the example scenes' imported OBJ organ (host/scenes/meshes/organ_cm.obj). Prints the
 // seed it ran, the strokes and transitions per surface, the invariant failures, the smallest corner angle the
 // cuts left and the faces by smallest angle before and after a stroke; exits 1 on any failure (with the first
 // failure's stroke, step and report).
@@ -19,9 +20,9 @@ namespace {
 constexpr const char* kHelp =
     "usage: hapticsim-cut-stress [--strokes N] [--seed S]\n"
     "Random cut strokes (starts inside faces, on nodes and on edges; long and tiny moves, reversals, moves onto\n"
-    "nodes and edges, across open boundaries, over earlier cuts) on five surfaces, with the mesh invariants checked\n"
+    "nodes and edges, across open boundaries, over earlier cuts) on six surfaces, with the mesh invariants checked\n"
     "after every begin, advance and end.\n"
-    "  --strokes N   strokes in all, shared evenly by the five surfaces (default 10000, 5 ... 10000000)\n"
+    "  --strokes N   strokes in all, shared evenly by the six surfaces (default 10000, 6 ... 10000000)\n"
     "  --seed S      random seed (default 20261222; the seed of surface k is S + k)\n"
     "  --help, -h    this text\n"
     "exit status: 0 no invariant failure, 1 a failure (printed), 2 a bad command line\n";
@@ -39,14 +40,16 @@ int main(int argc, char** argv) {
     if ((a == "--strokes" || a == "--seed") && i + 1 >= argc)
       hapticsim::cli::usage_error(prog, std::string(a) + ": expected a value");
     if (a == "--strokes") {
-      strokes = static_cast<int>(hapticsim::cli::number(prog, a, argv[++i], 5, 1e7));
+      strokes = static_cast<int>(hapticsim::cli::number(prog, a, argv[++i], 6, 1e7));
     } else if (a == "--seed") {
       seed = static_cast<std::uint32_t>(hapticsim::cli::number(prog, a, argv[++i], 0, 4294967295.0));
     } else {
       hapticsim::cli::usage_error(prog, "unknown option '" + std::string(a) + "'");
     }
   }
-  const Shape shapes[] = {Shape::kDisc, Shape::kGrid, Shape::kSphere, Shape::kLayeredOrgan, Shape::kObjOrgan};
+  const Shape shapes[] = {Shape::kDisc,         Shape::kGrid,     Shape::kSphere,
+                          Shape::kLayeredOrgan, Shape::kObjOrgan, Shape::kSceneOrgan};
+  constexpr int kShapes = static_cast<int>(std::size(shapes));
   constexpr double kDeg = 180.0 / 3.14159265358979323846;
   std::printf("cut stress: %d strokes, seed %u\n", strokes, static_cast<unsigned>(seed));
   std::printf("| surface | strokes | face transitions | invariant failures | min angle, one cut (deg) | min angle, cut again (deg) "
@@ -57,7 +60,7 @@ int main(int argc, char** argv) {
   unsigned long long transitions = 0;
   std::string first;
   for (std::size_t k = 0; k < std::size(shapes); ++k) {
-    const int n = strokes / 5 + (static_cast<int>(k) < strokes % 5 ? 1 : 0);
+    const int n = strokes / kShapes + (static_cast<int>(k) < strokes % kShapes ? 1 : 0);
     const StrokeReport r = run_strokes(shapes[k], n, seed + static_cast<std::uint32_t>(k));
     std::vector<double> hd = r.hausdorff;
     std::sort(hd.begin(), hd.end());

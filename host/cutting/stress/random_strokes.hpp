@@ -15,6 +15,7 @@
 
 #include <unistd.h>
 
+#include "core/closest_point.hpp"
 #include "hapticsim/cutting/path_distance.hpp"
 #include "hapticsim/cutting/session.hpp"
 #include "hapticsim/mesh/build.hpp"
@@ -24,7 +25,7 @@
 
 namespace hapticsim::cutting::stress {
 
-enum class Shape { kGrid, kDisc, kSphere, kLayeredOrgan, kObjOrgan };
+enum class Shape { kGrid, kDisc, kSphere, kLayeredOrgan, kObjOrgan, kSceneOrgan };
 
 inline const char* to_string(Shape s) {
   switch (s) {
@@ -33,6 +34,7 @@ inline const char* to_string(Shape s) {
     case Shape::kSphere: return "icosphere";
     case Shape::kLayeredOrgan: return "layered organ (outer surface)";
     case Shape::kObjOrgan: return "OBJ organ (written and read back)";
+    case Shape::kSceneOrgan: return "OBJ organ (scenes/meshes/organ_cm.obj)";
   }
   return "?";
 }
@@ -59,6 +61,14 @@ inline Mesh make_shape(Shape s) {
       mesh::write_obj(file, tmp);
       sf = mesh::read_obj(file);
       std::filesystem::remove(file);
+      break;
+    }
+    case Shape::kSceneOrgan: {
+      // The example scenes' imported organ (cm, 40 cm off-centre): in metres, centred on the origin.
+      sf = mesh::read_obj(std::filesystem::path(__FILE__).parent_path() / ".." / ".." / "scenes" / "meshes" / "organ_cm.obj");
+      Vec3d c{};
+      for (const Vec3d& p : sf.nodes) c = c + p * (1.0 / static_cast<double>(sf.nodes.size()));
+      for (Vec3d& p : sf.nodes) p = (p - c) * 0.01;
       break;
     }
   }
@@ -106,7 +116,9 @@ inline std::string invariant_report(const Mesh& m) {
 
 class Walker {
  public:
-  Walker(Shape shape, std::uint32_t seed) : rng_(seed), shape_(shape) {}
+  Walker(Shape shape, std::uint32_t seed) : rng_(seed), shape_(shape) {
+    if (shape == Shape::kSceneOrgan) surface_ = make_shape(shape);
+  }
   double uni(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng_); }
   Index pick(std::size_t n) { return std::uniform_int_distribution<Index>(0, static_cast<Index>(n - 1))(rng_); }
   int steps() { return std::uniform_int_distribution<int>(1, 25)(rng_); }
@@ -159,11 +171,28 @@ class Walker {
         const double q = std::sqrt(p.x * p.x / (a * a) + p.y * p.y / (b * b) + p.z * p.z / (c * c));
         return q > 0 ? p * (1 / q) : Vec3d{a, 0, 0};
       }
+      case Shape::kSceneOrgan: {  // the nearest point of the uncut mesh (no closed form for an imported organ)
+        Vec3d best = p;
+        double bd = 1e300;
+        for (const auto& f : surface_.face_nodes) {
+          const Vec3d a = surface_.home[f[0]], b = surface_.home[f[1]], c = surface_.home[f[2]];
+          double wt[3];
+          core::closest_point_weights(p, a, b, c, wt);
+          const Vec3d q = a * wt[0] + b * wt[1] + c * wt[2];
+          const double d = norm_squared(q - p);
+          if (d < bd) {
+            bd = d;
+            best = q;
+          }
+        }
+        return best;
+      }
       default: p.z = 0; return p;
     }
   }
   std::mt19937 rng_;
   Shape shape_;
+  Mesh surface_;  // kSceneOrgan: the uncut mesh on_surface() projects onto
 };
 
 struct StrokeReport {
@@ -195,7 +224,7 @@ inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
     Vec3d tool = w.start(m, f), before = tool;
     const double edge = mean_home_edge_length(m);
     std::vector<Vec3d> tool_path;
-    w.project_move(tool, tool, 0.02 * edge, tool_path);
+    w.project_move(tool, tool, 0.25 * edge, tool_path);
     std::string where = std::string(to_string(shape)) + " stroke " + std::to_string(p) + " seed " + std::to_string(seed);
     try {
       s.begin(f, tool);
@@ -205,7 +234,7 @@ inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
         const Vec3d to = w.next(m, tool, before);
         before = tool;
         tool = to;
-        w.project_move(before, tool, 0.02 * edge, tool_path);
+        w.project_move(before, tool, 0.25 * edge, tool_path);
         out.transitions += s.advance(tool);
         rep = invariant_report(m);
         if (!rep.empty()) where += " step " + std::to_string(k);
