@@ -170,7 +170,7 @@ def test_a_page_that_acknowledges_has_at_most_the_window_of_frames_in_flight(
         async with connect(url(bt), close_timeout=0.2) as ws:
             await recv_until(ws, lambda m: isinstance(m, dict) and m["type"] == "hello")
             assert await positions_within(ws, 0.5) > ACK_WINDOW  # no acks yet: no window
-            await ws.send(json.dumps({"type": "ack", "n": 64}))
+            await ws.send(json.dumps({"type": "ack", "n": 1}))  # the first ack, whatever it counts, opens the window
             assert await positions_within(ws, 1.0) == ACK_WINDOW  # then the window, however long we wait
             await ws.send(json.dumps({"type": "ack", "n": 1}))
             assert await positions_within(ws, 0.5) == 1

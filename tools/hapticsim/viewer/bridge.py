@@ -340,8 +340,9 @@ class Bridge:
         elif kind == "stats":
             c.latency_ms, c.page_frames = msg["latency_ms"], msg["frames"]
         elif kind == "ack":
+            # What was sent before the first ack was sent without a window: the count starts here.
+            c.in_flight = 0 if not c.acks else max(0, c.in_flight - msg["n"])
             c.acks = True
-            c.in_flight = max(0, c.in_flight - msg["n"])
             c.wake.set()
 
     # ---- the display-rate tick ----------------------------------------------------------------------

@@ -209,7 +209,7 @@ def check_page_message(raw: str | bytes) -> dict[str, Any]:
         elif op == "speed":
             out["speed"] = _number(msg, "speed", 0.01, 100.0)
     elif kind == "ack":
-        out["n"] = int(_number(msg, "n", 1, 64, 1))
+        out["n"] = int(_number(msg, "n", 1, 1e9, 1))
     elif kind == "stats":
         out["latency_ms"] = _number(msg, "latency_ms", 0.0, 1e6)
         out["frames"] = int(_number(msg, "frames", 0, 1e12))

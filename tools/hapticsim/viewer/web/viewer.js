@@ -519,7 +519,7 @@ function frame(now) {
   const r0 = performance.now();
   renderer.render(scene, camera);
   if (pendingStamp) { hv.perf.renderMs += performance.now() - r0; hv.perf.rendered++; }
-  if (unacked > 0) { send({ type: 'ack', n: Math.min(64, unacked) }); unacked = 0; }
+  if (unacked > 0) { send({ type: 'ack', n: unacked }); unacked = 0; }
   hv.renders++;
   if (pendingStamp) {
     if (pendingStamp.stamp > 0) {
