@@ -5,6 +5,7 @@
 // cross earlier cuts and re-enter them.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -151,6 +152,18 @@ class Walker {
     return on_surface(from + d * (len / std::fmax(norm(d), 1e-12)));
   }
 
+  // Whether p (on the surface) lies on the uncut mesh: a flat shape's outline holds it (a closed one always does).
+  bool on_mesh(const Mesh& uncut, const Vec3d& p) const {
+    if (shape_ != Shape::kGrid && shape_ != Shape::kDisc) return true;
+    for (const auto& f : uncut.face_nodes) {
+      const Vec3d a = uncut.home[f[0]], b = uncut.home[f[1]], c = uncut.home[f[2]];
+      const double area = cross(b - a, c - a).z;
+      const double l0 = cross(b - p, c - p).z / area, l1 = cross(c - p, a - p).z / area;
+      if (l0 >= -1e-9 && l1 >= -1e-9 && 1 - l0 - l1 >= -1e-9) return true;
+    }
+    return false;
+  }
+
   // The tool's straight move a -> b projected on the surface, points at most `spacing` apart, appended to `path`.
   void project_move(const Vec3d& a, const Vec3d& b, double spacing, std::vector<Vec3d>& path) const {
     const auto n = static_cast<int>(std::ceil(norm(b - a) / spacing));
@@ -214,6 +227,7 @@ inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
   Walker w(shape, seed);
   StrokeReport out;
   Mesh m = make_shape(shape);
+  const Mesh uncut = m;  // every eighth stroke starts again on this mesh
   for (int p = 0; p < strokes && out.failures == 0; ++p) {
     if (p % 8 == 0) {
       m = make_shape(shape);
@@ -243,7 +257,9 @@ inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
         const bool inside = s.active();
         s.end();
         rep = invariant_report(m);
-        if (inside && s.path().size() > 1)
+        // Measured where the projected path is a path on the mesh: the stroke never left a flat mesh's outline.
+        const bool on = std::all_of(tool_path.begin(), tool_path.end(), [&](const Vec3d& q) { return w.on_mesh(uncut, q); });
+        if (inside && on && s.path().size() > 1)
           out.hausdorff.push_back(hausdorff_distance(s.path(), tool_path, 0.02 * edge) / edge);
       }
       if (!rep.empty()) {
