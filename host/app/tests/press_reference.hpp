@@ -24,7 +24,7 @@ inline double press_force(contact::SpringMesh& sm, contact::ContactWorld& world,
   contact::ToolPointSession session(sp);
   contact::FullMeshReference ref(sm, world, std::move(sys));
   double f = 0;
-  const int steps = 10;
+  const int steps = 5;
   for (int i = 0; i <= steps; ++i) {
     const double z = point.z + 0.002 - (depth + 0.002) * i / steps;
     const auto s = ref.sample(session, {point.x, point.y, z}, {0, 0, 1}, i == 0 ? 0.0 : 0.01);

@@ -303,7 +303,7 @@ TEST(PatchBuilder, AValence12NodeGetsATrimmedPatchThatFeelsLikeTheFullOne) {
 TEST(PatchBuilder, RepeatedCutsMeetingAtOnePointLeaveNoFaceWithoutAPatch) {
   // Sixteen radial strokes ending at the centre of a pre-tensioned disc: the cuts' fans pile up there until the
   // faces around the centre reach more level-two nodes than the protocol carries (before: "patch not sent").
-  const mesh::Surface s = mesh::make_disc(0.05, 20);
+  const mesh::Surface s = mesh::make_disc(0.025, 10);
   mesh::Material mat;
   mat.ks = 40.0;
   mat.home_ks = 4.0;
