@@ -75,6 +75,9 @@ struct Row {
   std::size_t faces = 0, transitions = 0;
   Times base, inc;
   std::vector<double> moving, touched;  // the host propagator's active and touched nodes at each transition
+  // The cut step (CutSession::advance) of each new session's first transition, and of its later ones (the baseline):
+  // a first step that sized per-node arrays to the whole mesh would grow with the mesh, the later ones do not.
+  std::vector<double> first_cut, later_cut;
 };
 
 // Transitions per stroke on both meshes (their faces differ in size): the same work per stroke, so the active set
@@ -152,6 +155,7 @@ Row run(unsigned side) {
       ti[kCut] = tb[kCut] = since_us(a);
       if (n == 0 && nodes == m.node_count() && faces == m.face_count()) continue;
       ++done;
+      (done == 1 ? r.first_cut : r.later_cut).push_back(ti[kCut]);
       const std::vector<std::uint32_t> displaced(cut.displaced_nodes().begin(), cut.displaced_nodes().end());
       const mesh::Index at = cut.current_faces().empty() ? 0 : cut.current_faces().front();
       a = Clock::now();
@@ -233,6 +237,19 @@ int main(int argc, char** argv) {
                   quantile(r.inc.stage[s], 0.5), quantile(r.inc.stage[s], 0.99));
     }
     std::printf("\n");
+  }
+  // The mesh's own arrays grow by doubling when a cut first adds to them (a one-time copy per mesh, in its first
+  // session); later sessions show what a new session alone costs.
+  std::printf("\ncut step (CutSession::advance) of each new session's first transition against the later transitions, us\n");
+  std::printf("| faces | first transition: session 1 | session 2 | session 3 | later transitions (baseline), median | p99 | "
+              "sessions 2-3 / later (median) |\n|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (const Row& r : rows) {
+    const double lm = quantile(r.later_cut, 0.5);
+    std::printf("| %zu |", r.faces);
+    for (int k = 0; k < kStrokes; ++k)
+      std::printf(" %.1f |", static_cast<std::size_t>(k) < r.first_cut.size() ? r.first_cut[static_cast<std::size_t>(k)] : 0.0);
+    const std::vector<double> rest(r.first_cut.begin() + std::min<std::ptrdiff_t>(1, std::ssize(r.first_cut)), r.first_cut.end());
+    std::printf(" %.1f | %.1f | %.2f |\n", lm, quantile(r.later_cut, 0.99), lm > 0 ? quantile(rest, 0.5) / lm : 0.0);
   }
   auto ratio = [&](const std::vector<double>& a, const std::vector<double>& b, double q) {
     const double x = quantile(a, q);

@@ -26,24 +26,26 @@ std::string tri_text(const Tri& t) {
 
 }  // namespace
 
+// The slots hold only the nodes of the faces one transition removes and adds (a few dozen), so a node's slot is
+// found by a scan over them: the cost follows the cut, not the mesh (no per-node array sized to the whole mesh).
+Index LocalRemesher::slot_index(Index v) const {
+  for (std::size_t i = 0; i < used_slots_; ++i)
+    if (slots_[i].node == v) return static_cast<Index>(i);
+  return kNone;
+}
+
 Index LocalRemesher::slot_of(const Mesh& m, Index v) {
-  if (stamp_.size() < m.node_count()) {
-    stamp_.resize(m.node_count() + m.node_count() / 2 + 16, 0);
-    slot_index_.resize(stamp_.size(), 0);
-  }
-  if (stamp_[v] == epoch_) return slot_index_[v];
-  stamp_[v] = epoch_;
+  if (const Index i = slot_index(v); i != kNone) return i;
   if (used_slots_ == slots_.size()) slots_.emplace_back();
   NodeSlot& s = slots_[used_slots_];
   s.node = v;
   s.out.clear();
   mesh::for_each_outgoing(m, v, [&](Index h) { s.out.push_back(h); });
-  slot_index_[v] = static_cast<Index>(used_slots_);
   return static_cast<Index>(used_slots_++);
 }
 
 Index LocalRemesher::find_half(const Mesh& m, Index a, Index b) const {
-  const NodeSlot& s = slots_[slot_index_[a]];
+  const NodeSlot& s = slots_[slot_index(a)];
   for (Index h : s.out)
     if (m.hs_origin[h ^ 1u] == b) return h;
   return kNone;
@@ -52,8 +54,8 @@ Index LocalRemesher::find_half(const Mesh& m, Index a, Index b) const {
 Index LocalRemesher::new_edge(Mesh& m, Index a, Index b, const EdgeMaterial& mat, RemeshResult& out) {
   const double rest = mat.kr * norm(m.home[a] - m.home[b]);
   const Index e = mesh::add_edge(m, a, b, rest, mat.ks, mat.kd);
-  slots_[slot_index_[a]].out.push_back(2 * e);
-  slots_[slot_index_[b]].out.push_back(2 * e + 1);
+  slots_[slot_index(a)].out.push_back(2 * e);
+  slots_[slot_index(b)].out.push_back(2 * e + 1);
   out.new_edges.push_back(e);
   return e;
 }
@@ -111,10 +113,6 @@ void LocalRemesher::apply(Mesh& m, std::span<const Index> remove, std::span<cons
         throw CutError(cut_message("new triangle", i, tri_text(t), "nodes below " + std::to_string(nn)));
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
       throw CutError(cut_message("new triangle", i, tri_text(t), "three distinct nodes"));
-  }
-  if (++epoch_ == 0) {
-    std::fill(stamp_.begin(), stamp_.end(), 0u);
-    epoch_ = 1;
   }
   used_slots_ = 0;
   for (Index r : remove)

@@ -76,15 +76,13 @@ class LocalRemesher {
     Index node;
     std::vector<Index> out;  // outgoing half-springs
   };
+  Index slot_index(Index v) const;  // kNone: v has no slot yet
   Index slot_of(const Mesh& m, Index v);
   Index find_half(const Mesh& m, Index a, Index b) const;
   Index new_edge(Mesh& m, Index a, Index b, const EdgeMaterial& mat, RemeshResult& out);
   void move_edge(Mesh& m, Index from, Index to);
   void move_face(Mesh& m, Index from, Index to);
 
-  std::vector<std::uint32_t> stamp_;
-  std::vector<Index> slot_index_;
-  std::uint32_t epoch_ = 0;
   std::vector<NodeSlot> slots_;
   std::size_t used_slots_ = 0;
   std::vector<Index> free_faces_;
