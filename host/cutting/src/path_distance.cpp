@@ -16,8 +16,11 @@ double distance_to_segment(const Vec3d& p, const Vec3d& a, const Vec3d& b) {
   return norm(p - (a + ab * t));
 }
 
-// The largest distance from a sample of polyline a to polyline b.
-double directed(std::span<const Vec3d> a, std::span<const Vec3d> b, double spacing) {
+}  // namespace
+
+double directed_distance(std::span<const Vec3d> a, std::span<const Vec3d> b, double spacing) {
+  if (a.empty() || b.empty()) return std::numeric_limits<double>::infinity();
+  if (!(spacing > 0)) spacing = std::numeric_limits<double>::max();
   double worst = distance_to_polyline(a.front(), b);
   for (std::size_t i = 1; i < a.size(); ++i) {
     const Vec3d d = a[i] - a[i - 1];
@@ -29,8 +32,6 @@ double directed(std::span<const Vec3d> a, std::span<const Vec3d> b, double spaci
   return worst;
 }
 
-}  // namespace
-
 double distance_to_polyline(const Vec3d& p, std::span<const Vec3d> b) {
   if (b.empty()) return std::numeric_limits<double>::infinity();
   double best = norm(p - b.front());
@@ -39,9 +40,7 @@ double distance_to_polyline(const Vec3d& p, std::span<const Vec3d> b) {
 }
 
 double hausdorff_distance(std::span<const Vec3d> a, std::span<const Vec3d> b, double spacing) {
-  if (a.empty() || b.empty()) return std::numeric_limits<double>::infinity();
-  if (!(spacing > 0)) spacing = std::numeric_limits<double>::max();
-  return std::fmax(directed(a, b, spacing), directed(b, a, spacing));
+  return std::fmax(directed_distance(a, b, spacing), directed_distance(b, a, spacing));
 }
 
 double mean_home_edge_length(const mesh::Mesh& m) {

@@ -220,10 +220,21 @@ struct StrokeReport {
   // Per stroke that ended inside the mesh: the Hausdorff distance between its cut polyline (homes) and the tool's
   // path projected on the surface, in mean edge lengths of the uncut mesh.
   std::vector<double> hausdorff;
+  // Its two directed parts: how far the cut strays from the tool's path, and how far the tool's path goes from the cut
+  // (where the cut did not follow the tool).
+  std::vector<double> cut_to_tool, tool_to_cut;
+  // The stroke with the largest Hausdorff distance: its tool points (begin, then each advance) and its cut.
+  struct Worst {
+    double distance = -1, cut_to_tool = 0, tool_to_cut = 0;
+    std::vector<Vec3d> tools, cut;
+    std::vector<int> transitions;  // per advance
+  } worst;
 };
 
 // Runs `strokes` random strokes on `shape` from `seed`; stops at the first invariant failure or exception.
-inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
+// samples: each move is fed as points on the surface at most 0.25 mean edges apart (as the host's tool samples
+// arrive) instead of one advance() to its end.
+inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed, bool samples = false) {
   Walker w(shape, seed);
   StrokeReport out;
   Mesh m = make_shape(shape);
@@ -237,7 +248,9 @@ inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
     const Index f = w.pick(m.face_count());
     Vec3d tool = w.start(m, f), before = tool;
     const double edge = mean_home_edge_length(m);
-    std::vector<Vec3d> tool_path;
+    std::vector<Vec3d> tool_path, tools{tool};
+    std::vector<int> per_advance;
+    std::vector<Vec3d> sub;
     w.project_move(tool, tool, 0.25 * edge, tool_path);
     std::string where = std::string(to_string(shape)) + " stroke " + std::to_string(p) + " seed " + std::to_string(seed);
     try {
@@ -249,7 +262,17 @@ inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
         before = tool;
         tool = to;
         w.project_move(before, tool, 0.25 * edge, tool_path);
-        out.transitions += s.advance(tool);
+        std::size_t nt = 0;
+        if (samples) {  // the move as the host's tool samples arrive: on the surface, at most 0.25 mean edges apart
+          sub.clear();
+          w.project_move(before, tool, 0.25 * edge, sub);
+          for (std::size_t q = 1; q < sub.size(); ++q) nt += s.advance(sub[q]);
+        } else {
+          nt = s.advance(tool);
+        }
+        out.transitions += nt;
+        tools.push_back(tool);
+        per_advance.push_back(static_cast<int>(nt));
         rep = invariant_report(m);
         if (!rep.empty()) where += " step " + std::to_string(k);
       }
@@ -260,7 +283,15 @@ inline StrokeReport run_strokes(Shape shape, int strokes, std::uint32_t seed) {
         // Measured where the projected path is a path on the mesh: the stroke never left a flat mesh's outline.
         const bool on = std::all_of(tool_path.begin(), tool_path.end(), [&](const Vec3d& q) { return w.on_mesh(uncut, q); });
         if (inside && on && s.path().size() > 1)
-          out.hausdorff.push_back(hausdorff_distance(s.path(), tool_path, 0.02 * edge) / edge);
+        {
+          const double ct = directed_distance(s.path(), tool_path, 0.02 * edge) / edge;
+          const double tc = directed_distance(tool_path, s.path(), 0.02 * edge) / edge;
+          const double hd = std::fmax(ct, tc);
+          out.hausdorff.push_back(hd);
+          out.cut_to_tool.push_back(ct);
+          out.tool_to_cut.push_back(tc);
+          if (hd > out.worst.distance) out.worst = {hd, ct, tc, tools, {s.path().begin(), s.path().end()}, per_advance};
+        }
       }
       if (!rep.empty()) {
         ++out.failures;

@@ -23,6 +23,10 @@ TEST(PathDistance, HausdorffOfPolylines) {
   // Directed parts differ: the longer segment's far end is 0.5 from the shorter one.
   const std::vector<Vec3d> d{{0, 0, 0}, {0.5, 0, 0}};
   EXPECT_NEAR(hausdorff_distance(a, d, 0.01), 0.5, 1e-12);
+  // A cut that stops halfway along the tool's path does not stray from it, but the path goes 0.5 beyond the cut.
+  EXPECT_NEAR(directed_distance(d, a, 0.01), 0.0, 1e-12);
+  EXPECT_NEAR(directed_distance(a, d, 0.01), 0.5, 1e-12);
+  EXPECT_TRUE(std::isinf(directed_distance({}, a, 0.01)));
   EXPECT_NEAR(distance_to_polyline({2, 0, 0}, a), 1.0, 1e-12);
   EXPECT_TRUE(std::isinf(hausdorff_distance(a, {}, 0.01)));
 }

@@ -14,6 +14,10 @@ namespace hapticsim::cutting {
 // included), so the result is within spacing / 2 below the exact one. Infinity when either is empty.
 [[nodiscard]] double hausdorff_distance(std::span<const mesh::Vec3d> a, std::span<const mesh::Vec3d> b, double spacing);
 
+// The largest distance from a point of polyline a (sampled at most `spacing` apart) to polyline b: how far a
+// strays from b. Infinity when either is empty.
+[[nodiscard]] double directed_distance(std::span<const mesh::Vec3d> a, std::span<const mesh::Vec3d> b, double spacing);
+
 // The distance from point p to polyline b (infinity for an empty b).
 [[nodiscard]] double distance_to_polyline(const mesh::Vec3d& p, std::span<const mesh::Vec3d> b);
 
