@@ -337,20 +337,19 @@ def test_bad_command_line() -> None:
     assert r.returncode == 2 and "only loopback" in r.stderr
 
 
-def test_dds_topics_read_by_the_python_binding(vbus: VbusServer, tmp_path: Path) -> None:
-    from hapticsim.dds.record_format import read_records
-
+def record_press(vbus: VbusServer, tmp_path: Path) -> Path:
+    """A 2 s press on the default scene with the host publishing on DDS and the recorder (Python cyclonedds
+    binding, in its own process: it installs a SIGINT handler) writing every topic; returns the recording."""
+    import time
     domain = random.randint(100, 199)
     scene = SCENES / "default.toml"
     rec_file = tmp_path / "run.jsonl"
-    # The recorder (Python cyclonedds binding) in its own process: it installs a SIGINT handler.
     recorder = subprocess.Popen([sys.executable, "-m", "hapticsim.dds.recorder", "--out", str(rec_file),
                                  "--domain", str(domain), "--seconds", "60"],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         # The recorder opens its file once its reader and its SIGINT handler are in place: wait for that
         # (importing the binding takes seconds on a loaded machine), so the Ctrl-C below cannot come first.
-        import time
         deadline = time.monotonic() + 60
         while not rec_file.exists() and recorder.poll() is None and time.monotonic() < deadline:
             time.sleep(0.1)
@@ -361,6 +360,13 @@ def test_dds_topics_read_by_the_python_binding(vbus: VbusServer, tmp_path: Path)
     finally:
         interrupt(recorder)
     assert rc == 0, err
+    return rec_file
+
+
+def test_dds_topics_read_by_the_python_binding(vbus: VbusServer, tmp_path: Path) -> None:
+    from hapticsim.dds.record_format import read_records
+
+    rec_file = record_press(vbus, tmp_path)
     counts: dict[str, int] = {}
     first: dict[str, dict] = {}
     for topic, _wall, sample in read_records(rec_file):

@@ -3,17 +3,12 @@ press run, recorded over DDS, carries every download's patch as mesh indices tha
 tool, the board's nodes and the ring, as the viewer draws them."""
 from __future__ import annotations
 
-import random
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from test_app_e2e import (HOST, SCENES, contact_point, finish, interrupt, start_emulator,  # noqa: F401
-                          start_host, vbus)
+from test_app_e2e import HOST, record_press, vbus  # noqa: F401
 from hapticsim.vbus.server_process import VbusServer
 
 pytestmark = pytest.mark.skipif(HOST is None, reason="host not built (cmake --build --preset host)")
@@ -22,23 +17,7 @@ pytestmark = pytest.mark.skipif(HOST is None, reason="host not built (cmake --bu
 def test_the_host_publishes_the_downloaded_patch(vbus: VbusServer, tmp_path: Path) -> None:
     from hapticsim.dds.record_format import read_records
 
-    domain = random.randint(100, 199)
-    scene = SCENES / "default.toml"
-    rec_file = tmp_path / "run.jsonl"
-    recorder = subprocess.Popen([sys.executable, "-m", "hapticsim.dds.recorder", "--out", str(rec_file),
-                                 "--domain", str(domain), "--seconds", "60"],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 60
-        while not rec_file.exists() and recorder.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.1)
-        host = start_host(vbus, scene, 60, tmp_path / "s.json", "--dds", "--dds-domain", str(domain))
-        emu = start_emulator(vbus, "press", contact_point(scene), 2.0)
-        finish(emu)
-        rc, _, err = interrupt(host)
-    finally:
-        interrupt(recorder)
-    assert rc == 0, err
+    rec_file = record_press(vbus, tmp_path)
     topology: dict[int, dict] = {}
     patches: list[dict] = []
     faces_in_contact: set[int] = set()
